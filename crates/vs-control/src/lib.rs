@@ -1,0 +1,1 @@
+//! `vs-control`: placeholder, filled by its own issue.

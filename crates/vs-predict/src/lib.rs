@@ -1,0 +1,1 @@
+//! `vs-predict`: placeholder, filled by its own issue.

@@ -1,0 +1,1 @@
+//! `vs-robot`: placeholder, filled by its own issue.

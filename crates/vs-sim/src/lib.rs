@@ -1,0 +1,1 @@
+//! `vs-sim`: placeholder, filled by its own issue.

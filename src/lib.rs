@@ -1,0 +1,26 @@
+//! `vservo`: image-based visual servoing (IBVS) that keeps working when visual
+//! features are occluded or leave the field of view.
+//!
+//! This facade re-exports the layered crates so that a user can depend on one
+//! package; each crate can also be used on its own:
+//!
+//! - [`geom`] (`vs-geom`): poses, twists, theta-u, camera intrinsics, projection,
+//!   interaction matrices, pseudo-inverses;
+//! - [`predict`] (`vs-predict`): feature prediction (4)(5) and (8), correction (9)
+//!   and (10)(11);
+//! - [`robot`] (`vs-robot`): URDF serial chains, kinematics, eye-in-hand and
+//!   eye-to-hand rigs;
+//! - [`control`] (`vs-control`): IBVS control laws (14)(15);
+//! - [`sim`] (`vs-sim`): scenarios, the simulation loop, logs and figures.
+//!
+//! ```
+//! use vservo::geom::Pose;
+//! let c_m_o = Pose::from_vector6(&[0.0, 0.0, 0.5, 0.0, 0.0, 0.0]).unwrap();
+//! assert!((c_m_o.translation().z - 0.5).abs() < 1e-15);
+//! ```
+
+pub use vs_control as control;
+pub use vs_geom as geom;
+pub use vs_predict as predict;
+pub use vs_robot as robot;
+pub use vs_sim as sim;
