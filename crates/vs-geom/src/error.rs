@@ -1,0 +1,78 @@
+//! The error type of `vs-geom`.
+
+/// Everything that can go wrong in `vs-geom`: each variant names the offending
+/// value and, where there is one, its index.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum GeomError {
+    /// A NaN or infinite number was given where a finite one is required.
+    #[error("non-finite value in {what} at index {index}: {value}")]
+    NonFinite {
+        /// What the value is (for example `"twist"`, `"object point"`).
+        what: &'static str,
+        /// Index of the offending component or point.
+        index: usize,
+        /// The value itself.
+        value: f64,
+    },
+    /// A point lies at or behind the camera plane (`Z <= MIN_DEPTH`).
+    #[error("point {index} is at or behind the camera plane: Z = {z} m (must exceed {min} m)")]
+    PointBehindCamera {
+        /// Index of the point in the target.
+        index: usize,
+        /// Its depth in the camera frame, metres.
+        z: f64,
+        /// The minimum depth accepted, metres ([`crate::MIN_DEPTH`]).
+        min: f64,
+    },
+    /// Two sizes that must agree do not.
+    #[error("dimension mismatch in {what}: expected {expected}, got {got}")]
+    DimensionMismatch {
+        /// Which buffer or argument.
+        what: &'static str,
+        /// The size required.
+        expected: usize,
+        /// The size given.
+        got: usize,
+    },
+    /// A camera parameter out of its domain (focal lengths must be positive,
+    /// sizes non-zero, every value finite).
+    #[error("invalid camera intrinsics: {what} = {value}")]
+    InvalidIntrinsics {
+        /// Which parameter.
+        what: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// A field-of-view window whose minimum is not below its maximum.
+    #[error("invalid image window: {what} (min {min}, max {max})")]
+    InvalidWindow {
+        /// Which axis (`"u"` or `"v"`).
+        what: &'static str,
+        /// The lower bound given.
+        min: f64,
+        /// The upper bound given.
+        max: f64,
+    },
+    /// No feature at all where at least one is needed.
+    #[error("empty feature set")]
+    EmptyFeatureSet,
+    /// The SVD did not converge (faer reported no convergence).
+    #[error("the singular value decomposition did not converge")]
+    SvdNoConvergence,
+}
+
+/// Shorthand for results of this crate.
+pub type Result<T> = core::result::Result<T, GeomError>;
+
+/// Returns `Err(NonFinite)` for the first non-finite value of `values`.
+pub(crate) fn check_finite(what: &'static str, values: &[f64]) -> Result<()> {
+    match values.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(index) => Err(GeomError::NonFinite {
+            what,
+            index,
+            value: values[index],
+        }),
+    }
+}

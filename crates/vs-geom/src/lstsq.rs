@@ -1,0 +1,423 @@
+//! Least squares on stacked interaction matrices: the fast path by normal
+//! equations, with a fall-back to the SVD when the conditioning is poor.
+//!
+//! For a `2N x 6` matrix `L` and residual `e`, the least-squares solution
+//! `x = L^+ e` of a full-rank, well-conditioned `L` is also the solution of the
+//! 6 x 6 normal equations `(L^T L) x = L^T e`. [`NormalEquations`] accumulates
+//! `L^T L` and `L^T e` point by point without ever storing `L` (cost linear in N,
+//! no `2N x 2N` work), and solves them by a square-root-free `L D L^T`
+//! factorisation.
+//!
+//! # When the fast path is refused
+//!
+//! The factorisation reports its pivots `D_i`. The fast path is taken only when
+//! `min D_i > min_pivot_ratio * max D_i` (default [`FAST_PATH_MIN_PIVOT_RATIO`] =
+//! 1e-8). Since `min D_i >= lambda_min(L^T L)` and `max D_i <= lambda_max`, a small
+//! ratio always flags a badly conditioned `L`; a ratio of 1e-8 corresponds to
+//! `cond(L)` around 1e4, where the normal equations still give about 8 correct
+//! digits (their error grows as `cond(L)^2 eps`). Otherwise the caller falls back
+//! to the SVD ([`LeastSquares::solve`] does it for you).
+
+use crate::camera::ImagePoint;
+use crate::error::{GeomError, Result};
+use crate::pinv::{DEFAULT_RCOND, PinvWorkspace};
+use nalgebra::{DMatrix, Matrix6, RowVector6, Vector6};
+
+/// Pivot ratio below which the normal-equation path is refused.
+pub const FAST_PATH_MIN_PIVOT_RATIO: f64 = 1e-8;
+
+/// Why [`ldlt_solve6`] refused a system.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IllConditioned {
+    /// Index of the smallest pivot.
+    pub index: usize,
+    /// `min D_i / max D_i` (0 or negative when the matrix is singular or
+    /// indefinite, NaN never: non-finite input is refused with ratio 0).
+    pub pivot_ratio: f64,
+}
+
+/// Solves `A x = b` for a symmetric positive definite 6 x 6 `A` by `L D L^T`
+/// (only the lower triangle of `A` is read). Refuses, with the pivot ratio, when
+/// `min D_i <= min_pivot_ratio * max D_i`.
+///
+/// ```
+/// use nalgebra::{Matrix6, Vector6};
+/// let a = Matrix6::from_fn(|i, j| if i == j { 4.0 } else { 0.5 });
+/// let b = Vector6::from_fn(|i, _| i as f64);
+/// let x = vs_geom::ldlt_solve6(&a, &b, 1e-8).unwrap();
+/// assert!((a * x - b).norm() < 1e-14);
+/// ```
+pub fn ldlt_solve6(
+    a: &Matrix6<f64>,
+    b: &Vector6<f64>,
+    min_pivot_ratio: f64,
+) -> core::result::Result<Vector6<f64>, IllConditioned> {
+    let mut l = Matrix6::<f64>::identity();
+    let mut d = [0.0_f64; 6];
+    for j in 0..6 {
+        let mut dj = a[(j, j)];
+        for k in 0..j {
+            dj -= l[(j, k)] * l[(j, k)] * d[k];
+        }
+        d[j] = dj;
+        if !(dj > 0.0) {
+            return Err(IllConditioned {
+                index: j,
+                pivot_ratio: 0.0,
+            });
+        }
+        let inv = 1.0 / dj;
+        for i in (j + 1)..6 {
+            let mut lij = a[(i, j)];
+            for k in 0..j {
+                lij -= l[(i, k)] * l[(j, k)] * d[k];
+            }
+            l[(i, j)] = lij * inv;
+        }
+    }
+    let (mut dmin, mut dmax, mut imin) = (d[0], d[0], 0);
+    for (i, &di) in d.iter().enumerate() {
+        if di < dmin {
+            dmin = di;
+            imin = i;
+        }
+        dmax = dmax.max(di);
+    }
+    let ratio = dmin / dmax;
+    if !(ratio > min_pivot_ratio) {
+        return Err(IllConditioned {
+            index: imin,
+            pivot_ratio: if ratio.is_finite() { ratio } else { 0.0 },
+        });
+    }
+    // forward: L y = b; diagonal: z = y / d; backward: L^T x = z
+    let mut x = *b;
+    for i in 0..6 {
+        for k in 0..i {
+            x[i] -= l[(i, k)] * x[k];
+        }
+    }
+    for i in 0..6 {
+        x[i] /= d[i];
+    }
+    for i in (0..6).rev() {
+        for k in (i + 1)..6 {
+            x[i] -= l[(k, i)] * x[k];
+        }
+    }
+    Ok(x)
+}
+
+/// Normal equations `L^T L x = L^T e` accumulated row by row (or point by point,
+/// using the structure of eq (3)), for 6 unknowns.
+///
+/// ```
+/// use vs_geom::{ImagePoint, NormalEquations, point_interaction};
+/// let mut ne = NormalEquations::new();
+/// let pts = [(-0.1, -0.1), (0.1, -0.1), (0.1, 0.1), (-0.1, 0.1)];
+/// for (x, y) in pts {
+///     ne.add_point(&ImagePoint::new(x, y), 0.5, [0.01, -0.02]);
+/// }
+/// let delta = ne.solve(vs_geom::FAST_PATH_MIN_PIVOT_RATIO).unwrap();
+/// assert_eq!(ne.rows(), 8);
+/// assert!(delta.iter().all(|v| v.is_finite()));
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NormalEquations {
+    /// `L^T L` (both triangles kept up to date).
+    pub jtj: Matrix6<f64>,
+    /// `L^T e`.
+    pub jte: Vector6<f64>,
+    rows: usize,
+}
+
+impl Default for NormalEquations {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl NormalEquations {
+    /// Empty system.
+    pub fn new() -> Self {
+        Self {
+            jtj: Matrix6::zeros(),
+            jte: Vector6::zeros(),
+            rows: 0,
+        }
+    }
+
+    /// Resets to the empty system.
+    pub fn clear(&mut self) {
+        *self = Self::new();
+    }
+
+    /// Number of rows accumulated.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// Adds one row `l` with residual `r`.
+    pub fn add_row(&mut self, l: &RowVector6<f64>, r: f64) {
+        self.jtj += l.transpose() * l;
+        self.jte += l.transpose() * r;
+        self.rows += 1;
+    }
+
+    /// Adds the two rows of eq (3) for the point `s` at depth `z` with residual
+    /// `e = (ex, ey)`, without forming them: the 21 distinct entries of the
+    /// rank-2 update are written from `x`, `y`, `1/Z` directly.
+    #[inline]
+    pub fn add_point(&mut self, s: &ImagePoint, z: f64, e: [f64; 2]) {
+        let (x, y) = (s.x, s.y);
+        let a = -1.0 / z;
+        let b = -x * a; // x/Z
+        let c = -y * a; // y/Z
+        let xy = x * y;
+        let d = -(1.0 + x * x);
+        let f = 1.0 + y * y;
+        // row 1: [a, 0, b, xy, d, y]; row 2: [0, a, c, f, -xy, -x]
+        let m = &mut self.jtj;
+        let aa = a * a;
+        m[(0, 0)] += aa;
+        m[(0, 2)] += a * b;
+        m[(0, 3)] += a * xy;
+        m[(0, 4)] += a * d;
+        m[(0, 5)] += a * y;
+        m[(1, 1)] += aa;
+        m[(1, 2)] += a * c;
+        m[(1, 3)] += a * f;
+        m[(1, 4)] -= a * xy;
+        m[(1, 5)] -= a * x;
+        m[(2, 2)] += b * b + c * c;
+        m[(2, 3)] += b * xy + c * f;
+        m[(2, 4)] += b * d - c * xy;
+        m[(2, 5)] += b * y - c * x;
+        m[(3, 3)] += xy * xy + f * f;
+        m[(3, 4)] += xy * d - f * xy;
+        m[(3, 5)] += xy * y - f * x;
+        m[(4, 4)] += d * d + xy * xy;
+        m[(4, 5)] += d * y + xy * x;
+        m[(5, 5)] += y * y + x * x;
+        let (ex, ey) = (e[0], e[1]);
+        let g = &mut self.jte;
+        g[0] += a * ex;
+        g[1] += a * ey;
+        g[2] += b * ex + c * ey;
+        g[3] += xy * ex + f * ey;
+        g[4] += d * ex - xy * ey;
+        g[5] += y * ex - x * ey;
+        self.rows += 2;
+    }
+
+    /// The full symmetric `L^T L` (the point updates write the upper triangle;
+    /// row updates write both).
+    fn symmetric(&self) -> Matrix6<f64> {
+        let mut m = self.jtj;
+        for i in 0..6 {
+            for j in 0..i {
+                // lower (i, j) from upper (j, i) for point updates; row updates
+                // keep both equal, so taking the upper value is right in both cases
+                m[(i, j)] = m[(j, i)];
+            }
+        }
+        m
+    }
+
+    /// Solves by `L D L^T` when the pivot ratio exceeds `min_pivot_ratio`;
+    /// `None` otherwise (fewer than 6 rows, rank deficiency, poor conditioning).
+    pub fn solve(&self, min_pivot_ratio: f64) -> Option<Vector6<f64>> {
+        self.try_solve(min_pivot_ratio).ok()
+    }
+
+    /// As [`Self::solve`], with the reason for a refusal.
+    pub fn try_solve(
+        &self,
+        min_pivot_ratio: f64,
+    ) -> core::result::Result<Vector6<f64>, IllConditioned> {
+        if self.rows < 6 {
+            return Err(IllConditioned {
+                index: self.rows,
+                pivot_ratio: 0.0,
+            });
+        }
+        ldlt_solve6(&self.symmetric(), &self.jte, min_pivot_ratio)
+    }
+}
+
+/// Which path [`LeastSquares::solve`] took.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SolvePath {
+    /// Normal equations and `L D L^T` (well conditioned, full rank).
+    NormalEquations,
+    /// SVD pseudo-inverse; the numerical rank found.
+    Svd {
+        /// Singular values kept.
+        rank: usize,
+    },
+}
+
+/// `x = A^+ b` for an `m x 6` matrix: the fast path when the conditioning
+/// allows, the SVD otherwise. All memory is sized in [`Self::new`].
+///
+/// ```
+/// use nalgebra::{DMatrix, DVector};
+/// let a = DMatrix::from_fn(8, 6, |i, j| if i == j { 1.0 } else { 0.1 * ((i + j) % 3) as f64 });
+/// let b = DVector::from_fn(8, |i, _| i as f64);
+/// let mut ls = vs_geom::LeastSquares::new(8);
+/// let (x, path) = ls.solve(&a, b.as_slice()).unwrap();
+/// assert_eq!(path, vs_geom::SolvePath::NormalEquations);
+/// // the residual is orthogonal to the columns of A
+/// let r = &a * DVector::from_column_slice(x.as_slice()) - &b;
+/// assert!((a.transpose() * r).norm() < 1e-12);
+/// ```
+#[derive(Debug)]
+pub struct LeastSquares {
+    /// Pivot ratio for the fast path ([`FAST_PATH_MIN_PIVOT_RATIO`] by default).
+    pub min_pivot_ratio: f64,
+    /// Relative singular value threshold of the SVD path ([`DEFAULT_RCOND`]).
+    pub rcond: f64,
+    ws: PinvWorkspace,
+    a_pinv: DMatrix<f64>,
+}
+
+impl LeastSquares {
+    /// For `nrows x 6` systems.
+    pub fn new(nrows: usize) -> Self {
+        Self {
+            min_pivot_ratio: FAST_PATH_MIN_PIVOT_RATIO,
+            rcond: DEFAULT_RCOND,
+            ws: PinvWorkspace::new(nrows, 6),
+            a_pinv: DMatrix::zeros(6, nrows),
+        }
+    }
+
+    /// Solves; returns the solution and the path taken. No allocation.
+    pub fn solve(&mut self, a: &DMatrix<f64>, b: &[f64]) -> Result<(Vector6<f64>, SolvePath)> {
+        let (m, _) = self.ws.shape();
+        if a.nrows() != m || a.ncols() != 6 || b.len() != m {
+            return Err(GeomError::DimensionMismatch {
+                what: "least-squares system rows",
+                expected: m,
+                got: if a.nrows() != m { a.nrows() } else { b.len() },
+            });
+        }
+        let mut ne = NormalEquations::new();
+        for i in 0..m {
+            ne.add_row(&a.fixed_view::<1, 6>(i, 0).into_owned(), b[i]);
+        }
+        if let Ok(x) = ne.try_solve(self.min_pivot_ratio) {
+            return Ok((x, SolvePath::NormalEquations));
+        }
+        let rank = self.ws.compute(a, self.rcond, &mut self.a_pinv)?;
+        let mut x = Vector6::zeros();
+        for j in 0..6 {
+            let mut acc = 0.0;
+            for i in 0..m {
+                acc += self.a_pinv[(j, i)] * b[i];
+            }
+            x[j] = acc;
+        }
+        Ok((x, SolvePath::Svd { rank }))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::interaction::{point_interaction, stack_point_interaction};
+    use crate::pinv::pinv;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The point-structured accumulation equals L^T L and L^T e of the stacked
+        /// matrix (1e-10 relative: sums of up to 2N products of size ~1/Z^2).
+        #[test]
+        fn point_update_equals_stacked(pts in prop::collection::vec((-0.5..0.5f64, -0.5..0.5f64, 0.2..3.0f64, -0.1..0.1f64, -0.1..0.1f64), 1..20)) {
+            let s: Vec<ImagePoint> = pts.iter().map(|p| ImagePoint::new(p.0, p.1)).collect();
+            let z: Vec<f64> = pts.iter().map(|p| p.2).collect();
+            let e: Vec<f64> = pts.iter().flat_map(|p| [p.3, p.4]).collect();
+            let mut l = DMatrix::zeros(2 * s.len(), 6);
+            stack_point_interaction(&s, &z, &mut l).expect("sizes");
+            let mut ne = NormalEquations::new();
+            for i in 0..s.len() {
+                ne.add_point(&s[i], z[i], [e[2 * i], e[2 * i + 1]]);
+            }
+            let jtj = l.transpose() * &l;
+            let jte = l.transpose() * nalgebra::DVector::from_vec(e.clone());
+            let full = ne.symmetric();
+            for i in 0..6 { for j in 0..6 {
+                prop_assert!((full[(i, j)] - jtj[(i, j)]).abs() <= 1e-10 * jtj.norm());
+            }}
+            for i in 0..6 {
+                prop_assert!((ne.jte[i] - jte[i]).abs() <= 1e-10 * (jte.norm() + 1e-300));
+            }
+        }
+
+        /// On well-conditioned point sets the fast path is taken and equals the
+        /// SVD solution (1e-9 relative: cond(L)^2 eps with cond(L) < 1e3).
+        #[test]
+        fn fast_path_equals_svd(pts in prop::collection::vec((-0.3..0.3f64, -0.3..0.3f64, 0.3..2.0f64, -0.1..0.1f64, -0.1..0.1f64), 4..40)) {
+            let s: Vec<ImagePoint> = pts.iter().map(|p| ImagePoint::new(p.0, p.1)).collect();
+            let z: Vec<f64> = pts.iter().map(|p| p.2).collect();
+            let e: Vec<f64> = pts.iter().flat_map(|p| [p.3, p.4]).collect();
+            let mut l = DMatrix::zeros(2 * s.len(), 6);
+            stack_point_interaction(&s, &z, &mut l).expect("sizes");
+            let (lp, rank) = pinv(&l, DEFAULT_RCOND).expect("finite");
+            let sv = l.singular_values();
+            let cond = sv.max() / sv.min();
+            prop_assume!(rank == 6 && cond < 1e3);
+            let x_svd = lp * nalgebra::DVector::from_vec(e.clone());
+            let mut ls = LeastSquares::new(2 * s.len());
+            let (x, path) = ls.solve(&l, &e).expect("sizes");
+            prop_assert_eq!(path, SolvePath::NormalEquations);
+            prop_assert!((x - Vector6::from_column_slice(x_svd.as_slice())).norm() <= 1e-9 * x_svd.norm().max(1e-12));
+        }
+    }
+
+    /// Three collinear points (rank < 6), two points (4 rows), and a nearly
+    /// degenerate set fall back to the SVD and report the rank.
+    #[test]
+    fn ill_conditioned_falls_back() {
+        let z = 0.5;
+        // 2 points: 4 rows
+        let s2 = [ImagePoint::new(0.1, 0.1), ImagePoint::new(-0.1, 0.1)];
+        let mut l = DMatrix::zeros(4, 6);
+        stack_point_interaction(&s2, &[z, z], &mut l).expect("sizes");
+        let mut ls = LeastSquares::new(4);
+        let (_, path) = ls.solve(&l, &[0.01, 0.0, 0.0, 0.01]).expect("sizes");
+        assert_eq!(path, SolvePath::Svd { rank: 4 });
+        // 4 points, two of them almost coincident, all on a line: rank 5 at best
+        let s4 = [
+            ImagePoint::new(0.0, 0.0),
+            ImagePoint::new(0.1, 0.0),
+            ImagePoint::new(0.2, 0.0),
+            ImagePoint::new(0.2 + 1e-12, 0.0),
+        ];
+        let mut l = DMatrix::zeros(8, 6);
+        stack_point_interaction(&s4, &[z; 4], &mut l).expect("sizes");
+        let mut ls = LeastSquares::new(8);
+        let (x, path) = ls
+            .solve(&l, &[0.01, 0.0, 0.0, 0.01, 0.0, 0.0, 0.01, 0.0])
+            .expect("sizes");
+        assert!(
+            matches!(path, SolvePath::Svd { rank } if rank < 6),
+            "{path:?}"
+        );
+        assert!(x.iter().all(|v| v.is_finite()));
+    }
+
+    #[test]
+    fn ldlt_refuses_singular_and_nan() {
+        let mut a = Matrix6::<f64>::identity();
+        a[(5, 5)] = 0.0;
+        assert!(ldlt_solve6(&a, &Vector6::zeros(), 1e-8).is_err());
+        let mut b = Matrix6::<f64>::identity();
+        b[(2, 2)] = f64::NAN;
+        assert!(ldlt_solve6(&b, &Vector6::zeros(), 1e-8).is_err());
+        let l = point_interaction(&ImagePoint::new(0.0, 0.0), 1.0);
+        let mut ne = NormalEquations::new();
+        ne.add_row(&l.row(0).into_owned(), 1.0);
+        assert!(ne.solve(1e-8).is_none());
+    }
+}

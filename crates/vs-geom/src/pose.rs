@@ -1,0 +1,265 @@
+//! Rigid transformations `aMb` (SE(3)) and their 6-vector `(t, theta u)`.
+
+use crate::error::{Result, check_finite};
+use crate::theta_u::{quaternion_from_theta_u, theta_u_from_quaternion};
+use nalgebra::{
+    Isometry3, Matrix3, Matrix4, Point3, Translation3, UnitQuaternion, Vector3, Vector6,
+};
+
+/// A rigid transformation `aMb`: it maps coordinates in frame b to frame a,
+/// `aP = aMb * bP`.
+///
+/// It wraps nalgebra's [`Isometry3<f64>`] (a translation and a unit quaternion),
+/// reachable as the public field `iso`. Name values after their frames:
+/// `c_m_o` for cMo, the target object in the camera frame.
+///
+/// # Example
+///
+/// ```
+/// use nalgebra::Point3;
+/// use vs_geom::Pose;
+/// # fn main() -> Result<(), vs_geom::GeomError> {
+/// // x(t0) of the paper: the target 1.21 m in front of the camera.
+/// let c_m_o = Pose::from_vector6(&[-0.072, -0.035, 1.21, -0.35, 0.34, 0.050])?;
+/// let o_m_c = c_m_o.inverse();
+/// let o_p = Point3::new(0.05, -0.05, 0.0);
+/// let back = o_m_c.transform_point(&c_m_o.transform_point(&o_p));
+/// assert!((back - o_p).norm() < 1e-15);
+/// // round trip through the 6-vector
+/// let v = c_m_o.to_vector6();
+/// assert!((v[2] - 1.21).abs() < 1e-15 && (v[3] + 0.35).abs() < 1e-15);
+/// # Ok(()) }
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pose {
+    /// The underlying isometry.
+    pub iso: Isometry3<f64>,
+}
+
+impl Default for Pose {
+    fn default() -> Self {
+        Self::identity()
+    }
+}
+
+impl Pose {
+    /// The identity transformation.
+    pub fn identity() -> Self {
+        Self {
+            iso: Isometry3::identity(),
+        }
+    }
+
+    /// Wraps an isometry.
+    pub fn from_isometry(iso: Isometry3<f64>) -> Self {
+        Self { iso }
+    }
+
+    /// Builds `aMb` from the translation `a t_b` and the rotation `aRb`.
+    pub fn from_parts(t: Vector3<f64>, r: UnitQuaternion<f64>) -> Self {
+        Self {
+            iso: Isometry3::from_parts(Translation3::from(t), r),
+        }
+    }
+
+    /// Builds `aMb` from the translation `a t_b` and the theta-u vector of `aRb`.
+    ///
+    /// Non-finite components are an error naming their index (0..3 for `t`, 3..6
+    /// for theta-u).
+    pub fn from_translation_theta_u(t: Vector3<f64>, theta_u: Vector3<f64>) -> Result<Self> {
+        check_finite(
+            "pose vector",
+            &[t.x, t.y, t.z, theta_u.x, theta_u.y, theta_u.z],
+        )?;
+        Ok(Self::from_parts(t, quaternion_from_theta_u(&theta_u)))
+    }
+
+    /// Builds a pose from the 6-vector `(tx, ty, tz, theta ux, theta uy, theta uz)`.
+    pub fn from_vector6(x: &[f64; 6]) -> Result<Self> {
+        Self::from_translation_theta_u(
+            Vector3::new(x[0], x[1], x[2]),
+            Vector3::new(x[3], x[4], x[5]),
+        )
+    }
+
+    /// Builds a pose from the 6-vector `(t, theta u)` as an nalgebra vector.
+    pub fn from_vector(x: &Vector6<f64>) -> Result<Self> {
+        Self::from_vector6(&[x[0], x[1], x[2], x[3], x[4], x[5]])
+    }
+
+    /// Builds a pose from a homogeneous 4 x 4 matrix whose upper-left block is a
+    /// rotation (it is re-orthonormalised through a quaternion).
+    pub fn from_homogeneous(m: &Matrix4<f64>) -> Result<Self> {
+        check_finite("homogeneous matrix", m.as_slice())?;
+        let r: Matrix3<f64> = m.fixed_view::<3, 3>(0, 0).into_owned();
+        let q = UnitQuaternion::from_matrix(&r);
+        Ok(Self::from_parts(
+            Vector3::new(m[(0, 3)], m[(1, 3)], m[(2, 3)]),
+            q,
+        ))
+    }
+
+    /// The 6-vector `(a t_b, theta u(aRb))`, theta in `[0, pi]`.
+    pub fn to_vector6(&self) -> Vector6<f64> {
+        let t = self.iso.translation.vector;
+        let tu = self.theta_u();
+        Vector6::new(t.x, t.y, t.z, tu.x, tu.y, tu.z)
+    }
+
+    /// The translation `a t_b`.
+    pub fn translation(&self) -> Vector3<f64> {
+        self.iso.translation.vector
+    }
+
+    /// The rotation `aRb` as a unit quaternion.
+    pub fn rotation(&self) -> UnitQuaternion<f64> {
+        self.iso.rotation
+    }
+
+    /// The rotation `aRb` as a 3 x 3 matrix.
+    pub fn rotation_matrix(&self) -> Matrix3<f64> {
+        self.iso.rotation.to_rotation_matrix().into_inner()
+    }
+
+    /// The theta-u vector of `aRb`.
+    pub fn theta_u(&self) -> Vector3<f64> {
+        theta_u_from_quaternion(&self.iso.rotation)
+    }
+
+    /// The homogeneous 4 x 4 matrix.
+    pub fn to_homogeneous(&self) -> Matrix4<f64> {
+        self.iso.to_homogeneous()
+    }
+
+    /// The inverse `bMa`.
+    #[must_use = "inverse() returns the inverse and leaves self unchanged"]
+    pub fn inverse(&self) -> Self {
+        Self {
+            iso: self.iso.inverse(),
+        }
+    }
+
+    /// `aP = aMb * bP`.
+    pub fn transform_point(&self, b_p: &Point3<f64>) -> Point3<f64> {
+        self.iso.transform_point(b_p)
+    }
+
+    /// `aMb^-1 * cP` without forming the inverse (`bP` from `aP`).
+    pub fn inverse_transform_point(&self, a_p: &Point3<f64>) -> Point3<f64> {
+        self.iso.inverse_transform_point(a_p)
+    }
+
+    /// Rotates a free vector: `a u = aRb * b u`.
+    pub fn transform_vector(&self, b_u: &Vector3<f64>) -> Vector3<f64> {
+        self.iso.rotation * b_u
+    }
+
+    /// `aMb^-1 * aMc = bMc`, without forming the inverse.
+    pub fn inv_mul(&self, a_m_c: &Pose) -> Pose {
+        Self {
+            iso: self.iso.inv_mul(&a_m_c.iso),
+        }
+    }
+
+    /// True when every component is finite.
+    pub fn is_finite(&self) -> bool {
+        let t = self.iso.translation.vector;
+        let q = self.iso.rotation.quaternion().coords;
+        t.iter().chain(q.iter()).all(|v| v.is_finite())
+    }
+
+    /// The distance to another pose: translation norm (m) and rotation angle (rad)
+    /// of `self^-1 * other`.
+    pub fn distance(&self, other: &Pose) -> (f64, f64) {
+        let d = self.inv_mul(other);
+        (d.translation().norm(), d.theta_u().norm())
+    }
+}
+
+impl core::ops::Mul<Pose> for Pose {
+    type Output = Pose;
+    /// Composition `aMc = aMb * bMc`.
+    fn mul(self, rhs: Pose) -> Pose {
+        Pose {
+            iso: self.iso * rhs.iso,
+        }
+    }
+}
+
+impl core::ops::Mul<&Pose> for &Pose {
+    type Output = Pose;
+    /// Composition `aMc = aMb * bMc`.
+    fn mul(self, rhs: &Pose) -> Pose {
+        Pose {
+            iso: self.iso * rhs.iso,
+        }
+    }
+}
+
+impl From<Isometry3<f64>> for Pose {
+    fn from(iso: Isometry3<f64>) -> Self {
+        Self { iso }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::GeomError;
+    use proptest::prelude::*;
+
+    #[test]
+    fn vector_round_trip() {
+        let x = [0.307, -0.522, 0.753, -1.155, -0.776, -0.977];
+        let p = Pose::from_vector6(&x).expect("finite");
+        let v = p.to_vector6();
+        for i in 0..6 {
+            // one quaternion round trip: a few eps on values of order 1
+            assert!((v[i] - x[i]).abs() < 1e-15, "{i}: {} vs {}", v[i], x[i]);
+        }
+    }
+
+    #[test]
+    fn nan_is_an_error() {
+        let e = Pose::from_vector6(&[0.0, 0.0, 1.0, f64::NAN, 0.0, 0.0]).unwrap_err();
+        assert!(matches!(e, GeomError::NonFinite { index: 3, .. }));
+        let e = Pose::from_vector6(&[0.0, f64::INFINITY, 1.0, 0.0, 0.0, 0.0]).unwrap_err();
+        assert!(matches!(e, GeomError::NonFinite { index: 1, .. }));
+    }
+
+    #[test]
+    fn homogeneous_round_trip() {
+        let p = Pose::from_vector6(&[0.1, 0.2, 0.3, 0.4, -0.5, 0.6]).expect("finite");
+        let q = Pose::from_homogeneous(&p.to_homogeneous()).expect("finite");
+        let (dt, dr) = p.distance(&q);
+        assert!(dt < 1e-15 && dr < 1e-14);
+    }
+
+    proptest! {
+        /// Composition with the inverse is the identity (1e-12: products of
+        /// translations up to 10 m with rotations accumulate ~10 eps per entry).
+        #[test]
+        fn inverse_composes_to_identity(t in prop::array::uniform3(-10.0..10.0f64),
+                                        r in prop::array::uniform3(-3.0..3.0f64)) {
+            let p = Pose::from_vector6(&[t[0], t[1], t[2], r[0], r[1], r[2]]).expect("finite");
+            let id = p * p.inverse();
+            prop_assert!(id.translation().norm() < 1e-12);
+            prop_assert!(id.theta_u().norm() < 1e-12);
+            let id2 = p.inv_mul(&p);
+            prop_assert!(id2.translation().norm() < 1e-12);
+        }
+
+        /// Composition is associative on points.
+        #[test]
+        fn composition_acts_on_points(a in prop::array::uniform6(-2.0..2.0f64),
+                                      b in prop::array::uniform6(-2.0..2.0f64),
+                                      p in prop::array::uniform3(-1.0..1.0f64)) {
+            let a_m_b = Pose::from_vector6(&a).expect("finite");
+            let b_m_c = Pose::from_vector6(&b).expect("finite");
+            let c_p = Point3::new(p[0], p[1], p[2]);
+            let lhs = (a_m_b * b_m_c).transform_point(&c_p);
+            let rhs = a_m_b.transform_point(&b_m_c.transform_point(&c_p));
+            prop_assert!((lhs - rhs).norm() < 1e-13);
+        }
+    }
+}
