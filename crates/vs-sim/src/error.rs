@@ -1,0 +1,67 @@
+//! The error type of `vs-sim`.
+
+use std::path::{Path, PathBuf};
+
+/// Everything that can go wrong in a simulation: each variant names the file,
+/// key or value at fault.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SimError {
+    /// A scenario file could not be read.
+    #[error("{path}: cannot read: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// A scenario file is not valid TOML or does not match the format
+    /// (unknown key, wrong type, missing key): the message names the line and key.
+    #[error("{path}: {message}")]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// toml's message (with line, column and key).
+        message: String,
+    },
+    /// A scenario value is out of its domain.
+    #[error("{path}: invalid value for `{key}`: {reason}")]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// The key at fault (dotted path).
+        key: String,
+        /// Why it is invalid.
+        reason: String,
+    },
+    /// Writing an output failed.
+    #[error("{path}: cannot write: {reason}")]
+    Output {
+        /// The output file.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
+    /// Geometry error during the run.
+    #[error("geometry: {0}")]
+    Geom(#[from] vs_geom::GeomError),
+    /// Estimator error during the run.
+    #[error("estimator: {0}")]
+    Predict(#[from] vs_predict::PredictError),
+    /// Robot error during the run.
+    #[error("robot: {0}")]
+    Robot(#[from] vs_robot::RobotError),
+    /// Control error during the run.
+    #[error("control: {0}")]
+    Control(#[from] vs_control::ControlError),
+}
+
+impl SimError {
+    /// An I/O error on `path`.
+    pub fn io(path: &Path, source: std::io::Error) -> Self {
+        Self::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+}

@@ -1,0 +1,177 @@
+//! The per-frame record of a run and its CSV form.
+//!
+//! Columns of `log.csv` (one row per frame; `i` runs over the features):
+//! `k,t`, then for each feature `x{i},y{i}` (the value the control law used),
+//! `meas{i}` (1 measured, 0 predicted), `xt{i},yt{i}` (true projection, also when
+//! not visible), `Z{i}` (true depth), `Zm{i}` (model depth), then
+//! `vx,vy,vz,wx,wy,wz` (camera twist in the camera frame, as applied),
+//! `tx,ty,tz,tux,tuy,tuz` (true cMo), `err_norm` (`||s - s*||` as used by the law),
+//! `task` (index of the running task), `pose_corrected` (1 when the pose model was
+//! corrected this frame).
+
+use serde::Serialize;
+use std::io::Write;
+use std::path::Path;
+use vs_geom::{CameraIntrinsics, ImagePoint, ImageWindow, Twist};
+
+/// One frame of a run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FrameRecord {
+    /// Frame index, from 0.
+    pub k: usize,
+    /// Time, s.
+    pub t: f64,
+    /// Per feature, the value the control law used (normalized coordinates).
+    pub s: Vec<ImagePoint>,
+    /// Per feature, true when it was measured this frame (false: predicted).
+    pub measured: Vec<bool>,
+    /// Per feature, the true projection (also when not visible).
+    pub s_true: Vec<ImagePoint>,
+    /// Per feature, the true depth (m).
+    pub z_true: Vec<f64>,
+    /// Per feature, the model depth `Z_m` (m).
+    pub z_model: Vec<f64>,
+    /// The camera twist applied this frame, in the camera frame (for eye-to-hand,
+    /// the equivalent camera twist of the target's motion).
+    pub c_v: Twist,
+    /// True `cMo` as `(t, theta u)`.
+    pub c_m_o: [f64; 6],
+    /// `||s - s*||` over the features the law used.
+    pub err_norm: f64,
+    /// Index of the task being servoed.
+    pub task: usize,
+    /// True when the pose model was corrected (eq (10)(11)) this frame.
+    pub pose_corrected: bool,
+}
+
+/// Everything a run produced, frame by frame, plus what the figures need.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunLog {
+    /// Run name (the scenario file's stem).
+    pub name: String,
+    /// Camera intrinsics (to draw in pixels).
+    pub camera: CameraIntrinsics,
+    /// The artificially reduced field of view, when there is one.
+    pub window: Option<ImageWindow>,
+    /// Desired features of each task, normalized coordinates.
+    pub s_star: Vec<Vec<ImagePoint>>,
+    /// The frames.
+    pub frames: Vec<FrameRecord>,
+    /// Frame period, s.
+    pub period: f64,
+}
+
+impl RunLog {
+    /// Number of features.
+    pub fn n_features(&self) -> usize {
+        self.s_star.first().map_or(0, Vec::len)
+    }
+
+    /// The CSV header (see the module docs).
+    pub fn header(&self) -> Vec<String> {
+        let n = self.n_features();
+        let mut h = vec!["k".to_string(), "t".to_string()];
+        for i in 0..n {
+            h.push(format!("x{i}"));
+            h.push(format!("y{i}"));
+            h.push(format!("meas{i}"));
+            h.push(format!("xt{i}"));
+            h.push(format!("yt{i}"));
+            h.push(format!("Z{i}"));
+            h.push(format!("Zm{i}"));
+        }
+        for c in [
+            "vx", "vy", "vz", "wx", "wy", "wz", "tx", "ty", "tz", "tux", "tuy", "tuz",
+        ] {
+            h.push(c.to_string());
+        }
+        h.push("err_norm".to_string());
+        h.push("task".to_string());
+        h.push("pose_corrected".to_string());
+        h
+    }
+
+    /// Writes `log.csv` with the `csv` crate.
+    pub fn write_csv<W: Write>(&self, w: W) -> Result<(), csv::Error> {
+        let mut out = csv::Writer::from_writer(w);
+        out.write_record(self.header())?;
+        let mut row: Vec<String> = Vec::new();
+        for f in &self.frames {
+            row.clear();
+            row.push(f.k.to_string());
+            row.push(fmt(f.t));
+            for i in 0..f.s.len() {
+                row.push(fmt(f.s[i].x));
+                row.push(fmt(f.s[i].y));
+                row.push(u8::from(f.measured[i]).to_string());
+                row.push(fmt(f.s_true[i].x));
+                row.push(fmt(f.s_true[i].y));
+                row.push(fmt(f.z_true[i]));
+                row.push(fmt(f.z_model[i]));
+            }
+            for v in f.c_v.to_vector6().iter().chain(f.c_m_o.iter()) {
+                row.push(fmt(*v));
+            }
+            row.push(fmt(f.err_norm));
+            row.push(f.task.to_string());
+            row.push(u8::from(f.pose_corrected).to_string());
+            out.write_record(&row)?;
+        }
+        out.flush()?;
+        Ok(())
+    }
+
+    /// Writes `log.csv` into `dir`.
+    pub fn write_csv_file(&self, dir: &Path) -> Result<(), crate::SimError> {
+        let path = dir.join("log.csv");
+        let file = std::fs::File::create(&path).map_err(|e| crate::SimError::io(&path, e))?;
+        self.write_csv(std::io::BufWriter::new(file))
+            .map_err(|e| crate::SimError::Output {
+                path: path.clone(),
+                reason: e.to_string(),
+            })
+    }
+}
+
+/// Shortest round-trip representation of a float (Rust's `Display`).
+fn fmt(v: f64) -> String {
+    format!("{v}")
+}
+
+/// The summary of one run (`summary.json`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RunSummary {
+    /// Run name.
+    pub name: String,
+    /// Prediction scheme (`image`, `pose_exact`, `pose_euler`).
+    pub prediction: String,
+    /// Correction scheme (`image`, `image_pose`).
+    pub correction: String,
+    /// Rig kind (`free_flying`, `eye_in_hand`, `eye_to_hand`).
+    pub rig: String,
+    /// True when every task converged.
+    pub converged: bool,
+    /// How the run ended (`converged`, `iteration_limit`, `diverged`, `too_few_features`, `duration`).
+    pub outcome: String,
+    /// Frames simulated.
+    pub frames: usize,
+    /// Final `||s - s*||` (normalized units) over the features used by the law.
+    pub final_error: f64,
+    /// Final `||s_true - s*||` over all features, against the truth.
+    pub final_true_error: f64,
+    /// Translation distance between the final and the desired camera/target pose, m.
+    pub final_pose_error_m: f64,
+    /// Rotation angle between the final and the desired pose, rad.
+    pub final_pose_error_rad: f64,
+    /// Largest prediction error over predicted features against the truth, px
+    /// (`None` when no feature was ever predicted).
+    pub max_prediction_error_px: Option<f64>,
+    /// Largest `|Z_m - Z|` at the end, m.
+    pub final_depth_error_m: f64,
+    /// Frames in which at least one feature was predicted.
+    pub predicted_frames: usize,
+    /// Frames in which the pose model was corrected by (10)(11).
+    pub pose_corrected_frames: usize,
+    /// Number of tasks completed.
+    pub tasks_completed: usize,
+}
