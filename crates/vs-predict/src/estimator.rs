@@ -1,0 +1,224 @@
+//! The estimator (the model: target, scheme, thresholds) and its workspace
+//! (the data: feature and pose models, scratch).
+
+use crate::error::{PredictError, Result};
+use crate::estimate::FeatureEstimate;
+use crate::report::CorrectionReport;
+use crate::scheme::Scheme;
+use crate::target::Target;
+use nalgebra::Point3;
+use vs_geom::{FAST_PATH_MIN_PIVOT_RATIO, Pose};
+
+/// When the measured subset is allowed to correct the pose, (10)(11).
+///
+/// The test, over the M features measured this frame (rows of `L_s` evaluated at
+/// the pose model, `f_s(x_m)` and `f_Z(x_m)`):
+///
+/// 1. `M >= min_points` (default 3: two points give 4 rows for 6 unknowns);
+/// 2. the `L D L^T` factorisation of `L^T L` (the normal equations accumulated by
+///    [`vs_geom::NormalEquations::add_point`]) has all pivots positive and
+///    `min D_i > min_pivot_ratio * max D_i` (default
+///    [`vs_geom::FAST_PATH_MIN_PIVOT_RATIO`] = 1e-8, i.e. `cond(L)` up to about
+///    1e4, where the normal equations still give some 8 digits).
+///
+/// Three or more points that are coincident or collinear in the image, or a
+/// set on the critical cylinder of P3P, make `L` rank deficient and fail (2).
+/// A frame that fails falls back to (9) and its [`CorrectionReport`] says why.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PoseCorrectionThresholds {
+    /// Minimum number of measured features (>= 3). Default 3.
+    pub min_points: usize,
+    /// Minimum pivot ratio of the normal equations, in (0, 1). Default 1e-8.
+    pub min_pivot_ratio: f64,
+}
+
+impl Default for PoseCorrectionThresholds {
+    fn default() -> Self {
+        Self {
+            min_points: 3,
+            min_pivot_ratio: FAST_PATH_MIN_PIVOT_RATIO,
+        }
+    }
+}
+
+impl PoseCorrectionThresholds {
+    /// Checks `min_points >= 3` and `0 < min_pivot_ratio < 1`.
+    pub fn validate(&self) -> Result<()> {
+        if self.min_points < 3 {
+            return Err(PredictError::InvalidParameter {
+                what: "min_points (must be >= 3)",
+                value: self.min_points as f64,
+            });
+        }
+        if !(self.min_pivot_ratio > 0.0 && self.min_pivot_ratio < 1.0) {
+            return Err(PredictError::InvalidParameter {
+                what: "min_pivot_ratio (must be in (0, 1))",
+                value: self.min_pivot_ratio,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The estimator's model: the target points (object frame), the scheme and the
+/// thresholds of the pose correction. Immutable during the loop; the state lives
+/// in an [`EstimatorData`].
+///
+/// What each scheme keeps and does (N features, M measured this frame):
+///
+/// | scheme | state | `predict` | `correct` |
+/// |---|---|---|---|
+/// | `image_pred_image_corr` | `s_m`, `Z_m` | (4)(5) on every feature | (9): `s_m <- s` where measured |
+/// | `image_pred_pose_corr` | `s_m`, `Z_m`, `cMo_m` | (4)(5) on every feature; `cMo_m <- exp(-tau v^) cMo_m` | (10)(11) on `cMo_m`; `s_m <- s` where measured; `Z_m <- f_Z(x_m)` for every feature; unmeasured `s_m` keep their (4)(5) values |
+/// | `pose_pred_image_corr` | `cMo_m` (+ `s_m`, `Z_m`) | (8); `s_m = f_s(x_m)`, `Z_m = f_Z(x_m)` | (9): `s_m <- s` where measured; `Z_m`, `cMo_m` untouched |
+/// | `pose_pred_pose_corr` | `cMo_m` (+ `s_m`, `Z_m`) | (8); `s_m = f_s(x_m)`, `Z_m = f_Z(x_m)` | (10)(11) on `cMo_m`; `s_m <- s` where measured, `f_s(x_m)` elsewhere; `Z_m <- f_Z(x_m)` |
+///
+/// When the pose test of [`PoseCorrectionThresholds`] fails, (10)(11) falls back
+/// to (9) for that frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Estimator {
+    target: Target,
+    scheme: Scheme,
+    thresholds: PoseCorrectionThresholds,
+}
+
+impl Estimator {
+    /// An estimator for the target `o_points` (object frame, metres; at least
+    /// one, all finite) and a scheme (checked by [`Scheme::validate`]).
+    pub fn new(o_points: Vec<Point3<f64>>, scheme: Scheme) -> Result<Self> {
+        scheme.validate()?;
+        Ok(Self {
+            target: Target::new(o_points)?,
+            scheme,
+            thresholds: PoseCorrectionThresholds::default(),
+        })
+    }
+
+    /// Replaces the pose-correction thresholds (checked).
+    pub fn with_thresholds(mut self, thresholds: PoseCorrectionThresholds) -> Result<Self> {
+        thresholds.validate()?;
+        self.thresholds = thresholds;
+        Ok(self)
+    }
+
+    /// Number of features N (target points).
+    pub fn n_features(&self) -> usize {
+        self.target.len()
+    }
+
+    /// The scheme.
+    pub fn scheme(&self) -> &Scheme {
+        &self.scheme
+    }
+
+    /// The pose-correction thresholds.
+    pub fn thresholds(&self) -> &PoseCorrectionThresholds {
+        &self.thresholds
+    }
+
+    /// The target model.
+    pub fn target(&self) -> &Target {
+        &self.target
+    }
+
+    /// The target points, object frame.
+    pub fn o_points(&self) -> &[Point3<f64>] {
+        self.target.points()
+    }
+
+    pub(crate) fn check_data(&self, data: &EstimatorData) -> Result<()> {
+        let n = self.n_features();
+        if data.features.len() != n || data.has_pose != self.scheme.keeps_pose() {
+            return Err(PredictError::DimensionMismatch {
+                what: "estimator data (built for another estimator)",
+                expected: n,
+                got: data.features.len(),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The estimator's workspace: the feature models `s_m`, `Z_m` with their
+/// measured flags, the pose model `cMo_m` when the scheme keeps one, and the
+/// scratch buffers of the per-frame steps. Sized once in [`Self::new`]; the
+/// steps allocate nothing.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EstimatorData {
+    pub(crate) features: Vec<FeatureEstimate>,
+    pub(crate) scratch_a: Vec<FeatureEstimate>,
+    pub(crate) scratch_b: Vec<FeatureEstimate>,
+    pub(crate) c_m_o_m: Pose,
+    pub(crate) has_pose: bool,
+    /// True when `features[i] = (f_s(x_m), f_Z(x_m))` for every i.
+    pub(crate) projected: bool,
+    pub(crate) last: Option<CorrectionReport>,
+}
+
+impl EstimatorData {
+    /// The initial model from `x_m(t0)`: `s_m = f_s(cMo_m)`, `Z_m = f_Z(cMo_m)`,
+    /// all flagged predicted. The pose model is kept when the scheme has one
+    /// ([`Scheme::keeps_pose`]).
+    ///
+    /// A non-finite pose or a model point at or behind the camera is an error.
+    pub fn new(est: &Estimator, c_m_o_model: &Pose) -> Result<Self> {
+        let n = est.n_features();
+        let mut data = Self {
+            features: vec![FeatureEstimate::default(); n],
+            scratch_a: vec![FeatureEstimate::default(); n],
+            scratch_b: vec![FeatureEstimate::default(); n],
+            c_m_o_m: Pose::identity(),
+            has_pose: est.scheme().keeps_pose(),
+            projected: false,
+            last: None,
+        };
+        data.reset(est, c_m_o_model)?;
+        Ok(data)
+    }
+
+    /// Re-initialises the model from `x_m` as [`Self::new`] does, without
+    /// allocating. On error the data is unchanged.
+    pub fn reset(&mut self, est: &Estimator, c_m_o_model: &Pose) -> Result<()> {
+        est.check_data(self)?;
+        let t = c_m_o_model.translation();
+        let q = c_m_o_model.rotation().into_inner().coords;
+        let comps = [t.x, t.y, t.z, q.x, q.y, q.z, q.w];
+        if let Some(index) = comps.iter().position(|v| !v.is_finite()) {
+            return Err(PredictError::NonFinite {
+                what: "initial pose model (translation, then quaternion i j k w)",
+                index,
+                value: comps[index],
+            });
+        }
+        est.target()
+            .project(c_m_o_model, &mut self.scratch_a)
+            .map_err(|e| PredictError::geom("initial model f_s(x_m)", e))?;
+        core::mem::swap(&mut self.features, &mut self.scratch_a);
+        self.c_m_o_m = *c_m_o_model;
+        self.projected = true;
+        self.last = None;
+        Ok(())
+    }
+
+    /// Per feature, the value the control law uses: the measurement when the
+    /// feature was measured this frame, else the prediction; `Z_m`; the flag.
+    pub fn features(&self) -> &[FeatureEstimate] {
+        &self.features
+    }
+
+    /// The pose model `cMo_m` when the scheme keeps one.
+    pub fn c_m_o_model(&self) -> Option<Pose> {
+        self.has_pose.then_some(self.c_m_o_m)
+    }
+
+    /// The report of the last [`Estimator::correct`] (None before the first
+    /// one, or after [`Self::reset`]).
+    pub fn last_correction(&self) -> Option<&CorrectionReport> {
+        self.last.as_ref()
+    }
+
+    /// Number of features flagged measured.
+    pub fn n_measured(&self) -> usize {
+        self.features.iter().filter(|f| f.measured).count()
+    }
+}

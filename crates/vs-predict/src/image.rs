@@ -1,0 +1,115 @@
+//! Prediction in the image, eqs (4)(5): Euler steps of a feature and its depth.
+
+use crate::estimate::FeatureEstimate;
+use nalgebra::Vector6;
+use vs_geom::{ImagePoint, depth_interaction, point_interaction};
+
+/// Eqs (4)(5) of the paper for one feature: one Euler step of length `tau` of
+/// the feature `s` and its depth `Z` under the camera twist `c_v` (camera frame,
+/// target static),
+///
+/// `s <- s + tau L_s(s, Z) c_v`, `Z <- Z + tau L_Z(s, Z) c_v`,
+///
+/// with `L_s` of eq (3) and `L_Z` of eq (7). No pose and no 3D model are
+/// involved; the error is first order in `tau` (it vanishes only for constant
+/// feature rates). Nothing is checked here: see [`crate::Estimator::predict`].
+///
+/// ```
+/// use nalgebra::Vector6;
+/// use vs_geom::ImagePoint;
+/// use vs_predict::image_step;
+/// // the camera moves towards the point at 0.1 m/s for 10 ms
+/// let c_v = Vector6::new(0.0, 0.0, 0.1, 0.0, 0.0, 0.0);
+/// let (s, z) = image_step(&ImagePoint::new(0.1, 0.0), 1.0, &c_v, 0.01);
+/// assert!((z - 0.999).abs() < 1e-15 && (s.x - 0.1001).abs() < 1e-15);
+/// ```
+#[inline]
+pub fn image_step(s: &ImagePoint, z: f64, c_v: &Vector6<f64>, tau: f64) -> (ImagePoint, f64) {
+    let ds = point_interaction(s, z) * c_v;
+    let dz = depth_interaction(s, z) * c_v;
+    (
+        ImagePoint::new(s.x + tau * ds[0], s.y + tau * ds[1]),
+        z + tau * dz[0],
+    )
+}
+
+/// Eqs (4)(5) over all features: `out[i]` is one Euler step of `inp[i]`
+/// (`measured` flags cleared). Returns the index of the first feature whose
+/// predicted depth is not above `min_depth` or whose prediction is not finite.
+pub(crate) fn image_step_all(
+    inp: &[FeatureEstimate],
+    out: &mut [FeatureEstimate],
+    c_v: &Vector6<f64>,
+    tau: f64,
+    min_depth: f64,
+) -> Result<(), usize> {
+    for (i, (a, b)) in inp.iter().zip(out.iter_mut()).enumerate() {
+        let (s, z) = image_step(&a.s, a.z, c_v, tau);
+        if !(z > min_depth && z.is_finite() && s.is_finite()) {
+            return Err(i);
+        }
+        *b = FeatureEstimate {
+            s,
+            z,
+            measured: false,
+        };
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Point3;
+    use proptest::prelude::*;
+    use vs_geom::{Pose, Twist, project_point};
+
+    proptest! {
+        /// One step against the exact motion: the error of an Euler step is
+        /// O(tau^2). With tau = 1e-4, |v| <= 0.5 and Z >= 0.5 the second
+        /// derivative of (s, Z) is below ~20, so the error is below 20 tau^2 / 2
+        /// = 1e-7; 1e-6 leaves margin.
+        #[test]
+        fn one_step_matches_exact_motion_to_second_order(
+            x in prop::array::uniform6(-0.4..0.4f64), p in prop::array::uniform3(-0.1..0.1f64),
+            v in prop::array::uniform6(-0.5..0.5f64)) {
+            let c_m_o = Pose::from_vector6(&[x[0] * 0.2, x[1] * 0.2, 1.0 + x[2], x[3], x[4], x[5]]).expect("finite");
+            let o_p = Point3::new(p[0], p[1], p[2]);
+            let c_v = Twist::new([v[0], v[1], v[2]], [v[3], v[4], v[5]]);
+            let tau = 1e-4;
+            let (s0, z0) = project_point(&c_m_o, &o_p, 0).expect("in front");
+            let (s1, z1) = project_point(&(c_v.exp(tau).inverse() * c_m_o), &o_p, 0).expect("in front");
+            let (sp, zp) = image_step(&s0, z0, &c_v.to_vector6(), tau);
+            prop_assert!((sp.x - s1.x).abs() < 1e-6 && (sp.y - s1.y).abs() < 1e-6);
+            prop_assert!((zp - z1).abs() < 1e-6);
+            // and the step is not the identity: the rate is right to first order
+            // (the O(tau) motion is recovered to O(tau^2) relative).
+            let moved = ((s1.x - s0.x).powi(2) + (s1.y - s0.y).powi(2) + (z1 - z0).powi(2)).sqrt();
+            let pred = ((sp.x - s0.x).powi(2) + (sp.y - s0.y).powi(2) + (zp - z0).powi(2)).sqrt();
+            prop_assert!((moved - pred).abs() <= 1e-6 + 1e-3 * moved);
+        }
+    }
+
+    #[test]
+    fn all_features_reports_the_depth_crossing() {
+        let inp = [
+            FeatureEstimate {
+                s: ImagePoint::new(0.0, 0.0),
+                z: 1.0,
+                measured: true,
+            },
+            FeatureEstimate {
+                s: ImagePoint::new(0.0, 0.0),
+                z: 0.001,
+                measured: true,
+            },
+        ];
+        let mut out = [FeatureEstimate::default(); 2];
+        // moving 0.1 m/s forward for 0.1 s crosses the second point
+        let c_v = Vector6::new(0.0, 0.0, 0.1, 0.0, 0.0, 0.0);
+        assert_eq!(image_step_all(&inp, &mut out, &c_v, 0.1, 1e-6), Err(1));
+        let c_v = Vector6::new(0.0, 0.0, -0.1, 0.0, 0.0, 0.0);
+        assert_eq!(image_step_all(&inp, &mut out, &c_v, 0.1, 1e-6), Ok(()));
+        assert!(!out[0].measured && (out[1].z - 0.011).abs() < 1e-15);
+    }
+}
