@@ -1,0 +1,169 @@
+//! The model of the law: configuration, task sequence and, per task, the
+//! desired interaction matrix `L* = L(s*, Z*)` and its inverse, computed once.
+
+use crate::config::{IbvsConfig, Inverse};
+use crate::error::{ControlError, Result};
+use crate::task::{Switching, Task};
+use nalgebra::{DMatrix, Matrix2x6, Matrix6, Matrix6x2};
+use vs_geom::{DEFAULT_RCOND, ImageWindow, pinv, point_interaction, stack_point_interaction};
+
+/// What is precomputed for one task.
+#[derive(Clone, Debug)]
+pub(crate) struct TaskModel {
+    pub(crate) task: Task,
+    /// `L*_i = L(s*_i, Z*_i)`, eq (3), one 2 x 6 block per feature.
+    pub(crate) l_star: Vec<Matrix2x6<f64>>,
+    /// `L*_i^T L*_i`, for the normal equations of `Drop` and `Weight`.
+    pub(crate) gram: Vec<Matrix6<f64>>,
+    /// Columns `2i, 2i+1` of `L*^+` (or of the damped inverse): the law with
+    /// every feature at weight 1 is `sum_i B_i e_i`.
+    pub(crate) inv_blocks: Vec<Matrix6x2<f64>>,
+    /// Numerical rank of `L*` found by the SVD.
+    pub(crate) rank: usize,
+}
+
+impl TaskModel {
+    fn new(task: Task, inverse: &Inverse) -> Result<Self> {
+        let n = task.len();
+        let l_star: Vec<Matrix2x6<f64>> = task
+            .s_star
+            .iter()
+            .zip(&task.z_star)
+            .map(|(s, &z)| point_interaction(s, z))
+            .collect();
+        let gram = l_star.iter().map(|l| l.transpose() * l).collect();
+        let (inv, rank) = match *inverse {
+            Inverse::Pinv { rcond } => {
+                let mut l = DMatrix::zeros(2 * n, 6);
+                stack_point_interaction(&task.s_star, &task.z_star, &mut l)?;
+                pinv(&l, rcond)?
+            }
+            Inverse::Dls { mu } => {
+                // (L^T L + mu^2 I)^-1 L^T is the first 2N columns of [L; mu I]^+,
+                // whose singular values are all >= mu (full column rank).
+                let mut a = DMatrix::zeros(2 * n + 6, 6);
+                for (i, l) in l_star.iter().enumerate() {
+                    a.fixed_view_mut::<2, 6>(2 * i, 0).copy_from(l);
+                }
+                for k in 0..6 {
+                    a[(2 * n + k, k)] = mu;
+                }
+                pinv(&a, DEFAULT_RCOND)?
+            }
+        };
+        let inv_blocks = (0..n)
+            .map(|i| inv.fixed_view::<6, 2>(0, 2 * i).into_owned())
+            .collect();
+        Ok(Self {
+            task,
+            l_star,
+            gram,
+            inv_blocks,
+            rank,
+        })
+    }
+}
+
+/// The image-based visual servoing law (14)(15) and its task sequence: the
+/// model half of a model/data pair (the workspace is [`crate::IbvsData`]).
+///
+/// Built once from an [`IbvsConfig`], the tasks and the [`Switching`] rule;
+/// immutable afterwards. [`Ibvs::velocity`] and [`Ibvs::velocity_eye_to_hand`]
+/// compute a frame's twist into an [`crate::IbvsData`] without allocating.
+///
+/// ```
+/// use nalgebra::Point3;
+/// use vs_control::{Ibvs, IbvsConfig, IbvsData, Switching, Task};
+/// use vs_geom::Pose;
+/// # fn main() -> Result<(), vs_control::ControlError> {
+/// let o_points = [
+///     Point3::new(-0.05, -0.05, 0.0), Point3::new(0.05, -0.05, 0.0),
+///     Point3::new(0.05, 0.05, 0.0), Point3::new(-0.05, 0.05, 0.0),
+/// ];
+/// let task = Task::from_pose(&Pose::from_vector6(&[0.0, 0.0, 0.5, 0.0, 0.0, 0.0])?, &o_points)?;
+/// let ibvs = Ibvs::new(IbvsConfig::default(), vec![task], Switching::default())?;
+/// assert_eq!(ibvs.n_features(), 4);
+/// assert_eq!(ibvs.desired_rank(0), Some(6));
+/// # Ok(()) }
+/// ```
+#[derive(Clone, Debug)]
+pub struct Ibvs {
+    pub(crate) config: IbvsConfig,
+    pub(crate) switching: Switching,
+    pub(crate) tasks: Vec<TaskModel>,
+    pub(crate) n: usize,
+    pub(crate) window: ImageWindow,
+}
+
+impl Ibvs {
+    /// Checks the configuration, the switching rule and every task (same
+    /// number of features in all, finite, depths above [`vs_geom::MIN_DEPTH`]),
+    /// then computes each task's `L*` and its inverse (SVD, vs-geom's `pinv`,
+    /// with the configured [`Inverse`]).
+    pub fn new(config: IbvsConfig, tasks: Vec<Task>, switching: Switching) -> Result<Ibvs> {
+        config.validate()?;
+        switching.validate()?;
+        let Some(first) = tasks.first() else {
+            return Err(ControlError::NoTasks);
+        };
+        let n = first.len();
+        for (i, t) in tasks.iter().enumerate() {
+            t.validate(i, n)?;
+        }
+        if n < config.min_points {
+            return Err(ControlError::TooFewTaskFeatures {
+                features: n,
+                min_points: config.min_points,
+            });
+        }
+        let window = config.window();
+        let tasks = tasks
+            .into_iter()
+            .map(|t| TaskModel::new(t, &config.inverse))
+            .collect::<Result<Vec<_>>>()?;
+        Ok(Ibvs {
+            config,
+            switching,
+            tasks,
+            n,
+            window,
+        })
+    }
+
+    /// Number of features `N` of every task (the length of the per-frame inputs).
+    pub fn n_features(&self) -> usize {
+        self.n
+    }
+
+    /// Number of tasks in the sequence.
+    pub fn n_tasks(&self) -> usize {
+        self.tasks.len()
+    }
+
+    /// Task `index` of the sequence.
+    pub fn task(&self, index: usize) -> Option<&Task> {
+        self.tasks.get(index).map(|t| &t.task)
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &IbvsConfig {
+        &self.config
+    }
+
+    /// The switching rule.
+    pub fn switching(&self) -> &Switching {
+        &self.switching
+    }
+
+    /// The 2 x 6 block of `L* = L(s*, Z*)` (eq (3)) of feature `feature` of
+    /// task `task`.
+    pub fn desired_interaction(&self, task: usize, feature: usize) -> Option<&Matrix2x6<f64>> {
+        self.tasks.get(task).and_then(|t| t.l_star.get(feature))
+    }
+
+    /// Numerical rank of task `task`'s `L*` (6 for a target that constrains
+    /// the pose; fewer for 1 or 2 points or a degenerate configuration).
+    pub fn desired_rank(&self, task: usize) -> Option<usize> {
+        self.tasks.get(task).map(|t| t.rank)
+    }
+}

@@ -1,0 +1,490 @@
+//! The laws (14) and (15) with missing features, and the task sequence they
+//! drive.
+//!
+//! # The frame's solve
+//!
+//! With `e_i = s_i - s*_i` and a weight `w_i` per feature (1 for `Predict`; 1
+//! or 0 for `Drop`; the visibility weight for `Weight`), every law computes
+//!
+//! `q = (W Lhat)^+ W e`,  `W = diag(w_0, w_0, w_1, w_1, ...)`,
+//!
+//! and then `c_v = -lambda q` (14) or `e_v = lambda eVc q` (15). Zero rows do
+//! not change the pseudo-inverse of the other rows (`[A; 0]^+ = [A^+, 0]`), so
+//! `Drop` is `Weight` with 0/1 weights, and the buffers keep their size `2N`
+//! whatever the number of features measured.
+//!
+//! Three paths, cheapest first (the one taken is [`ControlOutput::solve`]):
+//!
+//! 1. `Desired` with every weight 1: `q = L*^+ e` with `L*^+` computed once
+//!    per task at construction (SVD): a 6 x 2N product.
+//! 2. Otherwise the 6 x 6 normal equations `(A^T A) q = A^T b`, `A = W Lhat`,
+//!    `b = W e`, accumulated feature by feature (for `Desired` from the
+//!    precomputed `L*_i^T L*_i`) and solved by vs-geom's `ldlt_solve6`. For
+//!    [`Inverse::Pinv`] the fast path is refused when the pivot ratio is below
+//!    `max(1e-8, rcond^2)` (`FAST_PATH_MIN_PIVOT_RATIO`, about `cond(A) = 1e4`);
+//!    for [`Inverse::Dls`] the system is `(A^T A + mu^2 I) q = A^T b`.
+//! 3. The fall-back: the SVD pseudo-inverse of `[A; D]` (`(2N + 6) x 6`, with
+//!    `D = mu I` for damped least squares, whose pseudo-inverse then gives
+//!    exactly `(A^T A + mu^2 I)^-1 A^T b`, and `D = 0` otherwise) in
+//!    vs-geom's preallocated `PinvWorkspace`, threshold `rcond`.
+//!
+//! The pivot ratio only bounds the conditioning from one side (a ratio
+//! `r` implies `cond(A)^2 >= 1/r`): a small ratio always means poor
+//! conditioning, and the SVD is then used; a system whose pivots pass but with
+//! a singular value below `rcond sigma_max` would be solved as full rank,
+//! which with interaction matrices of points we have not met.
+
+use crate::config::{InteractionChoice, Inverse, MissingPolicy};
+use crate::data::{IbvsData, TaskStart};
+use crate::error::{ControlError, Result};
+use crate::ibvs::{Ibvs, TaskModel};
+use crate::task::{Status, StopOutcome};
+use crate::weight::visibility_weight;
+use nalgebra::{Matrix2x6, Matrix6, Vector2, Vector6};
+use vs_geom::{
+    DEFAULT_RCOND, FAST_PATH_MIN_PIVOT_RATIO, ImagePoint, MIN_DEPTH, Twist, VelocityTwistMatrix,
+    ldlt_solve6, point_interaction,
+};
+
+/// How a frame's `Lhat^+ W e` was computed (see the module docs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum LawSolve {
+    /// The inverse of `L*` computed at construction (`Desired`, all weights 1).
+    Precomputed,
+    /// The 6 x 6 normal equations (well conditioned).
+    NormalEquations,
+    /// The SVD fall-back, with the numerical rank found.
+    Svd {
+        /// Singular values kept.
+        rank: usize,
+    },
+    /// No law computed: the frame finished the run.
+    Stopped,
+}
+
+/// The result of one frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControlOutput {
+    /// The twist to apply: the camera twist in the camera frame (14), or the
+    /// end-effector twist in the effector frame (15); saturated. Zero when the
+    /// frame finished the run.
+    pub twist: Twist,
+    /// `||s - s*||_2` over the features used by the law (those with a non-zero
+    /// weight; unweighted), for the task served at this frame.
+    pub error_norm: f64,
+    /// Running, switched task, or finished with an outcome.
+    pub status: Status,
+    /// The task served by `twist`.
+    pub task_index: usize,
+    /// The saturation factor applied, in `(0, 1]` (1: not saturated).
+    pub saturation: f64,
+    /// Features with a non-zero weight.
+    pub used_features: usize,
+    /// Which path computed `Lhat^+ W e`.
+    pub solve: LawSolve,
+}
+
+/// What a frame produced before its final twist is formed.
+struct Frame {
+    /// `q - q0 exp(-mu (t - t0))` (continuity applied).
+    q: Vector6<f64>,
+    lambda: f64,
+    error_norm: f64,
+    status: Status,
+    used: usize,
+    solve: LawSolve,
+}
+
+impl Ibvs {
+    /// Equation (14) of the paper, eye-in-hand: the camera twist (camera frame)
+    ///
+    /// `c_v = -lambda (W Lhat)^+ W (s - s*)`
+    ///
+    /// for the frame's estimate: `s` and `z` per feature (measured or
+    /// predicted, normalized coordinates and metres), `measured` per feature,
+    /// and `t`, the time since the start (seconds; used by the continuity term
+    /// only). The weights `W` follow [`crate::MissingPolicy`]; `Lhat` follows
+    /// [`crate::InteractionChoice`] (`z` is read only by `Current` and `Mean`).
+    /// Then the sequence rule ([`crate::Switching`]) is applied and the twist
+    /// saturated. No allocation.
+    ///
+    /// Errors: input lengths other than [`Ibvs::n_features`]; a non-finite `s`
+    /// for a feature the law may use (all of them for `Predict`, the measured
+    /// ones otherwise); a non-finite or too small `z` of a used feature when
+    /// `Lhat` depends on it; a non-finite `t` or one before the task's start.
+    /// A data built for another model is a `DimensionMismatch`.
+    ///
+    /// ```
+    /// use nalgebra::Point3;
+    /// use vs_control::{Ibvs, IbvsConfig, IbvsData, Status, Switching, Task};
+    /// use vs_geom::{ImagePoint, Pose, project_points};
+    /// # fn main() -> Result<(), vs_control::ControlError> {
+    /// let o_points = [
+    ///     Point3::new(-0.05, -0.05, 0.0), Point3::new(0.05, -0.05, 0.0),
+    ///     Point3::new(0.05, 0.05, 0.0), Point3::new(-0.05, 0.05, 0.0),
+    /// ];
+    /// let task = Task::from_pose(&Pose::from_vector6(&[0.0, 0.0, 0.5, 0.0, 0.0, 0.0])?, &o_points)?;
+    /// let ibvs = Ibvs::new(IbvsConfig::default(), vec![task], Switching::default())?;
+    /// let mut data = IbvsData::new(&ibvs);
+    /// // the target a little further than desired: the camera moves forward
+    /// let c_m_o = Pose::from_vector6(&[0.0, 0.0, 0.6, 0.0, 0.0, 0.0])?;
+    /// let (mut s, mut z) = ([ImagePoint::default(); 4], [0.0; 4]);
+    /// project_points(&c_m_o, &o_points, &mut s, &mut z)?;
+    /// let out = ibvs.velocity(&mut data, &s, &z, &[true; 4], 0.0)?;
+    /// assert_eq!(out.status, Status::Running);
+    /// assert!(out.twist.v.z > 0.0 && out.twist.v.x.abs() < 1e-12);
+    /// # Ok(()) }
+    /// ```
+    pub fn velocity(
+        &self,
+        data: &mut IbvsData,
+        s: &[ImagePoint],
+        z: &[f64],
+        measured: &[bool],
+        t: f64,
+    ) -> Result<ControlOutput> {
+        let f = self.frame(data, s, z, measured, t)?;
+        let raw = Twist::from_vector6(&(f.q * -f.lambda));
+        Ok(self.finish_output(data, f, raw))
+    }
+
+    /// Equation (15) of the paper, eye-to-hand: the end-effector twist,
+    /// expressed in the effector frame,
+    ///
+    /// `e_v = lambda eVc (W Lhat)^+ W (s - s*)`,
+    ///
+    /// for a static camera observing a target carried by the effector; `e_v_c`
+    /// is `eVc`, from `eMc` (`VelocityTwistMatrix::from_pose(&e_m_c)`). The
+    /// feature motion it produces is that of a camera moving with
+    /// `c_v = -cVe e_v = -lambda (W Lhat)^+ W e`, the law (14). Everything
+    /// else (weights, sequence, saturation, in the effector frame, errors) as
+    /// [`Ibvs::velocity`], plus a non-finite `e_v_c`.
+    pub fn velocity_eye_to_hand(
+        &self,
+        data: &mut IbvsData,
+        s: &[ImagePoint],
+        z: &[f64],
+        measured: &[bool],
+        t: f64,
+        e_v_c: &VelocityTwistMatrix,
+    ) -> Result<ControlOutput> {
+        crate::error::check_finite("e_v_c (rotation)", e_v_c.r.as_slice())?;
+        crate::error::check_finite("e_v_c (translation)", e_v_c.t.as_slice())?;
+        let f = self.frame(data, s, z, measured, t)?;
+        let raw = e_v_c.apply(&Twist::from_vector6(&(f.q * f.lambda)));
+        Ok(self.finish_output(data, f, raw))
+    }
+
+    fn finish_output(&self, data: &IbvsData, f: Frame, raw: Twist) -> ControlOutput {
+        let (twist, saturation) = if f.status.is_finished() {
+            (Twist::zero(), 1.0)
+        } else {
+            raw.saturated(self.config.v_max, self.config.w_max)
+        };
+        ControlOutput {
+            twist,
+            error_norm: f.error_norm,
+            status: f.status,
+            task_index: data.task_index,
+            saturation,
+            used_features: f.used,
+            solve: f.solve,
+        }
+    }
+
+    fn check_inputs(
+        &self,
+        data: &IbvsData,
+        s: &[ImagePoint],
+        z: &[f64],
+        measured: &[bool],
+        t: f64,
+    ) -> Result<()> {
+        if data.n != self.n || data.n_tasks != self.tasks.len() {
+            return Err(ControlError::DimensionMismatch {
+                what: "data (built for another model)",
+                expected: self.n,
+                got: data.n,
+            });
+        }
+        for (what, got) in [("s", s.len()), ("z", z.len()), ("measured", measured.len())] {
+            if got != self.n {
+                return Err(ControlError::DimensionMismatch {
+                    what,
+                    expected: self.n,
+                    got,
+                });
+            }
+        }
+        if !t.is_finite() {
+            return Err(ControlError::NonFinite {
+                what: "t",
+                index: 0,
+                value: t,
+            });
+        }
+        if let Some(start) = &data.start {
+            if t < start.t0 && data.finished.is_none() {
+                return Err(ControlError::TimeBackwards { t, start: start.t0 });
+            }
+        }
+        Ok(())
+    }
+
+    /// Fills `data.weights`, checks the values the law will read; returns the
+    /// number of features with a non-zero weight and whether all weights are 1.
+    fn weights(
+        &self,
+        data: &mut IbvsData,
+        s: &[ImagePoint],
+        z: &[f64],
+        measured: &[bool],
+    ) -> Result<(usize, bool)> {
+        let needs_z = self.config.interaction != InteractionChoice::Desired;
+        let policy = self.config.missing;
+        let mut used = 0;
+        let mut all_one = true;
+        for i in 0..self.n {
+            let candidate = policy == MissingPolicy::Predict || measured[i];
+            if candidate && !s[i].is_finite() {
+                return Err(ControlError::NonFinite {
+                    what: "s",
+                    index: i,
+                    value: if s[i].x.is_finite() { s[i].y } else { s[i].x },
+                });
+            }
+            let w = match policy {
+                MissingPolicy::Predict => 1.0,
+                MissingPolicy::Drop => f64::from(u8::from(measured[i])),
+                MissingPolicy::Weight if measured[i] => visibility_weight(
+                    &self.window,
+                    &self.config.camera,
+                    self.config.weight_border,
+                    &s[i],
+                ),
+                MissingPolicy::Weight => 0.0,
+            };
+            if w > 0.0 {
+                used += 1;
+                if needs_z && !(z[i].is_finite() && z[i] > MIN_DEPTH) {
+                    return Err(if z[i].is_finite() {
+                        ControlError::DepthTooSmall {
+                            what: "z",
+                            index: i,
+                            z: z[i],
+                            min: MIN_DEPTH,
+                        }
+                    } else {
+                        ControlError::NonFinite {
+                            what: "z",
+                            index: i,
+                            value: z[i],
+                        }
+                    });
+                }
+            }
+            all_one &= w == 1.0;
+            data.weights[i] = w;
+        }
+        Ok((used, all_one))
+    }
+
+    fn error_norm(task: &TaskModel, s: &[ImagePoint], weights: &[f64]) -> f64 {
+        let mut acc = 0.0;
+        for ((si, ss), &w) in s.iter().zip(&task.task.s_star).zip(weights) {
+            if w > 0.0 {
+                let (ex, ey) = (si.x - ss.x, si.y - ss.y);
+                acc += ex * ex + ey * ey;
+            }
+        }
+        acc.sqrt()
+    }
+
+    fn stop(data: &mut IbvsData, outcome: StopOutcome, error_norm: f64, used: usize) -> Frame {
+        data.finished = Some(outcome);
+        data.last_error_norm = error_norm;
+        data.last_used = used;
+        Frame {
+            q: Vector6::zeros(),
+            lambda: 0.0,
+            error_norm,
+            status: Status::Finished(outcome),
+            used,
+            solve: LawSolve::Stopped,
+        }
+    }
+
+    /// Inputs, weights, sequence rule, then the solve.
+    fn frame(
+        &self,
+        data: &mut IbvsData,
+        s: &[ImagePoint],
+        z: &[f64],
+        measured: &[bool],
+        t: f64,
+    ) -> Result<Frame> {
+        self.check_inputs(data, s, z, measured, t)?;
+        if let Some(outcome) = data.finished {
+            let (e, u) = (data.last_error_norm, data.last_used);
+            return Ok(Self::stop(data, outcome, e, u));
+        }
+        let (used, all_one) = self.weights(data, s, z, measured)?;
+        data.iteration += 1;
+        let sw = &self.switching;
+        let mut error_norm = Self::error_norm(&self.tasks[data.task_index], s, &data.weights);
+        if used < self.config.min_points {
+            return Ok(Self::stop(
+                data,
+                StopOutcome::TooFewFeatures,
+                error_norm,
+                used,
+            ));
+        }
+        if !(error_norm <= sw.diverge_above) {
+            return Ok(Self::stop(data, StopOutcome::Diverged, error_norm, used));
+        }
+        let mut status = Status::Running;
+        if error_norm < sw.eps {
+            data.below += 1;
+        } else {
+            data.below = 0;
+        }
+        if data.below >= sw.frames {
+            if data.task_index + 1 < self.tasks.len() {
+                let from = data.task_index;
+                data.task_index += 1;
+                data.below = 0;
+                data.start = None;
+                status = Status::TaskSwitched {
+                    from,
+                    to: data.task_index,
+                };
+                error_norm = Self::error_norm(&self.tasks[data.task_index], s, &data.weights);
+                if !(error_norm <= sw.diverge_above) {
+                    return Ok(Self::stop(data, StopOutcome::Diverged, error_norm, used));
+                }
+            } else {
+                return Ok(Self::stop(data, StopOutcome::Converged, error_norm, used));
+            }
+        }
+        if data.iteration >= sw.max_iterations {
+            return Ok(Self::stop(
+                data,
+                StopOutcome::IterationLimit,
+                error_norm,
+                used,
+            ));
+        }
+        let task = &self.tasks[data.task_index];
+        let (mut q, solve, x_inf) = self.solve(data, task, s, z, all_one)?;
+        crate::error::check_finite("Lhat^+ e", q.as_slice())?;
+        let lambda = self.config.gain.value(x_inf);
+        if let Some(mu) = self.config.continuity_mu {
+            let start = *data.start.get_or_insert(TaskStart { t0: t, q0: q });
+            q -= start.q0 * (-mu * (t - start.t0)).exp();
+        }
+        data.last_error_norm = error_norm;
+        data.last_used = used;
+        Ok(Frame {
+            q,
+            lambda,
+            error_norm,
+            status,
+            used,
+            solve,
+        })
+    }
+
+    /// The rows of `Lhat` for feature `i`.
+    #[inline]
+    fn lhat(&self, task: &TaskModel, i: usize, s: &ImagePoint, z: f64) -> Matrix2x6<f64> {
+        match self.config.interaction {
+            InteractionChoice::Desired => task.l_star[i],
+            InteractionChoice::Current => point_interaction(s, z),
+            InteractionChoice::Mean => (point_interaction(s, z) + task.l_star[i]) * 0.5,
+        }
+    }
+
+    /// `q = (W Lhat)^+ W e` and the infinity norm of `W e`.
+    fn solve(
+        &self,
+        data: &mut IbvsData,
+        task: &TaskModel,
+        s: &[ImagePoint],
+        z: &[f64],
+        all_one: bool,
+    ) -> Result<(Vector6<f64>, LawSolve, f64)> {
+        let s_star = &task.task.s_star;
+        let w = &data.weights;
+        let mut x_inf = 0.0_f64;
+        let err = |i: usize| Vector2::new(s[i].x - s_star[i].x, s[i].y - s_star[i].y);
+        if all_one && self.config.interaction == InteractionChoice::Desired {
+            let mut q = Vector6::zeros();
+            for (i, b) in task.inv_blocks.iter().enumerate() {
+                let e = err(i);
+                x_inf = x_inf.max(e.amax());
+                q += b * e;
+            }
+            return Ok((q, LawSolve::Precomputed, x_inf));
+        }
+        let mut ata = Matrix6::zeros();
+        let mut atb = Vector6::zeros();
+        for i in 0..self.n {
+            let wi = w[i];
+            if wi <= 0.0 {
+                continue;
+            }
+            let e = err(i);
+            x_inf = x_inf.max((e * wi).amax());
+            let w2 = wi * wi;
+            if self.config.interaction == InteractionChoice::Desired {
+                ata += task.gram[i] * w2;
+                atb += task.l_star[i].tr_mul(&e) * w2;
+            } else {
+                let l = self.lhat(task, i, &s[i], z[i]);
+                ata += l.tr_mul(&l) * w2;
+                atb += l.tr_mul(&e) * w2;
+            }
+        }
+        let (rcond, damping) = match self.config.inverse {
+            Inverse::Pinv { rcond } => (rcond, 0.0),
+            Inverse::Dls { mu } => (DEFAULT_RCOND, mu),
+        };
+        let threshold = if damping > 0.0 {
+            for k in 0..6 {
+                ata[(k, k)] += damping * damping;
+            }
+            0.0
+        } else {
+            FAST_PATH_MIN_PIVOT_RATIO.max(rcond * rcond)
+        };
+        if let Ok(q) = ldlt_solve6(&ata, &atb, threshold) {
+            return Ok((q, LawSolve::NormalEquations, x_inf));
+        }
+        // SVD fall-back on [W L; D] (zero rows for zero weights).
+        let n = self.n;
+        for i in 0..n {
+            let wi = data.weights[i];
+            let (l, e) = if wi > 0.0 {
+                (self.lhat(task, i, &s[i], z[i]) * wi, err(i) * wi)
+            } else {
+                (Matrix2x6::zeros(), Vector2::zeros())
+            };
+            data.a.fixed_view_mut::<2, 6>(2 * i, 0).copy_from(&l);
+            data.b[2 * i] = e.x;
+            data.b[2 * i + 1] = e.y;
+        }
+        for r in 0..6 {
+            for c in 0..6 {
+                data.a[(2 * n + r, c)] = if r == c { damping } else { 0.0 };
+            }
+            data.b[2 * n + r] = 0.0;
+        }
+        let rank = data.ws.compute(&data.a, rcond, &mut data.a_pinv)?;
+        let mut q = Vector6::zeros();
+        for (j, &bj) in data.b.iter().enumerate() {
+            q += data.a_pinv.fixed_view::<6, 1>(0, j) * bj;
+        }
+        Ok((q, LawSolve::Svd { rank }, x_inf))
+    }
+}

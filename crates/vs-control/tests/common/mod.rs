@@ -1,0 +1,83 @@
+//! Shared fixtures of the integration tests: the paper's target and poses, and
+//! a free-flying camera moved by the exact exponential map.
+#![allow(dead_code)]
+
+use nalgebra::Point3;
+use vs_control::{ControlOutput, Ibvs, IbvsConfig, IbvsData, Status, Switching, Task};
+use vs_geom::{ImagePoint, Pose, project_points};
+
+/// The paper's eye-in-hand target: a 10 cm square, object frame, metres.
+pub fn square() -> [Point3<f64>; 4] {
+    [
+        Point3::new(-0.05, -0.05, 0.0),
+        Point3::new(0.05, -0.05, 0.0),
+        Point3::new(0.05, 0.05, 0.0),
+        Point3::new(-0.05, 0.05, 0.0),
+    ]
+}
+
+/// The paper's initial pose x(t0) (cMo).
+pub fn c_m_o_initial() -> Pose {
+    Pose::from_vector6(&[-0.072, -0.035, 1.21, -0.35, 0.34, 0.050]).expect("finite")
+}
+
+/// The desired pose: target centred, parallel to the image plane, Z* = 0.5 m.
+pub fn c_m_o_desired() -> Pose {
+    Pose::from_vector6(&[0.0, 0.0, 0.5, 0.0, 0.0, 0.0]).expect("finite")
+}
+
+pub fn task_at(c_m_o_star: &Pose, o_points: &[Point3<f64>]) -> Task {
+    Task::from_pose(c_m_o_star, o_points).expect("in front")
+}
+
+/// A recorded eye-in-hand run.
+pub struct Run {
+    pub outputs: Vec<ControlOutput>,
+    pub poses: Vec<Pose>,
+}
+
+/// Servoes a free-flying camera with exact motion, `cMo <- exp(-tau v^) cMo`,
+/// every feature measured, for at most `frames` frames or until finished.
+pub fn fly(ibvs: &Ibvs, o_points: &[Point3<f64>], c_m_o0: Pose, tau: f64, frames: usize) -> Run {
+    let n = o_points.len();
+    let mut data = IbvsData::new(ibvs);
+    let mut s = vec![ImagePoint::default(); n];
+    let mut z = vec![0.0; n];
+    let measured = vec![true; n];
+    let mut c_m_o = c_m_o0;
+    let mut run = Run {
+        outputs: Vec::new(),
+        poses: Vec::new(),
+    };
+    for k in 0..frames {
+        project_points(&c_m_o, o_points, &mut s, &mut z).expect("in front");
+        let out = ibvs
+            .velocity(&mut data, &s, &z, &measured, k as f64 * tau)
+            .expect("valid inputs");
+        run.outputs.push(out);
+        run.poses.push(c_m_o);
+        if matches!(out.status, Status::Finished(_)) {
+            break;
+        }
+        c_m_o = out.twist.exp(tau).inverse() * c_m_o;
+    }
+    run
+}
+
+/// A configuration without saturation (to see the law's own rate).
+pub fn unsaturated(config: IbvsConfig) -> IbvsConfig {
+    IbvsConfig {
+        v_max: 0.0,
+        w_max: 0.0,
+        ..config
+    }
+}
+
+pub fn switching(eps: f64) -> Switching {
+    Switching {
+        eps,
+        frames: 1,
+        max_iterations: 100_000,
+        diverge_above: 10.0,
+    }
+}
