@@ -1,1 +1,58 @@
-//! `vs-sim`: placeholder, filled by its own issue.
+//! # vs-sim
+//!
+//! Simulations of image-based visual servoing with missing features: the
+//! paper's experiments (section IV) end to end, and the user's own scenarios.
+//!
+//! A scenario file (TOML, `docs/scenarios.md`) describes the rig (a free-flying
+//! camera, an eye-in-hand or an eye-to-hand arm from a URDF), the target and its
+//! initial true and model poses, the tasks, what hides the features (a reduced
+//! field of view, image-space occluders, sheets in the world, random drop-outs),
+//! noise and calibration errors, the prediction/correction scheme and the control
+//! law. [`Simulation`] runs it, owning the truth: the estimator only sees
+//! measurements and the velocity reported as applied. Outputs are a per-frame
+//! [`RunLog`] (CSV), a [`RunSummary`] (JSON) and figures like the paper's.
+//!
+//! The `vs-sim` binary (`cargo run --release -p vs-sim`) runs the bundled paper
+//! suite; `vs-sim run FILE...`, `vs-sim list`, `vs-sim check FILE`.
+//!
+//! # Example
+//!
+//! ```
+//! use std::path::Path;
+//! use vs_sim::{Scenario, Simulation};
+//! # fn main() -> Result<(), vs_sim::SimError> {
+//! let text = r#"
+//!     [target]
+//!     points = [[-0.05, -0.05, 0.0], [0.05, -0.05, 0.0], [0.05, 0.05, 0.0], [-0.05, 0.05, 0.0]]
+//!     c_m_o = [-0.072, -0.035, 1.21, -0.35, 0.34, 0.050]
+//!     model_c_m_o = [0.0, 0.0, 2.0, 0.0, 0.0, 0.79]
+//!     [[task]]
+//!     desired_c_m_o = [0.0, 0.0, 0.5, 0.0, 0.0, 0.0]
+//!     [scheme]
+//!     prediction = { pose = "exact" }
+//!     correction = { image_pose = {} }
+//!     [stop]
+//!     eps = 1e-4
+//! "#;
+//! let scenario = Scenario::from_str_at(text, Path::new("reference.toml"))?;
+//! let out = Simulation::new(&scenario, Path::new("reference.toml"))?.run(false)?;
+//! assert!(out.summary.converged && out.summary.final_pose_error_m < 1e-3);
+//! # Ok(()) }
+//! ```
+
+pub mod cli;
+mod error;
+pub mod figures;
+pub mod log;
+pub mod output;
+pub mod report;
+pub mod run;
+pub mod scenario;
+pub mod sensor;
+pub mod suite;
+pub mod world;
+
+pub use error::SimError;
+pub use log::{FrameRecord, RunLog, RunSummary};
+pub use run::{RunOutput, Simulation};
+pub use scenario::Scenario;

@@ -1,0 +1,127 @@
+//! The `vs-sim` command line (clap).
+
+use crate::error::SimError;
+use crate::log::RunSummary;
+use crate::output::{write_run, write_suite};
+use crate::run::Simulation;
+use crate::scenario::Scenario;
+use crate::suite::{BUNDLED, bundled_path};
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::path::{Path, PathBuf};
+
+/// Visual servoing with missing features: the paper's experiments and your own
+/// scenarios.
+#[derive(Debug, Parser)]
+#[command(name = "vs-sim", version, about, long_about = None)]
+pub struct Cli {
+    /// Output directory.
+    #[arg(long, global = true, default_value = "vs-sim-out")]
+    pub out: PathBuf,
+    /// No progress bar, no table.
+    #[arg(long, short, global = true)]
+    pub quiet: bool,
+    /// Skip the figures (CSV and JSON only).
+    #[arg(long, global = true)]
+    pub no_figures: bool,
+    /// What to do; without a command, the bundled paper suite runs.
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run scenario files.
+    Run {
+        /// Scenario files (TOML).
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+    },
+    /// List the bundled scenarios.
+    List,
+    /// Validate scenario files without running them.
+    Check {
+        /// Scenario files (TOML).
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+    },
+}
+
+/// Parses the arguments and runs; the error is printed by `main`.
+pub fn try_main() -> Result<(), SimError> {
+    let cli = Cli::parse();
+    match &cli.command {
+        None => {
+            let files: Vec<PathBuf> = BUNDLED.iter().map(|n| bundled_path(n)).collect();
+            run_files(&cli, &files)
+        }
+        Some(Command::Run { files }) => run_files(&cli, files),
+        Some(Command::List) => {
+            for name in BUNDLED {
+                let path = bundled_path(name);
+                let (scn, _) = Scenario::from_file(&path)?;
+                println!(
+                    "{name:32} {}",
+                    scn.description.as_deref().unwrap_or("").lines().next().unwrap_or("")
+                );
+            }
+            Ok(())
+        }
+        Some(Command::Check { files }) => {
+            for f in files {
+                let (scn, path) = Scenario::from_file(f)?;
+                Simulation::new(&scn, &path)?;
+                if !cli.quiet {
+                    println!("{}: ok ({})", f.display(), scn.run_name(&path));
+                }
+            }
+            Ok(())
+        }
+    }
+}
+
+fn progress(cli: &Cli, len: usize) -> ProgressBar {
+    let pb = ProgressBar::new(len as u64);
+    if cli.quiet {
+        pb.set_draw_target(ProgressDrawTarget::hidden());
+    } else {
+        pb.set_draw_target(ProgressDrawTarget::stderr());
+    }
+    if let Ok(style) = ProgressStyle::with_template("{bar:30} {pos}/{len} {msg} [{elapsed} < {eta}]") {
+        pb.set_style(style);
+    }
+    pb
+}
+
+/// Validates every file first (nothing is written if one is bad), then runs
+/// them, writes their outputs and the suite's summary and index, and prints the
+/// comparison table.
+fn run_files(cli: &Cli, files: &[PathBuf]) -> Result<(), SimError> {
+    let mut sims = Vec::with_capacity(files.len());
+    for f in files {
+        let (scn, path) = Scenario::from_file(f)?;
+        sims.push(Simulation::new(&scn, &path)?);
+    }
+    std::fs::create_dir_all(&cli.out).map_err(|e| SimError::io(&cli.out, e))?;
+    let pb = progress(cli, sims.len());
+    let mut summaries: Vec<RunSummary> = Vec::with_capacity(sims.len());
+    for sim in sims {
+        pb.set_message(sim.name.clone());
+        let out = sim.run(true)?;
+        write_run(&cli.out, &out, !cli.no_figures)?;
+        summaries.push(out.summary);
+        pb.inc(1);
+    }
+    pb.finish_and_clear();
+    write_suite(&cli.out, &summaries)?;
+    if !cli.quiet {
+        println!("{}", crate::report::comparison_table(&summaries));
+        println!("outputs in {}", display(&cli.out));
+    }
+    Ok(())
+}
+
+fn display(p: &Path) -> String {
+    p.display().to_string()
+}

@@ -1,0 +1,460 @@
+//! One simulated run: the loop of DESIGN section 5 with the truth owned here.
+//!
+//! Per frame `k` (time `t = k tau`):
+//! 1. the sensor projects the true target and fills the measurements;
+//! 2. `Estimator::correct` with them; the estimate gives, per feature, the value
+//!    the law uses (measured or predicted), `Z_m` and the flag;
+//! 3. the control law gives the camera twist (14) or the effector twist (15);
+//! 4. the world applies it for `tau` (free camera, or the arm's joints);
+//! 5. `Estimator::predict` with the camera twist reported as applied.
+
+use crate::error::SimError;
+use crate::log::{FrameRecord, RunLog, RunSummary};
+use crate::scenario::{RigSpec, Scenario};
+use crate::sensor::Sensor;
+use crate::world::{Command, World};
+use nalgebra::Point3;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use std::path::{Path, PathBuf};
+use vs_control::{Ibvs, IbvsData, Status, StopOutcome, Task};
+use vs_geom::{CameraIntrinsics, ImagePoint, Pose, Twist};
+use vs_predict::{Estimator, EstimatorData, Measurements, Prediction};
+use vs_robot::{BundledRobot, Chain, EyeInHand, EyeToHand, RigData, perturb_pose};
+
+/// Seed offsets so that each use of the run's seed draws its own stream.
+const SEED_CALIBRATION: u64 = 0x0C41_1B8A;
+
+/// A scenario made ready to run: everything built, nothing run yet.
+#[derive(Debug)]
+pub struct Simulation {
+    /// Run name.
+    pub name: String,
+    scenario: Scenario,
+    o_points: Vec<Point3<f64>>,
+    sensor: Sensor,
+    estimator: Estimator,
+    ibvs: Ibvs,
+    desired: Vec<Pose>,
+    c_m_o_model0: Pose,
+    world: World,
+}
+
+/// What a run produced.
+#[derive(Clone, Debug)]
+pub struct RunOutput {
+    /// Per-frame log (empty frames when not recorded).
+    pub log: RunLog,
+    /// Summary.
+    pub summary: RunSummary,
+}
+
+fn invalid(path: &Path, key: &str, reason: impl ToString) -> SimError {
+    SimError::Invalid {
+        path: path.to_path_buf(),
+        key: key.to_string(),
+        reason: reason.to_string(),
+    }
+}
+
+/// Resolves a robot name: a bundled robot (`ur5`, `panda`, `iiwa14`, `jaco2`)
+/// or a URDF path relative to the scenario's directory.
+pub fn resolve_robot(robot: &str, scenario_path: &Path) -> PathBuf {
+    let bundled = match robot {
+        "ur5" => Some(BundledRobot::Ur5),
+        "panda" => Some(BundledRobot::Panda),
+        "iiwa14" => Some(BundledRobot::Iiwa14),
+        "jaco2" => Some(BundledRobot::Jaco2),
+        _ => None,
+    };
+    match bundled {
+        Some(b) => b.path(),
+        None => scenario_path
+            .parent()
+            .unwrap_or_else(|| Path::new("."))
+            .join(robot),
+    }
+}
+
+impl Simulation {
+    /// Builds the world, the sensor, the estimator and the law from a
+    /// validated scenario. `path` names the scenario in errors and anchors
+    /// relative URDF paths.
+    pub fn new(scenario: &Scenario, path: &Path) -> Result<Self, SimError> {
+        let name = scenario.run_name(path);
+        let seed = scenario.noise.seed;
+        let o_points = scenario.target.o_points();
+        let c_m_o0 = Pose::from_vector6(&scenario.target.c_m_o)?;
+        let c_m_o_model0 = Pose::from_vector6(&scenario.target.model_c_m_o)?;
+        let cam = scenario.camera;
+        let cal = &scenario.calibration;
+        let cam_model = CameraIntrinsics {
+            px: cam.px * (1.0 + cal.focal_relative),
+            py: cam.py * (1.0 + cal.focal_relative),
+            u0: cam.u0 + cal.principal_point_px,
+            v0: cam.v0 + cal.principal_point_px,
+            ..cam
+        };
+        let window = scenario
+            .window()
+            .map_err(|e| invalid(path, "visibility.window", e))?;
+        let sensor = Sensor::new(
+            cam,
+            cam_model,
+            window,
+            &scenario.visibility.occluders,
+            &scenario.visibility.sheets,
+            scenario.visibility.dropout,
+            scenario.noise.pixel_sigma,
+        );
+        let estimator = Estimator::new(o_points.clone(), scenario.scheme)?;
+        let mut desired = Vec::with_capacity(scenario.tasks.len());
+        let mut tasks = Vec::with_capacity(scenario.tasks.len());
+        for (i, t) in scenario.tasks.iter().enumerate() {
+            let d = Pose::from_vector6(&t.desired_c_m_o)?;
+            tasks.push(
+                Task::from_pose(&d, &o_points)
+                    .map_err(|e| invalid(path, &format!("task[{i}].desired_c_m_o"), e))?,
+            );
+            desired.push(d);
+        }
+        let mut config = scenario.control;
+        config.camera = cam_model;
+        if config.weight_window.is_none() {
+            config.weight_window = Some(sensor.window);
+        }
+        let ibvs = Ibvs::new(config, tasks, scenario.stop)
+            .map_err(|e| invalid(path, "control", e))?;
+        let world = build_world(scenario, path, &c_m_o0, seed)?;
+        Ok(Self {
+            name,
+            scenario: scenario.clone(),
+            o_points,
+            sensor,
+            estimator,
+            ibvs,
+            desired,
+            c_m_o_model0,
+            world,
+        })
+    }
+
+    /// The scenario this simulation was built from.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// Runs to the stop rule. With `record`, every frame is logged; without,
+    /// only the summary is kept (the fast path of benches and campaigns).
+    pub fn run(mut self, record: bool) -> Result<RunOutput, SimError> {
+        let n = self.o_points.len();
+        let tau = self.scenario.period;
+        let cam = self.sensor.camera;
+        let mut rng = ChaCha8Rng::seed_from_u64(self.scenario.noise.seed);
+        let mut edata = EstimatorData::new(&self.estimator, &self.c_m_o_model0)?;
+        let mut cdata = IbvsData::new(&self.ibvs);
+        let mut meas = Measurements::new(n);
+        let mut s_true = vec![ImagePoint::default(); n];
+        let mut z_true = vec![0.0; n];
+        let mut s_used = vec![ImagePoint::default(); n];
+        let mut z_used = vec![0.0; n];
+        let mut measured = vec![false; n];
+        let mut frames = Vec::new();
+        let mut stats = Stats::default();
+        let eye_to_hand = matches!(self.world, World::EyeToHand { .. });
+        let velocity_sigma = self.scenario.noise.velocity_sigma;
+        let mut k = 0usize;
+        let outcome = loop {
+            let t = k as f64 * tau;
+            let c_m_o = self.world.c_m_o()?;
+            let w_m_c = self.world.w_m_c()?;
+            self.sensor.observe(
+                t,
+                &c_m_o,
+                &w_m_c,
+                &self.o_points,
+                &mut rng,
+                &mut s_true,
+                &mut z_true,
+                &mut meas,
+            );
+            let report = match self.estimator.correct(&mut edata, &meas) {
+                Ok(r) => r,
+                Err(e) => break format!("failed: {e}"),
+            };
+            for (i, f) in edata.features().iter().enumerate() {
+                s_used[i] = f.s;
+                z_used[i] = f.z;
+                measured[i] = f.measured;
+            }
+            let out = if eye_to_hand {
+                let e_v_c = self.world.e_v_c_model()?;
+                self.ibvs
+                    .velocity_eye_to_hand(&mut cdata, &s_used, &z_used, &measured, t, &e_v_c)
+            } else {
+                self.ibvs
+                    .velocity(&mut cdata, &s_used, &z_used, &measured, t)
+            };
+            let out = match out {
+                Ok(o) => o,
+                Err(e) => break format!("failed: {e}"),
+            };
+            stats.frame(&cam, &s_used, &measured, &s_true, report.pose_corrected);
+            if let Status::TaskSwitched { .. } = out.status {
+                stats.tasks_completed += 1;
+            }
+            let finished = match out.status {
+                Status::Finished(o) => Some(o),
+                _ => None,
+            };
+            let applied = if finished.is_some() {
+                Twist::zero()
+            } else {
+                let cmd = if eye_to_hand {
+                    Command::Effector(out.twist)
+                } else {
+                    Command::Camera(out.twist)
+                };
+                match self.world.step(&cmd, tau) {
+                    Ok(v) => v,
+                    Err(e) => break format!("failed: {e}"),
+                }
+            };
+            stats.last_error = out.error_norm;
+            stats.last_task = out.task_index;
+            if record {
+                frames.push(FrameRecord {
+                    k,
+                    t,
+                    s: s_used.clone(),
+                    measured: measured.clone(),
+                    s_true: s_true.clone(),
+                    z_true: z_true.clone(),
+                    z_model: z_used.clone(),
+                    c_v: applied,
+                    c_m_o: vec6(&c_m_o),
+                    err_norm: out.error_norm,
+                    task: out.task_index,
+                    pose_corrected: report.pose_corrected,
+                });
+            }
+            stats.last_depth_error = z_used
+                .iter()
+                .zip(&z_true)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            if let Some(o) = finished {
+                if o == StopOutcome::Converged {
+                    stats.tasks_completed += 1;
+                }
+                break outcome_name(o).to_string();
+            }
+            let reported = if velocity_sigma > 0.0 {
+                noisy(&applied, velocity_sigma, &mut rng)
+            } else {
+                applied
+            };
+            if let Err(e) = self.estimator.predict(&mut edata, &reported, tau) {
+                break format!("failed: {e}");
+            }
+            k += 1;
+        };
+        let c_m_o = self.world.c_m_o()?;
+        let task = stats.last_task.min(self.desired.len() - 1);
+        let (dt, dr) = c_m_o.distance(&self.desired[task]);
+        let s_star = self.ibvs.task(task).map(|t| t.s_star.clone()).unwrap_or_default();
+        let final_true_error = s_true
+            .iter()
+            .zip(&s_star)
+            .map(|(a, b)| (a.x - b.x).powi(2) + (a.y - b.y).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let scheme = self.estimator.scheme();
+        let summary = RunSummary {
+            name: self.name.clone(),
+            prediction: match scheme.prediction {
+                Prediction::Image => "image".to_string(),
+                Prediction::Pose(vs_predict::PoseIntegrator::Exact) => "pose_exact".to_string(),
+                Prediction::Pose(vs_predict::PoseIntegrator::Euler) => "pose_euler".to_string(),
+            },
+            correction: if scheme.correction.corrects_pose() {
+                "image_pose".to_string()
+            } else {
+                "image".to_string()
+            },
+            rig: self.world.kind().to_string(),
+            converged: outcome == "converged",
+            outcome,
+            frames: k + 1,
+            final_error: stats.last_error,
+            final_true_error,
+            final_pose_error_m: dt,
+            final_pose_error_rad: dr,
+            max_prediction_error_px: stats.max_prediction_error_px,
+            final_depth_error_m: stats.last_depth_error,
+            predicted_frames: stats.predicted_frames,
+            pose_corrected_frames: stats.pose_corrected_frames,
+            tasks_completed: stats.tasks_completed,
+        };
+        let log = RunLog {
+            name: self.name,
+            camera: cam,
+            window: self.scenario.window().ok().flatten(),
+            s_star: (0..self.ibvs.n_tasks())
+                .filter_map(|i| self.ibvs.task(i).map(|t| t.s_star.clone()))
+                .collect(),
+            frames,
+            period: tau,
+        };
+        Ok(RunOutput { log, summary })
+    }
+}
+
+/// Running statistics of a run (kept also when frames are not recorded).
+#[derive(Debug, Default)]
+struct Stats {
+    max_prediction_error_px: Option<f64>,
+    predicted_frames: usize,
+    pose_corrected_frames: usize,
+    last_error: f64,
+    last_depth_error: f64,
+    last_task: usize,
+    tasks_completed: usize,
+}
+
+impl Stats {
+    fn frame(
+        &mut self,
+        cam: &CameraIntrinsics,
+        s: &[ImagePoint],
+        measured: &[bool],
+        s_true: &[ImagePoint],
+        pose_corrected: bool,
+    ) {
+        let mut any = false;
+        for i in 0..s.len() {
+            if measured[i] || !s_true[i].is_finite() {
+                any |= !measured[i];
+                continue;
+            }
+            any = true;
+            let du = cam.px * (s[i].x - s_true[i].x);
+            let dv = cam.py * (s[i].y - s_true[i].y);
+            let e = du.hypot(dv);
+            self.max_prediction_error_px = Some(self.max_prediction_error_px.map_or(e, |m| m.max(e)));
+        }
+        if any {
+            self.predicted_frames += 1;
+        }
+        if pose_corrected {
+            self.pose_corrected_frames += 1;
+        }
+    }
+}
+
+fn outcome_name(o: StopOutcome) -> &'static str {
+    match o {
+        StopOutcome::Converged => "converged",
+        StopOutcome::IterationLimit => "iteration_limit",
+        StopOutcome::Diverged => "diverged",
+        StopOutcome::TooFewFeatures => "too_few_features",
+    }
+}
+
+fn vec6(p: &Pose) -> [f64; 6] {
+    let v = p.to_vector6();
+    [v[0], v[1], v[2], v[3], v[4], v[5]]
+}
+
+fn noisy(v: &Twist, sigma: f64, rng: &mut ChaCha8Rng) -> Twist {
+    let mut x = v.to_vector6();
+    for i in 0..6 {
+        let d: f64 = StandardNormal.sample(rng);
+        x[i] += sigma * d;
+    }
+    Twist::from_vector6(&x)
+}
+
+/// Places the world from the scenario: the free camera at the origin and the
+/// target at `c_m_o0`; the arm at `q0` with the target (eye-in-hand) or the
+/// camera (eye-to-hand) placed so that the target is at `c_m_o0`.
+fn build_world(scn: &Scenario, path: &Path, c_m_o0: &Pose, seed: u64) -> Result<World, SimError> {
+    let cal = &scn.calibration;
+    let load = |robot: &str, base: &str, tip: &str| -> Result<Chain, SimError> {
+        let file = resolve_robot(robot, path);
+        Chain::from_urdf_file(&file, base, tip).map_err(|e| invalid(path, "rig.robot", e))
+    };
+    match &scn.rig {
+        RigSpec::FreeFlying => Ok(World::FreeFlying {
+            w_m_c: Pose::identity(),
+            w_m_o: *c_m_o0,
+        }),
+        RigSpec::EyeInHand {
+            robot,
+            base_link,
+            tip_link,
+            q0,
+            e_m_c,
+        } => {
+            let chain = load(robot, base_link, tip_link)?;
+            let e_m_c = Pose::from_vector6(e_m_c).map_err(|e| invalid(path, "rig.e_m_c", e))?;
+            let e_m_c_model = perturb_pose(
+                &e_m_c,
+                cal.e_m_c.translation,
+                cal.e_m_c.rotation,
+                seed ^ SEED_CALIBRATION,
+            )?;
+            let truth = EyeInHand::new(chain.clone(), e_m_c);
+            let model = EyeInHand::new(chain.clone(), e_m_c_model);
+            let mut data = RigData::new(&chain);
+            let b_m_c = truth
+                .b_m_c(&mut data, q0)
+                .map_err(|e| invalid(path, "rig.q0", e))?;
+            Ok(World::EyeInHand {
+                truth: Box::new(truth),
+                model: Box::new(model),
+                data: Box::new(data),
+                q: q0.clone(),
+                q_dot: vec![0.0; q0.len()],
+                b_m_o: b_m_c * *c_m_o0,
+            })
+        }
+        RigSpec::EyeToHand {
+            robot,
+            base_link,
+            tip_link,
+            q0,
+            e_m_o,
+        } => {
+            let chain = load(robot, base_link, tip_link)?;
+            let e_m_o = Pose::from_vector6(e_m_o).map_err(|e| invalid(path, "rig.e_m_o", e))?;
+            let mut data = RigData::new(&chain);
+            let b_m_e = chain
+                .forward_kinematics(&mut data.chain, q0)
+                .map_err(|e| invalid(path, "rig.q0", e))?;
+            let b_m_c = b_m_e * e_m_o * c_m_o0.inverse();
+            let e_m_o_model = perturb_pose(
+                &e_m_o,
+                cal.e_m_o.translation,
+                cal.e_m_o.rotation,
+                seed ^ SEED_CALIBRATION,
+            )?;
+            let b_m_c_model = perturb_pose(
+                &b_m_c,
+                cal.b_m_c.translation,
+                cal.b_m_c.rotation,
+                (seed ^ SEED_CALIBRATION).wrapping_add(1),
+            )?;
+            let truth = EyeToHand::new(chain.clone(), b_m_c, e_m_o);
+            let model = EyeToHand::new(chain, b_m_c_model, e_m_o_model);
+            Ok(World::EyeToHand {
+                truth: Box::new(truth),
+                model: Box::new(model),
+                data: Box::new(data),
+                q: q0.clone(),
+                q_dot: vec![0.0; q0.len()],
+            })
+        }
+    }
+}

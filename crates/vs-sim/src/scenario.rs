@@ -1,0 +1,386 @@
+//! Scenario files (TOML): the rig, the target, the tasks, visibility, noise,
+//! calibration errors, the estimator scheme and the control law.
+//!
+//! The format is documented in `docs/scenarios.md`; unknown keys are refused
+//! everywhere, and errors name the file, the line and the key.
+
+use crate::error::SimError;
+use nalgebra::Point3;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+use vs_control::{IbvsConfig, Switching};
+use vs_geom::{CameraIntrinsics, ImageWindow};
+use vs_predict::Scheme;
+
+/// A scenario, as read from its file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Run name; default: the file's stem.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Free text.
+    #[serde(default)]
+    pub description: Option<String>,
+    /// Frame period tau, s (> 0). Default 0.04.
+    #[serde(default = "default_period")]
+    pub period: f64,
+    /// Camera intrinsics. Default 640 x 480, px = py = 800, centred principal point.
+    #[serde(default)]
+    pub camera: CameraIntrinsics,
+    /// The target and its initial true and model poses.
+    pub target: TargetSpec,
+    /// The tasks, servoed in order (`[[task]]`); at least one.
+    #[serde(rename = "task")]
+    pub tasks: Vec<TaskSpec>,
+    /// The rig.
+    #[serde(default)]
+    pub rig: RigSpec,
+    /// Prediction and correction (vs-predict's `Scheme`).
+    pub scheme: Scheme,
+    /// The control law (vs-control's `IbvsConfig`); its `camera` and
+    /// `weight_window` are set from this file's `camera` and visibility window
+    /// unless given.
+    #[serde(default)]
+    pub control: IbvsConfig,
+    /// Stop and task-switching rule (vs-control's `Switching`).
+    #[serde(default)]
+    pub stop: Switching,
+    /// What the camera sees.
+    #[serde(default)]
+    pub visibility: VisibilitySpec,
+    /// Measurement and velocity noise.
+    #[serde(default)]
+    pub noise: NoiseSpec,
+    /// Calibration errors of the controller's and predictor's models.
+    #[serde(default)]
+    pub calibration: CalibrationSpec,
+}
+
+fn default_period() -> f64 {
+    0.04
+}
+
+/// The target: its points in the object frame and its initial poses.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TargetSpec {
+    /// Object points `oP_i`, m (at least 1; 3 or more for the pose correction).
+    pub points: Vec<[f64; 3]>,
+    /// True initial pose `x(t0)` = cMo as `(t, theta u)`.
+    pub c_m_o: [f64; 6],
+    /// Initial model `x_m(t0)` = cMo_m as `(t, theta u)`.
+    pub model_c_m_o: [f64; 6],
+}
+
+impl TargetSpec {
+    /// The points as nalgebra points.
+    pub fn o_points(&self) -> Vec<Point3<f64>> {
+        self.points
+            .iter()
+            .map(|p| Point3::new(p[0], p[1], p[2]))
+            .collect()
+    }
+}
+
+/// One task: the desired pose of the target in the camera frame; the desired
+/// features `s*` and depths `Z*` are its projection.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TaskSpec {
+    /// Desired cMo as `(t, theta u)`.
+    pub desired_c_m_o: [f64; 6],
+}
+
+/// The robot (or none) carrying the camera or the target.
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum RigSpec {
+    /// A free-flying camera that moves exactly as commanded, as ViSP's
+    /// `vpSimulatorCamera`: `wMc <- wMc exp(tau v)`, the twist saturated by one
+    /// factor (1 m/s, pi/2 rad/s per axis).
+    #[default]
+    FreeFlying,
+    /// A camera on the arm's tip.
+    EyeInHand {
+        /// URDF: a bundled name (`ur5`, `panda`, `iiwa14`, `jaco2`) or a path
+        /// relative to the scenario file.
+        robot: String,
+        /// Base link of the chain.
+        base_link: String,
+        /// Tip link of the chain (the effector E).
+        tip_link: String,
+        /// Initial joint positions.
+        q0: Vec<f64>,
+        /// Hand-eye calibration eMc as `(t, theta u)`.
+        e_m_c: [f64; 6],
+    },
+    /// A static camera watching a target carried by the arm.
+    EyeToHand {
+        /// URDF (see `EyeInHand::robot`).
+        robot: String,
+        /// Base link.
+        base_link: String,
+        /// Tip link (the effector E).
+        tip_link: String,
+        /// Initial joint positions.
+        q0: Vec<f64>,
+        /// Target on the effector, eMo as `(t, theta u)`. The static camera bMc is
+        /// placed so that the target is at `target.c_m_o` at `q0`.
+        e_m_o: [f64; 6],
+    },
+}
+
+impl RigSpec {
+    /// `free_flying`, `eye_in_hand` or `eye_to_hand`.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            RigSpec::FreeFlying => "free_flying",
+            RigSpec::EyeInHand { .. } => "eye_in_hand",
+            RigSpec::EyeToHand { .. } => "eye_to_hand",
+        }
+    }
+}
+
+/// What hides the features.
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VisibilitySpec {
+    /// The artificially reduced field of view, pixels.
+    #[serde(default)]
+    pub window: Option<ImageWindow>,
+    /// The same, as half-sizes `[hx, hy]` in normalized coordinates around the
+    /// principal point (exclusive with `window`).
+    #[serde(default)]
+    pub window_normalized: Option<[f64; 2]>,
+    /// Image-space occluders over time intervals (`[[visibility.occluder]]`).
+    #[serde(default, rename = "occluder")]
+    pub occluders: Vec<OccluderSpec>,
+    /// A planar rectangular sheet fixed in the world that hides the points
+    /// behind it (`[[visibility.sheet]]`).
+    #[serde(default, rename = "sheet")]
+    pub sheets: Vec<SheetSpec>,
+    /// Probability that a visible feature is dropped in a frame (tracker
+    /// failure), in `[0, 1]`. Default 0.
+    #[serde(default)]
+    pub dropout: f64,
+}
+
+/// A rectangle of the image (pixels) that hides features during `[t_start, t_end)`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OccluderSpec {
+    /// The rectangle, pixels.
+    pub rect: ImageWindow,
+    /// Start time, s. Default 0.
+    #[serde(default)]
+    pub t_start: f64,
+    /// End time, s. Default: never.
+    #[serde(default = "infinity")]
+    pub t_end: f64,
+}
+
+/// The frame a sheet is fixed in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SheetFrame {
+    /// The world: the robot base, or the initial camera frame for a free-flying
+    /// camera.
+    #[default]
+    World,
+    /// The target's frame O (it moves with the target in eye-to-hand).
+    Object,
+}
+
+/// A planar rectangle `centre + a * u + b * v`, `|a|, |b| <= 1`, that hides the
+/// points whose line of sight crosses it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SheetSpec {
+    /// The frame the coordinates are given in. Default `world`.
+    #[serde(default)]
+    pub frame: SheetFrame,
+    /// Centre, m.
+    pub centre: [f64; 3],
+    /// First half-extent vector, m.
+    pub half_u: [f64; 3],
+    /// Second half-extent vector, m.
+    pub half_v: [f64; 3],
+    /// Start time, s. Default 0.
+    #[serde(default)]
+    pub t_start: f64,
+    /// End time, s. Default: never.
+    #[serde(default = "infinity")]
+    pub t_end: f64,
+}
+
+fn infinity() -> f64 {
+    f64::INFINITY
+}
+
+/// Noise, all seeded.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NoiseSpec {
+    /// Standard deviation of the Gaussian noise on measured pixel coordinates, px.
+    pub pixel_sigma: f64,
+    /// Standard deviation of the noise on the reported velocity, per component
+    /// (m/s for the linear part, rad/s for the angular part).
+    pub velocity_sigma: f64,
+    /// Seed of every random draw of the run.
+    pub seed: u64,
+}
+
+impl Default for NoiseSpec {
+    fn default() -> Self {
+        Self {
+            pixel_sigma: 0.0,
+            velocity_sigma: 0.0,
+            seed: 1,
+        }
+    }
+}
+
+/// A calibration error: a translation of the given norm and a rotation of the
+/// given angle, in directions drawn from the run's seed.
+#[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PoseError {
+    /// Translation error, m.
+    #[serde(default)]
+    pub translation: f64,
+    /// Rotation error, rad.
+    #[serde(default)]
+    pub rotation: f64,
+}
+
+/// Calibration errors of what the controller and predictor believe.
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CalibrationSpec {
+    /// Error on eMc (eye-in-hand).
+    pub e_m_c: PoseError,
+    /// Error on eMo (eye-to-hand).
+    pub e_m_o: PoseError,
+    /// Error on bMc (eye-to-hand).
+    pub b_m_c: PoseError,
+    /// Relative error on px and py of the intrinsics the estimator uses (0.01 = 1 %).
+    pub focal_relative: f64,
+    /// Error on the principal point, px (added to u0 and v0).
+    pub principal_point_px: f64,
+}
+
+impl Scenario {
+    /// Reads and validates a scenario file.
+    pub fn from_file(path: &Path) -> Result<(Scenario, PathBuf), SimError> {
+        let text = std::fs::read_to_string(path).map_err(|e| SimError::io(path, e))?;
+        let scn = Self::from_str_at(&text, path)?;
+        Ok((scn, path.to_path_buf()))
+    }
+
+    /// Parses and validates scenario text; `path` names it in errors and
+    /// anchors relative URDF paths.
+    pub fn from_str_at(text: &str, path: &Path) -> Result<Scenario, SimError> {
+        let scn: Scenario = toml::from_str(text).map_err(|e| SimError::Parse {
+            path: path.to_path_buf(),
+            message: e.to_string().trim_end().to_string(),
+        })?;
+        scn.validate(path)?;
+        Ok(scn)
+    }
+
+    /// The run name: `name`, else the file stem.
+    pub fn run_name(&self, path: &Path) -> String {
+        self.name.clone().unwrap_or_else(|| {
+            path.file_stem()
+                .map_or_else(|| "run".to_string(), |s| s.to_string_lossy().into_owned())
+        })
+    }
+
+    /// The field-of-view window in pixels, if any.
+    pub fn window(&self) -> Result<Option<ImageWindow>, vs_geom::GeomError> {
+        match (self.visibility.window, self.visibility.window_normalized) {
+            (Some(w), _) => Ok(Some(w)),
+            (None, Some([hx, hy])) => {
+                ImageWindow::centered_normalized(&self.camera, hx, hy).map(Some)
+            }
+            (None, None) => Ok(None),
+        }
+    }
+
+    fn validate(&self, path: &Path) -> Result<(), SimError> {
+        let bad = |key: &str, reason: String| SimError::Invalid {
+            path: path.to_path_buf(),
+            key: key.to_string(),
+            reason,
+        };
+        if !(self.period.is_finite() && self.period > 0.0) {
+            return Err(bad("period", format!("{} (must be finite and > 0)", self.period)));
+        }
+        self.camera
+            .validate()
+            .map_err(|e| bad("camera", e.to_string()))?;
+        if self.target.points.is_empty() {
+            return Err(bad("target.points", "no point".to_string()));
+        }
+        for (i, p) in self.target.points.iter().enumerate() {
+            if p.iter().any(|v| !v.is_finite()) {
+                return Err(bad(&format!("target.points[{i}]"), format!("{p:?} is not finite")));
+            }
+        }
+        vs_geom::Pose::from_vector6(&self.target.c_m_o)
+            .map_err(|e| bad("target.c_m_o", e.to_string()))?;
+        vs_geom::Pose::from_vector6(&self.target.model_c_m_o)
+            .map_err(|e| bad("target.model_c_m_o", e.to_string()))?;
+        if self.tasks.is_empty() {
+            return Err(bad("task", "at least one [[task]] is needed".to_string()));
+        }
+        for (i, t) in self.tasks.iter().enumerate() {
+            vs_geom::Pose::from_vector6(&t.desired_c_m_o)
+                .map_err(|e| bad(&format!("task[{i}].desired_c_m_o"), e.to_string()))?;
+        }
+        if self.visibility.window.is_some() && self.visibility.window_normalized.is_some() {
+            return Err(bad(
+                "visibility.window_normalized",
+                "give either `window` or `window_normalized`, not both".to_string(),
+            ));
+        }
+        self.window()
+            .map_err(|e| bad("visibility.window", e.to_string()))?;
+        for (i, o) in self.visibility.occluders.iter().enumerate() {
+            o.rect
+                .validate()
+                .map_err(|e| bad(&format!("visibility.occluder[{i}].rect"), e.to_string()))?;
+        }
+        if !(0.0..=1.0).contains(&self.visibility.dropout) {
+            return Err(bad(
+                "visibility.dropout",
+                format!("{} (must be in [0, 1])", self.visibility.dropout),
+            ));
+        }
+        for (key, v) in [
+            ("noise.pixel_sigma", self.noise.pixel_sigma),
+            ("noise.velocity_sigma", self.noise.velocity_sigma),
+            ("calibration.e_m_c.translation", self.calibration.e_m_c.translation),
+            ("calibration.e_m_c.rotation", self.calibration.e_m_c.rotation),
+            ("calibration.e_m_o.translation", self.calibration.e_m_o.translation),
+            ("calibration.e_m_o.rotation", self.calibration.e_m_o.rotation),
+            ("calibration.b_m_c.translation", self.calibration.b_m_c.translation),
+            ("calibration.b_m_c.rotation", self.calibration.b_m_c.rotation),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(bad(key, format!("{v} (must be finite and >= 0)")));
+            }
+        }
+        if !(self.calibration.focal_relative.is_finite()
+            && self.calibration.focal_relative > -0.5
+            && self.calibration.principal_point_px.is_finite())
+        {
+            return Err(bad(
+                "calibration.focal_relative",
+                "must be finite and > -0.5 (principal_point_px finite)".to_string(),
+            ));
+        }
+        Ok(())
+    }
+}

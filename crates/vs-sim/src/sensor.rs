@@ -1,0 +1,250 @@
+//! The simulated camera: true projection, field-of-view window, image-space
+//! occluders, planar sheets in the world, random drop-outs, points behind the
+//! camera, and pixel noise.
+//!
+//! It owns the truth of what is visible; the estimator only sees the
+//! [`vs_predict::Measurements`] it fills.
+
+use crate::scenario::{OccluderSpec, SheetFrame, SheetSpec};
+use nalgebra::{Point3, Vector3};
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use vs_geom::{CameraIntrinsics, ImagePoint, ImageWindow, Pixel, Pose, project_point};
+use vs_predict::Measurements;
+
+/// Why a feature is not measured in a frame (first reason found, in this order).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Hidden {
+    /// At or behind the camera plane.
+    BehindCamera,
+    /// Outside the image or the reduced field of view.
+    OutsideWindow,
+    /// Under an image-space occluder.
+    Occluded,
+    /// Behind a sheet.
+    BehindSheet,
+    /// Dropped by the tracker at random.
+    Dropout,
+}
+
+/// A sheet: a rectangle `centre + a u + b v`, `|a|, |b| <= 1`, in the world frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Sheet {
+    centre: Vector3<f64>,
+    half_u: Vector3<f64>,
+    half_v: Vector3<f64>,
+    normal: Vector3<f64>,
+    frame: SheetFrame,
+    t_start: f64,
+    t_end: f64,
+}
+
+impl Sheet {
+    fn new(s: &SheetSpec) -> Self {
+        let half_u = Vector3::from(s.half_u);
+        let half_v = Vector3::from(s.half_v);
+        Self {
+            centre: Vector3::from(s.centre),
+            half_u,
+            half_v,
+            normal: half_u.cross(&half_v),
+            frame: s.frame,
+            t_start: s.t_start,
+            t_end: s.t_end,
+        }
+    }
+
+    /// True when the segment from the camera centre `w_c` to the point `w_p`
+    /// crosses the rectangle strictly between them.
+    fn hides(&self, w_c: &Vector3<f64>, w_p: &Vector3<f64>) -> bool {
+        let d = w_p - w_c;
+        let denom = self.normal.dot(&d);
+        if denom.abs() < 1e-15 {
+            return false;
+        }
+        let lambda = self.normal.dot(&(self.centre - w_c)) / denom;
+        if !(lambda > 0.0 && lambda < 1.0) {
+            return false;
+        }
+        let hit = w_c + d * lambda - self.centre;
+        let a = hit.dot(&self.half_u) / self.half_u.norm_squared();
+        let b = hit.dot(&self.half_v) / self.half_v.norm_squared();
+        a.abs() <= 1.0 && b.abs() <= 1.0
+    }
+}
+
+/// The simulated camera and tracker.
+#[derive(Clone, Debug)]
+pub struct Sensor {
+    /// True intrinsics (pixels are produced with these).
+    pub camera: CameraIntrinsics,
+    /// Intrinsics the estimator believes (pixels are converted back with these).
+    pub camera_model: CameraIntrinsics,
+    /// The field of view (the reduced window, or the whole image).
+    pub window: ImageWindow,
+    occluders: Vec<OccluderSpec>,
+    sheets: Vec<Sheet>,
+    dropout: f64,
+    pixel_sigma: f64,
+}
+
+impl Sensor {
+    /// A sensor from its parts.
+    pub fn new(
+        camera: CameraIntrinsics,
+        camera_model: CameraIntrinsics,
+        window: Option<ImageWindow>,
+        occluders: &[OccluderSpec],
+        sheets: &[SheetSpec],
+        dropout: f64,
+        pixel_sigma: f64,
+    ) -> Self {
+        Self {
+            camera,
+            camera_model,
+            window: window.unwrap_or_else(|| camera.full_window()),
+            occluders: occluders.to_vec(),
+            sheets: sheets.iter().map(Sheet::new).collect(),
+            dropout,
+            pixel_sigma,
+        }
+    }
+
+    /// Projects the target through the true `c_m_o` and fills the truth
+    /// (`s_true`, `z_true`; NaN for points behind the camera) and the
+    /// measurements (visibility, noise). `w_m_c` places the camera in the world
+    /// for the sheets. Allocates nothing.
+    #[allow(clippy::too_many_arguments)]
+    pub fn observe(
+        &self,
+        t: f64,
+        c_m_o: &Pose,
+        w_m_c: &Pose,
+        o_points: &[Point3<f64>],
+        rng: &mut ChaCha8Rng,
+        s_true: &mut [ImagePoint],
+        z_true: &mut [f64],
+        meas: &mut Measurements,
+    ) {
+        let w_c = w_m_c.translation();
+        let w_m_o = w_m_c * c_m_o;
+        for (i, o_p) in o_points.iter().enumerate() {
+            match self.visibility(t, c_m_o, &w_m_o, &w_c, o_p, i, rng) {
+                Ok((s, z, pixel)) => {
+                    s_true[i] = s;
+                    z_true[i] = z;
+                    let noisy = if self.pixel_sigma > 0.0 {
+                        let du: f64 = StandardNormal.sample(rng);
+                        let dv: f64 = StandardNormal.sample(rng);
+                        Pixel::new(
+                            pixel.u + self.pixel_sigma * du,
+                            pixel.v + self.pixel_sigma * dv,
+                        )
+                    } else {
+                        pixel
+                    };
+                    meas.set(i, self.camera_model.to_normalized(&noisy));
+                }
+                Err((s, z, _why)) => {
+                    s_true[i] = s;
+                    z_true[i] = z;
+                    meas.hide(i);
+                }
+            }
+        }
+    }
+
+    /// Visible: `Ok((s, Z, pixel))`; hidden: `Err((s, Z, why))` with the true
+    /// projection (NaN behind the camera).
+    #[allow(clippy::too_many_arguments, clippy::type_complexity)]
+    fn visibility(
+        &self,
+        t: f64,
+        c_m_o: &Pose,
+        w_m_o: &Pose,
+        w_c: &Vector3<f64>,
+        o_p: &Point3<f64>,
+        index: usize,
+        rng: &mut ChaCha8Rng,
+    ) -> Result<(ImagePoint, f64, Pixel), (ImagePoint, f64, Hidden)> {
+        let Ok((s, z)) = project_point(c_m_o, o_p, index) else {
+            let c_p = c_m_o.transform_point(o_p);
+            return Err((ImagePoint::new(f64::NAN, f64::NAN), c_p.z, Hidden::BehindCamera));
+        };
+        let pixel = self.camera.to_pixel(&s);
+        if !self.window.contains_pixel(&pixel) {
+            return Err((s, z, Hidden::OutsideWindow));
+        }
+        if self
+            .occluders
+            .iter()
+            .any(|o| t >= o.t_start && t < o.t_end && o.rect.contains_pixel(&pixel))
+        {
+            return Err((s, z, Hidden::Occluded));
+        }
+        if !self.sheets.is_empty() {
+            let w_p = w_m_o.transform_point(o_p).coords;
+            let o_c = w_m_o.inverse_transform_point(&Point3::from(*w_c)).coords;
+            if self.sheets.iter().any(|sh| {
+                t >= sh.t_start
+                    && t < sh.t_end
+                    && match sh.frame {
+                        SheetFrame::World => sh.hides(w_c, &w_p),
+                        SheetFrame::Object => sh.hides(&o_c, &o_p.coords),
+                    }
+            }) {
+                return Err((s, z, Hidden::BehindSheet));
+            }
+        }
+        if self.dropout > 0.0 && rng.random::<f64>() < self.dropout {
+            return Err((s, z, Hidden::Dropout));
+        }
+        Ok((s, z, pixel))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn sheet_hides_points_behind_it_only() {
+        let sheet = Sheet::new(&SheetSpec {
+            frame: SheetFrame::World,
+            centre: [0.0, 0.0, 0.5],
+            half_u: [0.1, 0.0, 0.0],
+            half_v: [0.0, 0.1, 0.0],
+            t_start: 0.0,
+            t_end: f64::INFINITY,
+        });
+        let c = Vector3::zeros();
+        assert!(sheet.hides(&c, &Vector3::new(0.0, 0.0, 1.0)));
+        assert!(!sheet.hides(&c, &Vector3::new(0.0, 0.0, 0.4)), "in front of the sheet");
+        assert!(!sheet.hides(&c, &Vector3::new(0.5, 0.0, 1.0)), "beside the sheet");
+    }
+
+    #[test]
+    fn window_and_occluder() {
+        let cam = CameraIntrinsics::default();
+        let window = ImageWindow::centered_normalized(&cam, 0.12, 0.12).ok();
+        let occ = OccluderSpec {
+            rect: ImageWindow::new(300.0, 200.0, 340.0, 280.0).expect("valid"),
+            t_start: 1.0,
+            t_end: 2.0,
+        };
+        let sensor = Sensor::new(cam, cam, window, &[occ], &[], 0.0, 0.0);
+        let pts = [Point3::new(0.0, 0.0, 0.0), Point3::new(0.1, 0.0, 0.0)];
+        let c_m_o = Pose::from_vector6(&[0.0, 0.0, 0.5, 0.0, 0.0, 0.0]).expect("finite");
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        let mut s = [ImagePoint::default(); 2];
+        let mut z = [0.0; 2];
+        let mut m = Measurements::new(2);
+        sensor.observe(0.0, &c_m_o, &Pose::identity(), &pts, &mut rng, &mut s, &mut z, &mut m);
+        assert_eq!(m.visible, vec![true, false], "x = 0.2 is outside +-0.12");
+        sensor.observe(1.5, &c_m_o, &Pose::identity(), &pts, &mut rng, &mut s, &mut z, &mut m);
+        assert_eq!(m.visible, vec![false, false], "the centre is occluded at t = 1.5");
+        assert!((s[1].x - 0.2).abs() < 1e-15, "truth is kept when hidden");
+    }
+}

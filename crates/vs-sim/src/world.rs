@@ -1,0 +1,179 @@
+//! The world the simulator owns: where the camera and the target truly are, and
+//! how the commanded velocity moves them.
+//!
+//! - Free-flying camera: `wMc <- wMc exp(tau v)`, the twist saturated by one
+//!   factor (ViSP's `vpSimulatorCamera`), target static in the world.
+//! - Eye-in-hand: the arm integrates `q <- q + tau q_dot`; the camera follows
+//!   from forward kinematics and the true `eMc`; target static in the base.
+//! - Eye-to-hand: the same arm integration; the target follows from FK and the
+//!   true `eMo`; the camera is static at the true `bMc`.
+//!
+//! The controller and the predictor use a second rig built with the perturbed
+//! calibration; the world uses the true one.
+
+use crate::error::SimError;
+use vs_geom::{Pose, Twist, VelocityTwistMatrix};
+use vs_robot::{EyeInHand, EyeToHand, RigData};
+
+/// ViSP's simulated camera limits: 1 m/s and pi/2 rad/s per axis.
+pub const FREE_FLYING_V_MAX: f64 = 1.0;
+/// See [`FREE_FLYING_V_MAX`].
+pub const FREE_FLYING_W_MAX: f64 = core::f64::consts::FRAC_PI_2;
+
+/// What the controller commands.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Command {
+    /// A camera twist (eye-in-hand, free-flying), camera frame: eq (14).
+    Camera(Twist),
+    /// An effector twist (eye-to-hand), effector frame: eq (15).
+    Effector(Twist),
+}
+
+/// The true world and the controller's model of the rig.
+#[derive(Debug)]
+pub enum World {
+    /// Free-flying camera.
+    FreeFlying {
+        /// Camera in the world.
+        w_m_c: Pose,
+        /// Target in the world.
+        w_m_o: Pose,
+    },
+    /// Camera on the arm.
+    EyeInHand {
+        /// True rig (world).
+        truth: Box<EyeInHand>,
+        /// Rig the controller believes (perturbed eMc).
+        model: Box<EyeInHand>,
+        /// Workspace.
+        data: Box<RigData>,
+        /// Joint positions.
+        q: Vec<f64>,
+        /// Joint velocities of the last step.
+        q_dot: Vec<f64>,
+        /// Target in the base.
+        b_m_o: Pose,
+    },
+    /// Target on the arm, static camera.
+    EyeToHand {
+        /// True rig.
+        truth: Box<EyeToHand>,
+        /// Rig the controller believes (perturbed bMc, eMo).
+        model: Box<EyeToHand>,
+        /// Workspace.
+        data: Box<RigData>,
+        /// Joint positions.
+        q: Vec<f64>,
+        /// Joint velocities of the last step.
+        q_dot: Vec<f64>,
+    },
+}
+
+impl World {
+    /// True cMo now.
+    pub fn c_m_o(&mut self) -> Result<Pose, SimError> {
+        Ok(match self {
+            World::FreeFlying { w_m_c, w_m_o } => w_m_c.inv_mul(w_m_o),
+            World::EyeInHand {
+                truth, data, q, b_m_o, ..
+            } => truth.b_m_c(data, q)?.inv_mul(b_m_o),
+            World::EyeToHand { truth, data, q, .. } => truth.c_m_o(data, q)?,
+        })
+    }
+
+    /// The camera in the world frame (for 3D occluders).
+    pub fn w_m_c(&mut self) -> Result<Pose, SimError> {
+        Ok(match self {
+            World::FreeFlying { w_m_c, .. } => *w_m_c,
+            World::EyeInHand { truth, data, q, .. } => truth.b_m_c(data, q)?,
+            World::EyeToHand { truth, .. } => truth.b_m_c,
+        })
+    }
+
+    /// `eVc` as the controller believes it (eye-to-hand law (15)); identity
+    /// for the other rigs.
+    pub fn e_v_c_model(&mut self) -> Result<VelocityTwistMatrix, SimError> {
+        Ok(match self {
+            World::EyeToHand { model, data, q, .. } => model.c_v_e(data, q)?.inverse(),
+            _ => VelocityTwistMatrix::identity(),
+        })
+    }
+
+    /// Applies the command for `tau` seconds and returns the camera twist the
+    /// predictor is told was applied (camera frame; for eye-to-hand the
+    /// equivalent camera twist of the target's motion, `-cVe v_e` to first
+    /// order).
+    ///
+    /// For the arms it is the constant twist that explains the displacement
+    /// between the joint positions at the start and at the end of the frame,
+    /// through the controller's rig model (its calibration): `log(c0 M c1) / tau`,
+    /// as a robot with joint encoders can report it. The joints move at constant
+    /// velocity during the frame, so the camera's twist is not constant; the
+    /// first-order map `cVe eJe(q) q_dot` at the start would leave an O(tau^2)
+    /// error per frame in the prediction (about 2 px over an occlusion of the
+    /// paper's B experiment).
+    pub fn step(&mut self, cmd: &Command, tau: f64) -> Result<Twist, SimError> {
+        match (self, cmd) {
+            (World::FreeFlying { w_m_c, .. }, Command::Camera(c_v)) => {
+                let (v, _) = c_v.saturated(FREE_FLYING_V_MAX, FREE_FLYING_W_MAX);
+                *w_m_c = *w_m_c * v.exp(tau);
+                Ok(v)
+            }
+            (
+                World::EyeInHand {
+                    model, data, q, q_dot, ..
+                },
+                Command::Camera(c_v),
+            ) => {
+                model.joint_velocity(data, q, c_v, q_dot)?;
+                let b_m_c0 = model.b_m_c(data, q)?;
+                integrate(q, q_dot, tau);
+                let b_m_c1 = model.b_m_c(data, q)?;
+                // the displacement the joint encoders report over the frame:
+                // c0 M c1 = exp(tau v)
+                Ok(Twist::log(&b_m_c0.inv_mul(&b_m_c1)).scaled(1.0 / tau))
+            }
+            (
+                World::EyeToHand {
+                    model, data, q, q_dot, ..
+                },
+                Command::Effector(e_v),
+            ) => {
+                model.joint_velocity(data, q, e_v, q_dot)?;
+                let c_m_o0 = model.c_m_o(data, q)?;
+                integrate(q, q_dot, tau);
+                let c_m_o1 = model.c_m_o(data, q)?;
+                // the equivalent camera motion: c1 M o = exp(-tau v) c0 M o
+                Ok(Twist::log(&(c_m_o1 * c_m_o0.inverse())).scaled(-1.0 / tau))
+            }
+            (w, c) => Err(SimError::Invalid {
+                path: std::path::PathBuf::new(),
+                key: "rig".to_string(),
+                reason: format!("command {c:?} does not fit rig {}", w.kind()),
+            }),
+        }
+    }
+
+    /// Joint positions (empty for the free-flying camera).
+    pub fn q(&self) -> &[f64] {
+        match self {
+            World::FreeFlying { .. } => &[],
+            World::EyeInHand { q, .. } | World::EyeToHand { q, .. } => q,
+        }
+    }
+
+    /// `free_flying`, `eye_in_hand` or `eye_to_hand`.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            World::FreeFlying { .. } => "free_flying",
+            World::EyeInHand { .. } => "eye_in_hand",
+            World::EyeToHand { .. } => "eye_to_hand",
+        }
+    }
+}
+
+fn integrate(q: &mut [f64], q_dot: &[f64], tau: f64) {
+    for (qi, vi) in q.iter_mut().zip(q_dot) {
+        *qi += tau * vi;
+    }
+}

@@ -1,0 +1,112 @@
+//! The `vs-sim` binary: bad scenario files give a non-zero exit and a message
+//! naming the file and the key, and nothing is written.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("vs-sim-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir
+}
+
+const GOOD: &str = r#"
+[target]
+points = [[-0.05, -0.05, 0.0], [0.05, -0.05, 0.0], [0.05, 0.05, 0.0], [-0.05, 0.05, 0.0]]
+c_m_o = [0.0, 0.0, 0.6, 0.0, 0.0, 0.1]
+model_c_m_o = [0.0, 0.0, 0.6, 0.0, 0.0, 0.1]
+[[task]]
+desired_c_m_o = [0.0, 0.0, 0.5, 0.0, 0.0, 0.0]
+[scheme]
+prediction = "image"
+correction = "image"
+[stop]
+eps = 1e-4
+"#;
+
+fn vs_sim(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_vs-sim"))
+        .args(args)
+        .output()
+        .expect("runs")
+}
+
+/// Writes a scenario and runs `vs-sim run` on it; returns (status ok, stderr, out dir).
+fn run_bad(name: &str, text: &str) -> (bool, String, PathBuf) {
+    let dir = scratch(name);
+    let file = dir.join(format!("{name}.toml"));
+    std::fs::write(&file, text).expect("write");
+    let out = dir.join("out");
+    let o = vs_sim(&[
+        "run",
+        file.to_str().expect("utf8"),
+        "--out",
+        out.to_str().expect("utf8"),
+        "--quiet",
+    ]);
+    (o.status.success(), String::from_utf8_lossy(&o.stderr).into_owned(), out)
+}
+
+#[test]
+fn good_file_runs_and_writes_outputs() {
+    let (ok, err, out) = run_bad("good", GOOD);
+    assert!(ok, "{err}");
+    for f in ["good/log.csv", "good/summary.json", "summary.json", "index.html"] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    let csv = std::fs::read_to_string(out.join("good/log.csv")).expect("csv");
+    let header = csv.lines().next().expect("header");
+    assert!(header.starts_with("k,t,x0,y0,meas0,xt0,yt0,Z0,Zm0,"), "{header}");
+    assert!(header.contains(",vx,vy,vz,wx,wy,wz,tx,ty,tz,tux,tuy,tuz,err_norm"));
+}
+
+#[test]
+fn unknown_key_names_file_line_and_key() {
+    let text = GOOD.replace("[stop]", "[stop]\nepsilon = 3");
+    let (ok, err, out) = run_bad("unknown", &text);
+    assert!(!ok);
+    assert!(err.contains("unknown.toml"), "{err}");
+    assert!(err.contains("epsilon"), "{err}");
+    assert!(err.contains("line"), "{err}");
+    assert!(!out.exists(), "nothing is written");
+}
+
+#[test]
+fn wrong_type_names_the_key() {
+    let text = GOOD.replace("eps = 1e-4", "eps = \"small\"");
+    let (ok, err, out) = run_bad("wrongtype", &text);
+    assert!(!ok);
+    assert!(err.contains("wrongtype.toml") && err.contains("eps"), "{err}");
+    assert!(!out.exists());
+}
+
+#[test]
+fn missing_urdf_and_absent_tip_link() {
+    let rig = |robot: &str, tip: &str| {
+        format!(
+            "{GOOD}\n[rig]\nkind = \"eye_in_hand\"\nrobot = \"{robot}\"\nbase_link = \"base_link\"\ntip_link = \"{tip}\"\nq0 = [0.0, -1.57, 1.57, -1.57, -1.57, 0.0]\ne_m_c = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]\n"
+        )
+    };
+    let (ok, err, out) = run_bad("nourdf", &rig("does-not-exist.urdf", "tool0"));
+    assert!(!ok);
+    assert!(err.contains("nourdf.toml") && err.contains("rig.robot") && err.contains("does-not-exist.urdf"), "{err}");
+    assert!(!out.exists());
+    let (ok, err, out) = run_bad("notip", &rig("ur5", "no_such_link"));
+    assert!(!ok);
+    assert!(err.contains("notip.toml") && err.contains("no_such_link"), "{err}");
+    assert!(!out.exists());
+}
+
+#[test]
+fn list_and_check() {
+    let o = vs_sim(&["list"]);
+    assert!(o.status.success());
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("paper-b-fov-pose-correction"), "{text}");
+    let dir = scratch("check");
+    let file = dir.join("c.toml");
+    std::fs::write(&file, GOOD).expect("write");
+    let o = vs_sim(&["check", file.to_str().expect("utf8")]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
