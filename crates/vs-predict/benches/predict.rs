@@ -8,6 +8,9 @@
 //! paper's DESIRED choice); its sign is flipped every frame so that the model
 //! stays bounded however many iterations criterion runs.
 
+// Fixtures are built from constants: a failure is a bug of the bench itself.
+#![allow(clippy::expect_used)]
+
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use nalgebra::{DMatrix, Point3};
 use rand::{Rng, SeedableRng};

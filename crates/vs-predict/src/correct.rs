@@ -34,7 +34,7 @@ enum Buf {
     B,
 }
 
-fn buf<'a>(data: &'a EstimatorData, b: Buf) -> &'a [FeatureEstimate] {
+fn buf(data: &EstimatorData, b: Buf) -> &[FeatureEstimate] {
     match b {
         Buf::Features => &data.features,
         Buf::A => &data.scratch_a,

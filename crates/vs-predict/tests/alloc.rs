@@ -1,0 +1,127 @@
+//! The per-frame steps allocate nothing once the estimator and its data are
+//! built: a counting global allocator watches `correct`, `features` and
+//! `predict` over many frames of every scheme, with random visibility
+//! (including frames that fall back to (9) and frames with nothing measured)
+//! and with several Gauss-Newton iterations.
+
+// Test helpers outside #[test] functions unwrap fixtures built from constants.
+#![allow(clippy::unwrap_used)]
+// A global allocator is an unsafe trait; this test binary is the one place
+// where the crate needs it (it forwards to the system allocator unchanged).
+#![allow(unsafe_code)]
+
+use nalgebra::Point3;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use vs_geom::{ImagePoint, Pose, Twist, project_points};
+use vs_predict::{
+    Correction, Estimator, EstimatorData, Measurements, PoseIntegrator, Prediction, Scheme,
+};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn per_frame_steps_do_not_allocate() {
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let n = 64;
+    let pts: Vec<Point3<f64>> = (0..n)
+        .map(|_| {
+            Point3::new(
+                rng.random_range(-0.1..0.1),
+                rng.random_range(-0.1..0.1),
+                rng.random_range(-0.03..0.03),
+            )
+        })
+        .collect();
+    let truth = Pose::from_vector6(&[0.01, -0.02, 1.0, 0.1, -0.1, 0.05]).unwrap();
+    let model = Pose::from_vector6(&[0.03, 0.0, 1.1, 0.12, -0.05, 0.1]).unwrap();
+    let mut s = vec![ImagePoint::default(); n];
+    let mut z = vec![0.0; n];
+    project_points(&truth, &pts, &mut s, &mut z).unwrap();
+    let mut schemes = Scheme::PAPER.to_vec();
+    schemes.push(Scheme {
+        prediction: Prediction::Pose(PoseIntegrator::Euler),
+        correction: Correction::ImagePose {
+            iterations: 5,
+            tolerance: 1e-12,
+        },
+    });
+    for scheme in schemes {
+        let est = Estimator::new(pts.clone(), scheme).unwrap();
+        let mut data = EstimatorData::new(&est, &model).unwrap();
+        let mut meas = Measurements::new(n);
+        // visibility patterns and twists drawn before counting
+        let frames = 2000;
+        let vis: Vec<Vec<bool>> = (0..frames)
+            .map(|k| match k % 4 {
+                0 => vec![true; n],
+                1 => (0..n).map(|_| rng.random_bool(0.5)).collect(),
+                2 => (0..n).map(|i| i < 2).collect(), // too few: fallback to (9)
+                _ => vec![false; n],                  // nothing measured
+            })
+            .collect();
+        let twists: Vec<Twist> = (0..frames)
+            .map(|k| {
+                let sign = if (k / 20) % 2 == 0 { 1.0 } else { -1.0 };
+                Twist::new(
+                    [
+                        rng.random_range(-0.05..0.05),
+                        rng.random_range(-0.05..0.05),
+                        0.02,
+                    ],
+                    [
+                        rng.random_range(-0.1..0.1),
+                        0.0,
+                        rng.random_range(-0.1..0.1),
+                    ],
+                )
+                .scaled(sign)
+            })
+            .collect();
+        let mut checksum = 0.0;
+        let before = ALLOCATIONS.load(Ordering::SeqCst);
+        for k in 0..frames {
+            for i in 0..n {
+                if vis[k][i] {
+                    meas.set(i, s[i]);
+                } else {
+                    meas.hide(i);
+                }
+            }
+            let report = est.correct(&mut data, &meas).unwrap();
+            checksum += report.residual;
+            checksum += data.features().iter().map(|f| f.s.x).sum::<f64>();
+            est.predict(&mut data, &twists[k], 0.01).unwrap();
+        }
+        let after = ALLOCATIONS.load(Ordering::SeqCst);
+        assert!(checksum.is_finite());
+        assert_eq!(
+            after - before,
+            0,
+            "{}: {} allocations",
+            scheme.name(),
+            after - before
+        );
+    }
+}

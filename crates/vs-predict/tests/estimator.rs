@@ -1,0 +1,620 @@
+//! The estimator against exact motion and the paper's scenario: consistency of
+//! the predictions, order of the Euler integrators, convergence of (11) from the
+//! paper's wrong model, (9) leaving depth errors, partial visibility, bad input.
+
+// Test helpers outside #[test] functions unwrap fixtures built from constants.
+#![allow(clippy::unwrap_used)]
+
+use nalgebra::Point3;
+use proptest::prelude::*;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use vs_geom::{GeomError, ImagePoint, Pose, Twist, project_points};
+use vs_predict::{
+    Correction, Estimator, EstimatorData, FallbackReason, Measurements, PoseIntegrator,
+    PredictError, Prediction, Scheme,
+};
+
+/// The paper's eye-in-hand target: a 10 cm square.
+fn square() -> Vec<Point3<f64>> {
+    vec![
+        Point3::new(-0.05, -0.05, 0.0),
+        Point3::new(0.05, -0.05, 0.0),
+        Point3::new(0.05, 0.05, 0.0),
+        Point3::new(-0.05, 0.05, 0.0),
+    ]
+}
+
+/// The paper's true initial pose x(t0).
+fn x_true() -> Pose {
+    Pose::from_vector6(&[-0.072, -0.035, 1.21, -0.35, 0.34, 0.050]).unwrap()
+}
+
+/// The paper's wrong initial model x_m(t0).
+fn x_wrong() -> Pose {
+    Pose::from_vector6(&[0.0, 0.0, 2.0, 0.0, 0.0, 0.79]).unwrap()
+}
+
+fn project(c_m_o: &Pose, pts: &[Point3<f64>]) -> (Vec<ImagePoint>, Vec<f64>) {
+    let mut s = vec![ImagePoint::default(); pts.len()];
+    let mut z = vec![0.0; pts.len()];
+    project_points(c_m_o, pts, &mut s, &mut z).unwrap();
+    (s, z)
+}
+
+fn max_feature_error(data: &EstimatorData, s: &[ImagePoint], z: &[f64]) -> (f64, f64) {
+    let mut es: f64 = 0.0;
+    let mut ez: f64 = 0.0;
+    for (f, (si, zi)) in data.features().iter().zip(s.iter().zip(z)) {
+        es = es.max((f.s.x - si.x).abs()).max((f.s.y - si.y).abs());
+        ez = ez.max((f.z - zi).abs());
+    }
+    (es, ez)
+}
+
+fn random_twist(rng: &mut ChaCha8Rng, v: f64, w: f64) -> Twist {
+    Twist::new(
+        [
+            rng.random_range(-v..v),
+            rng.random_range(-v..v),
+            rng.random_range(-v..v),
+        ],
+        [
+            rng.random_range(-w..w),
+            rng.random_range(-w..w),
+            rng.random_range(-w..w),
+        ],
+    )
+}
+
+/// A non-planar target of 6 points.
+fn cloud() -> Vec<Point3<f64>> {
+    vec![
+        Point3::new(-0.05, -0.05, 0.0),
+        Point3::new(0.05, -0.05, 0.02),
+        Point3::new(0.05, 0.05, -0.03),
+        Point3::new(-0.05, 0.05, 0.01),
+        Point3::new(0.0, 0.02, 0.05),
+        Point3::new(0.02, -0.01, -0.04),
+    ]
+}
+
+/// Exact-motion consistency: a correct initial model and the exact integrator
+/// follow the truth over 1000 frames of random bounded camera motion. The truth
+/// moves the camera in a world frame (`wMc <- wMc exp(tau v^)`), a different
+/// composition order from the estimator's `exp(-tau v^) cMo`, so agreement is
+/// not by construction. 1e-9: each frame adds a few eps of rounding to poses of
+/// order 1, and 1000 frames stay below 1e-12 in practice; 1e-9 is the issue's
+/// bound.
+#[test]
+fn exact_motion_consistency_1000_frames() {
+    let pts = cloud();
+    for scheme in [
+        Scheme::POSE_PRED_POSE_CORR,
+        Scheme::POSE_PRED_IMAGE_CORR,
+        Scheme::IMAGE_PRED_POSE_CORR,
+    ] {
+        let est = Estimator::new(pts.clone(), scheme).unwrap();
+        let mut data = EstimatorData::new(&est, &x_true()).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(42);
+        let w_m_o = Pose::from_vector6(&[0.3, -0.2, 0.5, 0.2, 0.1, -0.3]).unwrap();
+        let mut w_m_c = w_m_o * x_true().inverse();
+        let mut meas = Measurements::new(pts.len());
+        let tau = 0.04;
+        let mut worst: f64 = 0.0;
+        for _ in 0..1000 {
+            meas.hide_all();
+            let r = est.correct(&mut data, &meas).unwrap();
+            assert_eq!(r.measured, 0);
+            let c_v = random_twist(&mut rng, 0.05, 0.2);
+            est.predict(&mut data, &c_v, tau).unwrap();
+            w_m_c = w_m_c * c_v.exp(tau);
+            let c_m_o = w_m_c.inverse() * w_m_o;
+            let (dt, dr) = data.c_m_o_model().unwrap().distance(&c_m_o);
+            worst = worst.max(dt).max(dr);
+            if matches!(scheme.prediction, Prediction::Pose(_)) {
+                let (s, z) = project(&c_m_o, &pts);
+                let (es, ez) = max_feature_error(&data, &s, &z);
+                worst = worst.max(es).max(ez);
+            }
+        }
+        eprintln!("exact motion, {}: worst error {worst:e}", scheme.name());
+        assert!(worst < 1e-9, "{}: {worst:e}", scheme.name());
+    }
+}
+
+/// Runs the model over a total time of 1 s of piecewise-constant random twists
+/// (20 segments of 50 ms), with `substeps` prediction steps per segment, and
+/// returns the final max feature error against the exact motion.
+fn euler_error(scheme: Scheme, substeps: usize) -> f64 {
+    let pts = cloud();
+    let est = Estimator::new(pts.clone(), scheme).unwrap();
+    let mut data = EstimatorData::new(&est, &x_true()).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let mut c_m_o = x_true();
+    let seg = 0.05;
+    let tau = seg / substeps as f64;
+    for _ in 0..20 {
+        let c_v = random_twist(&mut rng, 0.2, 0.5);
+        for _ in 0..substeps {
+            est.predict(&mut data, &c_v, tau).unwrap();
+        }
+        c_m_o = c_v.exp(seg).inverse() * c_m_o;
+    }
+    let (s, z) = project(&c_m_o, &pts);
+    let (es, ez) = max_feature_error(&data, &s, &z);
+    es.max(ez)
+}
+
+/// The Euler integrators, (4)(5) and the paper's first-order (8), are first
+/// order: halving tau halves the error, within 10 %. The exact integrator has no
+/// discretisation error at all.
+#[test]
+fn euler_integrators_are_first_order() {
+    let image = Scheme::IMAGE_PRED_IMAGE_CORR;
+    let euler = Scheme {
+        prediction: Prediction::Pose(PoseIntegrator::Euler),
+        correction: Correction::Image,
+    };
+    for scheme in [image, euler] {
+        let e1 = euler_error(scheme, 4);
+        let e2 = euler_error(scheme, 8);
+        let e4 = euler_error(scheme, 16);
+        let (r1, r2) = (e1 / e2, e2 / e4);
+        eprintln!(
+            "{}: errors {e1:e} {e2:e} {e4:e}, ratios {r1:.3} {r2:.3}",
+            scheme.name()
+        );
+        assert!(
+            e1 > 1e-6,
+            "{}: error {e1:e} too small to measure",
+            scheme.name()
+        );
+        assert!(
+            (1.8..=2.2).contains(&r1) && (1.8..=2.2).contains(&r2),
+            "{}: errors {e1:e} {e2:e} {e4:e}, ratios {r1} {r2}",
+            scheme.name()
+        );
+    }
+    // the exact integrator: rounding only, whatever the step
+    let exact = euler_error(Scheme::POSE_PRED_IMAGE_CORR, 4);
+    assert!(exact < 1e-12, "{exact:e}");
+}
+
+/// From the paper's wrong model, repeated (11) with a static camera converge to
+/// the true pose (1e-9 within 50 frames), for both predictions; the depth
+/// errors vanish too.
+#[test]
+fn wrong_model_converges_under_11() {
+    let pts = square();
+    let (s, z) = project(&x_true(), &pts);
+    let mut meas = Measurements::new(4);
+    meas.set_all(&s);
+    for scheme in [Scheme::POSE_PRED_POSE_CORR, Scheme::IMAGE_PRED_POSE_CORR] {
+        let est = Estimator::new(pts.clone(), scheme).unwrap();
+        let mut data = EstimatorData::new(&est, &x_wrong()).unwrap();
+        let (_, ez0) = max_feature_error(&data, &s, &z);
+        assert!(ez0 > 0.5, "the wrong model starts 0.8 m off in depth");
+        let mut converged_at = None;
+        let mut last_err = f64::INFINITY;
+        for k in 0..50 {
+            let r = est.correct(&mut data, &meas).unwrap();
+            assert!(r.pose_corrected, "frame {k}: {r:?}");
+            assert_eq!(r.iterations, 1);
+            let (dt, dr) = data.c_m_o_model().unwrap().distance(&x_true());
+            last_err = dt.max(dr);
+            if last_err < 1e-9 && converged_at.is_none() {
+                converged_at = Some(k);
+            }
+            // measured features are the measurements; depths come from the pose
+            assert!(data.features().iter().all(|f| f.measured));
+            est.predict(&mut data, &Twist::zero(), 0.04).unwrap();
+        }
+        assert!(last_err < 1e-9, "{}: {last_err:e}", scheme.name());
+        let at = converged_at.unwrap();
+        eprintln!(
+            "{}: pose error < 1e-9 after frame {at}, final {last_err:e}",
+            scheme.name()
+        );
+        assert!(at < 50, "{}", scheme.name());
+        let (_, ez) = max_feature_error(&data, &s, &z);
+        assert!(ez < 1e-9, "{}: depth error {ez:e}", scheme.name());
+    }
+}
+
+/// Several Gauss-Newton iterations per frame converge within one frame.
+#[test]
+fn iterated_11_converges_in_one_frame() {
+    let pts = square();
+    let (s, _) = project(&x_true(), &pts);
+    let mut meas = Measurements::new(4);
+    meas.set_all(&s);
+    let scheme = Scheme {
+        prediction: Prediction::Pose(PoseIntegrator::Exact),
+        correction: Correction::ImagePose {
+            iterations: 50,
+            tolerance: 1e-13,
+        },
+    };
+    let est = Estimator::new(pts, scheme).unwrap();
+    let mut data = EstimatorData::new(&est, &x_wrong()).unwrap();
+    let r = est.correct(&mut data, &meas).unwrap();
+    eprintln!("iterated: {r:?}");
+    assert!(
+        r.pose_corrected && r.iterations > 1 && r.iterations < 50,
+        "{r:?}"
+    );
+    assert!(r.residual <= 1e-13 && r.innovation > 1e-2, "{r:?}");
+    let (dt, dr) = data.c_m_o_model().unwrap().distance(&x_true());
+    assert!(dt < 1e-9 && dr < 1e-9);
+}
+
+/// (9) leaves the depth errors exactly as they were (static camera, all
+/// measured): the image is corrected, the depth is not.
+#[test]
+fn correction_9_leaves_depth_errors() {
+    let pts = square();
+    let (s, z) = project(&x_true(), &pts);
+    let mut meas = Measurements::new(4);
+    meas.set_all(&s);
+    for scheme in [Scheme::IMAGE_PRED_IMAGE_CORR, Scheme::POSE_PRED_IMAGE_CORR] {
+        let est = Estimator::new(pts.clone(), scheme).unwrap();
+        let mut data = EstimatorData::new(&est, &x_wrong()).unwrap();
+        let z0: Vec<f64> = data.features().iter().map(|f| f.z).collect();
+        for _ in 0..50 {
+            let r = est.correct(&mut data, &meas).unwrap();
+            assert!(!r.pose_corrected && r.fallback.is_none() && r.iterations == 0);
+            let (es, _) = max_feature_error(&data, &s, &z);
+            assert!(es < 1e-15, "measured features are the measurements");
+            est.predict(&mut data, &Twist::zero(), 0.04).unwrap();
+        }
+        for (f, (z0i, zi)) in data.features().iter().zip(z0.iter().zip(&z)) {
+            // a zero twist leaves the depth model bit for bit
+            assert!((f.z - z0i).abs() < 1e-15, "{}", scheme.name());
+            assert!((f.z - zi).abs() > 0.5, "the depth error is still there");
+        }
+        if let Some(p) = data.c_m_o_model() {
+            let (dt, _) = p.distance(&x_wrong());
+            assert!(dt < 1e-15, "(9) never moves the pose model");
+        }
+    }
+}
+
+/// The sign of the pose update: one step of (10)(11) from a small error
+/// shrinks it quadratically (a wrong sign would double it).
+#[test]
+fn pose_update_sign() {
+    let pts = cloud();
+    let (s, _) = project(&x_true(), &pts);
+    let mut meas = Measurements::new(pts.len());
+    meas.set_all(&s);
+    let est = Estimator::new(pts, Scheme::POSE_PRED_POSE_CORR).unwrap();
+    let off = Twist::new([0.01, -0.005, 0.02], [0.01, -0.02, 0.005]).exp(1.0);
+    let model = off.inverse() * x_true();
+    let mut data = EstimatorData::new(&est, &model).unwrap();
+    let (dt0, dr0) = model.distance(&x_true());
+    est.correct(&mut data, &meas).unwrap();
+    let (dt1, dr1) = data.c_m_o_model().unwrap().distance(&x_true());
+    assert!(
+        dt1 < 0.02 * dt0 && dr1 < 0.02 * dr0,
+        "{dt0} {dr0} -> {dt1} {dr1}"
+    );
+}
+
+/// Partial visibility: 3 of 4 measured still correct the pose; 2 measured, the
+/// pose correction is skipped and reported; 0 measured, prediction only.
+#[test]
+fn partial_visibility_3_2_0() {
+    let pts = square();
+    let (s, z) = project(&x_true(), &pts);
+    let est = Estimator::new(pts.clone(), Scheme::POSE_PRED_POSE_CORR).unwrap();
+    // a model 2 cm and ~0.05 rad off
+    let off = Twist::new([0.02, -0.01, 0.015], [0.03, -0.04, 0.02]).exp(1.0);
+    let model = off.inverse() * x_true();
+    let mut meas = Measurements::new(4);
+
+    // 3 measured: the pose converges, and so does the hidden feature's prediction
+    let mut data = EstimatorData::new(&est, &model).unwrap();
+    for i in 0..3 {
+        meas.set(i, s[i]);
+    }
+    meas.hide(3);
+    for _ in 0..20 {
+        let r = est.correct(&mut data, &meas).unwrap();
+        assert!(
+            r.pose_corrected && r.fallback.is_none() && r.measured == 3,
+            "{r:?}"
+        );
+        est.predict(&mut data, &Twist::zero(), 0.04).unwrap();
+    }
+    let (dt, dr) = data.c_m_o_model().unwrap().distance(&x_true());
+    assert!(dt < 1e-9 && dr < 1e-9, "{dt:e} {dr:e}");
+    let (es, ez) = max_feature_error(&data, &s, &z);
+    assert!(es < 1e-9 && ez < 1e-9, "{es:e} {ez:e}");
+
+    // 2 measured: fallback to (9), reported; the pose is untouched
+    let mut data = EstimatorData::new(&est, &model).unwrap();
+    meas.hide(2);
+    let before = data.clone();
+    let r = est.correct(&mut data, &meas).unwrap();
+    assert_eq!(
+        r.fallback,
+        Some(FallbackReason::TooFewPoints {
+            visible: 2,
+            required: 3
+        })
+    );
+    assert!(!r.pose_corrected && r.measured == 2);
+    assert_eq!(data.last_correction(), Some(&r));
+    assert_eq!(data.c_m_o_model(), before.c_m_o_model());
+    for i in 0..4 {
+        let f = data.features()[i];
+        assert_eq!(f.measured, i < 2);
+        if i < 2 {
+            assert_eq!(f.s, s[i]);
+        } else {
+            assert_eq!(f.s, before.features()[i].s);
+        }
+        assert_eq!(f.z, before.features()[i].z, "(9) leaves depths");
+    }
+
+    // 0 measured: prediction only
+    meas.hide_all();
+    let before = data.clone();
+    let r = est.correct(&mut data, &meas).unwrap();
+    assert_eq!(
+        r.fallback,
+        Some(FallbackReason::TooFewPoints {
+            visible: 0,
+            required: 3
+        })
+    );
+    assert_eq!(r.residual, 0.0);
+    for (a, b) in data.features().iter().zip(before.features()) {
+        assert_eq!((a.s, a.z, a.measured), (b.s, b.z, false));
+    }
+}
+
+/// Collinear measured points cannot constrain the pose: the pivot test
+/// refuses them and the frame falls back to (9).
+#[test]
+fn collinear_subset_is_ill_conditioned() {
+    let pts = vec![
+        Point3::new(-0.05, 0.0, 0.0),
+        Point3::new(0.0, 0.0, 0.0),
+        Point3::new(0.05, 0.0, 0.0),
+        Point3::new(0.0, 0.05, 0.0),
+    ];
+    let (s, _) = project(&x_true(), &pts);
+    let est = Estimator::new(pts, Scheme::POSE_PRED_POSE_CORR).unwrap();
+    let mut data = EstimatorData::new(&est, &x_true()).unwrap();
+    let mut meas = Measurements::new(4);
+    for i in 0..3 {
+        meas.set(i, ImagePoint::new(s[i].x + 1e-3, s[i].y));
+    }
+    let r = est.correct(&mut data, &meas).unwrap();
+    assert!(
+        matches!(r.fallback, Some(FallbackReason::IllConditioned { pivot_ratio, .. }) if pivot_ratio < 1e-8),
+        "{r:?}"
+    );
+    assert!(!r.pose_corrected);
+    assert!(data.features()[0].measured && (data.features()[0].s.x - s[0].x - 1e-3).abs() < 1e-15);
+    // all four: fine
+    meas.set(3, s[3]);
+    let r = est.correct(&mut data, &meas).unwrap();
+    assert!(r.pose_corrected, "{r:?}");
+}
+
+/// Image prediction with pose correction: missing features keep their (4)(5)
+/// values, their depth comes from the corrected pose model.
+#[test]
+fn image_pred_pose_corr_missing_features() {
+    let pts = cloud();
+    let (s, z) = project(&x_true(), &pts);
+    let est = Estimator::new(pts.clone(), Scheme::IMAGE_PRED_POSE_CORR).unwrap();
+    let mut data = EstimatorData::new(&est, &x_wrong()).unwrap();
+    let mut meas = Measurements::new(pts.len());
+    meas.set_all(&s);
+    meas.hide(5);
+    let before = data.features()[5];
+    for _ in 0..30 {
+        est.correct(&mut data, &meas).unwrap();
+    }
+    let f = data.features()[5];
+    assert!(!f.measured);
+    assert_eq!(f.s, before.s, "no (4)(5) step was taken: s_m unchanged");
+    assert!(
+        (f.z - z[5]).abs() < 1e-9,
+        "Z_m <- f_Z(x_m) of the corrected pose"
+    );
+}
+
+/// Bad input is an error naming the value, and leaves the data unchanged.
+#[test]
+fn bad_input_is_an_error() {
+    let pts = square();
+    for scheme in Scheme::PAPER {
+        let est = Estimator::new(pts.clone(), scheme).unwrap();
+        let mut data = EstimatorData::new(&est, &x_true()).unwrap();
+        let before = data.clone();
+        let nan_twist = Twist::new([0.0, f64::NAN, 0.0], [0.0; 3]);
+        assert!(matches!(
+            est.predict(&mut data, &nan_twist, 0.04),
+            Err(PredictError::NonFinite { index: 1, .. })
+        ));
+        let inf_twist = Twist::new([0.0; 3], [0.0, 0.0, f64::INFINITY]);
+        assert!(matches!(
+            est.predict(&mut data, &inf_twist, 0.04),
+            Err(PredictError::NonFinite { index: 5, .. })
+        ));
+        for tau in [0.0, -0.04, f64::NAN, f64::INFINITY] {
+            assert!(matches!(
+                est.predict(&mut data, &Twist::zero(), tau),
+                Err(PredictError::BadPeriod { .. })
+            ));
+        }
+        let mut meas = Measurements::new(3);
+        assert!(matches!(
+            est.correct(&mut data, &meas),
+            Err(PredictError::DimensionMismatch {
+                expected: 4,
+                got: 3,
+                ..
+            })
+        ));
+        meas = Measurements::new(4);
+        meas.set(2, ImagePoint::new(f64::NAN, 0.0));
+        assert!(matches!(
+            est.correct(&mut data, &meas),
+            Err(PredictError::NonFinite { index: 2, .. })
+        ));
+        assert_eq!(
+            data,
+            before,
+            "{}: errors leave the data unchanged",
+            scheme.name()
+        );
+        // a hidden NaN is not read
+        meas.hide(2);
+        assert!(est.correct(&mut data, &meas).is_ok());
+        // data of another estimator
+        let other = Estimator::new(cloud(), scheme).unwrap();
+        let mut other_data = EstimatorData::new(&other, &x_true()).unwrap();
+        assert!(matches!(
+            est.predict(&mut other_data, &Twist::zero(), 0.04),
+            Err(PredictError::DimensionMismatch { .. })
+        ));
+    }
+    // a model with a point behind the camera
+    let est = Estimator::new(pts.clone(), Scheme::POSE_PRED_POSE_CORR).unwrap();
+    let behind = Pose::from_vector6(&[0.0, 0.0, -1.0, 0.0, 0.0, 0.0]).unwrap();
+    let e = EstimatorData::new(&est, &behind).unwrap_err();
+    assert_eq!(e.point_behind_camera(), Some(0), "{e}");
+    assert!(Estimator::new(vec![], Scheme::POSE_PRED_POSE_CORR).is_err());
+    assert!(
+        Estimator::new(
+            vec![Point3::new(f64::NAN, 0.0, 0.0)],
+            Scheme::POSE_PRED_POSE_CORR
+        )
+        .is_err()
+    );
+}
+
+/// A prediction that carries a model point to or behind the camera is an error
+/// naming the point, and leaves the data unchanged; never a NaN.
+#[test]
+fn point_ending_behind_the_camera() {
+    let pts = square();
+    for scheme in Scheme::PAPER {
+        let est = Estimator::new(pts.clone(), scheme).unwrap();
+        let mut data = EstimatorData::new(&est, &x_true()).unwrap();
+        let before = data.clone();
+        // 1.5 m forward in one 40 ms frame: the target is 1.21 m away
+        let c_v = Twist::new([0.0, 0.0, 1.5 / 0.04], [0.0; 3]);
+        let e = est.predict(&mut data, &c_v, 0.04).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                PredictError::Geom {
+                    source: GeomError::PointBehindCamera { .. },
+                    ..
+                }
+            ),
+            "{}: {e}",
+            scheme.name()
+        );
+        assert!(e.point_behind_camera().is_some());
+        assert_eq!(data, before);
+    }
+}
+
+/// Thousands of frames with every feature missing: the predictions stay finite
+/// and no step panics, for each scheme, under a bounded zero-mean random
+/// motion.
+#[test]
+fn all_missing_for_thousands_of_frames() {
+    let pts = cloud();
+    for scheme in Scheme::PAPER {
+        let est = Estimator::new(pts.clone(), scheme).unwrap();
+        let mut data = EstimatorData::new(&est, &x_true()).unwrap();
+        let mut meas = Measurements::new(pts.len());
+        meas.hide_all();
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for k in 0..5000 {
+            let r = est.correct(&mut data, &meas).unwrap();
+            assert_eq!(r.measured, 0);
+            // a random motion that stays near the start (spring back to zero
+            // mean: the sign alternates every 50 frames)
+            let sign = if (k / 50) % 2 == 0 { 1.0 } else { -1.0 };
+            let c_v = random_twist(&mut rng, 0.02, 0.05).scaled(sign);
+            est.predict(&mut data, &c_v, 0.01).unwrap();
+            assert!(
+                data.features()
+                    .iter()
+                    .all(|f| f.s.is_finite() && f.z.is_finite() && f.z > 0.0),
+                "{}: frame {k}",
+                scheme.name()
+            );
+        }
+    }
+}
+
+/// Euler image prediction under a long fast rotation with nothing measured
+/// eventually diverges: the step reports an error (a point at or behind the
+/// camera, or a non-finite prediction) and the data stays finite.
+#[test]
+fn diverging_image_prediction_is_an_error_not_a_nan() {
+    let pts = square();
+    let est = Estimator::new(pts, Scheme::IMAGE_PRED_IMAGE_CORR).unwrap();
+    let mut data = EstimatorData::new(&est, &x_true()).unwrap();
+    let c_v = Twist::new([0.0; 3], [0.0, 2.0, 0.0]);
+    let mut failed = None;
+    for k in 0..100_000 {
+        if let Err(e) = est.predict(&mut data, &c_v, 0.04) {
+            failed = Some((k, e));
+            break;
+        }
+    }
+    eprintln!("diverged: {failed:?}");
+    let (_, e) = failed.expect("the Euler prediction of a 2 rad/s rotation leaves the image");
+    assert!(
+        matches!(
+            e,
+            PredictError::NonFinite { .. }
+                | PredictError::Geom {
+                    source: GeomError::PointBehindCamera { .. },
+                    ..
+                }
+        ),
+        "{e}"
+    );
+    assert!(
+        data.features()
+            .iter()
+            .all(|f| f.s.is_finite() && f.z.is_finite() && f.z > 0.0)
+    );
+}
+
+proptest! {
+    /// Gauss-Newton contracts: from a random model error of up to ~3 cm and
+    /// ~0.1 rad on a non-planar target, one step of (10)(11) reduces the pose
+    /// error by at least a factor 5 (it is quadratic near the solution).
+    #[test]
+    fn one_step_contracts(d in prop::array::uniform6(-0.03..0.03f64),
+                          x in prop::array::uniform6(-0.3..0.3f64)) {
+        let pts = cloud();
+        let truth = Pose::from_vector6(&[x[0] * 0.3, x[1] * 0.3, 1.0 + x[2], x[3], x[4], x[5]]).unwrap();
+        let (s, _) = project(&truth, &pts);
+        let mut meas = Measurements::new(pts.len());
+        meas.set_all(&s);
+        let off = Twist::new([d[0], d[1], d[2]], [d[3] * 3.0, d[4] * 3.0, d[5] * 3.0]).exp(1.0);
+        let model = off.inverse() * truth;
+        let est = Estimator::new(pts, Scheme::POSE_PRED_POSE_CORR).unwrap();
+        let mut data = EstimatorData::new(&est, &model).unwrap();
+        let (dt0, dr0) = model.distance(&truth);
+        let r = est.correct(&mut data, &meas).unwrap();
+        prop_assert!(r.pose_corrected);
+        let (dt1, dr1) = data.c_m_o_model().unwrap().distance(&truth);
+        prop_assert!(dt1 + dr1 <= 0.2 * (dt0 + dr0) + 1e-12, "{} {} -> {} {}", dt0, dr0, dt1, dr1);
+    }
+}
