@@ -18,6 +18,7 @@
 
 use crate::error::{Result, RobotError};
 use nalgebra::{DMatrix, Matrix6, Vector6};
+use vs_geom::DEFAULT_RCOND;
 
 /// Parameters of the variable damping (see the module docs).
 ///
@@ -92,9 +93,10 @@ pub struct DlsInfo {
 /// with `mu` from `damping` (see the module docs). Writes `q_dot` (length n);
 /// stack only, no allocation.
 ///
-/// `Err(Singular)` when the Gram matrix cannot be factored (damping disabled
-/// at a singularity), `Err(DimensionMismatch)` for a `J` without 6 rows or a
-/// `q_dot` of the wrong length.
+/// `Err(Singular)` when no damping applies and `sigma_min <= 1e-6 |J|_F`
+/// ([`vs_geom::DEFAULT_RCOND`]; damping disabled at a singularity), or when the
+/// Gram matrix cannot be factored; `Err(DimensionMismatch)` for a `J` without
+/// 6 rows or a `q_dot` of the wrong length.
 ///
 /// ```
 /// use nalgebra::{DMatrix, Vector6};
@@ -138,6 +140,7 @@ pub fn dls_solve(
     let mut gram = Matrix6::<f64>::zeros();
     let mut rhs = Vector6::<f64>::zeros();
     let wide = n >= 6;
+    let trace;
     if wide {
         // J J^T, 6 x 6
         for c in 0..n {
@@ -145,11 +148,12 @@ pub fn dls_solve(
             gram.ger(1.0, &col, &col, 1.0);
         }
         rhs.copy_from(x);
+        trace = gram.trace();
     } else {
         // J^T J, n x n in the upper-left block; the rest padded by a multiple of
         // the identity above every eigenvalue of the block (trace + 1), so that
         // the smallest eigenvalue is the block's and the padded unknowns are 0.
-        let mut trace = 0.0;
+        let mut t = 0.0;
         for a in 0..n {
             let ca = j.fixed_view::<6, 1>(0, a);
             rhs[a] = ca.dot(x);
@@ -158,11 +162,12 @@ pub fn dls_solve(
                 gram[(a, b)] = v;
                 gram[(b, a)] = v;
             }
-            trace += gram[(a, a)];
+            t += gram[(a, a)];
         }
         for k in n..6 {
-            gram[(k, k)] = trace + 1.0;
+            gram[(k, k)] = t + 1.0;
         }
+        trace = t;
     }
     if !gram.iter().all(|v| v.is_finite()) {
         return Err(RobotError::InvalidParameter {
@@ -173,6 +178,11 @@ pub fn dls_solve(
     let lambda_min = gram.symmetric_eigenvalues().min();
     let min_singular_value = lambda_min.max(0.0).sqrt();
     let mu = damping.damping_factor(min_singular_value);
+    // undamped at a singularity: sigma_min below DEFAULT_RCOND times |J|_F
+    // (the Frobenius norm bounds sigma_max within sqrt(6)) is an error
+    if mu == 0.0 && min_singular_value <= DEFAULT_RCOND * trace.sqrt() {
+        return Err(RobotError::Singular { min_singular_value });
+    }
     let m = n.min(6);
     for k in 0..m {
         gram[(k, k)] += mu * mu;

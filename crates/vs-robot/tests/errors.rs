@@ -1,0 +1,269 @@
+//! Every bad input gives an `Err` naming the file, link, joint or value.
+
+use std::path::PathBuf;
+use vs_geom::Pose;
+use vs_geom::Twist;
+use vs_robot::{
+    BundledRobot, Chain, ChainData, EyeInHand, EyeToHand, JacobianFrame, RigData, RobotError,
+    robots_dir,
+};
+
+const TWO_LINKS: &str = r#"<robot name="r">
+  <link name="a"/><link name="b"/><link name="c"/>
+  <joint name="j1" type="revolute"><parent link="a"/><child link="b"/>
+    <origin xyz="0 0 1" rpy="0 0 0"/><axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" velocity="2" effort="1"/></joint>
+  <joint name="j2" type="JOINT_TYPE"><parent link="b"/><child link="c"/>
+    <origin xyz="0 0 1" rpy="0 0 0"/><axis xyz="AXIS"/></joint>
+</robot>"#;
+
+fn xml(joint_type: &str, axis: &str) -> String {
+    TWO_LINKS
+        .replace("JOINT_TYPE", joint_type)
+        .replace("AXIS", axis)
+}
+
+#[test]
+fn missing_file_names_the_file() {
+    let e = Chain::from_urdf_file("/nonexistent/robot.urdf", "a", "b").unwrap_err();
+    assert!(
+        matches!(&e, RobotError::Io { path, .. } if path == &PathBuf::from("/nonexistent/robot.urdf")),
+        "{e:?}"
+    );
+    assert!(e.to_string().contains("/nonexistent/robot.urdf"));
+}
+
+#[test]
+fn malformed_xml_names_the_file() {
+    let dir = std::env::temp_dir().join(format!("vs-robot-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("broken.urdf");
+    std::fs::write(&path, "<robot name=\"r\"><link name=\"a\"></robot>").unwrap();
+    let e = Chain::from_urdf_file(&path, "a", "a").unwrap_err();
+    assert!(
+        matches!(&e, RobotError::Parse { source_name, .. } if source_name.contains("broken.urdf")),
+        "{e:?}"
+    );
+    let e = Chain::from_urdf_str("not xml at all <<<", "a", "b").unwrap_err();
+    assert!(
+        matches!(&e, RobotError::Parse { source_name, .. } if source_name == "<string>"),
+        "{e:?}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn unknown_link_is_named() {
+    let e = Chain::from_urdf_file(BundledRobot::Ur5.path(), "base_link", "tool9").unwrap_err();
+    match &e {
+        RobotError::UnknownLink {
+            link,
+            source_name,
+            known,
+        } => {
+            assert_eq!(link, "tool9");
+            assert!(source_name.ends_with("ur5_robot.urdf"));
+            assert!(known.contains("tool0"));
+        }
+        other => panic!("{other:?}"),
+    }
+    assert!(e.to_string().contains("tool9"));
+}
+
+#[test]
+fn no_path_between_links() {
+    // two separate trees in one file
+    let xml = r#"<robot name="r"><link name="a"/><link name="b"/><link name="x"/><link name="y"/>
+      <joint name="j" type="fixed"><parent link="a"/><child link="b"/></joint>
+      <joint name="k" type="fixed"><parent link="x"/><child link="y"/></joint></robot>"#;
+    let e = Chain::from_urdf_str(xml, "b", "y").unwrap_err();
+    assert!(
+        matches!(&e, RobotError::NoPath { base, tip, .. } if base == "b" && tip == "y"),
+        "{e:?}"
+    );
+}
+
+#[test]
+fn unsupported_joint_types_on_the_path() {
+    for t in ["floating", "planar"] {
+        let e = Chain::from_urdf_str(&xml(t, "0 0 1"), "a", "c").unwrap_err();
+        assert!(
+            matches!(&e, RobotError::UnsupportedJoint { joint, kind, .. } if joint == "j2" && kind == t),
+            "{e:?}"
+        );
+        // not on the path: fine
+        assert_eq!(
+            Chain::from_urdf_str(&xml(t, "0 0 1"), "a", "b")
+                .unwrap()
+                .dof(),
+            1
+        );
+    }
+    // a mimic joint on the path (the Panda's second finger)
+    let e = Chain::from_urdf_file(
+        BundledRobot::Panda.path(),
+        "panda_link0",
+        "panda_rightfinger",
+    )
+    .unwrap_err();
+    assert!(
+        matches!(&e, RobotError::UnsupportedJoint { joint, kind, .. } if joint == "panda_finger_joint2" && kind == "mimic"),
+        "{e:?}"
+    );
+}
+
+#[test]
+fn zero_axis_on_a_moving_joint_but_not_on_a_fixed_one() {
+    let e = Chain::from_urdf_str(&xml("continuous", "0 0 0"), "a", "c").unwrap_err();
+    assert!(
+        matches!(&e, RobotError::InvalidJoint { joint, .. } if joint == "j2"),
+        "{e:?}"
+    );
+    let chain = Chain::from_urdf_str(&xml("fixed", "0 0 0"), "a", "c").unwrap();
+    assert_eq!(chain.dof(), 1);
+    let e = Chain::from_urdf_str(&xml("revolute", "0 nan 1"), "a", "c").unwrap_err();
+    assert!(
+        matches!(&e, RobotError::InvalidJoint { joint, .. } if joint == "j2"),
+        "{e:?}"
+    );
+}
+
+#[test]
+fn malformed_trees() {
+    let two_parents = r#"<robot name="r"><link name="a"/><link name="b"/><link name="c"/>
+      <joint name="j" type="fixed"><parent link="a"/><child link="c"/></joint>
+      <joint name="k" type="fixed"><parent link="b"/><child link="c"/></joint></robot>"#;
+    let e = Chain::from_urdf_str(two_parents, "a", "c").unwrap_err();
+    assert!(
+        matches!(&e, RobotError::MalformedTree { reason, .. } if reason.contains("'j'") && reason.contains("'k'")),
+        "{e:?}"
+    );
+    let undeclared = r#"<robot name="r"><link name="a"/>
+      <joint name="j" type="fixed"><parent link="a"/><child link="ghost"/></joint></robot>"#;
+    let e = Chain::from_urdf_str(undeclared, "a", "a").unwrap_err();
+    assert!(
+        matches!(&e, RobotError::MalformedTree { reason, .. } if reason.contains("ghost")),
+        "{e:?}"
+    );
+    let cycle = r#"<robot name="r"><link name="a"/><link name="b"/>
+      <joint name="j" type="fixed"><parent link="a"/><child link="b"/></joint>
+      <joint name="k" type="fixed"><parent link="b"/><child link="a"/></joint></robot>"#;
+    let e = Chain::from_urdf_str(cycle, "a", "b").unwrap_err();
+    assert!(
+        matches!(&e, RobotError::MalformedTree { reason, .. } if reason.contains("cycle")),
+        "{e:?}"
+    );
+}
+
+#[test]
+fn wrong_q_length_and_non_finite_q() {
+    let chain = BundledRobot::Ur5.chain().unwrap();
+    let mut data = ChainData::new(&chain);
+    let e = chain.forward_kinematics(&mut data, &[0.0; 5]).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            RobotError::DimensionMismatch {
+                expected: 6,
+                got: 5,
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    let e = chain
+        .jacobian(
+            &mut data,
+            &[0.0, 0.0, f64::NAN, 0.0, 0.0, 0.0],
+            JacobianFrame::Tip,
+        )
+        .unwrap_err();
+    assert!(
+        matches!(&e, RobotError::NonFiniteJoint { index: 2, joint, .. } if joint == "elbow_joint"),
+        "{e:?}"
+    );
+    assert!(e.to_string().contains("elbow_joint"));
+    let e = chain
+        .check_limits(&[0.0, f64::INFINITY, 0.0, 0.0, 0.0, 0.0])
+        .unwrap_err();
+    assert!(
+        matches!(e, RobotError::NonFiniteJoint { index: 1, .. }),
+        "{e:?}"
+    );
+    // a workspace built for another chain
+    let panda = BundledRobot::Panda.chain().unwrap();
+    let mut other = ChainData::new(&panda);
+    let e = chain.forward_kinematics(&mut other, &[0.0; 6]).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            RobotError::DimensionMismatch {
+                expected: 6,
+                got: 7,
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+}
+
+#[test]
+fn rig_bad_inputs() {
+    let rig = EyeInHand::new(BundledRobot::Ur5.chain().unwrap(), Pose::identity());
+    let mut data = RigData::new(&rig.chain);
+    let q = [0.1, -1.2, 1.3, -0.4, 1.5, 0.6];
+    let mut q_dot = [0.0; 6];
+    let bad = Twist::new([0.0, f64::NAN, 0.0], [0.0; 3]);
+    assert!(matches!(
+        rig.joint_velocity(&mut data, &q, &bad, &mut q_dot),
+        Err(RobotError::Geom(_))
+    ));
+    let mut short = [0.0; 5];
+    assert!(matches!(
+        rig.joint_velocity(&mut data, &q, &Twist::zero(), &mut short),
+        Err(RobotError::DimensionMismatch {
+            expected: 6,
+            got: 5,
+            ..
+        })
+    ));
+    assert!(matches!(
+        rig.camera_twist(&mut data, &q, &[0.0, 0.0, 0.0, 0.0, 0.0, f64::NAN]),
+        Err(RobotError::NonFiniteJoint { index: 5, .. })
+    ));
+    let mut bad_damping = rig.clone();
+    bad_damping.damping.max_damping = -1.0;
+    assert!(matches!(
+        bad_damping.joint_velocity(&mut data, &q, &Twist::zero(), &mut q_dot),
+        Err(RobotError::InvalidParameter { .. })
+    ));
+    let e2h = EyeToHand::new(
+        BundledRobot::Ur5.chain().unwrap(),
+        Pose::identity(),
+        Pose::identity(),
+    );
+    assert!(matches!(
+        e2h.c_m_o(&mut data, &[0.0; 3]),
+        Err(RobotError::DimensionMismatch { .. })
+    ));
+    assert!(matches!(
+        e2h.joint_velocity(&mut data, &q, &bad, &mut q_dot),
+        Err(RobotError::Geom(_))
+    ));
+}
+
+#[test]
+fn robots_dir_holds_the_bundled_files_and_licences() {
+    for robot in BundledRobot::ALL {
+        assert!(robot.path().is_file(), "{:?}", robot.path());
+    }
+    assert!(robots_dir().join("SOURCES.md").is_file());
+    for l in [
+        "example-robot-data.LICENSE",
+        "panda_description.LICENSE",
+        "iiwa_stack.LICENSE.txt",
+        "drake_models_iiwa_description.LICENSE.TXT",
+    ] {
+        assert!(robots_dir().join("licenses").join(l).is_file(), "{l}");
+    }
+}
