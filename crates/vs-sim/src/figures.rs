@@ -494,19 +494,17 @@ impl<'a> ImageFigure<'a> {
             finite((p.u, p.v))
         };
         let paths = (0..n)
-            .map(|i| {
-                pieces(
-                    log.frames
-                        .iter()
-                        .map(|f| (px(&f.s[i]), !f.measured[i])),
-                )
-            })
+            .map(|i| pieces(log.frames.iter().map(|f| (px(&f.s[i]), !f.measured[i]))))
             .collect();
         // the truth while the feature is predicted; `None` while measured breaks it
         let true_paths = (0..n)
             .map(|i| {
                 pieces(log.frames.iter().map(|f| {
-                    let p = if f.measured[i] { None } else { px(&f.s_true[i]) };
+                    let p = if f.measured[i] {
+                        None
+                    } else {
+                        px(&f.s_true[i])
+                    };
                     (p, true)
                 }))
                 .into_iter()
@@ -555,7 +553,9 @@ impl<'a> ImageFigure<'a> {
 /// the image's aspect ratio makes it (clamped to 240..=960 for extreme ratios).
 fn image_plot_size(cam: &vs_geom::CameraIntrinsics) -> (u32, u32) {
     let (w, h) = (f64::from(cam.width), f64::from(cam.height));
-    let plot_h = (f64::from(IMAGE_PLOT_WIDTH) * h / w).round().clamp(240.0, 960.0) as u32;
+    let plot_h = (f64::from(IMAGE_PLOT_WIDTH) * h / w)
+        .round()
+        .clamp(240.0, 960.0) as u32;
     (IMAGE_PLOT_WIDTH, plot_h)
 }
 
@@ -598,6 +598,9 @@ impl Figure for ImageFigure<'_> {
             .configure_mesh()
             .x_desc("u (px)")
             .y_desc("v (px)")
+            .x_label_formatter(&|v| format!("{v:.0}"))
+            .y_label_formatter(&|v| format!("{v:.0}"))
+            .max_light_lines(4)
             .label_style((FONT, 14))
             .axis_desc_style((FONT, 16))
             .light_line_style(RGBColor(235, 235, 235))
@@ -626,7 +629,14 @@ impl Figure for ImageFigure<'_> {
                 )))?;
             }
         }
-        for piece in self.paths.iter().flatten() {
+        // predicted pieces last: an occlusion phase stays visible where curves overlap
+        let ordered = self
+            .paths
+            .iter()
+            .flatten()
+            .filter(|p| !p.predicted)
+            .chain(self.paths.iter().flatten().filter(|p| p.predicted));
+        for piece in ordered {
             let color = if piece.predicted {
                 PREDICTED
             } else {
@@ -717,10 +727,8 @@ struct TimeFigure<'a> {
 }
 
 impl<'a> TimeFigure<'a> {
-    fn new(
-        log: &'a RunLog,
-        value: impl Fn(&crate::FrameRecord, usize) -> f64,
-    ) -> Vec<Vec<Piece>> {
+    /// Per feature, the pieces of `(t, value(frame, i))`, predicted where not measured.
+    fn curves(log: &RunLog, value: impl Fn(&crate::FrameRecord, usize) -> f64) -> Vec<Vec<Piece>> {
         (0..log.n_features())
             .map(|i| {
                 pieces(log.frames.iter().map(|f| {
@@ -745,7 +753,7 @@ impl<'a> TimeFigure<'a> {
 
     /// `e_i(t) = ||s_i(t) - s_i*||` against the desired feature of the running task.
     fn errors(log: &'a RunLog) -> Self {
-        let curves = Self::new(log, |f, i| {
+        let curves = Self::curves(log, |f, i| {
             let d = &log.s_star[f.task][i];
             (f.s[i].x - d.x).hypot(f.s[i].y - d.y)
         });
@@ -763,7 +771,7 @@ impl<'a> TimeFigure<'a> {
 
     /// `|Z_m,i(t) - Z_i(t)|`, floored at [`DEPTH_ERROR_FLOOR`].
     fn depth(log: &'a RunLog) -> Self {
-        let curves = Self::new(log, |f, i| {
+        let curves = Self::curves(log, |f, i| {
             let e = (f.z_model[i] - f.z_true[i]).abs();
             if e.is_finite() {
                 e.max(DEPTH_ERROR_FLOOR)
@@ -828,7 +836,14 @@ impl<'a> TimeFigure<'a> {
                 TASK_SWITCH.stroke_width(1),
             )))?;
         }
-        for piece in self.curves.iter().flatten() {
+        // predicted pieces last: an occlusion phase stays visible where curves overlap
+        let ordered = self
+            .curves
+            .iter()
+            .flatten()
+            .filter(|p| !p.predicted)
+            .chain(self.curves.iter().flatten().filter(|p| p.predicted));
+        for piece in ordered {
             let color = if piece.predicted {
                 PREDICTED
             } else {
@@ -872,6 +887,7 @@ impl Figure for TimeFigure<'_> {
                 .configure_mesh()
                 .x_desc("t (s)")
                 .y_desc(self.y_desc)
+                .max_light_lines(4)
                 .y_label_formatter(&|v| format!("{v:.0e}"))
                 .label_style((FONT, 14))
                 .axis_desc_style((FONT, 16))
@@ -885,6 +901,7 @@ impl Figure for TimeFigure<'_> {
                 .configure_mesh()
                 .x_desc("t (s)")
                 .y_desc(self.y_desc)
+                .max_light_lines(4)
                 .label_style((FONT, 14))
                 .axis_desc_style((FONT, 16))
                 .light_line_style(RGBColor(235, 235, 235))
@@ -978,16 +995,16 @@ mod tests {
         assert_eq!(across.len(), 1);
         assert!((across[0][0].0).abs() < 1e-6 && (across[0][1].0 - 640.0).abs() < 1e-6);
         // single points
-        assert_eq!(
-            clip_polyline(&[(1.0, 2.0)], &R),
-            vec![vec![(1.0, 2.0)]]
-        );
+        assert_eq!(clip_polyline(&[(1.0, 2.0)], &R), vec![vec![(1.0, 2.0)]]);
         assert!(clip_polyline(&[(-1.0, 2.0)], &R).is_empty());
     }
 
     #[test]
     fn ranges_skip_nan_and_widen_empty_spans() {
-        assert_eq!(finite_range([f64::NAN, 2.0, -1.0, f64::INFINITY]), Some((-1.0, 2.0)));
+        assert_eq!(
+            finite_range([f64::NAN, 2.0, -1.0, f64::INFINITY]),
+            Some((-1.0, 2.0))
+        );
         assert_eq!(finite_range([f64::NAN]), None);
     }
 

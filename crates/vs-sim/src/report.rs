@@ -343,7 +343,10 @@ mod tests {
 
     #[test]
     fn escapes_html_and_urls() {
-        assert_eq!(html("<a href=\"x\">&'"), "&lt;a href=&quot;x&quot;&gt;&amp;&#39;");
+        assert_eq!(
+            html("<a href=\"x\">&'"),
+            "&lt;a href=&quot;x&quot;&gt;&amp;&#39;"
+        );
         assert_eq!(url_segment("fig 2#a/b"), "fig%202%23a%2Fb");
         assert_eq!(url_segment("fig2_eye-in-hand.v1~"), "fig2_eye-in-hand.v1~");
         // multi-byte characters are encoded byte by byte
@@ -359,7 +362,10 @@ mod tests {
         let w = lines[0].chars().count();
         assert!(lines.iter().all(|l| l.chars().count() == w), "{t}");
         assert!(lines[2].starts_with("| a\\|b "));
-        assert!(lines[2].contains(" - "), "missing prediction error is `-`: {t}");
+        assert!(
+            lines[2].contains(" - "),
+            "missing prediction error is `-`: {t}"
+        );
         assert!(lines[3].contains("1.250e1"));
         assert!(lines[2].contains("| no "));
         // 11 columns: 12 separators per line, the escaped `|` aside

@@ -3,6 +3,9 @@
 //! predicted colours, the index links every figure; empty, single-frame, NaN and
 //! inconsistent logs.
 
+// test helpers outside #[test] fns: a failed read or parse is a failed test
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use std::path::{Path, PathBuf};
 use vs_geom::{CameraIntrinsics, ImagePoint, ImageWindow, Twist};
 use vs_sim::figures::{
@@ -20,10 +23,8 @@ impl TempDir {
         use std::sync::atomic::{AtomicUsize, Ordering};
         static COUNT: AtomicUsize = AtomicUsize::new(0);
         let n = COUNT.fetch_add(1, Ordering::Relaxed);
-        let dir = std::env::temp_dir().join(format!(
-            "vs-sim-figures-{tag}-{}-{n}",
-            std::process::id()
-        ));
+        let dir =
+            std::env::temp_dir().join(format!("vs-sim-figures-{tag}-{}-{n}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         Self(dir)
     }
@@ -141,7 +142,12 @@ fn synthetic_log(window: bool) -> RunLog {
 fn png_size(path: &Path) -> (u32, u32) {
     let bytes = std::fs::read(path).unwrap();
     assert!(bytes.len() > 33, "{}: too short for a PNG", path.display());
-    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{}: PNG signature", path.display());
+    assert_eq!(
+        &bytes[..8],
+        b"\x89PNG\r\n\x1a\n",
+        "{}: PNG signature",
+        path.display()
+    );
     assert_eq!(&bytes[12..16], b"IHDR", "{}: first chunk", path.display());
     let be = |b: &[u8]| u32::from_be_bytes([b[0], b[1], b[2], b[3]]);
     (be(&bytes[16..20]), be(&bytes[20..24]))
@@ -183,7 +189,10 @@ fn assert_written(written: &[PathBuf], dir: &Path, log: &RunLog) {
         let len = std::fs::metadata(p).unwrap().len();
         assert!(len > 0, "{} is empty", p.display());
     }
-    assert_eq!(png_size(&dir.join("image.png")), image_figure_size(&log.camera));
+    assert_eq!(
+        png_size(&dir.join("image.png")),
+        image_figure_size(&log.camera)
+    );
     assert_eq!(png_size(&dir.join("errors.png")), TIME_PLOT_SIZE);
     assert_eq!(png_size(&dir.join("depth.png")), TIME_PLOT_SIZE);
     // the SVGs have the same sizes
@@ -196,8 +205,15 @@ fn assert_written(written: &[PathBuf], dir: &Path, log: &RunLog) {
 fn figures_of_a_run_with_a_predicted_stretch_and_a_window() {
     let log = synthetic_log(true);
     // the synthetic log does what it says: some features predicted, some frames not
-    let predicted = log.frames.iter().filter(|f| f.measured.contains(&false)).count();
-    assert!(predicted > 5 && predicted < log.frames.len() - 5, "{predicted}");
+    let predicted = log
+        .frames
+        .iter()
+        .filter(|f| f.measured.contains(&false))
+        .count();
+    assert!(
+        predicted > 5 && predicted < log.frames.len() - 5,
+        "{predicted}"
+    );
 
     let tmp = TempDir::new("window");
     let written = write_figures(&log, &tmp.0).unwrap();
@@ -208,7 +224,11 @@ fn figures_of_a_run_with_a_predicted_stretch_and_a_window() {
     assert!(image.contains("synthetic: image-plane paths"));
     // measured (green) and predicted (blue) paths, the truth of predicted ones (red)
     for c in [MEASURED_PATH, PREDICTED, MEASURED_CURVE] {
-        assert!(!polylines(&image, &hex(c)).is_empty(), "no path in {}", hex(c));
+        assert!(
+            !polylines(&image, &hex(c)).is_empty(),
+            "no path in {}",
+            hex(c)
+        );
     }
     // the window box: one closed axis-aligned rectangle, with the window's aspect
     // ratio (the plotting area keeps the image's: 640 px for 640 image px), and
@@ -219,12 +239,22 @@ fn figures_of_a_run_with_a_predicted_stretch_and_a_window() {
     assert_eq!(b.len(), 5);
     assert_eq!(b[0], b[4]);
     let (xs, ys): (Vec<f64>, Vec<f64>) = b.iter().copied().unzip();
-    let w = xs.iter().cloned().fold(f64::MIN, f64::max) - xs.iter().cloned().fold(f64::MAX, f64::min);
-    let h = ys.iter().cloned().fold(f64::MIN, f64::max) - ys.iter().cloned().fold(f64::MAX, f64::min);
+    let w =
+        xs.iter().cloned().fold(f64::MIN, f64::max) - xs.iter().cloned().fold(f64::MAX, f64::min);
+    let h =
+        ys.iter().cloned().fold(f64::MIN, f64::max) - ys.iter().cloned().fold(f64::MAX, f64::min);
     let win = log.window.unwrap();
     // +-2 px: plotters rounds each corner to whole pixels
-    assert!((w - win.width()).abs() <= 2.0, "box width {w} vs {}", win.width());
-    assert!((h - win.height()).abs() <= 2.0, "box height {h} vs {}", win.height());
+    assert!(
+        (w - win.width()).abs() <= 2.0,
+        "box width {w} vs {}",
+        win.width()
+    );
+    assert!(
+        (h - win.height()).abs() <= 2.0,
+        "box height {h} vs {}",
+        win.height()
+    );
 
     // every path point lies in the plotting area (paths are clipped to the image)
     let (fw, fh) = image_figure_size(&log.camera);
@@ -251,15 +281,24 @@ fn figures_of_a_run_with_a_predicted_stretch_and_a_window() {
         .collect();
     // 4 initial markers in the plot, 1 in the legend
     assert_eq!(circles.len(), 5, "{circles:?}");
-    assert!(circles[3].1 > circles[0].1 + 100.0, "v must grow downwards: {circles:?}");
+    assert!(
+        circles[3].1 > circles[0].1 + 100.0,
+        "v must grow downwards: {circles:?}"
+    );
 
     for stem in ["errors", "depth"] {
         let svg = std::fs::read_to_string(tmp.0.join(format!("{stem}.svg"))).unwrap();
         assert!(svg.contains("synthetic: "), "{stem}: title");
         // measured phases red, predicted phases blue
-        assert!(!polylines(&svg, &hex(MEASURED_CURVE)).is_empty(), "{stem}: red");
+        assert!(
+            !polylines(&svg, &hex(MEASURED_CURVE)).is_empty(),
+            "{stem}: red"
+        );
         assert!(!polylines(&svg, &hex(PREDICTED)).is_empty(), "{stem}: blue");
-        assert!(svg.contains("task switch"), "{stem}: the two tasks are marked");
+        assert!(
+            svg.contains("task switch"),
+            "{stem}: the two tasks are marked"
+        );
     }
 }
 
@@ -319,7 +358,10 @@ fn errors_curve_follows_the_desired_features_of_the_running_task() {
     let svg = std::fs::read_to_string(tmp.0.join("errors.svg")).unwrap();
     let curves = polylines(&svg, &hex(MEASURED_CURVE));
     // the plot curve (the legend swatch is the 2-point line in the legend panel)
-    let curve = curves.iter().find(|c| c.len() == 4).expect("a 4-point curve");
+    let curve = curves
+        .iter()
+        .find(|c| c.len() == 4)
+        .expect("a 4-point curve");
     // e = [0.1, 0, 0.05, 0] against the running task: the y axis spans 0..0.105, so
     // frames 1 and 3 are at the bottom and frame 2 half-way up from frame 0
     let (y0, y1, y2, y3) = (curve[0].1, curve[1].1, curve[2].1, curve[3].1);
@@ -380,7 +422,10 @@ fn empty_single_frame_and_nan_logs_draw_without_panicking() {
     let svg = std::fs::read_to_string(tmp.0.join("image.svg")).unwrap();
     let (fw, fh) = image_figure_size(&log.camera);
     for p in polylines(&svg, &hex(PREDICTED)).iter().flatten() {
-        assert!(p.0.abs() <= f64::from(fw) && p.1.abs() <= f64::from(fh), "{p:?}");
+        assert!(
+            p.0.abs() <= f64::from(fw) && p.1.abs() <= f64::from(fh),
+            "{p:?}"
+        );
     }
 
     // depth errors at zero: drawn at the floor of the log scale
@@ -402,7 +447,10 @@ fn inconsistent_logs_are_errors_naming_the_frame() {
     match write_figures(&log, &tmp.0) {
         Err(SimError::Output { path, reason }) => {
             assert_eq!(path, tmp.0);
-            assert!(reason.contains("frame 7") && reason.contains("z_model"), "{reason}");
+            assert!(
+                reason.contains("frame 7") && reason.contains("z_model"),
+                "{reason}"
+            );
         }
         other => panic!("expected an Output error, got {other:?}"),
     }
@@ -494,7 +542,13 @@ fn index_links_every_figure_log_and_summary() {
         .filter(|l| !l.starts_with('#'))
         .collect();
     for r in &runs {
-        for file in ["image.svg", "errors.svg", "depth.svg", "log.csv", "summary.json"] {
+        for file in [
+            "image.svg",
+            "errors.svg",
+            "depth.svg",
+            "log.csv",
+            "summary.json",
+        ] {
             let want = format!("{}/{file}", r.name);
             assert!(
                 links.iter().any(|l| decode(l) == want),
@@ -506,7 +560,10 @@ fn index_links_every_figure_log_and_summary() {
                 .iter()
                 .find(|l| decode(l) == format!("{}/{img}", r.name))
                 .unwrap();
-            assert!(html.contains(&format!("<img src=\"{src}\"")), "{img} shown as <img>");
+            assert!(
+                html.contains(&format!("<img src=\"{src}\"")),
+                "{img} shown as <img>"
+            );
         }
     }
     for l in &links {
