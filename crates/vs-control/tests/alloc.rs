@@ -1,0 +1,158 @@
+//! The per-frame law allocates nothing once the model and its data are built:
+//! a counting global allocator over many frames of every interaction choice,
+//! policy and inverse, both laws, the SVD fall-back, the continuity term,
+//! task switches and finished frames.
+
+// A counting global allocator needs `unsafe impl GlobalAlloc`; it only
+// forwards to the system allocator.
+#![allow(unsafe_code)]
+
+mod common;
+
+use common::*;
+use nalgebra::Point3;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use vs_control::{
+    Gain, Ibvs, IbvsConfig, IbvsData, InteractionChoice, Inverse, LawSolve, MissingPolicy,
+    Switching,
+};
+use vs_geom::{ImagePoint, ImageWindow, Pose, VelocityTwistMatrix, project_points};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        // SAFETY: forwarded unchanged to the system allocator.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: forwarded unchanged to the system allocator.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        // SAFETY: forwarded unchanged to the system allocator.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Five points, three of them collinear (0, 1, 4): measuring only those three
+/// leaves a rank-deficient system, which takes the SVD fall-back.
+fn target() -> [Point3<f64>; 5] {
+    [
+        Point3::new(-0.05, -0.05, 0.0),
+        Point3::new(0.05, -0.05, 0.0),
+        Point3::new(0.05, 0.05, 0.0),
+        Point3::new(-0.05, 0.05, 0.0),
+        Point3::new(0.0, -0.05, 0.0),
+    ]
+}
+
+#[test]
+fn no_allocation_per_frame() {
+    let o_points = target();
+    let tasks = vec![
+        task_at(
+            &Pose::from_vector6(&[0.0, 0.0, 0.6, 0.0, 0.0, 0.0]).expect("finite"),
+            &o_points,
+        ),
+        task_at(&c_m_o_desired(), &o_points),
+    ];
+    // everything built before counting
+    let mut laws = Vec::new();
+    for interaction in [
+        InteractionChoice::Desired,
+        InteractionChoice::Current,
+        InteractionChoice::Mean,
+    ] {
+        for missing in [
+            MissingPolicy::Predict,
+            MissingPolicy::Drop,
+            MissingPolicy::Weight,
+        ] {
+            for inverse in [Inverse::default(), Inverse::Dls { mu: 0.01 }] {
+                for continuity_mu in [None, Some(2.0)] {
+                    let config = IbvsConfig {
+                        interaction,
+                        missing,
+                        inverse,
+                        continuity_mu,
+                        gain: Gain::Adaptive {
+                            at_zero: 2.0,
+                            at_infinity: 0.4,
+                            slope_at_zero: 10.0,
+                        },
+                        weight_window: Some(
+                            ImageWindow::centered_normalized(&Default::default(), 0.2, 0.2)
+                                .expect("valid"),
+                        ),
+                        ..Default::default()
+                    };
+                    let sw = Switching {
+                        eps: 1e-4,
+                        frames: 2,
+                        max_iterations: 150,
+                        diverge_above: 10.0,
+                    };
+                    let ibvs = Ibvs::new(config, tasks.clone(), sw).expect("valid");
+                    let data = IbvsData::new(&ibvs);
+                    laws.push((ibvs, data));
+                }
+            }
+        }
+    }
+    let (mut s, mut z) = ([ImagePoint::default(); 5], [0.0; 5]);
+    let masks = [
+        [true; 5],
+        [true, true, false, true, true],
+        [true, true, false, false, true], // collinear: SVD fall-back
+        [true, false, false, false, false],
+    ];
+    let mut svd_frames = 0;
+    let mut frames = 0;
+    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    for (ibvs, data) in laws.iter_mut() {
+        let mut c_m_o = c_m_o_initial();
+        for k in 0..200 {
+            project_points(&c_m_o, &o_points, &mut s, &mut z).expect("in front");
+            let mask = &masks[(k / 40) % masks.len()];
+            let t = k as f64 * 0.04;
+            let out = if k % 2 == 0 {
+                ibvs.velocity(data, &s, &z, mask, t).expect("valid")
+            } else {
+                let e_v_c = VelocityTwistMatrix::from_pose(&c_m_o);
+                ibvs.velocity_eye_to_hand(data, &s, &z, mask, t, &e_v_c)
+                    .expect("valid")
+            };
+            if matches!(out.solve, LawSolve::Svd { .. }) {
+                svd_frames += 1;
+            }
+            if out.status.is_finished() {
+                data.resume();
+            }
+            frames += 1;
+            if k % 2 == 0 {
+                c_m_o = out.twist.exp(0.04).inverse() * c_m_o;
+            }
+        }
+    }
+    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    assert_eq!(
+        after - before,
+        0,
+        "{} allocations in {frames} frames",
+        after - before
+    );
+    assert!(svd_frames > 0, "the SVD fall-back was not exercised");
+    // the counter is live: one allocation is seen
+    let probe: Vec<u8> = Vec::with_capacity(std::hint::black_box(8));
+    assert!(ALLOCATIONS.load(Ordering::SeqCst) > after);
+    drop(probe);
+}
