@@ -9,6 +9,9 @@
 //! - `geom/svd_nalgebra/N`: the same with nalgebra's dynamic SVD (allocates);
 //! - `geom/pinv_8x6`: the fixed-size 4-point SVD pseudo-inverse.
 
+// Bench fixtures are built from known-good inputs: a failure is a bug to see at once.
+#![allow(clippy::expect_used, clippy::unwrap_used)]
+
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use nalgebra::{DMatrix, Point3, SMatrix};
 use std::hint::black_box;

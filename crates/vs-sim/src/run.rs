@@ -124,8 +124,8 @@ impl Simulation {
         if config.weight_window.is_none() {
             config.weight_window = Some(sensor.window);
         }
-        let ibvs = Ibvs::new(config, tasks, scenario.stop)
-            .map_err(|e| invalid(path, "control", e))?;
+        let ibvs =
+            Ibvs::new(config, tasks, scenario.stop).map_err(|e| invalid(path, "control", e))?;
         let world = build_world(scenario, path, &c_m_o0, seed)?;
         Ok(Self {
             name,
@@ -147,7 +147,8 @@ impl Simulation {
 
     /// Runs to the stop rule. With `record`, every frame is logged; without,
     /// only the summary is kept (the fast path of benches and campaigns).
-    pub fn run(mut self, record: bool) -> Result<RunOutput, SimError> {
+    pub fn run(&self, record: bool) -> Result<RunOutput, SimError> {
+        let mut world = self.world.clone();
         let n = self.o_points.len();
         let tau = self.scenario.period;
         let cam = self.sensor.camera;
@@ -162,13 +163,13 @@ impl Simulation {
         let mut measured = vec![false; n];
         let mut frames = Vec::new();
         let mut stats = Stats::default();
-        let eye_to_hand = matches!(self.world, World::EyeToHand { .. });
+        let eye_to_hand = matches!(world, World::EyeToHand { .. });
         let velocity_sigma = self.scenario.noise.velocity_sigma;
         let mut k = 0usize;
         let outcome = loop {
             let t = k as f64 * tau;
-            let c_m_o = self.world.c_m_o()?;
-            let w_m_c = self.world.w_m_c()?;
+            let c_m_o = world.c_m_o();
+            let w_m_c = world.w_m_c();
             self.sensor.observe(
                 t,
                 &c_m_o,
@@ -189,7 +190,7 @@ impl Simulation {
                 measured[i] = f.measured;
             }
             let out = if eye_to_hand {
-                let e_v_c = self.world.e_v_c_model()?;
+                let e_v_c = world.e_v_c_model();
                 self.ibvs
                     .velocity_eye_to_hand(&mut cdata, &s_used, &z_used, &measured, t, &e_v_c)
             } else {
@@ -216,7 +217,7 @@ impl Simulation {
                 } else {
                     Command::Camera(out.twist)
                 };
-                match self.world.step(&cmd, tau) {
+                match world.step(&cmd, tau) {
                     Ok(v) => v,
                     Err(e) => break format!("failed: {e}"),
                 }
@@ -260,10 +261,14 @@ impl Simulation {
             }
             k += 1;
         };
-        let c_m_o = self.world.c_m_o()?;
+        let c_m_o = world.c_m_o();
         let task = stats.last_task.min(self.desired.len() - 1);
         let (dt, dr) = c_m_o.distance(&self.desired[task]);
-        let s_star = self.ibvs.task(task).map(|t| t.s_star.clone()).unwrap_or_default();
+        let s_star = self
+            .ibvs
+            .task(task)
+            .map(|t| t.s_star.clone())
+            .unwrap_or_default();
         let final_true_error = s_true
             .iter()
             .zip(&s_star)
@@ -283,7 +288,7 @@ impl Simulation {
             } else {
                 "image".to_string()
             },
-            rig: self.world.kind().to_string(),
+            rig: world.kind().to_string(),
             converged: outcome == "converged",
             outcome,
             frames: k + 1,
@@ -298,7 +303,7 @@ impl Simulation {
             tasks_completed: stats.tasks_completed,
         };
         let log = RunLog {
-            name: self.name,
+            name: self.name.clone(),
             camera: cam,
             window: self.scenario.window().ok().flatten(),
             s_star: (0..self.ibvs.n_tasks())
@@ -342,7 +347,8 @@ impl Stats {
             let du = cam.px * (s[i].x - s_true[i].x);
             let dv = cam.py * (s[i].y - s_true[i].y);
             let e = du.hypot(dv);
-            self.max_prediction_error_px = Some(self.max_prediction_error_px.map_or(e, |m| m.max(e)));
+            self.max_prediction_error_px =
+                Some(self.max_prediction_error_px.map_or(e, |m| m.max(e)));
         }
         if any {
             self.predicted_frames += 1;
@@ -417,6 +423,7 @@ fn build_world(scn: &Scenario, path: &Path, c_m_o0: &Pose, seed: u64) -> Result<
                 data: Box::new(data),
                 q: q0.clone(),
                 q_dot: vec![0.0; q0.len()],
+                b_m_e: b_m_c * e_m_c.inverse(),
                 b_m_o: b_m_c * *c_m_o0,
             })
         }
@@ -454,6 +461,7 @@ fn build_world(scn: &Scenario, path: &Path, c_m_o0: &Pose, seed: u64) -> Result<
                 data: Box::new(data),
                 q: q0.clone(),
                 q_dot: vec![0.0; q0.len()],
+                b_m_e,
             })
         }
     }

@@ -30,7 +30,11 @@ pub enum Command {
 }
 
 /// The true world and the controller's model of the rig.
-#[derive(Debug)]
+///
+/// For the arms, `b_m_e` caches the forward kinematics at the current `q`, so
+/// that a frame costs one FK (after the joints move) plus the FK and Jacobian of
+/// the rig's joint-velocity map.
+#[derive(Clone, Debug)]
 pub enum World {
     /// Free-flying camera.
     FreeFlying {
@@ -51,6 +55,8 @@ pub enum World {
         q: Vec<f64>,
         /// Joint velocities of the last step.
         q_dot: Vec<f64>,
+        /// `bMe(q)`.
+        b_m_e: Pose,
         /// Target in the base.
         b_m_o: Pose,
     },
@@ -66,37 +72,44 @@ pub enum World {
         q: Vec<f64>,
         /// Joint velocities of the last step.
         q_dot: Vec<f64>,
+        /// `bMe(q)`.
+        b_m_e: Pose,
     },
 }
 
 impl World {
     /// True cMo now.
-    pub fn c_m_o(&mut self) -> Result<Pose, SimError> {
-        Ok(match self {
+    pub fn c_m_o(&self) -> Pose {
+        match self {
             World::FreeFlying { w_m_c, w_m_o } => w_m_c.inv_mul(w_m_o),
             World::EyeInHand {
-                truth, data, q, b_m_o, ..
-            } => truth.b_m_c(data, q)?.inv_mul(b_m_o),
-            World::EyeToHand { truth, data, q, .. } => truth.c_m_o(data, q)?,
-        })
+                truth,
+                b_m_e,
+                b_m_o,
+                ..
+            } => (b_m_e * &truth.e_m_c).inv_mul(b_m_o),
+            World::EyeToHand { truth, b_m_e, .. } => truth.b_m_c.inv_mul(b_m_e) * truth.e_m_o,
+        }
     }
 
     /// The camera in the world frame (for 3D occluders).
-    pub fn w_m_c(&mut self) -> Result<Pose, SimError> {
-        Ok(match self {
+    pub fn w_m_c(&self) -> Pose {
+        match self {
             World::FreeFlying { w_m_c, .. } => *w_m_c,
-            World::EyeInHand { truth, data, q, .. } => truth.b_m_c(data, q)?,
+            World::EyeInHand { truth, b_m_e, .. } => b_m_e * &truth.e_m_c,
             World::EyeToHand { truth, .. } => truth.b_m_c,
-        })
+        }
     }
 
     /// `eVc` as the controller believes it (eye-to-hand law (15)); identity
     /// for the other rigs.
-    pub fn e_v_c_model(&mut self) -> Result<VelocityTwistMatrix, SimError> {
-        Ok(match self {
-            World::EyeToHand { model, data, q, .. } => model.c_v_e(data, q)?.inverse(),
+    pub fn e_v_c_model(&self) -> VelocityTwistMatrix {
+        match self {
+            World::EyeToHand { model, b_m_e, .. } => {
+                VelocityTwistMatrix::from_pose(&b_m_e.inv_mul(&model.b_m_c))
+            }
             _ => VelocityTwistMatrix::identity(),
-        })
+        }
     }
 
     /// Applies the command for `tau` seconds and returns the camera twist the
@@ -121,28 +134,40 @@ impl World {
             }
             (
                 World::EyeInHand {
-                    model, data, q, q_dot, ..
+                    model,
+                    data,
+                    q,
+                    q_dot,
+                    b_m_e,
+                    ..
                 },
                 Command::Camera(c_v),
             ) => {
                 model.joint_velocity(data, q, c_v, q_dot)?;
-                let b_m_c0 = model.b_m_c(data, q)?;
+                let b_m_c0 = *b_m_e * model.e_m_c;
                 integrate(q, q_dot, tau);
-                let b_m_c1 = model.b_m_c(data, q)?;
+                *b_m_e = model.chain.forward_kinematics(&mut data.chain, q)?;
+                let b_m_c1 = *b_m_e * model.e_m_c;
                 // the displacement the joint encoders report over the frame:
                 // c0 M c1 = exp(tau v)
                 Ok(Twist::log(&b_m_c0.inv_mul(&b_m_c1)).scaled(1.0 / tau))
             }
             (
                 World::EyeToHand {
-                    model, data, q, q_dot, ..
+                    model,
+                    data,
+                    q,
+                    q_dot,
+                    b_m_e,
+                    ..
                 },
                 Command::Effector(e_v),
             ) => {
                 model.joint_velocity(data, q, e_v, q_dot)?;
-                let c_m_o0 = model.c_m_o(data, q)?;
+                let c_m_o0 = model.b_m_c.inv_mul(b_m_e) * model.e_m_o;
                 integrate(q, q_dot, tau);
-                let c_m_o1 = model.c_m_o(data, q)?;
+                *b_m_e = model.chain.forward_kinematics(&mut data.chain, q)?;
+                let c_m_o1 = model.b_m_c.inv_mul(b_m_e) * model.e_m_o;
                 // the equivalent camera motion: c1 M o = exp(-tau v) c0 M o
                 Ok(Twist::log(&(c_m_o1 * c_m_o0.inverse())).scaled(-1.0 / tau))
             }

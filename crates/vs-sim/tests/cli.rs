@@ -1,6 +1,8 @@
 //! The `vs-sim` binary: bad scenario files give a non-zero exit and a message
 //! naming the file and the key, and nothing is written.
 
+#![allow(clippy::expect_used, clippy::unwrap_used)]
+
 use std::path::PathBuf;
 use std::process::Command;
 
@@ -45,19 +47,31 @@ fn run_bad(name: &str, text: &str) -> (bool, String, PathBuf) {
         out.to_str().expect("utf8"),
         "--quiet",
     ]);
-    (o.status.success(), String::from_utf8_lossy(&o.stderr).into_owned(), out)
+    (
+        o.status.success(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+        out,
+    )
 }
 
 #[test]
 fn good_file_runs_and_writes_outputs() {
     let (ok, err, out) = run_bad("good", GOOD);
     assert!(ok, "{err}");
-    for f in ["good/log.csv", "good/summary.json", "summary.json", "index.html"] {
+    for f in [
+        "good/log.csv",
+        "good/summary.json",
+        "summary.json",
+        "index.html",
+    ] {
         assert!(out.join(f).exists(), "{f} missing");
     }
     let csv = std::fs::read_to_string(out.join("good/log.csv")).expect("csv");
     let header = csv.lines().next().expect("header");
-    assert!(header.starts_with("k,t,x0,y0,meas0,xt0,yt0,Z0,Zm0,"), "{header}");
+    assert!(
+        header.starts_with("k,t,x0,y0,meas0,xt0,yt0,Z0,Zm0,"),
+        "{header}"
+    );
     assert!(header.contains(",vx,vy,vz,wx,wy,wz,tx,ty,tz,tux,tuy,tuz,err_norm"));
 }
 
@@ -77,7 +91,10 @@ fn wrong_type_names_the_key() {
     let text = GOOD.replace("eps = 1e-4", "eps = \"small\"");
     let (ok, err, out) = run_bad("wrongtype", &text);
     assert!(!ok);
-    assert!(err.contains("wrongtype.toml") && err.contains("eps"), "{err}");
+    assert!(
+        err.contains("wrongtype.toml") && err.contains("eps"),
+        "{err}"
+    );
     assert!(!out.exists());
 }
 
@@ -90,11 +107,19 @@ fn missing_urdf_and_absent_tip_link() {
     };
     let (ok, err, out) = run_bad("nourdf", &rig("does-not-exist.urdf", "tool0"));
     assert!(!ok);
-    assert!(err.contains("nourdf.toml") && err.contains("rig.robot") && err.contains("does-not-exist.urdf"), "{err}");
+    assert!(
+        err.contains("nourdf.toml")
+            && err.contains("rig.robot")
+            && err.contains("does-not-exist.urdf"),
+        "{err}"
+    );
     assert!(!out.exists());
     let (ok, err, out) = run_bad("notip", &rig("ur5", "no_such_link"));
     assert!(!ok);
-    assert!(err.contains("notip.toml") && err.contains("no_such_link"), "{err}");
+    assert!(
+        err.contains("notip.toml") && err.contains("no_such_link"),
+        "{err}"
+    );
     assert!(!out.exists());
 }
 

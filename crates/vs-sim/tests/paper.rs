@@ -1,5 +1,7 @@
 //! The paper's claims (section IV), asserted on the bundled scenarios.
 
+#![allow(clippy::expect_used, clippy::unwrap_used)]
+
 use vs_sim::suite::bundled_path;
 use vs_sim::{RunOutput, Scenario, Simulation};
 
@@ -28,9 +30,17 @@ fn check_reference(name: &str) {
     let s = &out.summary;
     assert!(s.converged, "{name}: {}", s.outcome);
     // the stop rule is ||e|| < 5e-5 for 5 frames: the claim is ||e|| < 1e-4
-    assert!(s.final_error < 1e-4, "{name}: final error {}", s.final_error);
+    assert!(
+        s.final_error < 1e-4,
+        "{name}: final error {}",
+        s.final_error
+    );
     assert_eq!(predicted_frames(&out), 0, "{name}: nothing is hidden");
-    assert!(s.final_pose_error_m < 1e-3, "{name}: {} m", s.final_pose_error_m);
+    assert!(
+        s.final_pose_error_m < 1e-3,
+        "{name}: {} m",
+        s.final_pose_error_m
+    );
 }
 
 #[test]
@@ -52,15 +62,26 @@ fn check_fov(pose_corr: &str, image_corr: &str) {
     let g = &good.summary;
     assert!(g.converged, "{pose_corr}: {}", g.outcome);
     assert!(g.final_error < 1e-4, "{pose_corr}: {}", g.final_error);
-    assert!(g.final_depth_error_m < 1e-3, "{pose_corr}: depth {}", g.final_depth_error_m);
+    assert!(
+        g.final_depth_error_m < 1e-3,
+        "{pose_corr}: depth {}",
+        g.final_depth_error_m
+    );
     let g_pred = g.max_prediction_error_px.expect("features were predicted");
     assert!(g_pred < 2.0, "{pose_corr}: prediction error {g_pred} px");
-    assert!(predicted_frames(&good) >= 50, "{pose_corr}: {} predicted frames", predicted_frames(&good));
+    assert!(
+        predicted_frames(&good) >= 50,
+        "{pose_corr}: {} predicted frames",
+        predicted_frames(&good)
+    );
 
     let bad = run(image_corr);
     let b = &bad.summary;
     let b_pred = b.max_prediction_error_px.expect("features were predicted");
-    assert!(b_pred >= 10.0 * g_pred, "{image_corr}: {b_pred} px vs {g_pred} px");
+    assert!(
+        b_pred >= 10.0 * g_pred,
+        "{image_corr}: {b_pred} px vs {g_pred} px"
+    );
     assert!(
         !b.converged || b.final_pose_error_m > 0.05,
         "{image_corr}: converged to {} m",
@@ -75,7 +96,10 @@ fn b_fov_free_flying() {
 
 #[test]
 fn b_fov_eye_in_hand() {
-    check_fov("paper-b-fov-pose-correction", "paper-b-fov-image-correction");
+    check_fov(
+        "paper-b-fov-pose-correction",
+        "paper-b-fov-image-correction",
+    );
 }
 
 /// The long occlusion by a sheet: (11) still converges.
@@ -108,7 +132,10 @@ fn c_eye_to_hand_grasp() {
         .iter()
         .filter(|f| f.task == 0 && f.measured.iter().any(|m| !m))
         .count();
-    assert!(hidden_in_first > 0, "no feature left the window during task 1");
+    assert!(
+        hidden_in_first > 0,
+        "no feature left the window during task 1"
+    );
 }
 
 /// Free-flying camera, exact motion, CURRENT interaction matrix with the true
@@ -138,7 +165,10 @@ fn current_decays_geometrically() {
     "#;
     let path = std::path::Path::new("current.toml");
     let scn = Scenario::from_str_at(text, path).expect("parses");
-    let out = Simulation::new(&scn, path).expect("builds").run(true).expect("runs");
+    let out = Simulation::new(&scn, path)
+        .expect("builds")
+        .run(true)
+        .expect("runs");
     let e: Vec<f64> = out.log.frames.iter().map(|f| f.err_norm).collect();
     let expected = 1.0 - 0.5 * 0.04;
     for k in 0..200 {
@@ -146,5 +176,10 @@ fn current_decays_geometrically() {
         assert!((ratio - expected).abs() < 2e-3, "frame {k}: ratio {ratio}");
     }
     let closed_form = e[0] * expected.powi(200);
-    assert!((e[200] / closed_form - 1.0).abs() < 0.1, "{} vs {}", e[200], closed_form);
+    assert!(
+        (e[200] / closed_form - 1.0).abs() < 0.1,
+        "{} vs {}",
+        e[200],
+        closed_form
+    );
 }
