@@ -3,6 +3,8 @@
 //! policy and inverse, both laws, the SVD fall-back, the continuity term,
 //! task switches and finished frames.
 
+// Test helpers outside #[test] functions panic on fixture errors by design.
+#![allow(clippy::expect_used)]
 // A counting global allocator needs `unsafe impl GlobalAlloc`; it only
 // forwards to the system allocator.
 #![allow(unsafe_code)]

@@ -2,6 +2,9 @@
 //! WEIGHT (Garcia-Aracil's continuous weighting), against pseudo-inverses
 //! computed directly, and the continuity of WEIGHT at a window border.
 
+// Test helpers outside #[test] functions panic on fixture errors by design.
+#![allow(clippy::expect_used)]
+
 mod common;
 
 use common::*;

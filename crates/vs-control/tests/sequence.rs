@@ -1,6 +1,9 @@
 //! The task sequence: switching when ||e|| < eps for M frames in a row, and
 //! each stop outcome.
 
+// Test helpers outside #[test] functions panic on fixture errors by design.
+#![allow(clippy::expect_used)]
+
 mod common;
 
 use common::*;

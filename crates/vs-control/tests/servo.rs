@@ -2,6 +2,9 @@
 //! (eye-in-hand) and a static camera watching a target moved by the effector
 //! twist (eye-to-hand).
 
+// Test helpers outside #[test] functions panic on fixture errors by design.
+#![allow(clippy::expect_used)]
+
 mod common;
 
 use common::*;

@@ -1,6 +1,6 @@
 //! Shared fixtures of the integration tests: the paper's target and poses, and
 //! a free-flying camera moved by the exact exponential map.
-#![allow(dead_code)]
+#![allow(dead_code, clippy::expect_used)]
 
 use nalgebra::Point3;
 use vs_control::{ControlOutput, Ibvs, IbvsConfig, IbvsData, Status, Switching, Task};
