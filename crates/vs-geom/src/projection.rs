@@ -10,6 +10,26 @@ use nalgebra::Point3;
 /// depths at which `1/Z` in the interaction matrix overflows the error budget.
 pub const MIN_DEPTH: f64 = 1e-6;
 
+/// `Err` when a camera-frame point is non-finite or at or behind the camera plane.
+#[inline]
+fn check_camera_point(c_p: &Point3<f64>, index: usize) -> Result<()> {
+    if let Some(&value) = c_p.coords.iter().find(|v| !v.is_finite()) {
+        return Err(GeomError::NonFinite {
+            what: "projected point",
+            index,
+            value,
+        });
+    }
+    if c_p.z <= MIN_DEPTH {
+        return Err(GeomError::PointBehindCamera {
+            index,
+            z: c_p.z,
+            min: MIN_DEPTH,
+        });
+    }
+    Ok(())
+}
+
 /// Equation (1) of the paper for one point: `cP = cMo oP`, `s = (X/Z, Y/Z)`.
 ///
 /// Returns the normalized point and its depth `Z` (m). `index` is only used to
@@ -27,20 +47,7 @@ pub const MIN_DEPTH: f64 = 1e-6;
 #[inline]
 pub fn project_point(c_m_o: &Pose, o_p: &Point3<f64>, index: usize) -> Result<(ImagePoint, f64)> {
     let c_p = c_m_o.transform_point(o_p);
-    if let Some(&value) = c_p.coords.iter().find(|v| !v.is_finite()) {
-        return Err(GeomError::NonFinite {
-            what: "projected point",
-            index,
-            value,
-        });
-    }
-    if c_p.z <= MIN_DEPTH {
-        return Err(GeomError::PointBehindCamera {
-            index,
-            z: c_p.z,
-            min: MIN_DEPTH,
-        });
-    }
+    check_camera_point(&c_p, index)?;
     let inv_z = 1.0 / c_p.z;
     let s = ImagePoint::new(c_p.x * inv_z, c_p.y * inv_z);
     Ok((s, c_p.z))
@@ -70,10 +77,18 @@ pub fn project_points(
             got: z.len(),
         });
     }
+    // One rotation matrix per call: rotating by a quaternion costs about twice
+    // as many flops per point.
+    let r = c_m_o.rotation_matrix();
+    let t = c_m_o.translation();
     for (i, o_p) in o_points.iter().enumerate() {
-        let (si, zi) = project_point(c_m_o, o_p, i)?;
-        s[i] = si;
-        z[i] = zi;
+        let c_p = r * o_p.coords + t;
+        if !(c_p.z > MIN_DEPTH && c_p.x.is_finite() && c_p.y.is_finite() && c_p.z.is_finite()) {
+            check_camera_point(&Point3::from(c_p), i)?;
+        }
+        let inv_z = 1.0 / c_p.z;
+        s[i] = ImagePoint::new(c_p.x * inv_z, c_p.y * inv_z);
+        z[i] = c_p.z;
     }
     Ok(())
 }
