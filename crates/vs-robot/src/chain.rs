@@ -60,6 +60,8 @@ pub struct Chain {
     pub(crate) last_m_tip: Isometry3<f64>,
     pub(crate) position_limits: Vec<Option<(f64, f64)>>,
     pub(crate) velocity_limits: Vec<f64>,
+    /// The same joints, compiled for the hot loop.
+    pub(crate) fast: crate::kinematics::FastChain,
 }
 
 /// One joint outside its position limits.

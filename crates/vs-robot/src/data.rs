@@ -15,6 +15,10 @@ pub struct ChainData {
     pub(crate) b_m_e: Pose,
     /// 6 x n geometric Jacobian, linear rows first.
     pub(crate) jacobian: DMatrix<f64>,
+    /// Joint axes `z_i` in the base.
+    pub(crate) axes_b: Vec<[f64; 3]>,
+    /// Joint frame origins `p_i` in the base.
+    pub(crate) origins_b: Vec<[f64; 3]>,
 }
 
 impl ChainData {
@@ -25,6 +29,8 @@ impl ChainData {
             joint_frames: vec![Pose::identity(); n],
             b_m_e: Pose::identity(),
             jacobian: DMatrix::zeros(6, n),
+            axes_b: vec![[0.0; 3]; n],
+            origins_b: vec![[0.0; 3]; n],
         }
     }
 

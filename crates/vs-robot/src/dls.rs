@@ -6,18 +6,20 @@
 //! `J^+ x` when `mu = 0`, and otherwise `sum_i sigma_i / (sigma_i^2 + mu^2) v_i u_i^T x`:
 //! directions with a small singular value are attenuated instead of blowing
 //! up. For `n >= 6` the 6 x 6 `J J^T + mu^2 I` is factored, for `n < 6` the
-//! n x n `J^T J + mu^2 I`; both on the stack (fixed 6 x 6 storage).
+//! n x n `J^T J + mu^2 I`; both by a Cholesky factorisation on the stack
+//! (fixed 6 x 6 arrays).
 //!
 //! The damping is the variable one of Nakamura and Hanafusa as refined by
 //! Chiaverini (S. Chiaverini, "Singularity-robust task-priority redundancy
 //! resolution for real-time kinematic control of robot manipulators", IEEE
 //! Trans. Robotics and Automation 13(3), 1997, doi:10.1109/70.585902):
 //! `mu^2 = (1 - (sigma_min / eps)^2) mu_max^2` when the smallest singular value
-//! `sigma_min` of J is below `eps`, 0 otherwise. `sigma_min` is exact: the
-//! square root of the smallest eigenvalue of the 6 x 6 (or n x n) Gram matrix.
+//! `sigma_min` of J is below `eps`, 0 otherwise. `sigma_min` is the square
+//! root of the smallest eigenvalue of the 6 x 6 (or n x n) Gram matrix, found
+//! by inverse iteration (see [`DlsWorkspace`]).
 
 use crate::error::{Result, RobotError};
-use nalgebra::{DMatrix, Matrix6, Vector6};
+use nalgebra::{DMatrix, Vector6};
 use vs_geom::DEFAULT_RCOND;
 
 /// Parameters of the variable damping (see the module docs).
@@ -83,10 +85,125 @@ impl Damping {
 /// What the damped least squares found, filled by [`dls_solve`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DlsInfo {
-    /// The smallest singular value of J (of its `min(6, n)` singular values).
+    /// The smallest singular value of J (of its `min(6, n)` singular values),
+    /// estimated as described at [`DlsWorkspace`]; 0 when the Gram matrix is
+    /// numerically singular.
     pub min_singular_value: f64,
     /// The damping factor `mu` used (0 = exact pseudo-inverse).
     pub damping: f64,
+}
+
+/// Iterations of the inverse iteration at most.
+const MAX_ITERATIONS: usize = 60;
+/// Relative change of the eigenvalue estimate at which the iteration stops.
+const TOLERANCE: f64 = 1e-9;
+
+/// Scratch of [`dls_solve`]: the last eigenvector estimate, so that a robot
+/// moving smoothly gets its smallest singular value in one or two iterations.
+///
+/// `sigma_min` is found by inverse iteration on the Gram matrix `G` (`J J^T`
+/// or `J^T J`) through its Cholesky factor: `y = G^-1 x`, `x <- y / |y|`,
+/// until `|y|` changes by less than 1e-9 relatively (at most 60 iterations);
+/// `|y|` increases to `1 / lambda_min(G)` from below, so the estimate is an
+/// upper bound of `sigma_min` that converges to it (the test suite checks
+/// it against an SVD to 1e-6 relatively). When `G` cannot be factored it is
+/// singular to working precision and `sigma_min = 0`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DlsWorkspace {
+    x: [f64; 6],
+}
+
+impl Default for DlsWorkspace {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl DlsWorkspace {
+    /// A fresh workspace (starting vector with no special direction).
+    pub fn new() -> Self {
+        let x = [0.48, -0.37, 0.41, 0.29, -0.43, 0.45];
+        let n = x.iter().map(|v| v * v).sum::<f64>().sqrt();
+        Self {
+            x: x.map(|v| v / n),
+        }
+    }
+}
+
+/// In-place Cholesky `G = L L^T` of the leading `m x m` block (lower triangle
+/// of `g` read, `l` written); false when a pivot is not positive.
+fn cholesky(g: &[[f64; 6]; 6], m: usize, l: &mut [[f64; 6]; 6]) -> bool {
+    for j in 0..m {
+        let mut d = g[j][j];
+        for k in 0..j {
+            d -= l[j][k] * l[j][k];
+        }
+        if !(d > 0.0) {
+            return false;
+        }
+        let ljj = d.sqrt();
+        l[j][j] = ljj;
+        let inv = 1.0 / ljj;
+        for i in j + 1..m {
+            let mut v = g[i][j];
+            for k in 0..j {
+                v -= l[i][k] * l[j][k];
+            }
+            l[i][j] = v * inv;
+        }
+    }
+    true
+}
+
+/// Solves `L L^T y = b` for the leading `m` entries.
+fn chol_solve(l: &[[f64; 6]; 6], m: usize, b: &[f64; 6]) -> [f64; 6] {
+    let mut y = [0.0; 6];
+    for i in 0..m {
+        let mut v = b[i];
+        for k in 0..i {
+            v -= l[i][k] * y[k];
+        }
+        y[i] = v / l[i][i];
+    }
+    for i in (0..m).rev() {
+        let mut v = y[i];
+        for k in i + 1..m {
+            v -= l[k][i] * y[k];
+        }
+        y[i] = v / l[i][i];
+    }
+    y
+}
+
+/// `lambda_min(G)` by inverse iteration through the factor `l`.
+fn min_eigenvalue(ws: &mut DlsWorkspace, l: &[[f64; 6]; 6], m: usize) -> f64 {
+    let mut x = ws.x;
+    let nx = x[..m].iter().map(|v| v * v).sum::<f64>().sqrt();
+    if !(nx > 1e-3) {
+        x = DlsWorkspace::new().x;
+    }
+    let nx = x[..m].iter().map(|v| v * v).sum::<f64>().sqrt();
+    for v in &mut x[..m] {
+        *v /= nx;
+    }
+    let mut prev = 0.0;
+    let mut norm = 0.0;
+    for _ in 0..MAX_ITERATIONS {
+        let y = chol_solve(l, m, &x);
+        norm = y[..m].iter().map(|v| v * v).sum::<f64>().sqrt();
+        if !(norm.is_finite() && norm > 0.0) {
+            return 0.0;
+        }
+        for k in 0..m {
+            x[k] = y[k] / norm;
+        }
+        if (norm - prev).abs() <= TOLERANCE * norm {
+            break;
+        }
+        prev = norm;
+    }
+    ws.x = x;
+    1.0 / norm
 }
 
 /// Damped least squares `q_dot = J^T (J J^T + mu^2 I)^-1 x` for a 6 x n `J`,
@@ -94,23 +211,26 @@ pub struct DlsInfo {
 /// stack only, no allocation.
 ///
 /// `Err(Singular)` when no damping applies and `sigma_min <= 1e-6 |J|_F`
-/// ([`vs_geom::DEFAULT_RCOND`]; damping disabled at a singularity), or when the
-/// Gram matrix cannot be factored; `Err(DimensionMismatch)` for a `J` without
-/// 6 rows or a `q_dot` of the wrong length.
+/// ([`vs_geom::DEFAULT_RCOND`]; damping disabled at a singularity);
+/// `Err(DimensionMismatch)` for a `J` without 6 rows or a `q_dot` of the
+/// wrong length.
 ///
 /// ```
 /// use nalgebra::{DMatrix, Vector6};
-/// use vs_robot::{Damping, dls_solve};
+/// use vs_robot::{Damping, DlsWorkspace, dls_solve};
 /// # fn main() -> Result<(), vs_robot::RobotError> {
 /// let j = DMatrix::<f64>::identity(6, 6) * 2.0;
 /// let x = Vector6::new(1.0, 2.0, 3.0, 4.0, 5.0, 6.0);
 /// let mut q_dot = [0.0; 6];
-/// let info = dls_solve(&j, &x, &Damping::default(), &mut q_dot)?;
+/// let mut ws = DlsWorkspace::new();
+/// let info = dls_solve(&mut ws, &j, &x, &Damping::default(), &mut q_dot)?;
 /// assert_eq!(info.damping, 0.0);
+/// assert!((info.min_singular_value - 2.0).abs() < 1e-9);
 /// assert!((q_dot[5] - 3.0).abs() < 1e-15);
 /// # Ok(()) }
 /// ```
 pub fn dls_solve(
+    ws: &mut DlsWorkspace,
     j: &DMatrix<f64>,
     x: &Vector6<f64>,
     damping: &Damping,
@@ -137,69 +257,72 @@ pub fn dls_solve(
             damping: 0.0,
         });
     }
-    let mut gram = Matrix6::<f64>::zeros();
-    let mut rhs = Vector6::<f64>::zeros();
+    let js = j.as_slice();
+    let col = |c: usize| -> &[f64] { &js[6 * c..6 * c + 6] };
     let wide = n >= 6;
-    let trace;
+    let m = n.min(6);
+    let mut g = [[0.0f64; 6]; 6];
+    let mut rhs = [0.0f64; 6];
     if wide {
-        // J J^T, 6 x 6
+        // J J^T (lower triangle)
         for c in 0..n {
-            let col = j.fixed_view::<6, 1>(0, c);
-            gram.ger(1.0, &col, &col, 1.0);
-        }
-        rhs.copy_from(x);
-        trace = gram.trace();
-    } else {
-        // J^T J, n x n in the upper-left block; the rest padded by a multiple of
-        // the identity above every eigenvalue of the block (trace + 1), so that
-        // the smallest eigenvalue is the block's and the padded unknowns are 0.
-        let mut t = 0.0;
-        for a in 0..n {
-            let ca = j.fixed_view::<6, 1>(0, a);
-            rhs[a] = ca.dot(x);
-            for b in 0..=a {
-                let v = ca.dot(&j.fixed_view::<6, 1>(0, b));
-                gram[(a, b)] = v;
-                gram[(b, a)] = v;
+            let v = col(c);
+            for a in 0..6 {
+                for b in 0..=a {
+                    g[a][b] += v[a] * v[b];
+                }
             }
-            t += gram[(a, a)];
         }
-        for k in n..6 {
-            gram[(k, k)] = t + 1.0;
+        rhs.copy_from_slice(x.as_slice());
+    } else {
+        // J^T J (lower triangle) and J^T x
+        for a in 0..n {
+            let ca = col(a);
+            rhs[a] = (0..6).map(|k| ca[k] * x[k]).sum();
+            for b in 0..=a {
+                let cb = col(b);
+                g[a][b] = (0..6).map(|k| ca[k] * cb[k]).sum();
+            }
         }
-        trace = t;
     }
-    if !gram.iter().all(|v| v.is_finite()) {
+    let trace: f64 = (0..m).map(|k| g[k][k]).sum();
+    if !trace.is_finite() || !rhs.iter().all(|v| v.is_finite()) {
         return Err(RobotError::InvalidParameter {
-            what: "Jacobian entry (non-finite)",
-            value: f64::NAN,
+            what: "Jacobian or twist entry (non-finite)",
+            value: trace,
         });
     }
-    let lambda_min = gram.symmetric_eigenvalues().min();
-    let min_singular_value = lambda_min.max(0.0).sqrt();
+    let mut l = [[0.0f64; 6]; 6];
+    let min_singular_value = if cholesky(&g, m, &mut l) {
+        min_eigenvalue(ws, &l, m).max(0.0).sqrt()
+    } else {
+        0.0
+    };
     let mu = damping.damping_factor(min_singular_value);
     // undamped at a singularity: sigma_min below DEFAULT_RCOND times |J|_F
     // (the Frobenius norm bounds sigma_max within sqrt(6)) is an error
     if mu == 0.0 && min_singular_value <= DEFAULT_RCOND * trace.sqrt() {
         return Err(RobotError::Singular { min_singular_value });
     }
-    let m = n.min(6);
-    for k in 0..m {
-        gram[(k, k)] += mu * mu;
+    if mu > 0.0 {
+        for k in 0..m {
+            g[k][k] += mu * mu;
+        }
+        if !cholesky(&g, m, &mut l) {
+            return Err(RobotError::Singular { min_singular_value });
+        }
     }
-    let chol = gram
-        .cholesky()
-        .ok_or(RobotError::Singular { min_singular_value })?;
-    let y = chol.solve(&rhs);
-    if !y.iter().all(|v| v.is_finite()) {
-        return Err(RobotError::Singular { min_singular_value });
-    }
+    let y = chol_solve(&l, m, &rhs);
     if wide {
         for c in 0..n {
-            q_dot[c] = j.fixed_view::<6, 1>(0, c).dot(&y);
+            let v = col(c);
+            q_dot[c] = (0..6).map(|k| v[k] * y[k]).sum();
         }
     } else {
-        q_dot.copy_from_slice(&y.as_slice()[..n]);
+        q_dot.copy_from_slice(&y[..n]);
+    }
+    if !q_dot.iter().all(|v| v.is_finite()) {
+        return Err(RobotError::Singular { min_singular_value });
     }
     Ok(DlsInfo {
         min_singular_value,
@@ -274,7 +397,7 @@ mod tests {
                 let x = Vector6::from_fn(|_, _| rng.random_range(-1.0..1.0));
                 let mut q_dot = vec![0.0; n];
                 let d = Damping::default();
-                let info = dls_solve(&j, &x, &d, &mut q_dot).unwrap();
+                let info = dls_solve(&mut DlsWorkspace::new(), &j, &x, &d, &mut q_dot).unwrap();
                 let svd = j.clone().svd(false, false);
                 let s_min = svd.singular_values.min();
                 let s_max = svd.singular_values.max();
@@ -301,10 +424,24 @@ mod tests {
         let mut j = DMatrix::<f64>::identity(6, 6);
         j[(5, 5)] = 0.0;
         let mut q_dot = [0.0; 6];
-        let e = dls_solve(&j, &Vector6::repeat(1.0), &Damping::none(), &mut q_dot);
+        let mut ws = DlsWorkspace::new();
+        let e = dls_solve(
+            &mut ws,
+            &j,
+            &Vector6::repeat(1.0),
+            &Damping::none(),
+            &mut q_dot,
+        );
         assert!(matches!(e, Err(RobotError::Singular { .. })), "{e:?}");
         // damped: finite, the singular direction gets 0
-        let info = dls_solve(&j, &Vector6::repeat(1.0), &Damping::default(), &mut q_dot).unwrap();
+        let info = dls_solve(
+            &mut ws,
+            &j,
+            &Vector6::repeat(1.0),
+            &Damping::default(),
+            &mut q_dot,
+        )
+        .unwrap();
         assert!(
             info.damping > 0.0 && q_dot[5].abs() < 1e-15 && q_dot.iter().all(|v| v.is_finite())
         );

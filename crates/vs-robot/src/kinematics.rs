@@ -1,9 +1,16 @@
 //! Forward kinematics and the geometric Jacobian of the tip.
+//!
+//! The hot loop works on plain arrays: per joint, one quaternion product for
+//! the constant transform, one for the joint rotation (specialised when the
+//! axis is a coordinate axis, as in every bundled robot: 8 products instead of
+//! 16), one rotation of the constant translation; the Jacobian's axis column
+//! comes from the quaternion without forming the whole matrix. Quaternions
+//! are `[w, x, y, z]`.
 
 use crate::chain::{Chain, JointType};
 use crate::data::ChainData;
 use crate::error::{Result, RobotError};
-use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion};
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 use vs_geom::Pose;
 
 /// The frame in which [`Chain::jacobian`] expresses the tip's twist.
@@ -19,6 +26,167 @@ pub enum JacobianFrame {
     Tip,
 }
 
+/// Which coordinate axis a joint turns about (or slides along), for the
+/// specialised products.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum AxisKind {
+    X,
+    Y,
+    Z,
+    /// Any other unit axis.
+    General([f64; 3]),
+}
+
+/// A joint in the form the hot loop uses.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct FastJoint {
+    pre_q: [f64; 4],
+    pre_t: [f64; 3],
+    axis: AxisKind,
+    /// +1 or -1: the axis is `sign * e_k` for the coordinate kinds.
+    sign: f64,
+    prismatic: bool,
+}
+
+/// The compiled chain: joints and the constant tip transform.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub(crate) struct FastChain {
+    pub(crate) joints: Vec<FastJoint>,
+    tip_q: [f64; 4],
+    tip_t: [f64; 3],
+}
+
+fn quat_of(iso: &Isometry3<f64>) -> ([f64; 4], [f64; 3]) {
+    let q = iso.rotation.quaternion();
+    let t = iso.translation.vector;
+    ([q.w, q.i, q.j, q.k], [t.x, t.y, t.z])
+}
+
+impl FastChain {
+    pub(crate) fn compile(chain: &Chain) -> Self {
+        let joints = (0..chain.dof())
+            .map(|i| {
+                let (pre_q, pre_t) = quat_of(&chain.pre[i]);
+                let a = chain.axes[i];
+                let (axis, sign) = if a.y == 0.0 && a.z == 0.0 {
+                    (AxisKind::X, a.x.signum())
+                } else if a.x == 0.0 && a.z == 0.0 {
+                    (AxisKind::Y, a.y.signum())
+                } else if a.x == 0.0 && a.y == 0.0 {
+                    (AxisKind::Z, a.z.signum())
+                } else {
+                    (AxisKind::General([a.x, a.y, a.z]), 1.0)
+                };
+                FastJoint {
+                    pre_q,
+                    pre_t,
+                    axis,
+                    sign,
+                    prismatic: chain.types[i] == JointType::Prismatic,
+                }
+            })
+            .collect();
+        let (tip_q, tip_t) = quat_of(&chain.last_m_tip);
+        Self {
+            joints,
+            tip_q,
+            tip_t,
+        }
+    }
+}
+
+#[inline(always)]
+fn qmul(a: &[f64; 4], b: &[f64; 4]) -> [f64; 4] {
+    [
+        a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3],
+        a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2],
+        a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1],
+        a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0],
+    ]
+}
+
+/// `q (x) (c, s e_k)` or `q (x) (c, s a)`.
+#[inline(always)]
+fn qmul_axis(a: &[f64; 4], axis: AxisKind, c: f64, s: f64) -> [f64; 4] {
+    match axis {
+        AxisKind::X => [
+            a[0] * c - a[1] * s,
+            a[1] * c + a[0] * s,
+            a[2] * c + a[3] * s,
+            a[3] * c - a[2] * s,
+        ],
+        AxisKind::Y => [
+            a[0] * c - a[2] * s,
+            a[1] * c - a[3] * s,
+            a[2] * c + a[0] * s,
+            a[3] * c + a[1] * s,
+        ],
+        AxisKind::Z => [
+            a[0] * c - a[3] * s,
+            a[1] * c + a[2] * s,
+            a[2] * c - a[1] * s,
+            a[3] * c + a[0] * s,
+        ],
+        AxisKind::General(u) => qmul(a, &[c, s * u[0], s * u[1], s * u[2]]),
+    }
+}
+
+/// `R(q) v = v + w t + u x t`, `t = 2 u x v`.
+#[inline(always)]
+fn qrot(q: &[f64; 4], v: &[f64; 3]) -> [f64; 3] {
+    let t = [
+        2.0 * (q[2] * v[2] - q[3] * v[1]),
+        2.0 * (q[3] * v[0] - q[1] * v[2]),
+        2.0 * (q[1] * v[1] - q[2] * v[0]),
+    ];
+    [
+        v[0] + q[0] * t[0] + (q[2] * t[2] - q[3] * t[1]),
+        v[1] + q[0] * t[1] + (q[3] * t[0] - q[1] * t[2]),
+        v[2] + q[0] * t[2] + (q[1] * t[1] - q[2] * t[0]),
+    ]
+}
+
+/// The joint axis in the base: `R(q) a` (a column of R for the coordinate kinds).
+#[inline(always)]
+fn axis_in_base(q: &[f64; 4], j: &FastJoint) -> [f64; 3] {
+    let [w, x, y, z] = *q;
+    let col = match j.axis {
+        AxisKind::X => [
+            1.0 - 2.0 * (y * y + z * z),
+            2.0 * (x * y + w * z),
+            2.0 * (x * z - w * y),
+        ],
+        AxisKind::Y => [
+            2.0 * (x * y - w * z),
+            1.0 - 2.0 * (x * x + z * z),
+            2.0 * (y * z + w * x),
+        ],
+        AxisKind::Z => [
+            2.0 * (x * z + w * y),
+            2.0 * (y * z - w * x),
+            1.0 - 2.0 * (x * x + y * y),
+        ],
+        AxisKind::General(u) => return qrot(q, &u),
+    };
+    [j.sign * col[0], j.sign * col[1], j.sign * col[2]]
+}
+
+fn pose(q: &[f64; 4], t: &[f64; 3]) -> Pose {
+    Pose::from_isometry(Isometry3::from_parts(
+        Translation3::new(t[0], t[1], t[2]),
+        UnitQuaternion::new_unchecked(Quaternion::new(q[0], q[1], q[2], q[3])),
+    ))
+}
+
+#[inline(always)]
+fn cross(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
 impl Chain {
     fn check_data(&self, data: &ChainData) -> Result<()> {
         if data.dof() != self.dof() {
@@ -29,6 +197,35 @@ impl Chain {
             });
         }
         Ok(())
+    }
+
+    /// The FK loop: joint frames (as poses), their axes in the base, the tip.
+    fn fk_into(&self, data: &mut ChainData, q: &[f64]) -> ([f64; 4], [f64; 3]) {
+        let mut r = [1.0, 0.0, 0.0, 0.0];
+        let mut t = [0.0; 3];
+        for (i, j) in self.fast.joints.iter().enumerate() {
+            let d = qrot(&r, &j.pre_t);
+            t = [t[0] + d[0], t[1] + d[1], t[2] + d[2]];
+            r = qmul(&r, &j.pre_q);
+            let z;
+            if j.prismatic {
+                z = axis_in_base(&r, j);
+                let s = q[i];
+                t = [t[0] + s * z[0], t[1] + s * z[1], t[2] + s * z[2]];
+            } else {
+                let (s, c) = (0.5 * j.sign * q[i]).sin_cos();
+                r = qmul_axis(&r, j.axis, c, s);
+                z = axis_in_base(&r, j);
+            }
+            data.axes_b[i] = z;
+            data.origins_b[i] = t;
+            data.joint_frames[i] = pose(&r, &t);
+        }
+        let d = qrot(&r, &self.fast.tip_t);
+        let t_e = [t[0] + d[0], t[1] + d[1], t[2] + d[2]];
+        let r_e = qmul(&r, &self.fast.tip_q);
+        data.b_m_e = pose(&r_e, &t_e);
+        (r_e, t_e)
     }
 
     /// Forward kinematics: fills `data.joint_frames()` and returns `bMe`, the
@@ -51,26 +248,13 @@ impl Chain {
     pub fn forward_kinematics(&self, data: &mut ChainData, q: &[f64]) -> Result<Pose> {
         self.check_q(q)?;
         self.check_data(data)?;
-        let mut t = Isometry3::identity();
-        for i in 0..self.dof() {
-            t *= self.pre[i];
-            match self.types[i] {
-                JointType::Revolute | JointType::Continuous => {
-                    t.rotation *=
-                        UnitQuaternion::from_axis_angle(&Unit::new_unchecked(self.axes[i]), q[i]);
-                }
-                JointType::Prismatic => {
-                    t *= Translation3::from(self.axes[i] * q[i]);
-                }
-            }
-            data.joint_frames[i] = Pose::from_isometry(t);
-        }
-        data.b_m_e = Pose::from_isometry(t * self.last_m_tip);
+        self.fk_into(data, q);
         Ok(data.b_m_e)
     }
 
     /// Forward kinematics, then the 6 x n geometric Jacobian of the tip in
-    /// `frame`, linear rows first, written into `data.jacobian()`; returns `bMe`.
+    /// `frame`, linear rows first, written into `data.jacobian()`; returns `bMe`
+    /// (and fills `data.joint_frames()` as [`Chain::forward_kinematics`] does).
     ///
     /// Column i, in base-aligned axes, with `z_i = bR_i a_i` and `p_i` the
     /// origin of joint frame i: `(z_i x (p_e - p_i), z_i)` for a rotational
@@ -90,30 +274,52 @@ impl Chain {
     /// # Ok(()) }
     /// ```
     pub fn jacobian(&self, data: &mut ChainData, q: &[f64], frame: JacobianFrame) -> Result<Pose> {
-        let b_m_e = self.forward_kinematics(data, q)?;
-        let p_e = b_m_e.iso.translation.vector;
-        let r_e_t = b_m_e
-            .iso
-            .rotation
-            .inverse()
-            .to_rotation_matrix()
-            .into_inner();
-        for i in 0..self.dof() {
-            let f = &data.joint_frames[i].iso;
-            let z = f.rotation * self.axes[i];
-            let (mut lin, mut ang) = if self.types[i].is_rotational() {
-                (z.cross(&(p_e - f.translation.vector)), z)
+        self.check_q(q)?;
+        self.check_data(data)?;
+        let (r_e, p_e) = self.fk_into(data, q);
+        // bRe^T rows = bRe columns
+        let [w, x, y, z] = r_e;
+        let rt = [
+            [
+                1.0 - 2.0 * (y * y + z * z),
+                2.0 * (x * y + w * z),
+                2.0 * (x * z - w * y),
+            ],
+            [
+                2.0 * (x * y - w * z),
+                1.0 - 2.0 * (x * x + z * z),
+                2.0 * (y * z + w * x),
+            ],
+            [
+                2.0 * (x * z + w * y),
+                2.0 * (y * z - w * x),
+                1.0 - 2.0 * (x * x + y * y),
+            ],
+        ];
+        let rot = |v: [f64; 3]| -> [f64; 3] {
+            [
+                rt[0][0] * v[0] + rt[0][1] * v[1] + rt[0][2] * v[2],
+                rt[1][0] * v[0] + rt[1][1] * v[1] + rt[1][2] * v[2],
+                rt[2][0] * v[0] + rt[2][1] * v[1] + rt[2][2] * v[2],
+            ]
+        };
+        let cols = data.jacobian.as_mut_slice();
+        for (i, j) in self.fast.joints.iter().enumerate() {
+            let z = data.axes_b[i];
+            let (mut lin, mut ang) = if j.prismatic {
+                (z, [0.0; 3])
             } else {
-                (z, nalgebra::Vector3::zeros())
+                let p = data.origins_b[i];
+                (cross(&z, &[p_e[0] - p[0], p_e[1] - p[1], p_e[2] - p[2]]), z)
             };
             if frame == JacobianFrame::Tip {
-                lin = r_e_t * lin;
-                ang = r_e_t * ang;
+                lin = rot(lin);
+                ang = rot(ang);
             }
-            let mut col = data.jacobian.column_mut(i);
-            col.fixed_rows_mut::<3>(0).copy_from(&lin);
-            col.fixed_rows_mut::<3>(3).copy_from(&ang);
+            let col = &mut cols[6 * i..6 * i + 6];
+            col[..3].copy_from_slice(&lin);
+            col[3..].copy_from_slice(&ang);
         }
-        Ok(b_m_e)
+        Ok(data.b_m_e)
     }
 }

@@ -67,7 +67,7 @@ mod urdf;
 pub use calibration::{perturb_pose, perturb_pose_by};
 pub use chain::{Chain, JointType, LimitReport, LimitViolation};
 pub use data::ChainData;
-pub use dls::{Damping, DlsInfo, dls_solve, scale_to_velocity_limits};
+pub use dls::{Damping, DlsInfo, DlsWorkspace, dls_solve, scale_to_velocity_limits};
 pub use error::{Result, RobotError};
 pub use eye_in_hand::EyeInHand;
 pub use eye_to_hand::EyeToHand;

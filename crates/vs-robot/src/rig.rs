@@ -2,19 +2,21 @@
 
 use crate::chain::{Chain, LimitReport};
 use crate::data::ChainData;
-use crate::dls::{Damping, dls_solve, scale_to_velocity_limits};
+use crate::dls::{Damping, DlsWorkspace, dls_solve, scale_to_velocity_limits};
 use crate::error::{Result, RobotError};
 use vs_geom::Twist;
 
 /// The workspace of a rig ([`crate::EyeInHand`], [`crate::EyeToHand`]): the
-/// chain's [`ChainData`] (joint frames, Jacobian); the damped least squares
-/// works on fixed-size stack matrices. Sized once by [`RigData::new`]: the rig
+/// chain's [`ChainData`] (joint frames, Jacobian) and the damped least
+/// squares' [`DlsWorkspace`] (the rest of it works on stack arrays). Sized once by [`RigData::new`]: the rig
 /// maps allocate nothing.
 #[derive(Clone, Debug)]
 pub struct RigData {
     /// The chain's workspace; after a rig call it holds the joint frames at `q`
     /// and the tip-frame Jacobian `eJe`.
     pub chain: ChainData,
+    /// The damped least squares' scratch (warm start of the singular value).
+    pub dls: DlsWorkspace,
 }
 
 impl RigData {
@@ -22,6 +24,7 @@ impl RigData {
     pub fn new(chain: &Chain) -> Self {
         Self {
             chain: ChainData::new(chain),
+            dls: DlsWorkspace::new(),
         }
     }
 }
@@ -54,7 +57,13 @@ pub(crate) fn effector_twist_to_joints(
     q_dot: &mut [f64],
 ) -> Result<JointVelocityReport> {
     let limits = chain.check_limits(q)?;
-    let info = dls_solve(&data.chain.jacobian, &e_v.to_vector6(), damping, q_dot)?;
+    let info = dls_solve(
+        &mut data.dls,
+        &data.chain.jacobian,
+        &e_v.to_vector6(),
+        damping,
+        q_dot,
+    )?;
     let scale = scale_to_velocity_limits(q_dot, chain.velocity_limits());
     Ok(JointVelocityReport {
         scale,

@@ -15,6 +15,7 @@
 
 use crate::chain::{Chain, JointType};
 use crate::error::{Result, RobotError};
+use crate::kinematics::FastChain;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use std::collections::HashMap;
 use std::path::Path;
@@ -216,6 +217,7 @@ fn fold(steps: Vec<Step>, src: &str, base_link: &str, tip_link: &str) -> Result<
         last_m_tip: Isometry3::identity(),
         position_limits: Vec::new(),
         velocity_limits: Vec::new(),
+        fast: Default::default(),
     };
     let invalid = |j: &urdf_rs::Joint, reason: String| RobotError::InvalidJoint {
         source_name: src.to_owned(),
@@ -313,6 +315,7 @@ fn fold(steps: Vec<Step>, src: &str, base_link: &str, tip_link: &str) -> Result<
         });
     }
     chain.last_m_tip = pending;
+    chain.fast = FastChain::compile(&chain);
     Ok(chain)
 }
 

@@ -1,6 +1,8 @@
 //! The per-frame calls allocate nothing after construction (counting allocator).
 // A global allocator is an unsafe trait: the only unsafe code of the crate, in this test.
 #![allow(unsafe_code)]
+// Test code: a failed unwrap is a failed test.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};

@@ -1,5 +1,8 @@
 //! Every bad input gives an `Err` naming the file, link, joint or value.
 
+// Test code: a failed unwrap is a failed test.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use std::path::PathBuf;
 use vs_geom::Pose;
 use vs_geom::Twist;

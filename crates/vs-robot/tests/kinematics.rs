@@ -1,5 +1,8 @@
 //! Forward kinematics and Jacobians of the bundled robots.
 
+// Test code: a failed unwrap is a failed test.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod common;
 
 use common::*;

@@ -1,5 +1,8 @@
 //! The eye-in-hand and eye-to-hand maps, checked against the forward kinematics.
 
+// Test code: a failed unwrap is a failed test.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod common;
 
 use common::*;
