@@ -166,6 +166,11 @@ pub struct RunSummary {
     /// Largest prediction error over predicted features against the truth, px
     /// (`None` when no feature was ever predicted).
     pub max_prediction_error_px: Option<f64>,
+    /// Root mean square of the prediction error over every predicted feature of
+    /// every frame, against the truth, px (`None` when nothing was predicted).
+    pub prediction_rmse_px: Option<f64>,
+    /// Frames to convergence (the frame count when the run converged).
+    pub frames_to_converge: Option<usize>,
     /// Largest `|Z_m - Z|` at the end, m.
     pub final_depth_error_m: f64,
     /// Frames in which at least one feature was predicted.

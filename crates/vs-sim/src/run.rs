@@ -276,6 +276,7 @@ impl Simulation {
             .sum::<f64>()
             .sqrt();
         let scheme = self.estimator.scheme();
+        let converged = outcome == "converged";
         let summary = RunSummary {
             name: self.name.clone(),
             prediction: match scheme.prediction {
@@ -289,7 +290,7 @@ impl Simulation {
                 "image".to_string()
             },
             rig: world.kind().to_string(),
-            converged: outcome == "converged",
+            converged,
             outcome,
             frames: k + 1,
             final_error: stats.last_error,
@@ -297,6 +298,10 @@ impl Simulation {
             final_pose_error_m: dt,
             final_pose_error_rad: dr,
             max_prediction_error_px: stats.max_prediction_error_px,
+            prediction_rmse_px: (stats.predicted_features > 0).then(|| {
+                (stats.sum_sq_prediction_error_px / stats.predicted_features as f64).sqrt()
+            }),
+            frames_to_converge: converged.then_some(k + 1),
             final_depth_error_m: stats.last_depth_error,
             predicted_frames: stats.predicted_frames,
             pose_corrected_frames: stats.pose_corrected_frames,
@@ -320,6 +325,8 @@ impl Simulation {
 #[derive(Debug, Default)]
 struct Stats {
     max_prediction_error_px: Option<f64>,
+    sum_sq_prediction_error_px: f64,
+    predicted_features: usize,
     predicted_frames: usize,
     pose_corrected_frames: usize,
     last_error: f64,
@@ -347,6 +354,8 @@ impl Stats {
             let du = cam.px * (s[i].x - s_true[i].x);
             let dv = cam.py * (s[i].y - s_true[i].y);
             let e = du.hypot(dv);
+            self.sum_sq_prediction_error_px += e * e;
+            self.predicted_features += 1;
             self.max_prediction_error_px =
                 Some(self.max_prediction_error_px.map_or(e, |m| m.max(e)));
         }
