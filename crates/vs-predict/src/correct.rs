@@ -20,11 +20,13 @@
 use crate::error::{PredictError, Result};
 use crate::estimate::FeatureEstimate;
 use crate::estimator::{Estimator, EstimatorData};
+use crate::exp_map::exp_se3;
 use crate::measurements::Measurements;
+use crate::normal_solve::solve_normal_equations;
 use crate::report::{CorrectionReport, FallbackReason};
 use crate::scheme::{Correction, Prediction};
-use nalgebra::Vector6;
-use vs_geom::{GeomError, NormalEquations, Pose, Twist};
+use nalgebra::{Vector3, Vector6};
+use vs_geom::{GeomError, NormalEquations, Pose};
 
 /// Which buffer holds the projection of the current pose iterate.
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -213,36 +215,42 @@ impl Estimator {
             if !solve || sq <= tol_sq {
                 return Ok(Ok((pose, cur, it, sq)));
             }
-            let delta: Vector6<f64> = match ne.try_solve(self.thresholds().min_pivot_ratio) {
-                Ok(d) if d.iter().all(|x| x.is_finite()) => d,
-                Ok(_) => {
-                    // cannot happen after a passed pivot test on finite input;
-                    // refuse rather than propagate a NaN
-                    return Ok(first_or_done(
-                        it,
-                        pose,
-                        cur,
-                        sq,
-                        FallbackReason::IllConditioned {
-                            pivot_ratio: 0.0,
-                            pivot_index: 0,
-                        },
-                    ));
-                }
-                Err(ill) => {
-                    return Ok(first_or_done(
-                        it,
-                        pose,
-                        cur,
-                        sq,
-                        FallbackReason::IllConditioned {
-                            pivot_ratio: ill.pivot_ratio,
-                            pivot_index: ill.index,
-                        },
-                    ));
-                }
-            };
-            let next = Twist::from_vector6(&delta).exp(1.0).inverse() * pose;
+            let delta: Vector6<f64> =
+                match solve_normal_equations(&ne, self.thresholds().min_pivot_ratio) {
+                    Ok(d) if d.iter().all(|x| x.is_finite()) => d,
+                    Ok(_) => {
+                        // cannot happen after a passed pivot test on finite input;
+                        // refuse rather than propagate a NaN
+                        return Ok(first_or_done(
+                            it,
+                            pose,
+                            cur,
+                            sq,
+                            FallbackReason::IllConditioned {
+                                pivot_ratio: 0.0,
+                                pivot_index: 0,
+                            },
+                        ));
+                    }
+                    Err(ill) => {
+                        return Ok(first_or_done(
+                            it,
+                            pose,
+                            cur,
+                            sq,
+                            FallbackReason::IllConditioned {
+                                pivot_ratio: ill.pivot_ratio,
+                                pivot_index: ill.index,
+                            },
+                        ));
+                    }
+                };
+            // cMo_m <- exp(-delta^) cMo_m
+            let next = exp_se3(
+                &Vector3::new(delta[0], delta[1], delta[2]),
+                &Vector3::new(delta[3], delta[4], delta[5]),
+                -1.0,
+            ) * pose;
             let (next_buf, out) = match cur {
                 Buf::Features | Buf::B => (Buf::A, &mut data.scratch_a),
                 Buf::A => (Buf::B, &mut data.scratch_b),

@@ -14,6 +14,7 @@ use nalgebra::Point3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use vs_geom::{ImagePoint, Pose, Twist, project_points};
 use vs_predict::{
@@ -24,16 +25,32 @@ struct Counting;
 
 static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
 
+thread_local! {
+    /// Only allocations of the thread under test count (the test harness's own
+    /// threads may allocate at any time).
+    static TRACK: Cell<bool> = const { Cell::new(false) };
+}
+
+fn count() {
+    if TRACK.try_with(|t| t.get()).unwrap_or(false) {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+    }
+}
+
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count();
         unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        count();
+        unsafe { System.alloc_zeroed(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count();
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
@@ -100,6 +117,7 @@ fn per_frame_steps_do_not_allocate() {
             })
             .collect();
         let mut checksum = 0.0;
+        TRACK.with(|t| t.set(true));
         let before = ALLOCATIONS.load(Ordering::SeqCst);
         for k in 0..frames {
             for i in 0..n {
@@ -115,6 +133,7 @@ fn per_frame_steps_do_not_allocate() {
             est.predict(&mut data, &twists[k], 0.01).unwrap();
         }
         let after = ALLOCATIONS.load(Ordering::SeqCst);
+        TRACK.with(|t| t.set(false));
         assert!(checksum.is_finite());
         assert_eq!(
             after - before,
