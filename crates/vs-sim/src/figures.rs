@@ -376,6 +376,19 @@ fn finite_range(values: impl IntoIterator<Item = f64>) -> Option<(f64, f64)> {
         })
 }
 
+/// A log axis from the decade below `lo` to the decade above `hi` (`0 < lo`),
+/// spanning at least two decades so that it always has labelled ticks.
+fn decade_range(lo: f64, hi: f64) -> (f64, f64) {
+    let hi = hi.max(lo);
+    let mut lo_d = lo.log10().floor();
+    let mut hi_d = hi.log10().ceil();
+    while hi_d - lo_d < 2.0 {
+        lo_d -= 1.0;
+        hi_d += 1.0;
+    }
+    (10f64.powf(lo_d), 10f64.powf(hi_d))
+}
+
 /// The time axis: the finite frame times, widened when they span no time.
 fn time_range(log: &RunLog) -> (f64, f64) {
     let pad = if log.period.is_finite() && log.period > 0.0 {
@@ -800,11 +813,7 @@ impl<'a> TimeFigure<'a> {
         let range = finite_range(values);
         if self.log_scale {
             match range {
-                Some((lo, hi)) => {
-                    let lo = lo.max(DEPTH_ERROR_FLOOR);
-                    let hi = hi.max(lo);
-                    (lo / 2.0, hi * 2.0)
-                }
+                Some((lo, hi)) => decade_range(lo.max(DEPTH_ERROR_FLOOR), hi),
                 None => (DEPTH_ERROR_FLOOR, 1.0),
             }
         } else {
@@ -1006,6 +1015,18 @@ mod tests {
             Some((-1.0, 2.0))
         );
         assert_eq!(finite_range([f64::NAN]), None);
+    }
+
+    #[test]
+    fn log_axis_spans_whole_decades() {
+        // relative tolerance 1e-12: powf of an integer exponent is exact to a few ulps
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs();
+        let (lo, hi) = decade_range(DEPTH_ERROR_FLOOR, DEPTH_ERROR_FLOOR);
+        assert!(close(lo, 1e-10) && close(hi, 1e-8), "{lo} {hi}");
+        let (lo, hi) = decade_range(3e-7, 0.2);
+        assert!(close(lo, 1e-7) && close(hi, 1.0), "{lo} {hi}");
+        let (lo, hi) = decade_range(0.02, 0.05);
+        assert!(close(lo, 1e-3) && close(hi, 1.0), "{lo} {hi}");
     }
 
     /// Distance from `p` to the segment `[a, b]`.

@@ -11,7 +11,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// The columns of [`comparison_table`].
-pub const TABLE_COLUMNS: [&str; 11] = [
+pub const TABLE_COLUMNS: [&str; 12] = [
     "name",
     "prediction",
     "correction",
@@ -21,6 +21,7 @@ pub const TABLE_COLUMNS: [&str; 11] = [
     "pose error (m)",
     "pose error (rad)",
     "max prediction error (px)",
+    "prediction RMSE (px)",
     "final depth error (m)",
     "predicted frames",
 ];
@@ -47,7 +48,7 @@ fn yes_no(b: bool) -> &'static str {
 }
 
 /// The cells of one row of [`comparison_table`].
-fn table_row(r: &RunSummary) -> [String; 11] {
+fn table_row(r: &RunSummary) -> [String; 12] {
     [
         r.name.clone(),
         r.prediction.clone(),
@@ -58,6 +59,7 @@ fn table_row(r: &RunSummary) -> [String; 11] {
         sci(r.final_pose_error_m),
         sci(r.final_pose_error_rad),
         opt_sci(r.max_prediction_error_px),
+        opt_sci(r.prediction_rmse_px),
         sci(r.final_depth_error_m),
         r.predicted_frames.to_string(),
     ]
@@ -70,8 +72,8 @@ fn md_cell(s: &str) -> String {
 
 /// A markdown table comparing the runs, one row per run, columns
 /// [`TABLE_COLUMNS`] (name, prediction, correction, converged, frames, final
-/// `||s - s*||`, final pose error in m and rad, largest prediction error in px,
-/// final depth error in m, frames with a predicted feature). Columns are padded
+/// `||s - s*||`, final pose error in m and rad, largest and RMS prediction error
+/// in px, final depth error in m, frames with a predicted feature). Columns are padded
 /// so that the table also reads as plain text; floats are in scientific notation
 /// with 3 decimals, a missing prediction error is `-`.
 ///
@@ -94,7 +96,7 @@ fn md_cell(s: &str) -> String {
 /// assert!(lines[2].contains("| fig3 ") && lines[2].contains("8.000e-1"));
 /// ```
 pub fn comparison_table(runs: &[RunSummary]) -> String {
-    let rows: Vec<[String; 11]> = runs
+    let rows: Vec<[String; 12]> = runs
         .iter()
         .map(|r| table_row(r).map(|c| md_cell(&c)))
         .collect();
@@ -243,6 +245,8 @@ fn index_html(runs: &[RunSummary]) -> String {
         "final pose error (m)",
         "final pose error (rad)",
         "max prediction error (px)",
+        "prediction RMSE (px)",
+        "frames to converge",
         "final depth error (m)",
         "predicted frames",
         "pose corrected frames",
@@ -277,6 +281,12 @@ fn index_html(runs: &[RunSummary]) -> String {
         num(&mut h, sci(r.final_pose_error_m));
         num(&mut h, sci(r.final_pose_error_rad));
         num(&mut h, opt_sci(r.max_prediction_error_px));
+        num(&mut h, opt_sci(r.prediction_rmse_px));
+        num(
+            &mut h,
+            r.frames_to_converge
+                .map_or_else(|| "-".to_string(), |k| k.to_string()),
+        );
         num(&mut h, sci(r.final_depth_error_m));
         num(&mut h, r.predicted_frames.to_string());
         num(&mut h, r.pose_corrected_frames.to_string());
@@ -334,6 +344,8 @@ mod tests {
             final_pose_error_m: 1.5e-3,
             final_pose_error_rad: 2.0,
             max_prediction_error_px: pred_err,
+            prediction_rmse_px: pred_err.map(|e| e / 2.0),
+            frames_to_converge: None,
             final_depth_error_m: 0.0,
             predicted_frames: 3,
             pose_corrected_frames: 0,
@@ -367,9 +379,9 @@ mod tests {
             "missing prediction error is `-`: {t}"
         );
         assert!(lines[3].contains("1.250e1"));
-        assert!(lines[2].contains("| no "));
-        // 11 columns: 12 separators per line, the escaped `|` aside
-        assert_eq!(lines[3].matches('|').count(), 12);
+        assert!(lines[2].contains(" no |"), "converged column: {t}");
+        // 12 columns: 13 separators per line, the escaped `|` aside
+        assert_eq!(lines[3].matches('|').count(), 13);
         // empty suite: header and separator only
         assert_eq!(comparison_table(&[]).lines().count(), 2);
     }
@@ -382,7 +394,15 @@ mod tests {
         assert!(page.contains("%3Cscript%3E/image.svg"));
         // NaN is printed, not hidden
         assert!(page.contains("<td class=\"num\">NaN</td>"));
-        assert_eq!(page.matches("<th>").count(), 16);
-        assert_eq!(page.matches("<td").count(), 16);
+        // one column per RunSummary field: counted from its serialized form, so
+        // that a field added to RunSummary without a column fails here
+        let run = run("x", None);
+        let fields = serde_json::to_value(&run)
+            .ok()
+            .and_then(|v| v.as_object().map(|o| o.len()))
+            .unwrap_or(0);
+        assert!(fields > 10, "RunSummary serializes to an object");
+        assert_eq!(page.matches("<th>").count(), fields);
+        assert_eq!(page.matches("<td").count(), fields);
     }
 }

@@ -494,6 +494,8 @@ fn summary(name: &str, predicted: bool) -> RunSummary {
         final_pose_error_m: 2.5e-4,
         final_pose_error_rad: 3.5e-4,
         max_prediction_error_px: predicted.then_some(4.5),
+        prediction_rmse_px: predicted.then_some(1.5),
+        frames_to_converge: predicted.then_some(110),
         final_depth_error_m: 1e-8,
         predicted_frames: 30,
         pose_corrected_frames: 90,
@@ -571,7 +573,7 @@ fn index_links_every_figure_log_and_summary() {
     }
     // every RunSummary field has its column
     assert!(html.contains("pose corrected frames") && html.contains("tasks completed"));
-    assert!(html.contains("4.500e0"));
+    assert!(html.contains("4.500e0") && html.contains("1.500e0") && html.contains(">110<"));
 
     let table = comparison_table(&runs);
     assert_eq!(table.lines().count(), 4);
