@@ -428,6 +428,8 @@ fn titled<DB: DrawingBackend>(
 // Legend panel (drawn by hand on the right: it never hides a curve)
 
 enum Mark {
+    /// Text only, no swatch.
+    Note,
     Line(RGBColor, u32),
     Dashed(RGBColor),
     Cross(RGBColor),
@@ -448,6 +450,7 @@ fn draw_legend<DB: DrawingBackend>(
         let y = top + 26 * k as i32;
         let (x0, x1, xc) = (8, 40, 24);
         match mark {
+            Mark::Note => {}
             Mark::Line(c, w) => {
                 area.draw(&PathElement::new(
                     vec![(x0, y), (x1, y)],
@@ -929,10 +932,7 @@ impl Figure for TimeFigure<'_> {
         if !self.switches.is_empty() {
             legend.push((Mark::Dashed(TASK_SWITCH), "task switch".to_string()));
         }
-        legend.push((
-            Mark::Line(BLACK, 0),
-            format!("{} features", self.log.n_features()),
-        ));
+        legend.push((Mark::Note, format!("{} features", self.log.n_features())));
         draw_legend(&right, &legend)
     }
 }
