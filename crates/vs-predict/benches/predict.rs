@@ -26,7 +26,8 @@ struct Fixture {
     data: EstimatorData,
     meas: Measurements,
     s_star: Vec<ImagePoint>,
-    l_pinv: DMatrix<f64>,
+    /// Columns 2i and 2i+1 of `L^+(s*, Z*)`, contiguous per point.
+    l_pinv_cols: Vec<[[f64; 6]; 2]>,
 }
 
 fn fixture(scheme: Scheme, n: usize, seed: u64) -> Fixture {
@@ -54,6 +55,16 @@ fn fixture(scheme: Scheme, n: usize, seed: u64) -> Fixture {
     let mut l = DMatrix::zeros(2 * n, 6);
     stack_point_interaction(&s_star, &z_star, &mut l).expect("sizes");
     let (l_pinv, _) = pinv(&l, DEFAULT_RCOND).expect("finite");
+    let l_pinv_cols = (0..n)
+        .map(|i| {
+            let mut c = [[0.0; 6]; 2];
+            for j in 0..6 {
+                c[0][j] = l_pinv[(j, 2 * i)];
+                c[1][j] = l_pinv[(j, 2 * i + 1)];
+            }
+            c
+        })
+        .collect();
     let est = Estimator::new(pts, scheme).expect("valid");
     let data = EstimatorData::new(&est, &c_m_o_model).expect("in front");
     Fixture {
@@ -61,7 +72,7 @@ fn fixture(scheme: Scheme, n: usize, seed: u64) -> Fixture {
         data,
         meas,
         s_star,
-        l_pinv,
+        l_pinv_cols,
     }
 }
 
@@ -72,10 +83,10 @@ fn frame(f: &mut Fixture, sign: &mut f64) {
     black_box(report);
     let feats = f.data.features();
     let mut v = [0.0f64; 6];
-    for (i, (fe, st)) in feats.iter().zip(&f.s_star).enumerate() {
+    for ((fe, st), cols) in feats.iter().zip(&f.s_star).zip(&f.l_pinv_cols) {
         let (ex, ey) = (fe.s.x - st.x, fe.s.y - st.y);
         for (j, vj) in v.iter_mut().enumerate() {
-            *vj += f.l_pinv[(j, 2 * i)] * ex + f.l_pinv[(j, 2 * i + 1)] * ey;
+            *vj += cols[0][j] * ex + cols[1][j] * ey;
         }
     }
     let k = -0.5 * *sign;

@@ -112,8 +112,17 @@ impl Estimator {
                 },
             });
         }
+        // one pass: check the visible measurements, count them, and sum the
+        // squared innovation s - s_m
         let mut m = 0usize;
-        for (index, (s, &vis)) in meas.s.iter().zip(&meas.visible).enumerate() {
+        let mut innovation_sq = 0.0;
+        for (index, ((s, &vis), f)) in meas
+            .s
+            .iter()
+            .zip(&meas.visible)
+            .zip(&data.features)
+            .enumerate()
+        {
             if vis {
                 if !s.is_finite() {
                     return Err(PredictError::NonFinite {
@@ -123,6 +132,8 @@ impl Estimator {
                     });
                 }
                 m += 1;
+                let (ex, ey) = (s.x - f.s.x, s.y - f.s.y);
+                innovation_sq += ex * ex + ey * ey;
             }
         }
         let rms = |sq: f64| {
@@ -132,7 +143,7 @@ impl Estimator {
                 (sq / (2 * m) as f64).sqrt()
             }
         };
-        let innovation = rms(sum_sq(meas, &data.features));
+        let innovation = rms(innovation_sq);
         let mut report = CorrectionReport {
             measured: m,
             pose_corrected: false,
@@ -153,7 +164,7 @@ impl Estimator {
                     required,
                 });
             } else {
-                match self.pose_correction(data, meas, iterations, tolerance)? {
+                match self.pose_correction(data, meas, m, iterations, tolerance)? {
                     Ok((c_m_o, cur, it, sq)) => {
                         self.commit_pose(data, meas, c_m_o, cur);
                         report.pose_corrected = true;
@@ -189,6 +200,7 @@ impl Estimator {
         &self,
         data: &mut EstimatorData,
         meas: &Measurements,
+        m: usize,
         iterations: usize,
         tolerance: f64,
     ) -> Result<core::result::Result<(Pose, Buf, usize, f64), FallbackReason>> {
@@ -200,7 +212,6 @@ impl Estimator {
                 .map_err(|e| PredictError::geom("pose correction (10): f_s(x_m)", e))?;
             Buf::A
         };
-        let m = meas.visible.iter().filter(|&&v| v).count();
         let tol_sq = tolerance * tolerance * (2 * m) as f64;
         let mut pose = data.c_m_o_m;
         let mut it = 0;
