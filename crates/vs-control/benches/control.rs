@@ -67,7 +67,7 @@ fn bench(c: &mut Criterion) {
                     ..Default::default()
                 };
                 config.weight_window = Some(
-                    ImageWindow::centered_normalized(&config.camera, 0.1, 0.1).expect("valid"),
+                    ImageWindow::centered_normalized(&config.camera, 0.15, 0.15).expect("valid"),
                 );
                 config.weight_border = 30.0;
                 let ibvs = Ibvs::new(config, vec![task.clone()], switching).expect("valid");
@@ -77,9 +77,18 @@ fn bench(c: &mut Criterion) {
                 } else {
                     &some
                 };
-                // the inputs are valid: one frame succeeds before timing
-                ibvs.velocity(&mut data, &s, &z, measured, 0.0)
+                // the inputs are valid and the law runs (no stop outcome)
+                let out = ibvs
+                    .velocity(&mut data, &s, &z, measured, 0.0)
                     .expect("valid");
+                assert!(
+                    !out.status.is_finished(),
+                    "{choice}/{policy}/{n}: {:?}",
+                    out.status
+                );
+                if missing == MissingPolicy::Weight {
+                    assert!(data.weights().iter().any(|&w| w > 0.0 && w < 1.0));
+                }
                 group.bench_with_input(
                     BenchmarkId::new(format!("{choice}/{policy}"), n),
                     &n,

@@ -232,61 +232,100 @@ impl Ibvs {
     }
 
     /// Fills `data.weights`, checks the values the law will read; returns the
-    /// number of features with a non-zero weight and whether all weights are 1.
+    /// number of features with a non-zero weight, whether all weights are 1,
+    /// and `||s - s*||^2` over them for task `task`.
     fn weights(
         &self,
         data: &mut IbvsData,
+        task: &TaskModel,
         s: &[ImagePoint],
         z: &[f64],
         measured: &[bool],
-    ) -> Result<(usize, bool)> {
+    ) -> Result<(usize, bool, f64)> {
         let needs_z = self.config.interaction != InteractionChoice::Desired;
         let policy = self.config.missing;
+        let s = &s[..self.n];
+        let z = &z[..self.n];
+        let measured = &measured[..self.n];
+        let s_star = &task.task.s_star[..self.n];
+        let weights = &mut data.weights[..self.n];
+        let mut e2 = 0.0;
+        if policy == MissingPolicy::Predict {
+            // every feature, weight 1: one tight loop
+            for i in 0..s.len() {
+                let (ex, ey) = (s[i].x - s_star[i].x, s[i].y - s_star[i].y);
+                if !(ex.is_finite() && ey.is_finite()) {
+                    return Err(Self::non_finite_s(i, &s[i]));
+                }
+                if needs_z {
+                    Self::check_depth(i, z[i])?;
+                }
+                e2 += ex * ex + ey * ey;
+                weights[i] = 1.0;
+            }
+            return Ok((s.len(), true, e2));
+        }
         let mut used = 0;
         let mut all_one = true;
-        for i in 0..self.n {
-            let candidate = policy == MissingPolicy::Predict || measured[i];
-            if candidate && !s[i].is_finite() {
-                return Err(ControlError::NonFinite {
-                    what: "s",
-                    index: i,
-                    value: if s[i].x.is_finite() { s[i].y } else { s[i].x },
-                });
-            }
-            let w = match policy {
-                MissingPolicy::Predict => 1.0,
-                MissingPolicy::Drop => f64::from(u8::from(measured[i])),
-                MissingPolicy::Weight if measured[i] => visibility_weight(
-                    &self.window,
-                    &self.config.camera,
-                    self.config.weight_border,
-                    &s[i],
-                ),
-                MissingPolicy::Weight => 0.0,
+        for i in 0..s.len() {
+            let w = if measured[i] {
+                if !s[i].is_finite() {
+                    return Err(Self::non_finite_s(i, &s[i]));
+                }
+                if policy == MissingPolicy::Drop {
+                    1.0
+                } else {
+                    visibility_weight(
+                        &self.window,
+                        &self.config.camera,
+                        self.config.weight_border,
+                        &s[i],
+                    )
+                }
+            } else {
+                0.0
             };
             if w > 0.0 {
                 used += 1;
-                if needs_z && !(z[i].is_finite() && z[i] > MIN_DEPTH) {
-                    return Err(if z[i].is_finite() {
-                        ControlError::DepthTooSmall {
-                            what: "z",
-                            index: i,
-                            z: z[i],
-                            min: MIN_DEPTH,
-                        }
-                    } else {
-                        ControlError::NonFinite {
-                            what: "z",
-                            index: i,
-                            value: z[i],
-                        }
-                    });
+                if needs_z {
+                    Self::check_depth(i, z[i])?;
                 }
+                let (ex, ey) = (s[i].x - s_star[i].x, s[i].y - s_star[i].y);
+                e2 += ex * ex + ey * ey;
             }
             all_one &= w == 1.0;
-            data.weights[i] = w;
+            weights[i] = w;
         }
-        Ok((used, all_one))
+        Ok((used, all_one, e2))
+    }
+
+    #[cold]
+    fn non_finite_s(index: usize, s: &ImagePoint) -> ControlError {
+        ControlError::NonFinite {
+            what: "s",
+            index,
+            value: if s.x.is_finite() { s.y } else { s.x },
+        }
+    }
+
+    #[inline]
+    fn check_depth(index: usize, z: f64) -> Result<()> {
+        if z.is_finite() && z > MIN_DEPTH {
+            Ok(())
+        } else if z.is_finite() {
+            Err(ControlError::DepthTooSmall {
+                what: "z",
+                index,
+                z,
+                min: MIN_DEPTH,
+            })
+        } else {
+            Err(ControlError::NonFinite {
+                what: "z",
+                index,
+                value: z,
+            })
+        }
     }
 
     fn error_norm(task: &TaskModel, s: &[ImagePoint], weights: &[f64]) -> f64 {
@@ -328,10 +367,11 @@ impl Ibvs {
             let (e, u) = (data.last_error_norm, data.last_used);
             return Ok(Self::stop(data, outcome, e, u));
         }
-        let (used, all_one) = self.weights(data, s, z, measured)?;
+        let (used, all_one, e2) =
+            self.weights(data, &self.tasks[data.task_index], s, z, measured)?;
         data.iteration += 1;
         let sw = &self.switching;
-        let mut error_norm = Self::error_norm(&self.tasks[data.task_index], s, &data.weights);
+        let mut error_norm = e2.sqrt();
         if used < self.config.min_points {
             return Ok(Self::stop(
                 data,
@@ -420,9 +460,17 @@ impl Ibvs {
         let err = |i: usize| Vector2::new(s[i].x - s_star[i].x, s[i].y - s_star[i].y);
         if all_one && self.config.interaction == InteractionChoice::Desired {
             let mut q = Vector6::zeros();
-            for (i, b) in task.inv_blocks.iter().enumerate() {
-                let e = err(i);
-                x_inf = x_inf.max(e.amax());
+            for ((b, si), ss) in task.inv_blocks.iter().zip(s).zip(s_star) {
+                let e = Vector2::new(si.x - ss.x, si.y - ss.y);
+                // plain comparisons: the inputs are finite (checked), no NaN rule needed
+                let a = if e.x.abs() > e.y.abs() {
+                    e.x.abs()
+                } else {
+                    e.y.abs()
+                };
+                if a > x_inf {
+                    x_inf = a;
+                }
                 q += b * e;
             }
             return Ok((q, LawSolve::Precomputed, x_inf));
