@@ -46,6 +46,24 @@ pub enum Command {
         #[arg(required = true)]
         files: Vec<PathBuf>,
     },
+    /// Run a comparison campaign (docs/campaign.md); outputs in `--out`
+    /// (default vs-sim-out/campaign-<name>).
+    Campaign {
+        /// Campaign file (TOML).
+        file: PathBuf,
+        /// Run one slice `i/n` (1-based) of the episodes, for a job scheduler.
+        #[arg(long)]
+        shard: Option<String>,
+        /// Worker threads (default: one per core).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+    /// Combine campaign shards (their directories or episodes.csv files).
+    Merge {
+        /// Shard directories or their episodes.csv.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+    },
 }
 
 /// Parses the arguments and runs; the error is printed by `main`.
@@ -63,10 +81,30 @@ pub fn try_main() -> Result<(), SimError> {
                 let (scn, _) = Scenario::from_file(&path)?;
                 println!(
                     "{name:32} {}",
-                    scn.description.as_deref().unwrap_or("").lines().next().unwrap_or("")
+                    scn.description
+                        .as_deref()
+                        .unwrap_or("")
+                        .lines()
+                        .next()
+                        .unwrap_or("")
                 );
             }
             Ok(())
+        }
+        Some(Command::Campaign {
+            file,
+            shard,
+            threads,
+        }) => crate::campaign::cli_campaign(
+            file,
+            shard.as_deref(),
+            *threads,
+            &cli.out,
+            cli.quiet,
+            !cli.no_figures,
+        ),
+        Some(Command::Merge { files }) => {
+            crate::campaign::cli_merge(files, &cli.out, cli.quiet, !cli.no_figures)
         }
         Some(Command::Check { files }) => {
             for f in files {
@@ -88,7 +126,9 @@ fn progress(cli: &Cli, len: usize) -> ProgressBar {
     } else {
         pb.set_draw_target(ProgressDrawTarget::stderr());
     }
-    if let Ok(style) = ProgressStyle::with_template("{bar:30} {pos}/{len} {msg} [{elapsed} < {eta}]") {
+    if let Ok(style) =
+        ProgressStyle::with_template("{bar:30} {pos}/{len} {msg} [{elapsed} < {eta}]")
+    {
         pb.set_style(style);
     }
     pb

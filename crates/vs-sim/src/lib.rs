@@ -40,6 +40,7 @@
 //! # Ok(()) }
 //! ```
 
+pub mod campaign;
 pub mod cli;
 mod error;
 pub mod figures;

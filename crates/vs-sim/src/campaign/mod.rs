@@ -1,0 +1,142 @@
+//! Comparison campaigns: every strategy over many randomized episodes, in
+//! parallel, with a results table and plots (`vs-sim campaign FILE`).
+//!
+//! A campaign file (TOML, `docs/campaign.md`) names a base scenario and the
+//! ranges its episodes are drawn from: initial poses, initial model errors,
+//! field-of-view windows, occluders and their duration, pixel, velocity and
+//! calibration noise. Every strategy ([`Strategy`]: the four schemes of the
+//! paper, iterated VVS correction, the DROP and WEIGHT baselines) runs on the
+//! same episodes, so the comparison is paired.
+//!
+//! Episode `k` draws everything from a ChaCha8 stream keyed by the campaign
+//! seed and `k` ([`sample::episode_rng`]), so its rows do not depend on the
+//! number of threads nor on the slicing (`--shard i/n`); [`output::merge`]
+//! recombines slices and the aggregate is recomputed from the rows alone.
+//!
+//! ```no_run
+//! use std::path::Path;
+//! use vs_sim::campaign::{Campaign, CampaignMeta, RunOptions, write_outputs};
+//! # fn main() -> Result<(), vs_sim::SimError> {
+//! let campaign = Campaign::from_file(Path::new("crates/vs-sim/campaigns/paper-conclusion.toml"))?;
+//! let options = RunOptions { threads: Some(2), ..RunOptions::default() };
+//! let rows = campaign.run(&options)?;
+//! let meta = CampaignMeta::of(&campaign, options.shard);
+//! let agg = write_outputs(Path::new("out"), &meta, &rows, true)?;
+//! println!("{}", agg.to_markdown());
+//! # Ok(()) }
+//! ```
+
+pub mod aggregate;
+pub mod output;
+pub mod plots;
+pub mod rows;
+pub mod runner;
+pub mod sample;
+pub mod spec;
+pub mod stats;
+pub mod strategy;
+
+pub use aggregate::{Aggregate, Comparison, Rate, Spread, StrategyStats, aggregate};
+pub use output::{CampaignMeta, merge, write_outputs};
+pub use rows::{EpisodeRow, OutageStats, read_rows, rows_to_csv};
+pub use runner::{Campaign, RunOptions, Shard};
+pub use sample::{Episode, sample_episode};
+pub use spec::CampaignSpec;
+pub use strategy::Strategy;
+
+use crate::error::SimError;
+use std::path::{Path, PathBuf};
+
+/// The default output directory of a campaign: `vs-sim-out/campaign-<name>`,
+/// with `-shard-<i>-of-<n>` for a slice.
+pub fn default_out_dir(name: &str, shard: Shard) -> PathBuf {
+    let mut dir = format!("campaign-{name}");
+    if shard.count > 1 {
+        dir.push_str(&format!("-shard-{}-of-{}", shard.index, shard.count));
+    }
+    Path::new("vs-sim-out").join(dir)
+}
+
+/// `vs-sim campaign FILE`: runs the campaign (or one slice), writes its outputs
+/// into `out` (default [`default_out_dir`]), and returns the aggregate and the
+/// directory.
+pub fn run_command(
+    file: &Path,
+    out: Option<&Path>,
+    options: &RunOptions,
+    plots: bool,
+) -> Result<(Aggregate, PathBuf), SimError> {
+    let campaign = Campaign::from_file(file)?;
+    let dir = out.map_or_else(
+        || default_out_dir(&campaign.name, options.shard),
+        Path::to_path_buf,
+    );
+    let rows = campaign.run(options)?;
+    let meta = CampaignMeta::of(&campaign, options.shard);
+    let agg = write_outputs(&dir, &meta, &rows, plots)?;
+    Ok((agg, dir))
+}
+
+/// `vs-sim merge FILE...`: combines shards ([`merge`]) and writes the whole
+/// campaign's outputs into `out` (default [`default_out_dir`]).
+pub fn merge_command(
+    inputs: &[PathBuf],
+    out: Option<&Path>,
+    plots: bool,
+) -> Result<(Aggregate, PathBuf), SimError> {
+    let (meta, rows) = merge(inputs)?;
+    let dir = out.map_or_else(
+        || default_out_dir(&meta.name, Shard::ALL),
+        Path::to_path_buf,
+    );
+    let agg = write_outputs(&dir, &meta, &rows, plots)?;
+    Ok((agg, dir))
+}
+
+/// The global `--out` of the command line, when the user gave one: its
+/// default (`vs-sim-out`) stands for [`default_out_dir`].
+fn explicit_out(out: &Path) -> Option<&Path> {
+    (out != Path::new("vs-sim-out")).then_some(out)
+}
+
+/// The `campaign` subcommand: parses `--shard`, runs, prints the table
+/// (unless `quiet`) and where the outputs are.
+pub fn cli_campaign(
+    file: &Path,
+    shard: Option<&str>,
+    threads: Option<usize>,
+    out: &Path,
+    quiet: bool,
+    plots: bool,
+) -> Result<(), SimError> {
+    let shard = shard.map_or(Ok(Shard::ALL), Shard::parse)?;
+    if threads == Some(0) {
+        return Err(SimError::Invalid {
+            path: PathBuf::from("<command line>"),
+            key: "--threads".to_string(),
+            reason: "0 (must be >= 1)".to_string(),
+        });
+    }
+    let options = RunOptions {
+        threads,
+        shard,
+        progress: !quiet,
+    };
+    let (agg, dir) = run_command(file, explicit_out(out), &options, plots)?;
+    if !quiet {
+        println!("{}", agg.to_markdown());
+        println!("outputs in {}", dir.display());
+    }
+    Ok(())
+}
+
+/// The `merge` subcommand: combines the shards, prints the table (unless
+/// `quiet`) and where the outputs are.
+pub fn cli_merge(inputs: &[PathBuf], out: &Path, quiet: bool, plots: bool) -> Result<(), SimError> {
+    let (agg, dir) = merge_command(inputs, explicit_out(out), plots)?;
+    if !quiet {
+        println!("{}", agg.to_markdown());
+        println!("outputs in {}", dir.display());
+    }
+    Ok(())
+}

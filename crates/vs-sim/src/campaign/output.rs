@@ -1,0 +1,247 @@
+//! A campaign's output directory and the merging of shards:
+//! `episodes.csv`, `campaign.json` (what was run), `aggregate.json`,
+//! `aggregate.md` and the plots.
+
+use crate::campaign::aggregate::{Aggregate, aggregate};
+use crate::campaign::rows::{EpisodeRow, read_rows, write_rows};
+use crate::campaign::runner::{Campaign, Shard};
+use crate::campaign::spec::{CompareSpec, SuccessSpec};
+use crate::error::SimError;
+use crate::output::write_json;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+
+/// What a directory's rows are (`campaign.json`): enough to check that shards
+/// belong together and to recompute the aggregate from the rows.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CampaignMeta {
+    /// Campaign name.
+    pub name: String,
+    /// Campaign seed.
+    pub seed: u64,
+    /// Episodes of the whole campaign.
+    pub episodes: usize,
+    /// Strategies, in table order.
+    pub strategies: Vec<String>,
+    /// Occlusion-duration range of the campaign, s.
+    pub duration_range: [f64; 2],
+    /// Occlusion-duration bins.
+    pub duration_bins: usize,
+    /// The success rule the rows were judged with.
+    pub success: SuccessSpec,
+    /// The comparisons.
+    pub comparisons: Vec<CompareSpec>,
+    /// This directory's slice, `[i, n]` (`[1, 1]`: the whole campaign).
+    pub shard: [usize; 2],
+}
+
+impl CampaignMeta {
+    /// The description of `campaign` run as `shard`.
+    pub fn of(campaign: &Campaign, shard: Shard) -> Self {
+        let s = &campaign.spec;
+        Self {
+            name: campaign.name.clone(),
+            seed: s.seed,
+            episodes: s.episodes,
+            strategies: s.strategies.clone(),
+            duration_range: s.occlusion.duration,
+            duration_bins: s.duration_bins,
+            success: s.success,
+            comparisons: s.comparisons.clone(),
+            shard: [shard.index, shard.count],
+        }
+    }
+
+    /// The aggregate of `rows` with this campaign's bins and comparisons.
+    pub fn aggregate(&self, rows: &[EpisodeRow]) -> Aggregate {
+        aggregate(
+            &self.name,
+            rows,
+            self.duration_range,
+            self.duration_bins,
+            &self.comparisons,
+        )
+    }
+}
+
+/// Writes the rows, the meta, the aggregate (JSON and markdown) and, with
+/// `plots`, the plots into `dir` (created if missing); returns the aggregate.
+///
+/// # Errors
+///
+/// [`SimError::Io`] or [`SimError::Output`] naming the file.
+pub fn write_outputs(
+    dir: &Path,
+    meta: &CampaignMeta,
+    rows: &[EpisodeRow],
+    plots: bool,
+) -> Result<Aggregate, SimError> {
+    std::fs::create_dir_all(dir).map_err(|e| SimError::io(dir, e))?;
+    let csv_path = dir.join("episodes.csv");
+    let file = std::fs::File::create(&csv_path).map_err(|e| SimError::io(&csv_path, e))?;
+    write_rows(std::io::BufWriter::new(file), rows).map_err(|e| SimError::Output {
+        path: csv_path.clone(),
+        reason: e.to_string(),
+    })?;
+    write_json(&dir.join("campaign.json"), meta)?;
+    let agg = meta.aggregate(rows);
+    write_json(&dir.join("aggregate.json"), &agg)?;
+    let md = dir.join("aggregate.md");
+    std::fs::write(&md, agg.to_markdown()).map_err(|e| SimError::io(&md, e))?;
+    if plots {
+        crate::campaign::plots::write_plots(&agg, rows, dir)?;
+    }
+    Ok(agg)
+}
+
+/// The `episodes.csv` and `campaign.json` of an input of `merge`: a directory
+/// holding both, or an `episodes.csv` with its `campaign.json` beside it.
+fn input_files(input: &Path) -> (PathBuf, PathBuf) {
+    if input.is_dir() {
+        (input.join("episodes.csv"), input.join("campaign.json"))
+    } else {
+        let dir = input.parent().unwrap_or_else(|| Path::new("."));
+        (input.to_path_buf(), dir.join("campaign.json"))
+    }
+}
+
+fn read_meta(path: &Path) -> Result<CampaignMeta, SimError> {
+    let text = std::fs::read_to_string(path).map_err(|e| SimError::io(path, e))?;
+    serde_json::from_str(&text).map_err(|e| SimError::Parse {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })
+}
+
+/// Reads shards (directories or their `episodes.csv`) and combines their rows:
+/// the metas must agree (name, seed, episodes, strategies, bins, comparisons),
+/// no (episode, strategy) may appear twice, and together they must hold every
+/// episode with every strategy. Rows come back sorted by episode then strategy
+/// order, as one run of the whole campaign writes them.
+///
+/// # Errors
+///
+/// [`SimError::Invalid`] naming the file and the disagreeing key, the
+/// duplicated row, or the missing episodes; read errors naming the file.
+pub fn merge(inputs: &[PathBuf]) -> Result<(CampaignMeta, Vec<EpisodeRow>), SimError> {
+    let mut meta: Option<CampaignMeta> = None;
+    let mut rows: Vec<EpisodeRow> = Vec::new();
+    let mut seen: BTreeSet<(usize, String)> = BTreeSet::new();
+    for input in inputs {
+        let (csv_path, meta_path) = input_files(input);
+        let m = read_meta(&meta_path)?;
+        let bad = |key: &str, reason: String| SimError::Invalid {
+            path: meta_path.clone(),
+            key: key.to_string(),
+            reason,
+        };
+        if let Some(first) = &meta {
+            if m.name != first.name {
+                return Err(bad(
+                    "name",
+                    format!("`{}`, other shards are `{}`", m.name, first.name),
+                ));
+            }
+            if m.seed != first.seed {
+                return Err(bad(
+                    "seed",
+                    format!("{}, other shards have {}", m.seed, first.seed),
+                ));
+            }
+            if m.episodes != first.episodes {
+                return Err(bad(
+                    "episodes",
+                    format!("{}, other shards have {}", m.episodes, first.episodes),
+                ));
+            }
+            if m.strategies != first.strategies {
+                return Err(bad(
+                    "strategies",
+                    format!(
+                        "{:?}, other shards have {:?}",
+                        m.strategies, first.strategies
+                    ),
+                ));
+            }
+            if m.duration_range != first.duration_range
+                || m.duration_bins != first.duration_bins
+                || m.comparisons != first.comparisons
+                || m.success != first.success
+            {
+                return Err(bad(
+                    "duration_range",
+                    "bins, success rule or comparisons differ from the other shards'".to_string(),
+                ));
+            }
+        }
+        for r in read_rows(&csv_path)? {
+            if !m.strategies.contains(&r.strategy) {
+                return Err(SimError::Invalid {
+                    path: csv_path.clone(),
+                    key: "strategy".to_string(),
+                    reason: format!(
+                        "episode {}: `{}` is not a campaign strategy",
+                        r.episode, r.strategy
+                    ),
+                });
+            }
+            if r.episode >= m.episodes {
+                return Err(SimError::Invalid {
+                    path: csv_path.clone(),
+                    key: "episode".to_string(),
+                    reason: format!("{} (the campaign has {} episodes)", r.episode, m.episodes),
+                });
+            }
+            if !seen.insert((r.episode, r.strategy.clone())) {
+                return Err(SimError::Invalid {
+                    path: csv_path.clone(),
+                    key: "episode".to_string(),
+                    reason: format!(
+                        "episode {} with strategy `{}` is in more than one input",
+                        r.episode, r.strategy
+                    ),
+                });
+            }
+            rows.push(r);
+        }
+        meta.get_or_insert(m);
+    }
+    let Some(mut meta) = meta else {
+        return Err(SimError::Invalid {
+            path: PathBuf::from("<command line>"),
+            key: "merge".to_string(),
+            reason: "no input".to_string(),
+        });
+    };
+    let expected = meta.episodes * meta.strategies.len();
+    if rows.len() != expected {
+        let missing: Vec<usize> = (0..meta.episodes)
+            .filter(|e| {
+                meta.strategies
+                    .iter()
+                    .any(|s| !seen.contains(&(*e, s.clone())))
+            })
+            .collect();
+        return Err(SimError::Invalid {
+            path: PathBuf::from("<command line>"),
+            key: "merge".to_string(),
+            reason: format!(
+                "{} of {} episodes are missing (first: {:?}); is a shard missing?",
+                missing.len(),
+                meta.episodes,
+                &missing[..missing.len().min(5)]
+            ),
+        });
+    }
+    let order = |s: &str| {
+        meta.strategies
+            .iter()
+            .position(|x| x == s)
+            .unwrap_or(usize::MAX)
+    };
+    rows.sort_by_key(|r| (r.episode, order(&r.strategy)));
+    meta.shard = [1, 1];
+    Ok((meta, rows))
+}

@@ -1,0 +1,257 @@
+//! The per-episode rows of `episodes.csv`: one row per episode and strategy,
+//! the episode's draws and the run's summary numbers.
+
+use crate::campaign::sample::Episode;
+use crate::campaign::spec::SuccessSpec;
+use crate::campaign::strategy::Strategy;
+use crate::error::SimError;
+use crate::log::RunLog;
+use crate::log::RunSummary;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Fewer measured points than this in a frame leave the six degrees of
+/// freedom unconstrained by the measurements alone.
+pub const MIN_CONSTRAINING_POINTS: usize = 3;
+
+/// One episode run with one strategy (a row of `episodes.csv`). Empty CSV
+/// fields are `None`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EpisodeRow {
+    /// Episode index, from 0.
+    pub episode: usize,
+    /// Strategy name.
+    pub strategy: String,
+    /// Seed of the run's own draws.
+    pub run_seed: u64,
+    /// True initial pose `x(t0)`: tx, m.
+    pub tx: f64,
+    /// ty, m.
+    pub ty: f64,
+    /// tz, m.
+    pub tz: f64,
+    /// theta ux, rad.
+    pub tux: f64,
+    /// theta uy, rad.
+    pub tuy: f64,
+    /// theta uz, rad.
+    pub tuz: f64,
+    /// Translation of the initial model error, m.
+    pub model_translation_error: f64,
+    /// Rotation of the initial model error, rad.
+    pub model_rotation_error: f64,
+    /// Half-size of the reduced window, normalized (empty: whole image).
+    pub window_half: Option<f64>,
+    /// `none`, `full`, `left`, `right`, `top`, `bottom`.
+    pub occlusion_side: String,
+    /// Occluder start, s (empty: no occluder).
+    pub occlusion_start: Option<f64>,
+    /// Occluder duration, s (0 without an occluder).
+    pub occlusion_duration: f64,
+    /// Pixel noise, px.
+    pub pixel_sigma: f64,
+    /// Velocity noise, m/s and rad/s.
+    pub velocity_sigma: f64,
+    /// Relative focal error of the estimator.
+    pub focal_relative: f64,
+    /// Principal-point error of the estimator, px.
+    pub principal_point_px: f64,
+    /// How the run ended (`converged`, `iteration_limit`, `diverged`,
+    /// `too_few_features`, `failed: ...`).
+    pub outcome: String,
+    /// The stop rule's convergence.
+    pub converged: bool,
+    /// The campaign's success rule ([`SuccessSpec`]).
+    pub success: bool,
+    /// Frames simulated.
+    pub frames: usize,
+    /// Frames to convergence (empty when it did not converge).
+    pub frames_to_converge: Option<usize>,
+    /// Final `||s - s*||` as used by the law, normalized.
+    pub final_error: f64,
+    /// Final `||s_true - s*||` against the truth, normalized.
+    pub final_true_error: f64,
+    /// Final camera pose error, m.
+    pub final_pose_error_m: f64,
+    /// Final camera pose error, rad.
+    pub final_pose_error_rad: f64,
+    /// Largest final `|Z_m - Z|`, m.
+    pub final_depth_error_m: f64,
+    /// Prediction RMSE over every predicted feature, px.
+    pub prediction_rmse_px: Option<f64>,
+    /// Prediction RMSE over the predicted features of the frames with fewer
+    /// than 3 measured points, px.
+    pub outage_rmse_px: Option<f64>,
+    /// Largest prediction error, px.
+    pub max_prediction_error_px: Option<f64>,
+    /// Frames with at least one predicted feature.
+    pub predicted_frames: usize,
+    /// Frames in which (10)(11) corrected the pose.
+    pub pose_corrected_frames: usize,
+    /// Frames with fewer than 3 measured points.
+    pub frames_below_3: usize,
+    /// Longest run of consecutive frames with fewer than 3 measured points.
+    pub longest_below_3: usize,
+    /// Fewest measured points in a frame.
+    pub min_measured: usize,
+}
+
+/// What the per-frame log adds to the summary: the frames with fewer than 3
+/// measured points and the prediction error during them.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct OutageStats {
+    /// Frames with fewer than 3 measured points.
+    pub frames_below_3: usize,
+    /// Longest run of such frames.
+    pub longest_below_3: usize,
+    /// Fewest measured points in a frame.
+    pub min_measured: usize,
+    /// Prediction RMSE over the predicted features of those frames, px.
+    pub outage_rmse_px: Option<f64>,
+}
+
+impl OutageStats {
+    /// Counts from a recorded log. The prediction error of a feature is the
+    /// pixel distance between the value the law used and the true projection
+    /// (features behind the camera have no true projection and are skipped).
+    pub fn from_log(log: &RunLog) -> Self {
+        let cam = log.camera;
+        let mut st = OutageStats {
+            min_measured: usize::MAX,
+            ..Self::default()
+        };
+        let (mut run, mut sum_sq, mut count) = (0usize, 0.0, 0usize);
+        for f in &log.frames {
+            let m = f.measured.iter().filter(|b| **b).count();
+            st.min_measured = st.min_measured.min(m);
+            if m < MIN_CONSTRAINING_POINTS {
+                st.frames_below_3 += 1;
+                run += 1;
+                st.longest_below_3 = st.longest_below_3.max(run);
+                for i in 0..f.s.len() {
+                    if !f.measured[i] && f.s_true[i].is_finite() {
+                        let du = cam.px * (f.s[i].x - f.s_true[i].x);
+                        let dv = cam.py * (f.s[i].y - f.s_true[i].y);
+                        sum_sq += du * du + dv * dv;
+                        count += 1;
+                    }
+                }
+            } else {
+                run = 0;
+            }
+        }
+        if log.frames.is_empty() {
+            st.min_measured = 0;
+        }
+        st.outage_rmse_px = (count > 0).then(|| (sum_sq / count as f64).sqrt());
+        st
+    }
+}
+
+/// The success rule: the run ended by convergence or by the frame limit (not
+/// by divergence, too few features or a failure) with the final true camera
+/// pose within `success.pose_m` and `success.pose_rad` of the desired one.
+pub fn is_success(summary: &RunSummary, success: &SuccessSpec) -> bool {
+    matches!(summary.outcome.as_str(), "converged" | "iteration_limit")
+        && summary.final_pose_error_m <= success.pose_m
+        && summary.final_pose_error_rad <= success.pose_rad
+}
+
+impl EpisodeRow {
+    /// The row of `episode` run with `strategy`.
+    pub fn new(
+        episode: &Episode,
+        strategy: Strategy,
+        summary: &RunSummary,
+        outage: &OutageStats,
+        success: &SuccessSpec,
+    ) -> Self {
+        let x = episode.c_m_o;
+        EpisodeRow {
+            episode: episode.index,
+            strategy: strategy.name().to_string(),
+            run_seed: episode.run_seed,
+            tx: x[0],
+            ty: x[1],
+            tz: x[2],
+            tux: x[3],
+            tuy: x[4],
+            tuz: x[5],
+            model_translation_error: episode.model_translation_error,
+            model_rotation_error: episode.model_rotation_error,
+            window_half: episode.window_half,
+            occlusion_side: episode
+                .occlusion
+                .map_or("none", |o| o.side.name())
+                .to_string(),
+            occlusion_start: episode.occlusion.map(|o| o.start),
+            occlusion_duration: episode.occlusion_duration(),
+            pixel_sigma: episode.pixel_sigma,
+            velocity_sigma: episode.velocity_sigma,
+            focal_relative: episode.focal_relative,
+            principal_point_px: episode.principal_point_px,
+            outcome: summary.outcome.clone(),
+            converged: summary.converged,
+            success: is_success(summary, success),
+            frames: summary.frames,
+            frames_to_converge: summary.frames_to_converge,
+            final_error: summary.final_error,
+            final_true_error: summary.final_true_error,
+            final_pose_error_m: summary.final_pose_error_m,
+            final_pose_error_rad: summary.final_pose_error_rad,
+            final_depth_error_m: summary.final_depth_error_m,
+            prediction_rmse_px: summary.prediction_rmse_px,
+            outage_rmse_px: outage.outage_rmse_px,
+            max_prediction_error_px: summary.max_prediction_error_px,
+            predicted_frames: summary.predicted_frames,
+            pose_corrected_frames: summary.pose_corrected_frames,
+            frames_below_3: outage.frames_below_3,
+            longest_below_3: outage.longest_below_3,
+            min_measured: outage.min_measured,
+        }
+    }
+}
+
+/// Writes the rows as CSV (header first; floats in Rust's shortest round-trip
+/// form, so reading them back gives the same bits).
+pub fn write_rows<W: std::io::Write>(w: W, rows: &[EpisodeRow]) -> Result<(), csv::Error> {
+    let mut out = csv::Writer::from_writer(w);
+    for r in rows {
+        out.serialize(r)?;
+    }
+    out.flush()?;
+    Ok(())
+}
+
+/// The rows as CSV text.
+pub fn rows_to_csv(rows: &[EpisodeRow]) -> Result<String, SimError> {
+    let mut buf = Vec::new();
+    write_rows(&mut buf, rows).map_err(|e| SimError::Output {
+        path: "episodes.csv".into(),
+        reason: e.to_string(),
+    })?;
+    String::from_utf8(buf).map_err(|e| SimError::Output {
+        path: "episodes.csv".into(),
+        reason: e.to_string(),
+    })
+}
+
+/// Reads `episodes.csv`.
+///
+/// # Errors
+///
+/// [`SimError::Io`] when the file cannot be read, [`SimError::Parse`] naming
+/// the file, the line and the field when a row does not match the columns.
+pub fn read_rows(path: &Path) -> Result<Vec<EpisodeRow>, SimError> {
+    let file = std::fs::File::open(path).map_err(|e| SimError::io(path, e))?;
+    let mut rdr = csv::Reader::from_reader(std::io::BufReader::new(file));
+    let mut rows = Vec::new();
+    for r in rdr.deserialize() {
+        rows.push(r.map_err(|e| SimError::Parse {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?);
+    }
+    Ok(rows)
+}
