@@ -91,23 +91,28 @@ pub struct DlsInfo {
     pub min_singular_value: f64,
     /// The damping factor `mu` used (0 = exact pseudo-inverse).
     pub damping: f64,
+    /// Solves spent by the inverse iteration on `sigma_min`.
+    pub iterations: usize,
 }
 
 /// Iterations of the inverse iteration at most.
 const MAX_ITERATIONS: usize = 60;
-/// Relative change of the eigenvalue estimate at which the iteration stops.
-const TOLERANCE: f64 = 1e-9;
+/// Relative residual `|B x - rho x| / |B x|` at which the iteration stops.
+const TOLERANCE: f64 = 1e-3;
 
 /// Scratch of [`dls_solve`]: the last eigenvector estimate, so that a robot
 /// moving smoothly gets its smallest singular value in one or two iterations.
 ///
 /// `sigma_min` is found by inverse iteration on the Gram matrix `G` (`J J^T`
-/// or `J^T J`) through its Cholesky factor: `y = G^-1 x`, `x <- y / |y|`,
-/// until `|y|` changes by less than 1e-9 relatively (at most 60 iterations);
-/// `|y|` increases to `1 / lambda_min(G)` from below, so the estimate is an
-/// upper bound of `sigma_min` that converges to it (the test suite checks
-/// it against an SVD to 1e-6 relatively). When `G` cannot be factored it is
-/// singular to working precision and `sigma_min = 0`.
+/// or `J^T J`) through its Cholesky factor: `y = G^-1 x`, `rho = x.y`,
+/// `x <- y / |y|`, until the residual `|y - rho x|` is below 1e-3 `|y|` (at
+/// most 60 iterations). Then `lambda_min(G) = 1 / rho` to about 1e-6
+/// relatively when the smallest eigenvalue is well separated (the error is
+/// of order residual^2 / relative gap), 1e-3 at worst, which is immaterial
+/// for a damping schedule that varies smoothly with `sigma_min`;
+/// `1 / rho` is never below `lambda_min` (Rayleigh quotient). Warm-started,
+/// one solve usually suffices. When `G` cannot be factored it is singular to
+/// working precision and `sigma_min = 0`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DlsWorkspace {
     x: [f64; 6],
@@ -130,8 +135,10 @@ impl DlsWorkspace {
     }
 }
 
-/// In-place Cholesky `G = L L^T` of the leading `m x m` block (lower triangle
-/// of `g` read, `l` written); false when a pivot is not positive.
+/// Cholesky `G = L L^T` of the leading `m x m` block (lower triangle of `g`
+/// read, `l` written, its diagonal holding `1 / L_jj`); false when a pivot is
+/// not positive.
+#[inline(always)]
 fn cholesky(g: &[[f64; 6]; 6], m: usize, l: &mut [[f64; 6]; 6]) -> bool {
     for j in 0..m {
         let mut d = g[j][j];
@@ -141,9 +148,8 @@ fn cholesky(g: &[[f64; 6]; 6], m: usize, l: &mut [[f64; 6]; 6]) -> bool {
         if !(d > 0.0) {
             return false;
         }
-        let ljj = d.sqrt();
-        l[j][j] = ljj;
-        let inv = 1.0 / ljj;
+        let inv = 1.0 / d.sqrt();
+        l[j][j] = inv;
         for i in j + 1..m {
             let mut v = g[i][j];
             for k in 0..j {
@@ -155,7 +161,8 @@ fn cholesky(g: &[[f64; 6]; 6], m: usize, l: &mut [[f64; 6]; 6]) -> bool {
     true
 }
 
-/// Solves `L L^T y = b` for the leading `m` entries.
+/// Solves `L L^T y = b` for the leading `m` entries (`l` as [`cholesky`] left it).
+#[inline(always)]
 fn chol_solve(l: &[[f64; 6]; 6], m: usize, b: &[f64; 6]) -> [f64; 6] {
     let mut y = [0.0; 6];
     for i in 0..m {
@@ -163,47 +170,55 @@ fn chol_solve(l: &[[f64; 6]; 6], m: usize, b: &[f64; 6]) -> [f64; 6] {
         for k in 0..i {
             v -= l[i][k] * y[k];
         }
-        y[i] = v / l[i][i];
+        y[i] = v * l[i][i];
     }
     for i in (0..m).rev() {
         let mut v = y[i];
         for k in i + 1..m {
             v -= l[k][i] * y[k];
         }
-        y[i] = v / l[i][i];
+        y[i] = v * l[i][i];
     }
     y
 }
 
 /// `lambda_min(G)` by inverse iteration through the factor `l`.
-fn min_eigenvalue(ws: &mut DlsWorkspace, l: &[[f64; 6]; 6], m: usize) -> f64 {
+#[inline(always)]
+fn min_eigenvalue(ws: &mut DlsWorkspace, l: &[[f64; 6]; 6], m: usize) -> (f64, usize) {
     let mut x = ws.x;
-    let nx = x[..m].iter().map(|v| v * v).sum::<f64>().sqrt();
+    let mut nx = x[..m].iter().map(|v| v * v).sum::<f64>().sqrt();
     if !(nx > 1e-3) {
         x = DlsWorkspace::new().x;
+        nx = x[..m].iter().map(|v| v * v).sum::<f64>().sqrt();
     }
-    let nx = x[..m].iter().map(|v| v * v).sum::<f64>().sqrt();
+    let inv = 1.0 / nx;
     for v in &mut x[..m] {
-        *v /= nx;
+        *v *= inv;
     }
-    let mut prev = 0.0;
-    let mut norm = 0.0;
+    // B = G^-1; for unit x and y = B x, rho = x.y is the Rayleigh quotient
+    // (<= lambda_max(B)) and r = |y - rho x| the residual: lambda_max(B) lies
+    // within r of rho, and within r^2 / gap once x is close.
+    let mut rho = 0.0;
+    let mut iterations = 0;
     for _ in 0..MAX_ITERATIONS {
+        iterations += 1;
         let y = chol_solve(l, m, &x);
-        norm = y[..m].iter().map(|v| v * v).sum::<f64>().sqrt();
-        if !(norm.is_finite() && norm > 0.0) {
-            return 0.0;
+        rho = (0..m).map(|k| x[k] * y[k]).sum::<f64>();
+        let ny2 = y[..m].iter().map(|v| v * v).sum::<f64>();
+        if !(ny2.is_finite() && ny2 > 0.0 && rho > 0.0) {
+            return (0.0, iterations);
         }
+        let r2 = (ny2 - rho * rho).max(0.0);
+        let inv = 1.0 / ny2.sqrt();
         for k in 0..m {
-            x[k] = y[k] / norm;
+            x[k] = y[k] * inv;
         }
-        if (norm - prev).abs() <= TOLERANCE * norm {
+        if r2 <= TOLERANCE * TOLERANCE * ny2 {
             break;
         }
-        prev = norm;
     }
     ws.x = x;
-    1.0 / norm
+    (1.0 / rho, iterations)
 }
 
 /// Damped least squares `q_dot = J^T (J J^T + mu^2 I)^-1 x` for a 6 x n `J`,
@@ -255,6 +270,7 @@ pub fn dls_solve(
         return Ok(DlsInfo {
             min_singular_value: 0.0,
             damping: 0.0,
+            iterations: 0,
         });
     }
     let js = j.as_slice();
@@ -293,10 +309,19 @@ pub fn dls_solve(
         });
     }
     let mut l = [[0.0f64; 6]; 6];
-    let min_singular_value = if cholesky(&g, m, &mut l) {
-        min_eigenvalue(ws, &l, m).max(0.0).sqrt()
+    // m = 6 as a constant lets the compiler unroll the 6 x 6 loops
+    let estimate = |ws: &mut DlsWorkspace, l: &mut [[f64; 6]; 6], m: usize| {
+        if cholesky(&g, m, l) {
+            let (lambda, it) = min_eigenvalue(ws, l, m);
+            (lambda.max(0.0).sqrt(), it)
+        } else {
+            (0.0, 0)
+        }
+    };
+    let (min_singular_value, iterations) = if m == 6 {
+        estimate(ws, &mut l, 6)
     } else {
-        0.0
+        estimate(ws, &mut l, m)
     };
     let mu = damping.damping_factor(min_singular_value);
     // undamped at a singularity: sigma_min below DEFAULT_RCOND times |J|_F
@@ -312,7 +337,11 @@ pub fn dls_solve(
             return Err(RobotError::Singular { min_singular_value });
         }
     }
-    let y = chol_solve(&l, m, &rhs);
+    let y = if m == 6 {
+        chol_solve(&l, 6, &rhs)
+    } else {
+        chol_solve(&l, m, &rhs)
+    };
     if wide {
         for c in 0..n {
             let v = col(c);
@@ -327,6 +356,7 @@ pub fn dls_solve(
     Ok(DlsInfo {
         min_singular_value,
         damping: mu,
+        iterations,
     })
 }
 
@@ -401,12 +431,23 @@ mod tests {
                 let svd = j.clone().svd(false, false);
                 let s_min = svd.singular_values.min();
                 let s_max = svd.singular_values.max();
+                // residual 1e-3: lambda to ~1e-6 (residual^2 / relative gap) when
+                // separated, 1e-3 at worst; sigma to half that. 1/rho bounds
+                // lambda_min from above (Rayleigh quotient).
+                // (up to the Gram matrix's rounding, ~eps sigma_max^2 on sigma^2)
+                let rounding = 1e-15 * s_max * s_max / s_min;
                 assert!(
-                    (info.min_singular_value - s_min).abs() < 1e-7,
+                    info.min_singular_value >= s_min - rounding,
+                    "an upper bound: n={n} trial={trial} {} vs {s_min}",
+                    info.min_singular_value
+                );
+                assert!(
+                    (info.min_singular_value - s_min).abs() < 5e-4 * s_min.max(1e-9),
                     "n={n}: {} vs {s_min}",
                     info.min_singular_value
                 );
-                assert!((info.damping - d.damping_factor(s_min)).abs() < 1e-6);
+                assert!((info.damping - d.damping_factor(info.min_singular_value)).abs() < 1e-15);
+                assert!(info.iterations >= 1 && info.iterations <= 60);
                 let r = reference(&j, &x, info.damping);
                 let err = (nalgebra::DVector::from_column_slice(&q_dot) - &r).norm();
                 // normal equations: the error scales like eps * (sigma_max / max(sigma_min, mu))^2

@@ -213,7 +213,7 @@ impl Chain {
                 let s = q[i];
                 t = [t[0] + s * z[0], t[1] + s * z[1], t[2] + s * z[2]];
             } else {
-                let (s, c) = (0.5 * j.sign * q[i]).sin_cos();
+                let (s, c) = crate::trig::sin_cos(0.5 * j.sign * q[i]);
                 r = qmul_axis(&r, j.axis, c, s);
                 z = axis_in_base(&r, j);
             }
