@@ -46,6 +46,7 @@ pub enum MissingPolicy {
 
 /// How `Lhat^+` is computed.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Inverse {
     /// Moore-Penrose pseudo-inverse: singular values `sigma_i <= rcond sigma_max`
     /// are dropped (`rcond` finite, in `[0, 1)`; ViSP's default 1e-6).

@@ -30,6 +30,7 @@ use serde::{Deserialize, Serialize};
 /// assert!((Gain::Constant(0.5).value(7.0) - 0.5).abs() < 1e-15);
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Gain {
     /// A constant gain, 1/s (finite, > 0).
     Constant(f64),

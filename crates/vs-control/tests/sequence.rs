@@ -314,8 +314,8 @@ fn serde_formats() {
         missing = "weight"
         weight_border = 15.0
         continuity_mu = 3.0
-        gain = { Adaptive = { at_zero = 2.0, at_infinity = 0.3, slope_at_zero = 10.0 } }
-        inverse = { Dls = { mu = 0.01 } }
+        gain = { adaptive = { at_zero = 2.0, at_infinity = 0.3, slope_at_zero = 10.0 } }
+        inverse = { dls = { mu = 0.01 } }
         "#,
     )
     .expect("valid toml");
