@@ -22,7 +22,6 @@ use crate::estimate::FeatureEstimate;
 use crate::estimator::{Estimator, EstimatorData};
 use crate::exp_map::exp_se3;
 use crate::measurements::Measurements;
-use crate::normal_solve::solve_normal_equations;
 use crate::report::{CorrectionReport, FallbackReason};
 use crate::scheme::{Correction, Prediction};
 use nalgebra::{Vector3, Vector6};
@@ -79,7 +78,7 @@ impl Estimator {
     /// - [`Correction::ImagePose`], eqs (10)(11): when the measured subset passes
     ///   the test of [`crate::PoseCorrectionThresholds`], Gauss-Newton updates
     ///   `cMo_m <- exp(-delta^) cMo_m` (see the module docs) until `iterations`
-    ///   are done or the RMS residual is at most `tolerance`; an update that
+    ///   are done or, when `tolerance > 0`, the RMS residual is at most `tolerance`; an update that
     ///   would put a model point at or behind the camera is refused and ends the
     ///   iterations. Then `s_m <- s` where measured, `Z_m <- f_Z(x_m)` for every
     ///   feature, and, with prediction in the pose, `s_m <- f_s(x_m)` for the
@@ -223,39 +222,38 @@ impl Estimator {
             } else {
                 sum_sq(meas, buf(data, cur))
             };
-            if !solve || sq <= tol_sq {
+            if !solve || (tolerance > 0.0 && sq <= tol_sq) {
                 return Ok(Ok((pose, cur, it, sq)));
             }
-            let delta: Vector6<f64> =
-                match solve_normal_equations(&ne, self.thresholds().min_pivot_ratio) {
-                    Ok(d) if d.iter().all(|x| x.is_finite()) => d,
-                    Ok(_) => {
-                        // cannot happen after a passed pivot test on finite input;
-                        // refuse rather than propagate a NaN
-                        return Ok(first_or_done(
-                            it,
-                            pose,
-                            cur,
-                            sq,
-                            FallbackReason::IllConditioned {
-                                pivot_ratio: 0.0,
-                                pivot_index: 0,
-                            },
-                        ));
-                    }
-                    Err(ill) => {
-                        return Ok(first_or_done(
-                            it,
-                            pose,
-                            cur,
-                            sq,
-                            FallbackReason::IllConditioned {
-                                pivot_ratio: ill.pivot_ratio,
-                                pivot_index: ill.index,
-                            },
-                        ));
-                    }
-                };
+            let delta: Vector6<f64> = match ne.try_solve(self.thresholds().min_pivot_ratio) {
+                Ok(d) if d.iter().all(|x| x.is_finite()) => d,
+                Ok(_) => {
+                    // cannot happen after a passed pivot test on finite input;
+                    // refuse rather than propagate a NaN
+                    return Ok(first_or_done(
+                        it,
+                        pose,
+                        cur,
+                        sq,
+                        FallbackReason::IllConditioned {
+                            pivot_ratio: 0.0,
+                            pivot_index: 0,
+                        },
+                    ));
+                }
+                Err(ill) => {
+                    return Ok(first_or_done(
+                        it,
+                        pose,
+                        cur,
+                        sq,
+                        FallbackReason::IllConditioned {
+                            pivot_ratio: ill.pivot_ratio,
+                            pivot_index: ill.index,
+                        },
+                    ));
+                }
+            };
             // cMo_m <- exp(-delta^) cMo_m
             let next = exp_se3(
                 &Vector3::new(delta[0], delta[1], delta[2]),

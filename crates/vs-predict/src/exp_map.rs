@@ -7,7 +7,9 @@
 //! converted back to a quaternion, and `sin theta = 2 sin(theta/2) cos(theta/2)`,
 //! `1 - cos theta = 2 sin^2(theta/2)`. Below [`vs_geom::series::MCOSC_SERIES_BELOW`]
 //! the coefficients come from vs-geom's series, as in `Twist::exp`. It agrees
-//! with `Twist::exp` to rounding (property test) at about half the cost.
+//! with `Twist::exp` to rounding (property test) and, measured on the
+//! per-frame path, costs about a quarter of it (40 ns against 150-240 ns on the
+//! project's shared 2-core machine).
 
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use vs_geom::Pose;

@@ -74,7 +74,6 @@ mod estimator;
 mod exp_map;
 mod image;
 mod measurements;
-mod normal_solve;
 mod pose_model;
 mod predict;
 mod report;
