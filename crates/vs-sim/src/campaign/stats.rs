@@ -20,7 +20,12 @@ pub fn wilson_interval(successes: usize, n: usize, z: f64) -> [f64; 2] {
     let denom = 1.0 + z2 / nf;
     let centre = (p + z2 / (2.0 * nf)) / denom;
     let half = z / denom * (p * (1.0 - p) / nf + z2 / (4.0 * nf * nf)).sqrt();
-    [(centre - half).max(0.0), (centre + half).min(1.0)]
+    // the interval contains p exactly in real arithmetic; at 0 or n successes
+    // rounding could leave p a few ulps outside, so the bounds are clamped to it
+    [
+        (centre - half).max(0.0).min(p),
+        (centre + half).min(1.0).max(p),
+    ]
 }
 
 /// The `q` quantile (`q` in `[0, 1]`) of `sorted` (ascending, finite or not),
