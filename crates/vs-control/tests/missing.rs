@@ -68,6 +68,32 @@ fn reference(
     nalgebra::Vector6::from_column_slice(q.as_slice()) * -lambda
 }
 
+/// Condition number of the kept part of `W Lhat` (singular values above
+/// `DEFAULT_RCOND` times the largest), to scale tolerances: the law's normal
+/// equations lose `cond^2 eps` against the reference SVD.
+fn weighted_condition(ibvs: &Ibvs, s: &[ImagePoint], z: &[f64], weights: &[f64]) -> f64 {
+    let n = s.len();
+    let mut a = DMatrix::zeros(2 * n, 6);
+    for i in 0..n {
+        let l_star = *ibvs.desired_interaction(0, i).expect("feature");
+        let l = match ibvs.config().interaction {
+            InteractionChoice::Desired => l_star,
+            InteractionChoice::Current => point_interaction(&s[i], z[i]),
+            InteractionChoice::Mean => (point_interaction(&s[i], z[i]) + l_star) * 0.5,
+        };
+        a.fixed_view_mut::<2, 6>(2 * i, 0)
+            .copy_from(&(l * weights[i]));
+    }
+    let sv = a.singular_values();
+    let smax = sv.max();
+    let smin = sv
+        .iter()
+        .copied()
+        .filter(|&v| v > DEFAULT_RCOND * smax)
+        .fold(f64::INFINITY, f64::min);
+    smax / smin
+}
+
 /// Fewer than min_points = 3 measured points: the documented outcome is a
 /// zero twist with `Finished(TooFewFeatures)`, latched until `resume`.
 #[test]
@@ -158,8 +184,8 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
     /// DROP and WEIGHT against the directly computed `(W L)^+ W e`, for random
     /// poses near the goal, random masks (>= 3 measured) and every `Lhat`
-    /// (1e-8 relative: the normal equations square the conditioning, and
-    /// three-point subsets can reach cond ~ 1e3).
+    /// (relative tolerance scaled by the conditioning: the normal equations
+    /// square it, and three-point subsets can reach cond ~ 1e4).
     #[test]
     fn policies_equal_weighted_pinv(
         x in prop::array::uniform6(-0.1..0.1f64),
@@ -197,8 +223,12 @@ proptest! {
             }
             let expected = reference(&ibvs, &s, &z, &w, 0.5);
             let got = out.twist.to_vector6();
-            prop_assert!((got - expected).norm() <= 1e-8 * expected.norm().max(1e-12),
-                "{:?} {:?}: {} vs {}", CHOICES[choice], missing, got, expected);
+            // 1e-8, or 100 cond^2 eps when three-point subsets are worse
+            // conditioned (cond up to ~1e4: the pivot-ratio test's limit)
+            let cond = weighted_condition(&ibvs, &s, &z, &w);
+            let tol = 1e-8_f64.max(100.0 * cond * cond * f64::EPSILON);
+            prop_assert!((got - expected).norm() <= tol * expected.norm().max(1e-12),
+                "{:?} {:?}: {} vs {} (cond {})", CHOICES[choice], missing, got, expected, cond);
         }
     }
 }
