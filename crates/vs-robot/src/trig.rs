@@ -7,6 +7,9 @@
 //! `f64::sin_cos`. It inlines and has no call or table, which makes the six
 //! joint angles of an arm about twice as fast as the library call here.
 
+// The constants are fdlibm's, digit for digit as published.
+#![allow(clippy::excessive_precision)]
+
 use std::f64::consts::FRAC_2_PI;
 
 const PIO2_1: f64 = 1.570_796_326_734_125_614_17e+00; // first 33 bits of pi/2
