@@ -39,14 +39,13 @@ fn law(interaction: InteractionChoice, missing: MissingPolicy, o_points: &[Point
     .expect("valid")
 }
 
-/// `-lambda (W Lhat)^+ W e` written out with an allocating SVD pseudo-inverse.
-fn reference(
+/// The weighted system `(W Lhat, W e)` of the law, built directly.
+fn weighted_system(
     ibvs: &Ibvs,
     s: &[ImagePoint],
     z: &[f64],
     weights: &[f64],
-    lambda: f64,
-) -> nalgebra::Vector6<f64> {
+) -> (DMatrix<f64>, DVector<f64>) {
     let n = s.len();
     let task = ibvs.task(0).expect("task");
     let mut a = DMatrix::zeros(2 * n, 6);
@@ -63,6 +62,18 @@ fn reference(
         b[2 * i] = weights[i] * (s[i].x - task.s_star[i].x);
         b[2 * i + 1] = weights[i] * (s[i].y - task.s_star[i].y);
     }
+    (a, b)
+}
+
+/// `-lambda (W Lhat)^+ W e` written out with an allocating SVD pseudo-inverse.
+fn reference(
+    ibvs: &Ibvs,
+    s: &[ImagePoint],
+    z: &[f64],
+    weights: &[f64],
+    lambda: f64,
+) -> nalgebra::Vector6<f64> {
+    let (a, b) = weighted_system(ibvs, s, z, weights);
     let (p, _) = pinv(&a, DEFAULT_RCOND).expect("finite");
     let q = p * b;
     nalgebra::Vector6::from_column_slice(q.as_slice()) * -lambda
@@ -72,18 +83,7 @@ fn reference(
 /// `DEFAULT_RCOND` times the largest), to scale tolerances: the law's normal
 /// equations lose `cond^2 eps` against the reference SVD.
 fn weighted_condition(ibvs: &Ibvs, s: &[ImagePoint], z: &[f64], weights: &[f64]) -> f64 {
-    let n = s.len();
-    let mut a = DMatrix::zeros(2 * n, 6);
-    for i in 0..n {
-        let l_star = *ibvs.desired_interaction(0, i).expect("feature");
-        let l = match ibvs.config().interaction {
-            InteractionChoice::Desired => l_star,
-            InteractionChoice::Current => point_interaction(&s[i], z[i]),
-            InteractionChoice::Mean => (point_interaction(&s[i], z[i]) + l_star) * 0.5,
-        };
-        a.fixed_view_mut::<2, 6>(2 * i, 0)
-            .copy_from(&(l * weights[i]));
-    }
+    let (a, _) = weighted_system(ibvs, s, z, weights);
     let sv = a.singular_values();
     let smax = sv.max();
     let smin = sv
