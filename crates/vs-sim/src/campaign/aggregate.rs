@@ -346,6 +346,15 @@ fn sci(v: Option<f64>) -> String {
     v.map_or_else(|| "-".to_string(), |x| format!("{x:.2e}"))
 }
 
+/// A p-value; one below the smallest normal f64 is shown as a bound.
+fn pval(p: f64) -> String {
+    if p < f64::MIN_POSITIVE {
+        "< 1e-300".to_string()
+    } else {
+        format!("{p:.2e}")
+    }
+}
+
 fn pct(r: &Rate) -> String {
     if r.n == 0 {
         return "-".to_string();
@@ -417,7 +426,7 @@ impl Aggregate {
             s.push_str("|---|---|---:|---|---|---:|---:|---:|---|---:|---|\n");
             for c in &self.comparisons {
                 s.push_str(&format!(
-                    "| {} beats {} | {} | {} | {} | {} | {} | {} | {:.2e} | {} / {} | {:.2e} | {} |\n",
+                    "| {} beats {} | {} | {} | {} | {} | {} | {} | {} | {} / {} | {} | {} |\n",
                     c.better,
                     c.than,
                     if c.subset == "below_3" {
@@ -430,10 +439,10 @@ impl Aggregate {
                     pct(&c.rate_than),
                     c.only_better,
                     c.only_than,
-                    c.p_value,
+                    pval(c.p_value),
                     c.lower_pose_error,
                     c.higher_pose_error,
-                    c.p_value_pose_error,
+                    pval(c.p_value_pose_error),
                     if c.holds { "yes" } else { "no" },
                 ));
             }

@@ -91,7 +91,7 @@ pub fn write_outputs(
     let md = dir.join("aggregate.md");
     std::fs::write(&md, agg.to_markdown()).map_err(|e| SimError::io(&md, e))?;
     if plots {
-        crate::campaign::plots::write_plots(&agg, rows, dir)?;
+        crate::campaign::plots::write_plots(&agg, rows, Some(meta.success.pose_m), dir)?;
     }
     Ok(agg)
 }

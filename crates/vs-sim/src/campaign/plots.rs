@@ -119,6 +119,7 @@ fn draw_success<DB: DrawingBackend>(
 fn draw_errors<DB: DrawingBackend>(
     agg: &Aggregate,
     rows: &[EpisodeRow],
+    success_m: Option<f64>,
     root: &DrawingArea<DB, Shift>,
 ) -> DrawResult<DB> {
     root.fill(&WHITE)?;
@@ -140,7 +141,15 @@ fn draw_errors<DB: DrawingBackend>(
         .copied()
         .filter(|v| v.is_finite())
         .fold(ERROR_FLOOR_M * 10.0, f64::max);
+    let min = per
+        .iter()
+        .flatten()
+        .copied()
+        .filter(|v| v.is_finite())
+        .fold(max, f64::min)
+        .max(ERROR_FLOOR_M);
     let x_hi = 10f64.powf(max.log10().ceil());
+    let x_lo = 10f64.powf(min.log10().floor()).min(x_hi / 10.0);
     let mut chart = ChartBuilder::on(root)
         .caption(
             format!("{}: distribution of the final pose errors", agg.campaign),
@@ -149,7 +158,7 @@ fn draw_errors<DB: DrawingBackend>(
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(60)
-        .build_cartesian_2d((ERROR_FLOOR_M..x_hi).log_scale(), 0.0f64..1.02)?;
+        .build_cartesian_2d((x_lo..x_hi).log_scale(), 0.0f64..1.02)?;
     chart
         .configure_mesh()
         .x_desc("final camera pose error (m), log scale")
@@ -157,6 +166,15 @@ fn draw_errors<DB: DrawingBackend>(
         .x_label_formatter(&|v| format!("{v:.0e}"))
         .label_style((FAMILY, 15))
         .draw()?;
+    if let Some(t) = success_m.filter(|t| *t > x_lo && *t < x_hi) {
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                vec![(t, 0.0), (t, 1.02)],
+                BLACK.mix(0.6).stroke_width(1),
+            )))?
+            .label(format!("success threshold {} mm", t * 1e3))
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.6)));
+    }
     for (si, (st, v)) in agg.strategies.iter().zip(&per).enumerate() {
         let c = color(si);
         let n = v.len().max(1) as f64;
@@ -167,7 +185,7 @@ fn draw_errors<DB: DrawingBackend>(
             if !e.is_finite() {
                 break;
             }
-            let x = e.max(ERROR_FLOOR_M).min(x_hi);
+            let x = e.max(x_lo).min(x_hi);
             pts.push((x, prev));
             prev = (i + 1) as f64 / n;
             pts.push((x, prev));
@@ -196,7 +214,8 @@ fn output(path: &Path, reason: impl ToString) -> SimError {
 }
 
 /// Writes `success_vs_occlusion.{svg,png}` and `final_error.{svg,png}` into
-/// `dir`; returns the paths written.
+/// `dir`; returns the paths written. `success_m`, when given, is drawn as the
+/// success rule's pose threshold on the error plot.
 ///
 /// # Errors
 ///
@@ -204,6 +223,7 @@ fn output(path: &Path, reason: impl ToString) -> SimError {
 pub fn write_plots(
     agg: &Aggregate,
     rows: &[EpisodeRow],
+    success_m: Option<f64>,
     dir: &Path,
 ) -> Result<Vec<PathBuf>, SimError> {
     font().map_err(|r| output(dir, r))?;
@@ -214,7 +234,7 @@ pub fn write_plots(
             let root = SVGBackend::new(&svg, SIZE).into_drawing_area();
             match stem {
                 "success_vs_occlusion" => draw_success(agg, &root),
-                _ => draw_errors(agg, rows, &root),
+                _ => draw_errors(agg, rows, success_m, &root),
             }
             .map_err(|e| output(&svg, e))?;
         }
@@ -224,7 +244,7 @@ pub fn write_plots(
             let root = BitMapBackend::new(&png, SIZE).into_drawing_area();
             match stem {
                 "success_vs_occlusion" => draw_success(agg, &root),
-                _ => draw_errors(agg, rows, &root),
+                _ => draw_errors(agg, rows, success_m, &root),
             }
             .map_err(|e| output(&png, e))?;
         }

@@ -224,6 +224,7 @@ fn failed_summary(sim: &Simulation, e: &SimError) -> RunSummary {
         predicted_frames: 0,
         pose_corrected_frames: 0,
         tasks_completed: 0,
+        vision: None,
     }
 }
 
