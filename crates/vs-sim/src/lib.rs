@@ -51,6 +51,7 @@ pub mod run;
 pub mod scenario;
 pub mod sensor;
 pub mod suite;
+pub mod vision;
 pub mod world;
 
 pub use error::SimError;

@@ -179,4 +179,6 @@ pub struct RunSummary {
     pub pose_corrected_frames: usize,
     /// Number of tasks completed.
     pub tasks_completed: usize,
+    /// The rendered measurement path's metrics (`None`: analytic path).
+    pub vision: Option<crate::vision::VisionSummary>,
 }

@@ -18,6 +18,9 @@ pub fn write_run(out: &Path, run: &RunOutput, figures: bool) -> Result<PathBuf, 
     std::fs::create_dir_all(&tmp).map_err(|e| SimError::io(&tmp, e))?;
     run.log.write_csv_file(&tmp)?;
     write_json(&tmp.join("summary.json"), &run.summary)?;
+    if let Some(img) = &run.sample_image {
+        crate::vision::write_sample_image(&tmp, img)?;
+    }
     if figures {
         crate::figures::write_figures(&run.log, &tmp)?;
     }

@@ -88,6 +88,7 @@ fn md_cell(s: &str) -> String {
 ///     final_pose_error_rad: 2.0e-5, max_prediction_error_px: Some(0.8),
 ///     final_depth_error_m: 1e-7, predicted_frames: 120, pose_corrected_frames: 290,
 ///     tasks_completed: 1,
+///     vision: None,
 /// };
 /// let table = vs_sim::report::comparison_table(&[run]);
 /// let lines: Vec<&str> = table.lines().collect();
@@ -350,6 +351,7 @@ mod tests {
             predicted_frames: 3,
             pose_corrected_frames: 0,
             tasks_completed: 0,
+            vision: None,
         }
     }
 

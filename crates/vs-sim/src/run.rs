@@ -10,8 +10,9 @@
 
 use crate::error::SimError;
 use crate::log::{FrameRecord, RunLog, RunSummary};
-use crate::scenario::{RigSpec, Scenario};
+use crate::scenario::{MeasurementMode, RigSpec, Scenario};
 use crate::sensor::Sensor;
+use crate::vision::RenderedSensor;
 use crate::world::{Command, World};
 use nalgebra::Point3;
 use rand::SeedableRng;
@@ -39,6 +40,8 @@ pub struct Simulation {
     desired: Vec<Pose>,
     c_m_o_model0: Pose,
     world: World,
+    /// The rendered measurement path, when the scenario asks for it.
+    rendered: Option<RenderedSensor>,
 }
 
 /// What a run produced.
@@ -48,6 +51,9 @@ pub struct RunOutput {
     pub log: RunLog,
     /// Summary.
     pub summary: RunSummary,
+    /// The rendered frame with detections and predictions, when the scenario
+    /// asks for it (`[measurement] write_sample_image`).
+    pub sample_image: Option<vs_vision::RgbImage>,
 }
 
 fn invalid(path: &Path, key: &str, reason: impl ToString) -> SimError {
@@ -127,6 +133,19 @@ impl Simulation {
         let ibvs =
             Ibvs::new(config, tasks, scenario.stop).map_err(|e| invalid(path, "control", e))?;
         let world = build_world(scenario, path, &c_m_o0, seed)?;
+        let rendered = match scenario.measurement.mode {
+            MeasurementMode::Analytic => None,
+            MeasurementMode::Rendered => Some(RenderedSensor::new(
+                &scenario.measurement,
+                &sensor,
+                &scenario.visibility.occluders,
+                &scenario.visibility.sheets,
+                &o_points,
+                scenario.scheme.prediction,
+                seed,
+                path,
+            )?),
+        };
         Ok(Self {
             name,
             scenario: scenario.clone(),
@@ -137,6 +156,7 @@ impl Simulation {
             desired,
             c_m_o_model0,
             world,
+            rendered,
         })
     }
 
@@ -165,25 +185,46 @@ impl Simulation {
         let mut stats = Stats::default();
         let eye_to_hand = matches!(world, World::EyeToHand { .. });
         let velocity_sigma = self.scenario.noise.velocity_sigma;
+        let mut rendered = self.rendered.clone();
         let mut k = 0usize;
         let outcome = loop {
             let t = k as f64 * tau;
             let c_m_o = world.c_m_o();
             let w_m_c = world.w_m_c();
-            self.sensor.observe(
-                t,
-                &c_m_o,
-                &w_m_c,
-                &self.o_points,
-                &mut rng,
-                &mut s_true,
-                &mut z_true,
-                &mut meas,
-            );
+            if let Some(r) = rendered.as_mut() {
+                if let Err(e) = r.observe(
+                    k,
+                    t,
+                    &c_m_o,
+                    &w_m_c,
+                    &self.o_points,
+                    &mut rng,
+                    &mut s_true,
+                    &mut z_true,
+                    edata.features(),
+                    &mut meas,
+                ) {
+                    break format!("failed: vision: {e}");
+                }
+            } else {
+                self.sensor.observe(
+                    t,
+                    &c_m_o,
+                    &w_m_c,
+                    &self.o_points,
+                    &mut rng,
+                    &mut s_true,
+                    &mut z_true,
+                    &mut meas,
+                );
+            }
             let report = match self.estimator.correct(&mut edata, &meas) {
                 Ok(r) => r,
                 Err(e) => break format!("failed: {e}"),
             };
+            if let Some(r) = rendered.as_mut() {
+                r.after_correction(edata.features(), edata.c_m_o_model(), &self.o_points);
+            }
             for (i, f) in edata.features().iter().enumerate() {
                 s_used[i] = f.s;
                 z_used[i] = f.z;
@@ -275,6 +316,13 @@ impl Simulation {
             .map(|(a, b)| (a.x - b.x).powi(2) + (a.y - b.y).powi(2))
             .sum::<f64>()
             .sqrt();
+        let (vision, sample_image) = match rendered {
+            Some(r) => {
+                let (v, img) = r.finish();
+                (Some(v), img)
+            }
+            None => (None, None),
+        };
         let scheme = self.estimator.scheme();
         let converged = outcome == "converged";
         let summary = RunSummary {
@@ -306,6 +354,7 @@ impl Simulation {
             predicted_frames: stats.predicted_frames,
             pose_corrected_frames: stats.pose_corrected_frames,
             tasks_completed: stats.tasks_completed,
+            vision,
         };
         let log = RunLog {
             name: self.name.clone(),
@@ -317,7 +366,11 @@ impl Simulation {
             frames,
             period: tau,
         };
-        Ok(RunOutput { log, summary })
+        Ok(RunOutput {
+            log,
+            summary,
+            sample_image,
+        })
     }
 }
 

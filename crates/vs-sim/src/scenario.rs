@@ -55,6 +55,10 @@ pub struct Scenario {
     /// Calibration errors of the controller's and predictor's models.
     #[serde(default)]
     pub calibration: CalibrationSpec,
+    /// How the features are measured (`[measurement]`): the analytic labelled
+    /// path (default), or rendered images, dot detection and tracking.
+    #[serde(default)]
+    pub measurement: MeasurementSpec,
 }
 
 fn default_period() -> f64 {
@@ -270,6 +274,79 @@ pub struct CalibrationSpec {
     pub principal_point_px: f64,
 }
 
+/// Where the measurements come from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MeasurementMode {
+    /// The true projection, labelled, hidden by the visibility rules (fast).
+    #[default]
+    Analytic,
+    /// Rendered camera images, dot detection and tracking (`crate::vision`).
+    Rendered,
+}
+
+/// Which tracker associates the detections with the features.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TrackerKind {
+    /// Gates around the estimator's predictions.
+    #[default]
+    Predicted,
+    /// Gates around the last associated positions (the baseline).
+    LastSeen,
+}
+
+/// The measurement path (`[measurement]`); every key but `mode` matters only
+/// with `mode = "rendered"`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MeasurementSpec {
+    /// `analytic` (default) or `rendered`.
+    pub mode: MeasurementMode,
+    /// Radius of the target's dots, m. Default 0.005.
+    pub dot_radius: f64,
+    /// Normal of the dots' disks in the object frame. Default `[0, 0, 1]`.
+    pub dot_normal: [f64; 3],
+    /// `predicted` (default) or `last_seen`; the other one runs beside it on
+    /// the same detections and is reported as `vision.shadow`.
+    pub tracker: TrackerKind,
+    /// Gate radius, px. Default 12.
+    pub gate_px: f64,
+    /// Ambiguity margin, px. Default 2.
+    pub ambiguity_px: f64,
+    /// Sensor noise, gray levels (dots 220 on a background of 40). Default 0.
+    pub image_noise_sigma: f64,
+    /// Clutter dots on the target, object frame, m (look like the target's
+    /// dots, are none of them).
+    pub clutter: Vec<[f64; 3]>,
+    /// Clutter blobs in the image, `[u, v, radius]` px.
+    pub clutter_px: Vec<[f64; 3]>,
+    /// Write `sample.png` (the frame with detections and predictions) into
+    /// the run's output folder.
+    pub write_sample_image: bool,
+    /// The frame drawn in `sample.png`; default: the first re-entry of a
+    /// feature (frame 0 when none re-enters).
+    pub sample_frame: Option<usize>,
+}
+
+impl Default for MeasurementSpec {
+    fn default() -> Self {
+        Self {
+            mode: MeasurementMode::Analytic,
+            dot_radius: 0.005,
+            dot_normal: [0.0, 0.0, 1.0],
+            tracker: TrackerKind::Predicted,
+            gate_px: 12.0,
+            ambiguity_px: 2.0,
+            image_noise_sigma: 0.0,
+            clutter: Vec::new(),
+            clutter_px: Vec::new(),
+            write_sample_image: false,
+            sample_frame: None,
+        }
+    }
+}
+
 impl Scenario {
     /// Reads and validates a scenario file.
     pub fn from_file(path: &Path) -> Result<(Scenario, PathBuf), SimError> {
@@ -315,7 +392,10 @@ impl Scenario {
             reason,
         };
         if !(self.period.is_finite() && self.period > 0.0) {
-            return Err(bad("period", format!("{} (must be finite and > 0)", self.period)));
+            return Err(bad(
+                "period",
+                format!("{} (must be finite and > 0)", self.period),
+            ));
         }
         self.camera
             .validate()
@@ -325,7 +405,10 @@ impl Scenario {
         }
         for (i, p) in self.target.points.iter().enumerate() {
             if p.iter().any(|v| !v.is_finite()) {
-                return Err(bad(&format!("target.points[{i}]"), format!("{p:?} is not finite")));
+                return Err(bad(
+                    &format!("target.points[{i}]"),
+                    format!("{p:?} is not finite"),
+                ));
             }
         }
         vs_geom::Pose::from_vector6(&self.target.c_m_o)
@@ -361,17 +444,36 @@ impl Scenario {
         for (key, v) in [
             ("noise.pixel_sigma", self.noise.pixel_sigma),
             ("noise.velocity_sigma", self.noise.velocity_sigma),
-            ("calibration.e_m_c.translation", self.calibration.e_m_c.translation),
-            ("calibration.e_m_c.rotation", self.calibration.e_m_c.rotation),
-            ("calibration.e_m_o.translation", self.calibration.e_m_o.translation),
-            ("calibration.e_m_o.rotation", self.calibration.e_m_o.rotation),
-            ("calibration.b_m_c.translation", self.calibration.b_m_c.translation),
-            ("calibration.b_m_c.rotation", self.calibration.b_m_c.rotation),
+            (
+                "calibration.e_m_c.translation",
+                self.calibration.e_m_c.translation,
+            ),
+            (
+                "calibration.e_m_c.rotation",
+                self.calibration.e_m_c.rotation,
+            ),
+            (
+                "calibration.e_m_o.translation",
+                self.calibration.e_m_o.translation,
+            ),
+            (
+                "calibration.e_m_o.rotation",
+                self.calibration.e_m_o.rotation,
+            ),
+            (
+                "calibration.b_m_c.translation",
+                self.calibration.b_m_c.translation,
+            ),
+            (
+                "calibration.b_m_c.rotation",
+                self.calibration.b_m_c.rotation,
+            ),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(bad(key, format!("{v} (must be finite and >= 0)")));
             }
         }
+        self.measurement.validate(path)?;
         if !(self.calibration.focal_relative.is_finite()
             && self.calibration.focal_relative > -0.5
             && self.calibration.principal_point_px.is_finite())

@@ -500,6 +500,7 @@ fn summary(name: &str, predicted: bool) -> RunSummary {
         predicted_frames: 30,
         pose_corrected_frames: 90,
         tasks_completed: 2,
+        vision: None,
     }
 }
 

@@ -61,7 +61,7 @@ fn bench(c: &mut Criterion) {
             b.iter(|| {
                 r.render(black_box(&scene)).unwrap();
                 let d = det.detect(r.image()).unwrap();
-                let m = t.associate(d, black_box(&predicted)).unwrap();
+                let m = t.associate(d, black_box(&predicted), None).unwrap();
                 black_box(m[0]);
             })
         });

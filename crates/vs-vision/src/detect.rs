@@ -87,6 +87,18 @@ pub struct Detection {
     pub rect: PixelRect,
 }
 
+impl Detection {
+    /// True when the blob is whole: its bounding box grown by one pixel lies
+    /// inside `field_of_view` and meets none of `masks`. A blob cut by the
+    /// border of the view or by an occluder has a centroid pulled away from
+    /// the dot's (by up to 0.42 radius for a half disk): a tracker should not
+    /// take it as a measurement.
+    pub fn is_whole(&self, field_of_view: &PixelRect, masks: &[PixelRect]) -> bool {
+        let g = self.rect.grown(1);
+        field_of_view.contains_rect(&g) && !masks.iter().any(|m| m.intersects(&g))
+    }
+}
+
 #[derive(Clone, Copy, Debug, Default)]
 struct Run {
     y: u32,

@@ -46,7 +46,7 @@
 //! // predictions a pixel or two off the truth: each feature finds its dot
 //! let truth: Vec<_> = renderer.rendered_dots().iter().filter_map(|d| d.centre).collect();
 //! let predicted: Vec<_> = truth.iter().map(|p| vs_geom::Pixel::new(p.u + 1.5, p.v - 1.0)).collect();
-//! let matches = tracker.associate(detections, &predicted)?;
+//! let matches = tracker.associate(detections, &predicted, None)?;
 //! for (i, m) in matches.iter().enumerate() {
 //!     let FeatureMatch::Associated { detection, .. } = *m else { panic!("feature {i}") };
 //!     let c = detections[detection].centroid;
@@ -68,3 +68,6 @@ pub use error::{Result, VisionError};
 pub use overlay::{draw_overlay, write_png};
 pub use render::{Blob, Dot, PixelRect, RenderConfig, RenderedDot, Renderer, Scene, Sheet};
 pub use track::{FeatureMatch, Gating, Tracker, TrackerConfig};
+
+/// The image buffers of the `image` crate used here.
+pub use image::{GrayImage, RgbImage};

@@ -215,6 +215,26 @@ impl PixelRect {
         }
     }
 
+    /// True when the two rectangles share a pixel.
+    pub fn intersects(&self, o: &PixelRect) -> bool {
+        !self.intersect(o).is_empty()
+    }
+
+    /// The rectangle grown by `m` pixels on every side (not clipped).
+    pub fn grown(&self, m: u32) -> PixelRect {
+        PixelRect {
+            x0: self.x0.saturating_sub(m),
+            y0: self.y0.saturating_sub(m),
+            x1: self.x1.saturating_add(m),
+            y1: self.y1.saturating_add(m),
+        }
+    }
+
+    /// True when `o` lies wholly inside this rectangle.
+    pub fn contains_rect(&self, o: &PixelRect) -> bool {
+        o.x0 >= self.x0 && o.y0 >= self.y0 && o.x1 <= self.x1 && o.y1 <= self.y1
+    }
+
     fn intersect(&self, o: &PixelRect) -> PixelRect {
         PixelRect {
             x0: self.x0.max(o.x0),
@@ -247,8 +267,12 @@ pub struct RenderedDot {
     pub centre: Option<Pixel>,
     /// Depth of the centre, m.
     pub depth: f64,
-    /// The pixels the disk may cover (empty when not drawn).
+    /// The pixels the disk may cover, clipped to the field of view (empty
+    /// when not drawn).
     pub rect: PixelRect,
+    /// The box `[u_min, v_min, u_max, v_max]` (pixels, not clipped) that holds
+    /// the projected disk (zeros when not drawn).
+    pub extent: [f64; 4],
 }
 
 /// A dot moved into the camera frame for one frame.
@@ -314,7 +338,8 @@ impl Renderer {
             d.validate(i)?;
         }
         let (w, h) = (camera.width, camera.height);
-        let fov = PixelRect::of_window(&config.window.unwrap_or_else(|| camera.full_window()), w, h);
+        let fov =
+            PixelRect::of_window(&config.window.unwrap_or_else(|| camera.full_window()), w, h);
         let pixels = w as usize * h as usize;
         let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
         let noise = if config.noise_sigma > 0.0 {
@@ -401,8 +426,8 @@ impl Renderer {
             self.draw_sheet(s);
         }
         for m in scene.masks {
-            let r = PixelRect::of_window(m, self.camera.width, self.camera.height)
-                .intersect(&self.fov);
+            let r =
+                PixelRect::of_window(m, self.camera.width, self.camera.height).intersect(&self.fov);
             self.paint(&r, self.config.occluder);
         }
         Ok(&self.image)
@@ -475,6 +500,7 @@ impl Renderer {
             centre: None,
             depth: c.z,
             rect: PixelRect::default(),
+            extent: [0.0; 4],
         };
         // in-plane axes of the disk
         let helper = if n.x.abs() < 0.9 {
@@ -500,7 +526,9 @@ impl Renderer {
             u1 = u1.max(u);
             v1 = v1.max(v);
         }
-        if c.z <= MIN_DEPTH || !(u0.is_finite() && v0.is_finite() && u1.is_finite() && v1.is_finite()) {
+        if c.z <= MIN_DEPTH
+            || !(u0.is_finite() && v0.is_finite() && u1.is_finite() && v1.is_finite())
+        {
             return;
         }
         self.rendered[k].centre = Some(Pixel::new(
@@ -509,6 +537,7 @@ impl Renderer {
         ));
         let rect = PixelRect::around(u0, v0, u1, v1, &self.fov);
         self.rendered[k].rect = rect;
+        self.rendered[k].extent = [u0, v0, u1, v1];
         if rect.is_empty() {
             return;
         }
@@ -538,10 +567,11 @@ impl Renderer {
                 let xc = (uc - cam.u0) / cam.px;
                 let yc = (vc - cam.v0) / cam.py;
                 let coverage = match disk.hit_distance2(xc, yc) {
-                    Some(d2) if {
-                        let d = d2.sqrt();
-                        d + disk.margin <= disk.r
-                    } =>
+                    Some(d2)
+                        if {
+                            let d = d2.sqrt();
+                            d + disk.margin <= disk.r
+                        } =>
                     {
                         1.0
                     }

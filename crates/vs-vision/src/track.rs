@@ -171,20 +171,39 @@ impl Tracker {
         self.matches.fill(FeatureMatch::NoCentre);
     }
 
-    /// Associates `detections` with the features, gating around `predicted`
-    /// (one per feature; a non-finite one gives no gate) with
-    /// [`Gating::Predicted`], or around the last associated positions with
-    /// [`Gating::LastSeen`] (then `predicted` is only checked for its length).
+    /// Associates `detections` with the features.
+    ///
+    /// With [`Gating::Predicted`], a feature associated in the previous frame
+    /// is gated around where it was seen moved by `motion` (the predicted
+    /// image motion over the frame, pixels) when given; any other feature
+    /// (re-entering, or without `motion`) around `predicted`, its predicted
+    /// position. Tracking a seen feature by its predicted motion keeps the gate
+    /// on it even while the model behind the prediction is still converging;
+    /// re-acquisition relies on the predicted position alone. A non-finite
+    /// value gives no gate.
+    ///
+    /// With [`Gating::LastSeen`], each feature is gated around where it was
+    /// last associated; `predicted` and `motion` are only checked for their
+    /// length.
     pub fn associate(
         &mut self,
         detections: &[Detection],
         predicted: &[Pixel],
+        motion: Option<&[Pixel]>,
     ) -> Result<&[FeatureMatch]> {
         self.check_len(predicted.len())?;
+        if let Some(m) = motion {
+            self.check_len(m.len())?;
+        }
         match self.config.gating {
             Gating::Predicted => {
-                for (c, p) in self.centres.iter_mut().zip(predicted) {
-                    *c = (p.u.is_finite() && p.v.is_finite()).then_some(*p);
+                for i in 0..self.centres.len() {
+                    let seen = self.matches[i].detection().and(self.last_seen[i]);
+                    let p = match (seen, motion) {
+                        (Some(l), Some(m)) => Pixel::new(l.u + m[i].u, l.v + m[i].v),
+                        _ => predicted[i],
+                    };
+                    self.centres[i] = (p.u.is_finite() && p.v.is_finite()).then_some(p);
                 }
             }
             Gating::LastSeen => self.centres.copy_from_slice(&self.last_seen),
@@ -265,7 +284,8 @@ impl Tracker {
             if let FeatureMatch::Associated { distance_px, .. } = self.matches[i] {
                 let rival = (0..d).any(|k| {
                     !self.taken[k]
-                        && dist2(i, k).is_some_and(|e| e.sqrt() < distance_px + self.config.ambiguity_px)
+                        && dist2(i, k)
+                            .is_some_and(|e| e.sqrt() < distance_px + self.config.ambiguity_px)
                 });
                 if rival {
                     self.matches[i] = FeatureMatch::Ambiguous;

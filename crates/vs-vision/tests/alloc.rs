@@ -99,9 +99,15 @@ fn per_frame_path_allocates_nothing() {
     TRACK.with(|t| t.set(true));
     for k in 0..200 {
         let a = k as f64 * 0.01;
-        let c_m_o =
-            Pose::from_vector6(&[0.05 * a.sin(), 0.03 * a.cos(), 0.5 + 0.1 * a.sin(), 0.1, -0.2 * a.cos(), a])
-                .unwrap();
+        let c_m_o = Pose::from_vector6(&[
+            0.05 * a.sin(),
+            0.03 * a.cos(),
+            0.5 + 0.1 * a.sin(),
+            0.1,
+            -0.2 * a.cos(),
+            a,
+        ])
+        .unwrap();
         let scene = Scene {
             c_m_o: &c_m_o,
             masks: if k % 50 < 20 { &masks } else { &[] },
@@ -118,7 +124,7 @@ fn per_frame_path_allocates_nothing() {
             let m = if k == 0 {
                 t.associate_around(d, &predicted).unwrap()
             } else {
-                t.associate(d, &predicted).unwrap()
+                t.associate(d, &predicted, None).unwrap()
             };
             associated += m.iter().filter(|m| m.detection().is_some()).count();
         }

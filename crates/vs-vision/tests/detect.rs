@@ -81,7 +81,10 @@ fn four_dots_and_the_field_of_view() {
     let mut det = Detector::new(640, 480, DetectorConfig::default()).unwrap();
     // dots at x = +-0.1 (inside the +-0.12 window)
     let c_m_o = Pose::from_vector6(&[0.0, 0.0, 0.5, 0.0, 0.0, 0.0]).unwrap();
-    assert_eq!(det.detect(r.render(&scene(&c_m_o)).unwrap()).unwrap().len(), 4);
+    assert_eq!(
+        det.detect(r.render(&scene(&c_m_o)).unwrap()).unwrap().len(),
+        4
+    );
     let img = r.image();
     assert_eq!(img.get_pixel(10, 10).0[0], 0, "outside the window");
     assert_eq!(img.get_pixel(320, 240).0[0], 40, "background inside");
@@ -89,7 +92,10 @@ fn four_dots_and_the_field_of_view() {
     let c_m_o = Pose::from_vector6(&[0.05, 0.0, 0.5, 0.0, 0.0, 0.0]).unwrap();
     let d = det.detect(r.render(&scene(&c_m_o)).unwrap()).unwrap();
     assert_eq!(d.len(), 2);
-    assert!(d.iter().all(|d| (d.centroid.u - 320.0).abs() < 0.1), "the left dots, now at x = 0");
+    assert!(
+        d.iter().all(|d| (d.centroid.u - 320.0).abs() < 0.1),
+        "the left dots, now at x = 0"
+    );
 }
 
 #[test]
@@ -230,7 +236,11 @@ fn bad_input_is_an_error() {
     };
     assert!(matches!(
         r.render(&s),
-        Err(VisionError::InvalidShape { what: "blob", index: 0, .. })
+        Err(VisionError::InvalidShape {
+            what: "blob",
+            index: 0,
+            ..
+        })
     ));
     let cfg = DetectorConfig {
         background: 200,
@@ -239,20 +249,31 @@ fn bad_input_is_an_error() {
     assert!(Detector::new(640, 480, cfg).is_err());
     let mut det = Detector::new(320, 240, DetectorConfig::default()).unwrap();
     let img = r.render(&scene(&c_m_o)).unwrap();
-    assert!(matches!(det.detect(img), Err(VisionError::ImageSize { .. })));
+    assert!(matches!(
+        det.detect(img),
+        Err(VisionError::ImageSize { .. })
+    ));
     // capacities: a checkerboard has one run per bright pixel
-    let board = GrayImage::from_fn(64, 64, |x, y| image::Luma([if (x + y) % 4 == 0 { 200 } else { 40 }]));
+    let board = GrayImage::from_fn(64, 64, |x, y| {
+        image::Luma([if (x + y) % 4 == 0 { 200 } else { 40 }])
+    });
     let small = DetectorConfig {
         max_runs: 100,
         ..DetectorConfig::default()
     };
     let mut det = Detector::new(64, 64, small).unwrap();
-    assert!(matches!(det.detect(&board), Err(VisionError::TooManyRuns { max: 100, .. })));
+    assert!(matches!(
+        det.detect(&board),
+        Err(VisionError::TooManyRuns { max: 100, .. })
+    ));
     let few = DetectorConfig {
         max_detections: 2,
         min_area: 1,
         ..DetectorConfig::default()
     };
     let mut det = Detector::new(64, 64, few).unwrap();
-    assert!(matches!(det.detect(&board), Err(VisionError::TooManyDetections { max: 2, .. })));
+    assert!(matches!(
+        det.detect(&board),
+        Err(VisionError::TooManyDetections { max: 2, .. })
+    ));
 }

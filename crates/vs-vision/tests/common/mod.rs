@@ -20,7 +20,11 @@ pub fn square_dots() -> Vec<Dot> {
 pub fn projected_disk_centroid(cam: &CameraIntrinsics, c_m_o: &Pose, dot: &Dot) -> Pixel {
     let c = c_m_o.transform_point(&dot.o_centre).coords;
     let n = c_m_o.transform_vector(&dot.o_normal).normalize();
-    let helper = if n.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+    let helper = if n.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
     let e1 = n.cross(&helper).normalize();
     let e2 = n.cross(&e1);
     let k = 4096;
