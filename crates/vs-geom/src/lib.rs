@@ -59,6 +59,7 @@ mod pinv;
 mod pose;
 mod projection;
 pub mod series;
+mod simd;
 mod theta_u;
 mod twist;
 mod velocity_twist;
@@ -75,7 +76,7 @@ pub use lstsq::{
 };
 pub use pinv::{DEFAULT_RCOND, PinvWorkspace, pinv, pinv_8x6};
 pub use pose::Pose;
-pub use projection::{MIN_DEPTH, project_point, project_points};
+pub use projection::{MIN_DEPTH, project_point, project_points, project_points_soa};
 pub use theta_u::{
     quaternion_from_theta_u, rotation_from_theta_u, theta_u_from_quaternion, theta_u_from_rotation,
 };

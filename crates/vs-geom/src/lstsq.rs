@@ -210,6 +210,85 @@ impl NormalEquations {
         self.rows += 2;
     }
 
+    /// Adds the two rows of eq (3) for every point `(x[i], y[i])` at depth
+    /// `z[i]` with residual `(ex[i], ey[i])`: the same update as
+    /// [`Self::add_point`] point after point, for points stored as separate
+    /// arrays, vectorised (the sums of 4 points per step with AVX2 + FMA,
+    /// chosen at run time; scalar code otherwise). Entries that the structure
+    /// of (3) makes copies of others, or zero, are not summed. No allocation.
+    ///
+    /// The depths are not checked (a zero or non-finite depth makes the solve
+    /// refuse the system: its pivots are then not positive and finite).
+    ///
+    /// ```
+    /// use vs_geom::{ImagePoint, NormalEquations};
+    /// let (x, y, z) = ([-0.1, 0.1, 0.1, -0.1], [-0.1, -0.1, 0.1, 0.1], [0.5; 4]);
+    /// let (ex, ey) = ([0.01; 4], [-0.02; 4]);
+    /// let mut batch = NormalEquations::new();
+    /// batch.add_points(&x, &y, &z, &ex, &ey).unwrap();
+    /// let mut one_by_one = NormalEquations::new();
+    /// for i in 0..4 {
+    ///     one_by_one.add_point(&ImagePoint::new(x[i], y[i]), z[i], [ex[i], ey[i]]);
+    /// }
+    /// let (a, b) = (batch.solve(1e-8).unwrap(), one_by_one.solve(1e-8).unwrap());
+    /// assert!((a - b).norm() < 1e-12 && batch.rows() == 8);
+    /// ```
+    ///
+    /// # Errors
+    ///
+    /// Slices of different lengths (`DimensionMismatch`, nothing added).
+    pub fn add_points(
+        &mut self,
+        x: &[f64],
+        y: &[f64],
+        z: &[f64],
+        ex: &[f64],
+        ey: &[f64],
+    ) -> Result<()> {
+        let n = x.len();
+        for (what, got) in [
+            ("points y", y.len()),
+            ("depths", z.len()),
+            ("residuals x", ex.len()),
+            ("residuals y", ey.len()),
+        ] {
+            if got != n {
+                return Err(GeomError::DimensionMismatch {
+                    what,
+                    expected: n,
+                    got,
+                });
+            }
+        }
+        let k = crate::simd::normal_sums(x, y, z, ex, ey);
+        let m = &mut self.jtj;
+        m[(0, 0)] += k[0];
+        m[(0, 2)] += k[1];
+        m[(0, 3)] += k[2];
+        m[(0, 4)] += k[3];
+        m[(0, 5)] += k[4];
+        m[(1, 1)] += k[0];
+        m[(1, 2)] += k[5];
+        m[(1, 3)] += k[6];
+        m[(1, 4)] -= k[2];
+        m[(1, 5)] -= k[7];
+        m[(2, 2)] += k[8];
+        m[(2, 3)] += k[9];
+        m[(2, 4)] += k[10];
+        // (2, 5): b y - c x = 0 for every point
+        m[(3, 3)] += k[11];
+        m[(3, 4)] += k[12];
+        m[(3, 5)] -= k[13];
+        m[(4, 4)] += k[14];
+        m[(4, 5)] -= k[15];
+        m[(5, 5)] += k[16];
+        for j in 0..6 {
+            self.jte[j] += k[17 + j];
+        }
+        self.rows += 2 * n;
+        Ok(())
+    }
+
     /// The full symmetric `L^T L` (the point updates write the upper triangle;
     /// row updates write both).
     fn symmetric(&self) -> Matrix6<f64> {
@@ -354,6 +433,34 @@ mod tests {
             }
         }
 
+        /// The batch accumulation equals the point-by-point one (1e-12
+        /// relative to the norm of L^T L: the same sums of up to 2N products of
+        /// size ~1/Z^2 in another order, some fused), for counts that exercise
+        /// the lane groups and the scalar tail; starting from a non-empty
+        /// system, so that the batch adds to what is there.
+        #[test]
+        fn batch_equals_point_by_point(pts in prop::collection::vec((-0.5..0.5f64, -0.5..0.5f64, 0.2..3.0f64, -0.1..0.1f64, -0.1..0.1f64), 0..23)) {
+            let mut one = NormalEquations::new();
+            one.add_point(&ImagePoint::new(0.2, -0.1), 0.7, [0.01, 0.02]);
+            let mut batch = one;
+            for p in &pts {
+                one.add_point(&ImagePoint::new(p.0, p.1), p.2, [p.3, p.4]);
+            }
+            let col = |k: usize| -> Vec<f64> {
+                pts.iter().map(|p| [p.0, p.1, p.2, p.3, p.4][k]).collect()
+            };
+            batch.add_points(&col(0), &col(1), &col(2), &col(3), &col(4)).expect("sizes");
+            prop_assert_eq!(batch.rows(), one.rows());
+            let (a, b) = (batch.symmetric(), one.symmetric());
+            let scale = b.norm();
+            for i in 0..6 { for j in 0..6 {
+                prop_assert!((a[(i, j)] - b[(i, j)]).abs() <= 1e-12 * scale, "({}, {})", i, j);
+            }}
+            for i in 0..6 {
+                prop_assert!((batch.jte[i] - one.jte[i]).abs() <= 1e-12 * (one.jte.norm() + 1e-300));
+            }
+        }
+
         /// On well-conditioned point sets the fast path is taken and equals the
         /// SVD solution (1e-9 relative: cond(L)^2 eps with cond(L) < 1e3).
         #[test]
@@ -405,6 +512,26 @@ mod tests {
             "{path:?}"
         );
         assert!(x.iter().all(|v| v.is_finite()));
+    }
+
+    #[test]
+    fn batch_sizes_checked() {
+        let mut ne = NormalEquations::new();
+        let e = ne
+            .add_points(&[0.0; 4], &[0.0; 4], &[1.0; 3], &[0.0; 4], &[0.0; 4])
+            .unwrap_err();
+        assert!(
+            matches!(
+                e,
+                GeomError::DimensionMismatch {
+                    what: "depths",
+                    expected: 4,
+                    got: 3
+                }
+            ),
+            "{e}"
+        );
+        assert_eq!(ne.rows(), 0);
     }
 
     #[test]

@@ -93,9 +93,152 @@ pub fn project_points(
     Ok(())
 }
 
+/// Equations (1)(2) for points stored as separate x / y / z arrays (object
+/// frame): writes `s_x[i] = X_i/Z_i`, `s_y[i] = Y_i/Z_i` and `z[i] = Z_i` of
+/// `cP_i = cMo oP_i`, vectorised (4 points per step with AVX2 + FMA, chosen at
+/// run time; scalar code otherwise). No allocation.
+///
+/// Errors: slices of different lengths (`DimensionMismatch`); the first point
+/// (lowest index) at or behind the camera plane (`PointBehindCamera`) or with
+/// a non-finite projection (`NonFinite`), as [`project_points`]. On error the
+/// output buffers are written (entirely) but meaningless.
+///
+/// ```
+/// use vs_geom::{Pose, project_points_soa};
+/// # fn main() -> Result<(), vs_geom::GeomError> {
+/// let c_m_o = Pose::from_vector6(&[0.0, 0.0, 0.5, 0.0, 0.0, 0.0])?;
+/// let (ox, oy, oz) = ([0.05, -0.05], [-0.05, 0.05], [0.0, 0.0]);
+/// let (mut sx, mut sy, mut z) = ([0.0; 2], [0.0; 2], [0.0; 2]);
+/// project_points_soa(&c_m_o, &ox, &oy, &oz, &mut sx, &mut sy, &mut z)?;
+/// assert!((sx[0] - 0.1).abs() < 1e-15 && (sy[1] - 0.1).abs() < 1e-15 && (z[1] - 0.5).abs() < 1e-15);
+/// # Ok(()) }
+/// ```
+pub fn project_points_soa(
+    c_m_o: &Pose,
+    o_x: &[f64],
+    o_y: &[f64],
+    o_z: &[f64],
+    s_x: &mut [f64],
+    s_y: &mut [f64],
+    z: &mut [f64],
+) -> Result<()> {
+    let n = o_x.len();
+    for (what, got) in [
+        ("object points y", o_y.len()),
+        ("object points z", o_z.len()),
+        ("features buffer x", s_x.len()),
+        ("features buffer y", s_y.len()),
+        ("depths buffer", z.len()),
+    ] {
+        if got != n {
+            return Err(GeomError::DimensionMismatch {
+                what,
+                expected: n,
+                got,
+            });
+        }
+    }
+    let m = c_m_o.rotation_matrix();
+    let t = c_m_o.translation();
+    let r = [
+        m[(0, 0)],
+        m[(0, 1)],
+        m[(0, 2)],
+        m[(1, 0)],
+        m[(1, 1)],
+        m[(1, 2)],
+        m[(2, 0)],
+        m[(2, 1)],
+        m[(2, 2)],
+    ];
+    if crate::simd::project(r, [t.x, t.y, t.z], o_x, o_y, o_z, s_x, s_y, z, MIN_DEPTH) {
+        return Ok(());
+    }
+    // locate the first offending point, with the checks of `project_point`
+    for i in 0..n {
+        let c_p = Point3::new(
+            r[0] * o_x[i] + r[1] * o_y[i] + r[2] * o_z[i] + t.x,
+            r[3] * o_x[i] + r[4] * o_y[i] + r[5] * o_z[i] + t.y,
+            r[6] * o_x[i] + r[7] * o_y[i] + r[8] * o_z[i] + t.z,
+        );
+        check_camera_point(&c_p, i)?;
+        if !(s_x[i].is_finite() && s_y[i].is_finite()) {
+            return Err(GeomError::NonFinite {
+                what: "projected point",
+                index: i,
+                value: if s_x[i].is_finite() { s_y[i] } else { s_x[i] },
+            });
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The vectorised projection equals `project_point` for every point,
+        /// for counts that exercise the lane groups and the scalar tail (1e-15
+        /// relative: the same products, fused or not, on values of order 1).
+        #[test]
+        fn soa_equals_project_point(x in prop::array::uniform6(-0.5..0.5f64),
+                                    pts in prop::collection::vec(prop::array::uniform3(-0.3..0.3f64), 1..23)) {
+            let c_m_o = Pose::from_vector6(&[x[0], x[1], 1.5, x[3], x[4], x[5]]).expect("finite");
+            let ox: Vec<f64> = pts.iter().map(|p| p[0]).collect();
+            let oy: Vec<f64> = pts.iter().map(|p| p[1]).collect();
+            let oz: Vec<f64> = pts.iter().map(|p| p[2]).collect();
+            let n = pts.len();
+            let (mut sx, mut sy, mut z) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            project_points_soa(&c_m_o, &ox, &oy, &oz, &mut sx, &mut sy, &mut z).expect("in front");
+            for i in 0..n {
+                let (s, zi) = project_point(&c_m_o, &Point3::new(ox[i], oy[i], oz[i]), i).expect("in front");
+                prop_assert!((sx[i] - s.x).abs() <= 1e-15 * (1.0 + s.x.abs()));
+                prop_assert!((sy[i] - s.y).abs() <= 1e-15 * (1.0 + s.y.abs()));
+                prop_assert!((z[i] - zi).abs() <= 1e-15 * zi);
+            }
+        }
+
+        /// A point behind the camera anywhere (in a lane group or in the tail)
+        /// is reported with its index, the first one when there are two.
+        #[test]
+        fn soa_reports_the_first_point_behind(n in 1usize..19, k in 0usize..19, two in any::<bool>()) {
+            let k = k % n;
+            let c_m_o = Pose::from_vector6(&[0.0, 0.0, 1.0, 0.0, 0.0, 0.0]).expect("finite");
+            let ox = vec![0.01; n];
+            let oy = vec![-0.02; n];
+            let mut oz = vec![0.0; n];
+            oz[k] = -1.0;
+            if two && k + 1 < n {
+                oz[k + 1] = -3.0;
+            }
+            let (mut sx, mut sy, mut z) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            let e = project_points_soa(&c_m_o, &ox, &oy, &oz, &mut sx, &mut sy, &mut z).unwrap_err();
+            prop_assert!(matches!(e, GeomError::PointBehindCamera { index, .. } if index == k), "{}", e);
+        }
+    }
+
+    #[test]
+    fn soa_nan_and_sizes() {
+        let c_m_o = Pose::from_vector6(&[0.0, 0.0, 1.0, 0.0, 0.0, 0.0]).expect("finite");
+        let (mut sx, mut sy, mut z) = ([0.0; 5], [0.0; 5], [0.0; 5]);
+        let ox = [0.0, 0.0, 0.0, 0.0, 0.0];
+        let mut oy = [0.0; 5];
+        oy[4] = f64::NAN;
+        let e = project_points_soa(&c_m_o, &ox, &oy, &ox, &mut sx, &mut sy, &mut z).unwrap_err();
+        assert!(matches!(e, GeomError::NonFinite { index: 4, .. }), "{e}");
+        oy[4] = 0.0;
+        oy[1] = f64::INFINITY;
+        let e = project_points_soa(&c_m_o, &ox, &oy, &ox, &mut sx, &mut sy, &mut z).unwrap_err();
+        assert!(matches!(e, GeomError::NonFinite { index: 1, .. }), "{e}");
+        let e =
+            project_points_soa(&c_m_o, &ox, &oy[..4], &ox, &mut sx, &mut sy, &mut z).unwrap_err();
+        assert!(
+            matches!(e, GeomError::DimensionMismatch { got: 4, .. }),
+            "{e}"
+        );
+    }
 
     #[test]
     fn behind_and_at_the_plane_are_errors() {

@@ -2,9 +2,8 @@
 
 use crate::error::{GeomError, Result, check_finite};
 use crate::pose::Pose;
-use crate::series::{l_omega_coeff, mcosc, msinc, sinc};
-use crate::theta_u::rotation_from_theta_u;
-use nalgebra::{Matrix3, UnitQuaternion, Vector3, Vector6};
+use crate::series::{MCOSC_SERIES_BELOW, l_omega_coeff, mcosc, msinc, sinc};
+use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3, Vector6};
 
 /// A velocity twist, linear part first: `v = (v, w)`, in m/s and rad/s.
 ///
@@ -101,20 +100,40 @@ impl Twist {
     }
 
     /// The exponential map: the displacement `exp(dt * v^)` produced by applying
-    /// this twist (expressed in the moving frame) for `dt` seconds.
+    /// this twist (expressed in the moving frame) for `dt` seconds (`dt` may be
+    /// negative: `exp(-x) = exp(x)^-1`).
     ///
-    /// For a camera twist `c_v` this is `c_k M c_k+1`; the same formula as ViSP's
+    /// For a camera twist `c_v` this is `c_k M c_k+1`; the formula of ViSP's
     /// `vpExponentialMap::direct(v, dt)`:
-    /// `R = exp([w dt]x)`, `t = (sinc(theta) I + msinc(theta) u u^T + mcosc(theta) [u]x) v dt`
-    /// with `u = w dt`, `theta = |u|` and the series of [`crate::series`].
+    /// `R = exp([u]x)`, `t = (sinc(theta) I + msinc(theta) u u^T + mcosc(theta) [u]x) v dt`
+    /// with `u = w dt`, `theta = |u|` and the series of [`crate::series`] below
+    /// their thresholds.
+    ///
+    /// Computed with one `sin_cos` of the half angle: the rotation is built
+    /// directly as the unit quaternion `(cos(theta/2), sin(theta/2) u/theta)`
+    /// (no Rodrigues matrix converted back), and above the series threshold
+    /// `sin theta = 2 sin(theta/2) cos(theta/2)`, `1 - cos theta = 2 sin^2(theta/2)`
+    /// (free of the cancellation of `1 - cos theta` at small angles). It agrees
+    /// with the matrix form to rounding (tested against it).
+    #[inline]
     pub fn exp(&self, dt: f64) -> Pose {
         let u = self.w * dt;
         let v_dt = self.v * dt;
         let theta = u.norm();
-        let (s, mc, ms) = (sinc(theta), mcosc(theta), msinc(theta));
+        let half = 0.5 * theta;
+        let (sh, ch) = half.sin_cos();
+        let (s, mc, ms) = if theta < MCOSC_SERIES_BELOW {
+            (sinc(theta), mcosc(theta), msinc(theta))
+        } else {
+            let inv = 1.0 / theta;
+            let s = 2.0 * sh * ch * inv;
+            (s, 2.0 * sh * sh * inv * inv, (1.0 - s) * inv * inv)
+        };
         let t = v_dt * s + u * (u.dot(&v_dt) * ms) + u.cross(&v_dt) * mc;
-        let r = rotation_from_theta_u(&u);
-        Pose::from_parts(t, UnitQuaternion::from_rotation_matrix(&r))
+        // sin(theta/2)/theta = sinc(theta/2)/2, exact at 0
+        let k = 0.5 * sinc(half);
+        let q = UnitQuaternion::new_normalize(Quaternion::new(ch, k * u.x, k * u.y, k * u.z));
+        Pose::from_parts(t, q)
     }
 
     /// The logarithm of SE(3): the twist `v` such that `exp(1 * v^) = aMb`, with
@@ -150,7 +169,70 @@ impl Twist {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::theta_u::rotation_from_theta_u;
     use proptest::prelude::*;
+
+    /// The test oracle: ViSP's `vpExponentialMap::direct` written as ViSP does,
+    /// a Rodrigues rotation matrix (converted to a quaternion) and the
+    /// coefficients `sinc`, `mcosc`, `msinc` evaluated directly.
+    fn exp_visp_form(tw: &Twist, dt: f64) -> Pose {
+        let u = tw.w * dt;
+        let v_dt = tw.v * dt;
+        let theta = u.norm();
+        let (s, mc, ms) = (sinc(theta), mcosc(theta), msinc(theta));
+        let t = v_dt * s + u * (u.dot(&v_dt) * ms) + u.cross(&v_dt) * mc;
+        let r = rotation_from_theta_u(&u);
+        Pose::from_parts(t, UnitQuaternion::from_rotation_matrix(&r))
+    }
+
+    /// Exactly at the angles where the branches switch, and around them.
+    #[test]
+    fn exp_equals_visp_form_at_thresholds() {
+        use crate::series::SINC_SERIES_BELOW;
+        for theta in [
+            0.0,
+            0.5 * SINC_SERIES_BELOW,
+            SINC_SERIES_BELOW,
+            2.0 * SINC_SERIES_BELOW,
+            0.999 * MCOSC_SERIES_BELOW,
+            MCOSC_SERIES_BELOW,
+            1.001 * MCOSC_SERIES_BELOW,
+            0.1,
+            1.0,
+            3.0,
+            std::f64::consts::PI,
+        ] {
+            let tw = Twist::new([0.3, -0.2, 0.1], [0.6 * theta, -0.48 * theta, 0.64 * theta]);
+            let (dt, dr) = tw.exp(1.0).distance(&exp_visp_form(&tw, 1.0));
+            // see `exp_equals_visp_form` for the bounds
+            assert!(dt < 1e-12 && dr < 1e-14, "theta = {theta}: {dt} {dr}");
+        }
+    }
+
+    proptest! {
+        /// The half-angle quaternion form equals ViSP's matrix form to rounding,
+        /// from tiny angles (series branches) to large ones. Rotation: 1e-14
+        /// (a few ulps of angles up to ~2.6 rad). Translation: 1e-12, because the
+        /// oracle evaluates `(1 - cos x)/x^2` directly, which just above the
+        /// series threshold 2.5e-4 loses `eps/x^2 ~ 3.6e-9` of its relative
+        /// precision on a term of size `|v| x ~ 4e-4` (we use `2 sin^2(x/2)/x^2`,
+        /// free of cancellation).
+        #[test]
+        fn exp_equals_visp_form(v in prop::array::uniform3(-1.0..1.0f64), w in prop::array::uniform3(-1.0..1.0f64),
+                                scale in prop::sample::select(vec![0.0, 1e-12, 1e-9, 1e-7, 1e-4, 3e-4, 0.01, 0.5, 1.5]),
+                                dt in prop::sample::select(vec![1.0, -1.0, 0.04, -0.04])) {
+            let tw = Twist::new(v, [w[0] * scale, w[1] * scale, w[2] * scale]);
+            let (d_t, d_r) = tw.exp(dt).distance(&exp_visp_form(&tw, dt));
+            prop_assert!(d_t < 1e-12 && d_r < 1e-14, "{} {}", d_t, d_r);
+        }
+    }
+
+    #[test]
+    fn negative_time_is_the_inverse() {
+        let tw = Twist::new([0.3, -0.2, 0.1], [0.5, 0.4, -0.7]);
+        let id = tw.exp(-0.3) * tw.exp(0.3);
+        assert!(id.translation().norm() < 1e-15 && id.theta_u().norm() < 1e-15);
+    }
 
     /// The exponential satisfies d/dt exp(t v^) = exp(t v^) v^ at t = 0:
     /// a first-order check against the point velocity v + w x p (1e-7: central

@@ -1,0 +1,148 @@
+//! The whole per-frame step a user runs per camera frame, on the crates' real
+//! API: `Estimator::correct` with the frame's measurements, the control law (14)
+//! with `Lhat = L(s*, Z*)` (DESIRED, its pseudo-inverse computed once at
+//! construction), and `Estimator::predict` with the twist just computed.
+//!
+//! - `frame_step/<scheme>/<N>`: the paper's four schemes, N = 4 ... 1024, every
+//!   feature measured;
+//! - `frame_step_partial/<scheme>/4`: the same with feature 3 hidden (the pose
+//!   correction selects the 3 measured rows and runs its rank test; the hidden
+//!   feature is predicted and the law uses it, the paper's PREDICT policy).
+//!
+//! The maps to joint velocities (eye-in-hand and eye-to-hand UR5) are the `rig`
+//! group of `crates/vs-robot/benches/rig.rs`.
+//!
+//! Inputs (a random non-planar target about 1 m in front of the camera, the
+//! model 1 cm / 0.02 rad off the truth) are built outside the timed closures.
+//! The sign of the applied twist alternates frame to frame so that the models
+//! stay bounded however many iterations criterion runs.
+
+// Fixtures are built from constants: a failure is a bug of the bench itself.
+#![allow(clippy::expect_used, clippy::unwrap_used, missing_docs)]
+
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use nalgebra::Point3;
+use std::hint::black_box;
+use vs_control::{Ibvs, IbvsConfig, IbvsData, Switching, Task};
+use vs_geom::{ImagePoint, Pose, project_points};
+use vs_predict::{Estimator, EstimatorData, Measurements, Scheme};
+
+const SIZES: [usize; 5] = [4, 16, 64, 256, 1024];
+/// Frame period: short, so that the alternating twist keeps the models near
+/// their start.
+const TAU: f64 = 1e-3;
+
+/// A deterministic non-planar target of n points in a 0.3 x 0.3 x 0.1 m box.
+fn target(n: usize) -> Vec<Point3<f64>> {
+    // a fixed linear congruential sequence: reproducible without a RNG crate
+    let mut state = 0x2545_f491_4f6c_dd1d_u64 ^ n as u64;
+    let mut next = || {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    if n == 4 {
+        // the paper's 10 cm square
+        return vec![
+            Point3::new(-0.05, -0.05, 0.0),
+            Point3::new(0.05, -0.05, 0.0),
+            Point3::new(0.05, 0.05, 0.0),
+            Point3::new(-0.05, 0.05, 0.0),
+        ];
+    }
+    (0..n)
+        .map(|_| Point3::new(0.3 * next(), 0.3 * next(), 0.1 * next()))
+        .collect()
+}
+
+struct Fixture {
+    est: Estimator,
+    data: EstimatorData,
+    meas: Measurements,
+    ibvs: Ibvs,
+    law: IbvsData,
+    s: Vec<ImagePoint>,
+    z: Vec<f64>,
+    measured: Vec<bool>,
+    k: u64,
+}
+
+fn fixture(scheme: Scheme, n: usize, hidden: &[usize]) -> Fixture {
+    let o_points = target(n);
+    let c_m_o = Pose::from_vector6(&[0.01, -0.02, 1.0, 0.1, -0.1, 0.05]).expect("finite");
+    let c_m_o_model = Pose::from_vector6(&[0.02, -0.02, 1.0, 0.1, -0.08, 0.05]).expect("finite");
+    let c_m_o_star = Pose::from_vector6(&[0.0, 0.0, 0.8, 0.0, 0.0, 0.0]).expect("finite");
+    let mut s = vec![ImagePoint::default(); n];
+    let mut z = vec![0.0; n];
+    project_points(&c_m_o, &o_points, &mut s, &mut z).expect("in front");
+    let mut meas = Measurements::new(n);
+    meas.set_all(&s);
+    for &i in hidden {
+        meas.hide(i);
+    }
+    let task = Task::from_pose(&c_m_o_star, &o_points).expect("in front");
+    let switching = Switching {
+        max_iterations: usize::MAX,
+        ..Default::default()
+    };
+    let ibvs = Ibvs::new(IbvsConfig::default(), vec![task], switching).expect("valid");
+    let law = IbvsData::new(&ibvs);
+    let est = Estimator::new(o_points, scheme).expect("valid");
+    let data = EstimatorData::new(&est, &c_m_o_model).expect("in front");
+    Fixture {
+        est,
+        data,
+        meas,
+        ibvs,
+        law,
+        s: vec![ImagePoint::default(); n],
+        z: vec![0.0; n],
+        measured: vec![false; n],
+        k: 0,
+    }
+}
+
+/// One camera frame: correct, control law (14), predict.
+#[inline]
+fn frame_step(f: &mut Fixture) {
+    let report = f.est.correct(&mut f.data, &f.meas).expect("valid");
+    black_box(report);
+    for (i, fe) in f.data.features().iter().enumerate() {
+        (f.s[i], f.z[i], f.measured[i]) = (fe.s, fe.z, fe.measured);
+    }
+    let t = f.k as f64 * TAU;
+    let out = f
+        .ibvs
+        .velocity(&mut f.law, &f.s, &f.z, &f.measured, t)
+        .expect("valid");
+    let sign = if f.k % 2 == 0 { 1.0 } else { -1.0 };
+    f.k += 1;
+    f.est
+        .predict(&mut f.data, black_box(&out.twist.scaled(sign)), TAU)
+        .expect("in front");
+}
+
+fn bench(c: &mut Criterion) {
+    let mut g = c.benchmark_group("frame_step");
+    for scheme in Scheme::PAPER {
+        for n in SIZES {
+            let mut f = fixture(scheme, n, &[]);
+            g.bench_with_input(BenchmarkId::new(scheme.name(), n), &n, |b, _| {
+                b.iter(|| frame_step(&mut f))
+            });
+        }
+    }
+    g.finish();
+    let mut g = c.benchmark_group("frame_step_partial");
+    for scheme in Scheme::PAPER {
+        let mut f = fixture(scheme, 4, &[3]);
+        g.bench_with_input(BenchmarkId::new(scheme.name(), 4), &4, |b, _| {
+            b.iter(|| frame_step(&mut f))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,244 @@
+//! The vectorised kernels of the per-frame path, over points stored as separate
+//! x / y / z arrays: the projection (1)(2) through one rotation matrix, and the
+//! accumulation of the normal equations of eq (3).
+//!
+//! Written once over [`pulp::Simd`] and dispatched at run time by
+//! [`pulp::Arch`] (AVX2 + FMA, 4 lanes of f64, on x86-64 machines that have
+//! it; plain scalar code otherwise). The last `N mod lanes` points go through
+//! the same generic code instantiated for [`pulp::Scalar`], so the formulas are
+//! written once.
+
+use pulp::{Arch, Scalar, Simd, WithSimd};
+
+/// Number of sums accumulated per point by [`normal_sums`] (see
+/// [`point_terms`] for their meaning).
+pub(crate) const N_SUMS: usize = 23;
+
+/// The distinct per-point terms of `L_i^T L_i` and `L_i^T e_i` for the two rows
+/// of eq (3), `[a, 0, b, xy, d, y]` and `[0, a, c, f, -xy, -x]` with
+/// `a = -1/Z`, `b = x/Z`, `c = y/Z`, `d = -(1 + x^2)`, `f = 1 + y^2`, added to
+/// `acc`. Entries that are copies of others, or zero, by the structure of (3)
+/// are not computed: `(1,1) = (0,0)`, `(1,4) = -(0,3)`, `(2,5) = b y - c x = 0`,
+/// `(3,5) = xy y - f x = -x`, `(4,5) = d y + xy x = -y`,
+/// `(5,5) = x^2 + y^2`, `(2,2) = b^2 + c^2 = a^2 (x^2 + y^2)`.
+///
+/// Order: `[aa, ab, a xy, a d, a y, a c, a f, a x, a^2 r2, b xy + c f,
+/// b d - c xy, xy^2 + f^2, xy (d - f), x, d^2 + xy^2, y, r2,
+/// a ex, a ey, b ex + c ey, xy ex + f ey, d ex - xy ey, y ex - x ey]`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn point_terms<S: Simd>(
+    simd: S,
+    acc: &mut [S::f64s; N_SUMS],
+    x: S::f64s,
+    y: S::f64s,
+    z: S::f64s,
+    ex: S::f64s,
+    ey: S::f64s,
+) {
+    let one = simd.splat_f64s(1.0);
+    let iz = simd.div_f64s(one, z);
+    let a = simd.neg_f64s(iz);
+    let b = simd.mul_f64s(x, iz);
+    let c = simd.mul_f64s(y, iz);
+    let xy = simd.mul_f64s(x, y);
+    let xx = simd.mul_f64s(x, x);
+    let r2 = simd.mul_add_e_f64s(y, y, xx);
+    let d = simd.neg_f64s(simd.add_f64s(one, xx));
+    let f = simd.mul_add_e_f64s(y, y, one);
+    let aa = simd.mul_f64s(a, a);
+    let fma = |p: S::f64s, q: S::f64s, r: S::f64s| simd.mul_add_e_f64s(p, q, r);
+    acc[0] = simd.add_f64s(acc[0], aa);
+    acc[1] = fma(a, b, acc[1]);
+    acc[2] = fma(a, xy, acc[2]);
+    acc[3] = fma(a, d, acc[3]);
+    acc[4] = fma(a, y, acc[4]);
+    acc[5] = fma(a, c, acc[5]);
+    acc[6] = fma(a, f, acc[6]);
+    acc[7] = fma(a, x, acc[7]);
+    acc[8] = fma(aa, r2, acc[8]);
+    acc[9] = fma(b, xy, fma(c, f, acc[9]));
+    // b d - c xy
+    acc[10] = fma(b, d, simd.neg_f64s(fma(c, xy, simd.neg_f64s(acc[10]))));
+    acc[11] = fma(xy, xy, fma(f, f, acc[11]));
+    acc[12] = fma(xy, simd.sub_f64s(d, f), acc[12]);
+    acc[13] = simd.add_f64s(acc[13], x);
+    acc[14] = fma(d, d, fma(xy, xy, acc[14]));
+    acc[15] = simd.add_f64s(acc[15], y);
+    acc[16] = simd.add_f64s(acc[16], r2);
+    acc[17] = fma(a, ex, acc[17]);
+    acc[18] = fma(a, ey, acc[18]);
+    acc[19] = fma(b, ex, fma(c, ey, acc[19]));
+    acc[20] = fma(xy, ex, fma(f, ey, acc[20]));
+    // d ex - xy ey
+    acc[21] = fma(d, ex, simd.neg_f64s(fma(xy, ey, simd.neg_f64s(acc[21]))));
+    // y ex - x ey
+    acc[22] = fma(y, ex, simd.neg_f64s(fma(x, ey, simd.neg_f64s(acc[22]))));
+}
+
+struct NormalSums<'a> {
+    x: &'a [f64],
+    y: &'a [f64],
+    z: &'a [f64],
+    ex: &'a [f64],
+    ey: &'a [f64],
+}
+
+impl WithSimd for NormalSums<'_> {
+    type Output = [f64; N_SUMS];
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) -> Self::Output {
+        let (xh, xt) = S::as_simd_f64s(self.x);
+        let (yh, yt) = S::as_simd_f64s(self.y);
+        let (zh, zt) = S::as_simd_f64s(self.z);
+        let (exh, ext) = S::as_simd_f64s(self.ex);
+        let (eyh, eyt) = S::as_simd_f64s(self.ey);
+        let mut acc = [simd.splat_f64s(0.0); N_SUMS];
+        for ((((&x, &y), &z), &ex), &ey) in xh.iter().zip(yh).zip(zh).zip(exh).zip(eyh) {
+            point_terms(simd, &mut acc, x, y, z, ex, ey);
+        }
+        let mut tail = [0.0; N_SUMS];
+        for ((((&x, &y), &z), &ex), &ey) in xt.iter().zip(yt).zip(zt).zip(ext).zip(eyt) {
+            point_terms(Scalar, &mut tail, x, y, z, ex, ey);
+        }
+        let mut out = [0.0; N_SUMS];
+        for k in 0..N_SUMS {
+            out[k] = simd.reduce_sum_f64s(acc[k]) + tail[k];
+        }
+        out
+    }
+}
+
+/// The sums of [`point_terms`] over the points `(x_i, y_i)` at depths `z_i`
+/// with residuals `(ex_i, ey_i)`. The slices must have one length (checked by
+/// the caller; extra entries of longer slices are ignored).
+pub(crate) fn normal_sums(
+    x: &[f64],
+    y: &[f64],
+    z: &[f64],
+    ex: &[f64],
+    ey: &[f64],
+) -> [f64; N_SUMS] {
+    Arch::new().dispatch(NormalSums { x, y, z, ex, ey })
+}
+
+/// `cP = R oP + t` and `s = (X/Z, Y/Z)` for one lane group; returns `Z`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn project_terms<S: Simd>(
+    simd: S,
+    r: &[S::f64s; 9],
+    t: &[S::f64s; 3],
+    ox: S::f64s,
+    oy: S::f64s,
+    oz: S::f64s,
+) -> (S::f64s, S::f64s, S::f64s) {
+    let row = |k: usize| {
+        simd.mul_add_e_f64s(
+            r[3 * k],
+            ox,
+            simd.mul_add_e_f64s(
+                r[3 * k + 1],
+                oy,
+                simd.mul_add_e_f64s(r[3 * k + 2], oz, t[k]),
+            ),
+        )
+    };
+    let (cx, cy, cz) = (row(0), row(1), row(2));
+    let iz = simd.div_f64s(simd.splat_f64s(1.0), cz);
+    (simd.mul_f64s(cx, iz), simd.mul_f64s(cy, iz), cz)
+}
+
+struct Project<'a> {
+    r: [f64; 9],
+    t: [f64; 3],
+    ox: &'a [f64],
+    oy: &'a [f64],
+    oz: &'a [f64],
+    sx: &'a mut [f64],
+    sy: &'a mut [f64],
+    sz: &'a mut [f64],
+    min_depth: f64,
+}
+
+impl WithSimd for Project<'_> {
+    type Output = bool;
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) -> bool {
+        let r = self.r.map(|v| simd.splat_f64s(v));
+        let t = self.t.map(|v| simd.splat_f64s(v));
+        let (oxh, oxt) = S::as_simd_f64s(self.ox);
+        let (oyh, oyt) = S::as_simd_f64s(self.oy);
+        let (ozh, ozt) = S::as_simd_f64s(self.oz);
+        let (sxh, sxt) = S::as_mut_simd_f64s(self.sx);
+        let (syh, syt) = S::as_mut_simd_f64s(self.sy);
+        let (szh, szt) = S::as_mut_simd_f64s(self.sz);
+        let zero = simd.splat_f64s(0.0);
+        // min of the depths, and 0 * (s_x + s_y + Z) summed: NaN as soon as one
+        // value is non-finite (inf * 0 = NaN)
+        let mut min_z = simd.splat_f64s(f64::INFINITY);
+        let mut check = zero;
+        for (((((&ox, &oy), &oz), sx), sy), sz) in oxh
+            .iter()
+            .zip(oyh)
+            .zip(ozh)
+            .zip(sxh.iter_mut())
+            .zip(syh.iter_mut())
+            .zip(szh.iter_mut())
+        {
+            let (x, y, z) = project_terms(simd, &r, &t, ox, oy, oz);
+            (*sx, *sy, *sz) = (x, y, z);
+            min_z = simd.min_f64s(min_z, z);
+            check = simd.mul_add_e_f64s(simd.add_f64s(simd.add_f64s(x, y), z), zero, check);
+        }
+        let mut ok =
+            simd.reduce_min_f64s(min_z) > self.min_depth && !simd.reduce_sum_f64s(check).is_nan();
+        let rs = self.r;
+        let ts = self.t;
+        for (((((&ox, &oy), &oz), sx), sy), sz) in oxt
+            .iter()
+            .zip(oyt)
+            .zip(ozt)
+            .zip(sxt.iter_mut())
+            .zip(syt.iter_mut())
+            .zip(szt.iter_mut())
+        {
+            let (x, y, z) = project_terms(Scalar, &rs, &ts, ox, oy, oz);
+            (*sx, *sy, *sz) = (x, y, z);
+            ok &= z > self.min_depth && x.is_finite() && y.is_finite() && z.is_finite();
+        }
+        ok
+    }
+}
+
+/// Projects the points `(ox_i, oy_i, oz_i)` through `cP = R oP + t` (`r` row
+/// major) into `(sx_i, sy_i) = (X/Z, Y/Z)` and `sz_i = Z`. Returns true when
+/// every depth is above `min_depth` and every output finite; otherwise the
+/// outputs are written but the caller must locate the offending point. The
+/// slices must have one length (checked by the caller).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn project(
+    r: [f64; 9],
+    t: [f64; 3],
+    ox: &[f64],
+    oy: &[f64],
+    oz: &[f64],
+    sx: &mut [f64],
+    sy: &mut [f64],
+    sz: &mut [f64],
+    min_depth: f64,
+) -> bool {
+    Arch::new().dispatch(Project {
+        r,
+        t,
+        ox,
+        oy,
+        oz,
+        sx,
+        sy,
+        sz,
+        min_depth,
+    })
+}
