@@ -135,16 +135,9 @@ impl Simulation {
         let world = build_world(scenario, path, &c_m_o0, seed)?;
         let rendered = match scenario.measurement.mode {
             MeasurementMode::Analytic => None,
-            MeasurementMode::Rendered => Some(RenderedSensor::new(
-                &scenario.measurement,
-                &sensor,
-                &scenario.visibility.occluders,
-                &scenario.visibility.sheets,
-                &o_points,
-                scenario.scheme.prediction,
-                seed,
-                path,
-            )?),
+            MeasurementMode::Rendered => {
+                Some(RenderedSensor::new(scenario, &sensor, &o_points, path)?)
+            }
         };
         Ok(Self {
             name,

@@ -19,7 +19,9 @@
 //! reported beside it (`vision.shadow`).
 
 use crate::error::SimError;
-use crate::scenario::{MeasurementSpec, OccluderSpec, SheetFrame, SheetSpec, TrackerKind};
+use crate::scenario::{
+    MeasurementSpec, OccluderSpec, Scenario, SheetFrame, SheetSpec, TrackerKind,
+};
 use crate::sensor::Sensor;
 use nalgebra::{Point3, Vector3};
 use rand_chacha::ChaCha8Rng;
@@ -248,19 +250,21 @@ pub struct RenderedSensor {
 }
 
 impl RenderedSensor {
-    /// The rendered path for `spec` over the analytic `sensor` (its camera,
-    /// window, occluders and sheets), for the target's `o_points`. `seed` is
-    /// the run's. Errors name `path` and the `measurement` key.
+    /// The rendered path of `scenario` (its `[measurement]`, occluders,
+    /// sheets, prediction scheme and seed) over the analytic `sensor` built
+    /// from it (its camera, estimator intrinsics and window), for the target's
+    /// `o_points`. Errors name `path` and the `measurement` key.
     pub fn new(
-        spec: &MeasurementSpec,
+        scenario: &Scenario,
         sensor: &Sensor,
-        occluders: &[OccluderSpec],
-        sheets: &[SheetSpec],
         o_points: &[Point3<f64>],
-        prediction: Prediction,
-        seed: u64,
         path: &Path,
     ) -> Result<Self, SimError> {
+        let spec = &scenario.measurement;
+        let occluders = &scenario.visibility.occluders;
+        let sheets = &scenario.visibility.sheets;
+        let prediction = scenario.scheme.prediction;
+        let seed = scenario.noise.seed;
         spec.validate(path)?;
         let invalid = |e: VisionError| SimError::Invalid {
             path: path.to_path_buf(),

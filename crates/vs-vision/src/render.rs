@@ -247,7 +247,7 @@ impl PixelRect {
     /// The pixels touched by the continuous box `[u0, u1] x [v0, v1]`, one
     /// pixel of margin, clipped to `clip`.
     fn around(u0: f64, v0: f64, u1: f64, v1: f64, clip: &PixelRect) -> PixelRect {
-        let f = |v: f64| (v.max(-1.0).min(1e7)) as i64;
+        let f = |v: f64| v.clamp(-1.0, 1e7) as i64;
         let c = |v: i64, lo: u32, hi: u32| v.clamp(i64::from(lo), i64::from(hi)) as u32;
         PixelRect {
             x0: c(f(u0.floor()) - 1, clip.x0, clip.x1),
