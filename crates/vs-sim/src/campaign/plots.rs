@@ -170,10 +170,10 @@ fn draw_errors<DB: DrawingBackend>(
         chart
             .draw_series(std::iter::once(PathElement::new(
                 vec![(t, 0.0), (t, 1.02)],
-                BLACK.mix(0.6).stroke_width(1),
+                BLACK.stroke_width(2),
             )))?
             .label(format!("success threshold {} mm", t * 1e3))
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.6)));
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
     }
     for (si, (st, v)) in agg.strategies.iter().zip(&per).enumerate() {
         let c = color(si);
