@@ -97,22 +97,27 @@ pub struct DlsInfo {
 
 /// Iterations of the inverse iteration at most.
 const MAX_ITERATIONS: usize = 60;
-/// Relative residual `|B x - rho x| / |B x|` at which the iteration stops.
+/// Relative residual `|G v - lambda v| / lambda` at which the iteration stops.
 const TOLERANCE: f64 = 1e-3;
 
 /// Scratch of [`dls_solve`]: the last eigenvector estimate, so that a robot
 /// moving smoothly gets its smallest singular value in one or two iterations.
 ///
 /// `sigma_min` is found by inverse iteration on the Gram matrix `G` (`J J^T`
-/// or `J^T J`) through its Cholesky factor: `y = G^-1 x`, `rho = x.y`,
-/// `x <- y / |y|`, until the residual `|y - rho x|` is below 1e-3 `|y|` (at
-/// most 60 iterations). Then `lambda_min(G) = 1 / rho` to about 1e-6
-/// relatively when the smallest eigenvalue is well separated (the error is
-/// of order residual^2 / relative gap), 1e-3 at worst, which is immaterial
-/// for a damping schedule that varies smoothly with `sigma_min`;
-/// `1 / rho` is never below `lambda_min` (Rayleigh quotient). Warm-started,
-/// one solve usually suffices. When `G` cannot be factored it is singular to
-/// working precision and `sigma_min = 0`.
+/// or `J^T J`) through its Cholesky factor: for a unit `x`, `y = G^-1 x`,
+/// and `v = y / |y|` is the next iterate. Its Rayleigh quotient comes without
+/// another solve, `lambda = v^T G v = x.y / y.y` (as `G y = x`), and so does
+/// its residual, `|G v - lambda v| = |x - lambda y| / |y|`. The iteration
+/// stops when that residual is below 1e-3 `lambda` (at most 60 iterations).
+/// Then `lambda >= lambda_min(G)` (a Rayleigh quotient) and, by the
+/// Kato-Temple inequality, `lambda - lambda_min <= r^2 / (lambda_2 - lambda)`:
+/// a relative error of at most `1e-6 lambda / (lambda_2 - lambda)`, about
+/// 1e-6 when the smallest eigenvalue is well separated, and within the
+/// residual (1e-3 relative) of an eigenvalue of the cluster when it is not,
+/// which is immaterial for a damping schedule that varies smoothly with
+/// `sigma_min`. Warm-started, one or two solves usually suffice. When `G`
+/// cannot be factored it is singular to working precision and
+/// `sigma_min = 0`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DlsWorkspace {
     x: [f64; 6],
@@ -135,12 +140,12 @@ impl DlsWorkspace {
     }
 }
 
-/// Cholesky `G = L L^T` of the leading `m x m` block (lower triangle of `g`
-/// read, `l` written, its diagonal holding `1 / L_jj`); false when a pivot is
-/// not positive.
+/// Cholesky `G = L L^T` of an `M x M` matrix (lower triangle of `g` read, `l`
+/// written, its diagonal holding `1 / L_jj`); false when a pivot is not
+/// positive. `M` a constant: the loops unroll.
 #[inline(always)]
-fn cholesky(g: &[[f64; 6]; 6], m: usize, l: &mut [[f64; 6]; 6]) -> bool {
-    for j in 0..m {
+fn cholesky<const M: usize>(g: &[[f64; M]; M], l: &mut [[f64; M]; M]) -> bool {
+    for j in 0..M {
         let mut d = g[j][j];
         for k in 0..j {
             d -= l[j][k] * l[j][k];
@@ -150,7 +155,7 @@ fn cholesky(g: &[[f64; 6]; 6], m: usize, l: &mut [[f64; 6]; 6]) -> bool {
         }
         let inv = 1.0 / d.sqrt();
         l[j][j] = inv;
-        for i in j + 1..m {
+        for i in j + 1..M {
             let mut v = g[i][j];
             for k in 0..j {
                 v -= l[i][k] * l[j][k];
@@ -161,20 +166,20 @@ fn cholesky(g: &[[f64; 6]; 6], m: usize, l: &mut [[f64; 6]; 6]) -> bool {
     true
 }
 
-/// Solves `L L^T y = b` for the leading `m` entries (`l` as [`cholesky`] left it).
+/// Solves `L L^T y = b` (`l` as [`cholesky`] left it).
 #[inline(always)]
-fn chol_solve(l: &[[f64; 6]; 6], m: usize, b: &[f64; 6]) -> [f64; 6] {
-    let mut y = [0.0; 6];
-    for i in 0..m {
+fn chol_solve<const M: usize>(l: &[[f64; M]; M], b: &[f64; M]) -> [f64; M] {
+    let mut y = [0.0; M];
+    for i in 0..M {
         let mut v = b[i];
         for k in 0..i {
             v -= l[i][k] * y[k];
         }
         y[i] = v * l[i][i];
     }
-    for i in (0..m).rev() {
+    for i in (0..M).rev() {
         let mut v = y[i];
-        for k in i + 1..m {
+        for k in i + 1..M {
             v -= l[k][i] * y[k];
         }
         y[i] = v * l[i][i];
@@ -182,43 +187,58 @@ fn chol_solve(l: &[[f64; 6]; 6], m: usize, b: &[f64; 6]) -> [f64; 6] {
     y
 }
 
-/// `lambda_min(G)` by inverse iteration through the factor `l`.
 #[inline(always)]
-fn min_eigenvalue(ws: &mut DlsWorkspace, l: &[[f64; 6]; 6], m: usize) -> (f64, usize) {
-    let mut x = ws.x;
-    let mut nx = x[..m].iter().map(|v| v * v).sum::<f64>().sqrt();
+fn dot<const M: usize>(a: &[f64; M], b: &[f64; M]) -> f64 {
+    let mut s = 0.0;
+    for k in 0..M {
+        s += a[k] * b[k];
+    }
+    s
+}
+
+/// `(lambda_min(G), solves)` by inverse iteration through the factor `l`
+/// (see [`DlsWorkspace`]).
+#[inline(always)]
+fn min_eigenvalue<const M: usize>(ws: &mut DlsWorkspace, l: &[[f64; M]; M]) -> (f64, usize) {
+    let mut x = [0.0; M];
+    x.copy_from_slice(&ws.x[..M]);
+    let mut nx = dot(&x, &x).sqrt();
     if !(nx > 1e-3) {
-        x = DlsWorkspace::new().x;
-        nx = x[..m].iter().map(|v| v * v).sum::<f64>().sqrt();
+        x.copy_from_slice(&DlsWorkspace::new().x[..M]);
+        nx = dot(&x, &x).sqrt();
     }
     let inv = 1.0 / nx;
-    for v in &mut x[..m] {
+    for v in &mut x {
         *v *= inv;
     }
-    // B = G^-1; for unit x and y = B x, rho = x.y is the Rayleigh quotient
-    // (<= lambda_max(B)) and r = |y - rho x| the residual: lambda_max(B) lies
-    // within r of rho, and within r^2 / gap once x is close.
-    let mut rho = 0.0;
+    let mut lambda = 0.0;
     let mut iterations = 0;
     for _ in 0..MAX_ITERATIONS {
         iterations += 1;
-        let y = chol_solve(l, m, &x);
-        rho = (0..m).map(|k| x[k] * y[k]).sum::<f64>();
-        let ny2 = y[..m].iter().map(|v| v * v).sum::<f64>();
-        if !(ny2.is_finite() && ny2 > 0.0 && rho > 0.0) {
+        let y = chol_solve(l, &x);
+        let xy = dot(&x, &y);
+        let yy = dot(&y, &y);
+        if !(yy.is_finite() && yy > 0.0 && xy > 0.0) {
             return (0.0, iterations);
         }
-        let r2 = (ny2 - rho * rho).max(0.0);
-        let inv = 1.0 / ny2.sqrt();
-        for k in 0..m {
+        // Rayleigh quotient and residual of the new iterate v = y / |y|
+        lambda = xy / yy;
+        let mut r2 = 0.0;
+        for k in 0..M {
+            let d = x[k] - lambda * y[k];
+            r2 += d * d;
+        }
+        let inv = 1.0 / yy.sqrt();
+        for k in 0..M {
             x[k] = y[k] * inv;
         }
-        if r2 <= TOLERANCE * TOLERANCE * ny2 {
+        // |G v - lambda v|^2 = r2 / yy <= TOL^2 lambda^2
+        if r2 <= TOLERANCE * TOLERANCE * lambda * lambda * yy {
             break;
         }
     }
-    ws.x = x;
-    (1.0 / rho, iterations)
+    ws.x[..M].copy_from_slice(&x);
+    (lambda, iterations)
 }
 
 /// Damped least squares `q_dot = J^T (J J^T + mu^2 I)^-1 x` for a 6 x n `J`,
@@ -266,62 +286,101 @@ pub fn dls_solve(
             got: q_dot.len(),
         });
     }
-    if n == 0 {
-        return Ok(DlsInfo {
+    let x: &[f64; 6] = &x.data.0[0];
+    // column-major, 6 rows
+    let cols = j.as_slice();
+    match n {
+        0 => Ok(DlsInfo {
             min_singular_value: 0.0,
             damping: 0.0,
             iterations: 0,
-        });
+        }),
+        1 => solve_tall::<1>(ws, cols, x, damping, q_dot),
+        2 => solve_tall::<2>(ws, cols, x, damping, q_dot),
+        3 => solve_tall::<3>(ws, cols, x, damping, q_dot),
+        4 => solve_tall::<4>(ws, cols, x, damping, q_dot),
+        5 => solve_tall::<5>(ws, cols, x, damping, q_dot),
+        _ => solve_wide(ws, cols, x, damping, q_dot),
     }
-    let js = j.as_slice();
-    let col = |c: usize| -> &[f64] { &js[6 * c..6 * c + 6] };
-    let wide = n >= 6;
-    let m = n.min(6);
+}
+
+/// The columns of a column-major 6 x n matrix.
+#[inline(always)]
+fn columns(j: &[f64]) -> impl Iterator<Item = &[f64; 6]> {
+    j.chunks_exact(6).filter_map(|c| <&[f64; 6]>::try_from(c).ok())
+}
+
+/// `n >= 6`: factor the 6 x 6 `J J^T (+ mu^2 I)`, `q_dot = J^T y`.
+fn solve_wide(
+    ws: &mut DlsWorkspace,
+    cols: &[f64],
+    x: &[f64; 6],
+    damping: &Damping,
+    q_dot: &mut [f64],
+) -> Result<DlsInfo> {
+    // J J^T (lower triangle)
     let mut g = [[0.0f64; 6]; 6];
-    let mut rhs = [0.0f64; 6];
-    if wide {
-        // J J^T (lower triangle)
-        for c in 0..n {
-            let v = col(c);
-            for a in 0..6 {
-                for b in 0..=a {
-                    g[a][b] += v[a] * v[b];
-                }
-            }
-        }
-        rhs.copy_from_slice(x.as_slice());
-    } else {
-        // J^T J (lower triangle) and J^T x
-        for a in 0..n {
-            let ca = col(a);
-            rhs[a] = (0..6).map(|k| ca[k] * x[k]).sum();
+    for v in columns(cols) {
+        for a in 0..6 {
             for b in 0..=a {
-                let cb = col(b);
-                g[a][b] = (0..6).map(|k| ca[k] * cb[k]).sum();
+                g[a][b] += v[a] * v[b];
             }
         }
     }
-    let trace: f64 = (0..m).map(|k| g[k][k]).sum();
+    let y = factor_and_solve(ws, &mut g, x, damping)?;
+    for (out, v) in q_dot.iter_mut().zip(columns(cols)) {
+        *out = dot(v, &y.0);
+    }
+    check_output(q_dot, y.1)
+}
+
+/// `n < 6`: factor the n x n `J^T J (+ mu^2 I)`, `q_dot = y`.
+fn solve_tall<const M: usize>(
+    ws: &mut DlsWorkspace,
+    cols: &[f64],
+    x: &[f64; 6],
+    damping: &Damping,
+    q_dot: &mut [f64],
+) -> Result<DlsInfo> {
+    // J^T J (lower triangle) and J^T x
+    let mut g = [[0.0f64; M]; M];
+    let mut rhs = [0.0f64; M];
+    for (a, ca) in columns(cols).take(M).enumerate() {
+        rhs[a] = dot(ca, x);
+        for (b, cb) in columns(cols).take(a + 1).enumerate() {
+            g[a][b] = dot(ca, cb);
+        }
+    }
+    let y = factor_and_solve(ws, &mut g, &rhs, damping)?;
+    q_dot.copy_from_slice(&y.0);
+    check_output(q_dot, y.1)
+}
+
+/// The shared part: `sigma_min` of the Gram matrix `g` (lower triangle), the
+/// damping, the solve of `(g + mu^2 I) y = rhs`.
+#[inline(always)]
+fn factor_and_solve<const M: usize>(
+    ws: &mut DlsWorkspace,
+    g: &mut [[f64; M]; M],
+    rhs: &[f64; M],
+    damping: &Damping,
+) -> Result<([f64; M], DlsInfo)> {
+    let mut trace = 0.0;
+    for k in 0..M {
+        trace += g[k][k];
+    }
     if !trace.is_finite() || !rhs.iter().all(|v| v.is_finite()) {
         return Err(RobotError::InvalidParameter {
             what: "Jacobian or twist entry (non-finite)",
             value: trace,
         });
     }
-    let mut l = [[0.0f64; 6]; 6];
-    // m = 6 as a constant lets the compiler unroll the 6 x 6 loops
-    let estimate = |ws: &mut DlsWorkspace, l: &mut [[f64; 6]; 6], m: usize| {
-        if cholesky(&g, m, l) {
-            let (lambda, it) = min_eigenvalue(ws, l, m);
-            (lambda.max(0.0).sqrt(), it)
-        } else {
-            (0.0, 0)
-        }
-    };
-    let (min_singular_value, iterations) = if m == 6 {
-        estimate(ws, &mut l, 6)
+    let mut l = [[0.0f64; M]; M];
+    let (min_singular_value, iterations) = if cholesky(g, &mut l) {
+        let (lambda, it) = min_eigenvalue(ws, &l);
+        (lambda.max(0.0).sqrt(), it)
     } else {
-        estimate(ws, &mut l, m)
+        (0.0, 0)
     };
     let mu = damping.damping_factor(min_singular_value);
     // undamped at a singularity: sigma_min below DEFAULT_RCOND times |J|_F
@@ -330,34 +389,31 @@ pub fn dls_solve(
         return Err(RobotError::Singular { min_singular_value });
     }
     if mu > 0.0 {
-        for k in 0..m {
+        for k in 0..M {
             g[k][k] += mu * mu;
         }
-        if !cholesky(&g, m, &mut l) {
+        if !cholesky(g, &mut l) {
             return Err(RobotError::Singular { min_singular_value });
         }
     }
-    let y = if m == 6 {
-        chol_solve(&l, 6, &rhs)
-    } else {
-        chol_solve(&l, m, &rhs)
-    };
-    if wide {
-        for c in 0..n {
-            let v = col(c);
-            q_dot[c] = (0..6).map(|k| v[k] * y[k]).sum();
-        }
-    } else {
-        q_dot.copy_from_slice(&y[..n]);
-    }
+    Ok((
+        chol_solve(&l, rhs),
+        DlsInfo {
+            min_singular_value,
+            damping: mu,
+            iterations,
+        },
+    ))
+}
+
+/// `Err(Singular)` for a non-finite `q_dot`, else the info.
+fn check_output(q_dot: &[f64], info: DlsInfo) -> Result<DlsInfo> {
     if !q_dot.iter().all(|v| v.is_finite()) {
-        return Err(RobotError::Singular { min_singular_value });
+        return Err(RobotError::Singular {
+            min_singular_value: info.min_singular_value,
+        });
     }
-    Ok(DlsInfo {
-        min_singular_value,
-        damping: mu,
-        iterations,
-    })
+    Ok(info)
 }
 
 /// Scales `q_dot` by one factor `k = min(1, min_i v_max_i / |q_dot_i|)` so

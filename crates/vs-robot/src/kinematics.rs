@@ -11,6 +11,7 @@ use crate::chain::{Chain, JointType};
 use crate::data::ChainData;
 use crate::error::{Result, RobotError};
 use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
+use crate::trig::{LANES, sin_cos_lanes};
 use vs_geom::Pose;
 
 /// The frame in which [`Chain::jacobian`] expresses the tip's twist.
@@ -37,15 +38,27 @@ pub(crate) enum AxisKind {
     General([f64; 3]),
 }
 
+/// How a joint's constant rotation and its motion combine.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Motion {
+    /// Rotational, with the constant rotation a rotation about the joint's
+    /// own axis (the identity included), folded into the angle: the joint
+    /// frame turns about the axis by `sign q + 2 half_offset`.
+    FoldedRotation { half_offset: f64 },
+    /// Rotational, with any other constant rotation `pre_q`.
+    Rotation { pre_q: [f64; 4] },
+    /// Prismatic, after the constant rotation `pre_q` (`None`: identity).
+    Translation { pre_q: Option<[f64; 4]> },
+}
+
 /// A joint in the form the hot loop uses.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct FastJoint {
-    pre_q: [f64; 4],
     pre_t: [f64; 3],
+    motion: Motion,
     axis: AxisKind,
     /// +1 or -1: the axis is `sign * e_k` for the coordinate kinds.
     sign: f64,
-    prismatic: bool,
 }
 
 /// The compiled chain: joints and the constant tip transform.
@@ -60,6 +73,21 @@ fn quat_of(iso: &Isometry3<f64>) -> ([f64; 4], [f64; 3]) {
     let q = iso.rotation.quaternion();
     let t = iso.translation.vector;
     ([q.w, q.i, q.j, q.k], [t.x, t.y, t.z])
+}
+
+/// Folding tolerance: a constant rotation whose vector part is within this of
+/// the joint axis's line is taken as a rotation about the axis (4 ulp; the
+/// pose changes by as much, far below the 1e-9 of the DH tests).
+const FOLD_TOLERANCE: f64 = 4.0 * f64::EPSILON;
+
+/// The half angle `phi / 2` of `pre_q` as a rotation about the unit `u`, when
+/// it is one (`pre_q = (cos(phi/2), sin(phi/2) u)`).
+fn half_angle_about(pre_q: &[f64; 4], u: &[f64; 3]) -> Option<f64> {
+    let v = [pre_q[1], pre_q[2], pre_q[3]];
+    let along = v[0] * u[0] + v[1] * u[1] + v[2] * u[2];
+    let off = [v[0] - along * u[0], v[1] - along * u[1], v[2] - along * u[2]];
+    let off = (off[0] * off[0] + off[1] * off[1] + off[2] * off[2]).sqrt();
+    (off <= FOLD_TOLERANCE).then(|| along.atan2(pre_q[0]))
 }
 
 impl FastChain {
@@ -77,12 +105,30 @@ impl FastChain {
                 } else {
                     (AxisKind::General([a.x, a.y, a.z]), 1.0)
                 };
+                // the axis the specialised product turns about (sign apart)
+                let base_axis = match axis {
+                    AxisKind::X => [1.0, 0.0, 0.0],
+                    AxisKind::Y => [0.0, 1.0, 0.0],
+                    AxisKind::Z => [0.0, 0.0, 1.0],
+                    AxisKind::General(u) => u,
+                };
+                let motion = if chain.types[i] == JointType::Prismatic {
+                    let identity = pre_q[1..].iter().all(|v| v.abs() <= FOLD_TOLERANCE)
+                        && pre_q[0] > 0.0;
+                    Motion::Translation {
+                        pre_q: (!identity).then_some(pre_q),
+                    }
+                } else {
+                    match half_angle_about(&pre_q, &base_axis) {
+                        Some(half_offset) => Motion::FoldedRotation { half_offset },
+                        None => Motion::Rotation { pre_q },
+                    }
+                };
                 FastJoint {
-                    pre_q,
                     pre_t,
+                    motion,
                     axis,
                     sign,
-                    prismatic: chain.types[i] == JointType::Prismatic,
                 }
             })
             .collect();
@@ -203,23 +249,62 @@ impl Chain {
     fn fk_into(&self, data: &mut ChainData, q: &[f64]) -> ([f64; 4], [f64; 3]) {
         let mut r = [1.0, 0.0, 0.0, 0.0];
         let mut t = [0.0; 3];
-        for (i, j) in self.fast.joints.iter().enumerate() {
-            let d = qrot(&r, &j.pre_t);
-            t = [t[0] + d[0], t[1] + d[1], t[2] + d[2]];
-            r = qmul(&r, &j.pre_q);
-            let z;
-            if j.prismatic {
-                z = axis_in_base(&r, j);
-                let s = q[i];
-                t = [t[0] + s * z[0], t[1] + s * z[1], t[2] + s * z[2]];
-            } else {
-                let (s, c) = crate::trig::sin_cos(0.5 * j.sign * q[i]);
-                r = qmul_axis(&r, j.axis, c, s);
-                z = axis_in_base(&r, j);
+        let joints = &self.fast.joints;
+        let mut frames = data
+            .joint_frames
+            .iter_mut()
+            .zip(data.axes_b.iter_mut())
+            .zip(data.origins_b.iter_mut());
+        for (block, q_block) in joints.chunks(LANES).zip(q.chunks(LANES)) {
+            // the half angles of up to eight joints, then their sines and
+            // cosines together (vectorised; the library beyond 1e5 rad)
+            let mut half = [0.0; LANES];
+            for ((h, j), &qi) in half.iter_mut().zip(block).zip(q_block) {
+                *h = match j.motion {
+                    Motion::FoldedRotation { half_offset } => 0.5 * j.sign * qi + half_offset,
+                    Motion::Rotation { .. } => 0.5 * j.sign * qi,
+                    Motion::Translation { .. } => 0.0,
+                };
             }
-            data.axes_b[i] = z;
-            data.origins_b[i] = t;
-            data.joint_frames[i] = pose(&r, &t);
+            let (sin, cos) = if half.iter().all(|h| h.abs() <= 1e5) {
+                sin_cos_lanes(&half)
+            } else {
+                let mut sc = ([0.0; LANES], [0.0; LANES]);
+                for (k, h) in half.iter().enumerate() {
+                    (sc.0[k], sc.1[k]) = h.sin_cos();
+                }
+                sc
+            };
+            for (((j, &qi), (s, c)), ((frame, axis_b), origin_b)) in block
+                .iter()
+                .zip(q_block)
+                .zip(sin.iter().zip(&cos))
+                .zip(&mut frames)
+            {
+                let d = qrot(&r, &j.pre_t);
+                t = [t[0] + d[0], t[1] + d[1], t[2] + d[2]];
+                let z;
+                match j.motion {
+                    Motion::FoldedRotation { .. } => {
+                        r = qmul_axis(&r, j.axis, *c, *s);
+                        z = axis_in_base(&r, j);
+                    }
+                    Motion::Rotation { pre_q } => {
+                        r = qmul_axis(&qmul(&r, &pre_q), j.axis, *c, *s);
+                        z = axis_in_base(&r, j);
+                    }
+                    Motion::Translation { pre_q } => {
+                        if let Some(pre_q) = pre_q {
+                            r = qmul(&r, &pre_q);
+                        }
+                        z = axis_in_base(&r, j);
+                        t = [t[0] + qi * z[0], t[1] + qi * z[1], t[2] + qi * z[2]];
+                    }
+                }
+                *axis_b = z;
+                *origin_b = t;
+                *frame = pose(&r, &t);
+            }
         }
         let d = qrot(&r, &self.fast.tip_t);
         let t_e = [t[0] + d[0], t[1] + d[1], t[2] + d[2]];
@@ -303,20 +388,21 @@ impl Chain {
                 rt[2][0] * v[0] + rt[2][1] * v[1] + rt[2][2] * v[2],
             ]
         };
-        let cols = data.jacobian.as_mut_slice();
-        for (i, j) in self.fast.joints.iter().enumerate() {
-            let z = data.axes_b[i];
-            let (mut lin, mut ang) = if j.prismatic {
-                (z, [0.0; 3])
+        let cols = data.jacobian.as_mut_slice().chunks_exact_mut(6);
+        for (((col, j), z), p) in cols
+            .zip(&self.fast.joints)
+            .zip(&data.axes_b)
+            .zip(&data.origins_b)
+        {
+            let (mut lin, mut ang) = if let Motion::Translation { .. } = j.motion {
+                (*z, [0.0; 3])
             } else {
-                let p = data.origins_b[i];
-                (cross(&z, &[p_e[0] - p[0], p_e[1] - p[1], p_e[2] - p[2]]), z)
+                (cross(z, &[p_e[0] - p[0], p_e[1] - p[1], p_e[2] - p[2]]), *z)
             };
             if frame == JacobianFrame::Tip {
                 lin = rot(lin);
                 ang = rot(ang);
             }
-            let col = &mut cols[6 * i..6 * i + 6];
             col[..3].copy_from_slice(&lin);
             col[3..].copy_from_slice(&ang);
         }

@@ -30,8 +30,9 @@ const C4: f64 = -2.755_731_435_139_066_330_35e-07;
 const C5: f64 = 2.087_572_321_298_174_827_90e-09;
 const C6: f64 = -1.135_964_755_778_819_482_65e-11;
 
-/// `(sin x, cos x)`.
-#[inline(always)]
+/// `(sin x, cos x)`, one argument: the scalar form of [`sin_cos_lanes`],
+/// kept as the reference its tests compare with bit for bit.
+#[cfg(test)]
 pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     if !(x.abs() <= 1e5) {
         return x.sin_cos();
@@ -46,6 +47,44 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     let s = if n & 2 == 0 { s } else { -s };
     let c = if (n + 1) & 2 == 0 { c } else { -c };
     (s, c)
+}
+
+/// Lanes of [`sin_cos_lanes`].
+pub(crate) const LANES: usize = 8;
+
+/// `(sin x_i, cos x_i)` for eight arguments at once, each within
+/// `|x_i| <= 1e5` (the caller checks; `f64::sin_cos` handles the rest). The
+/// same reduction and kernels as [`sin_cos`], written without a branch or a
+/// float-to-integer conversion (the quadrant is read from the low bits of
+/// the rounded `x 2/pi + 1.5 2^52`, the signs are applied to the sign bit)
+/// so that the compiler evaluates the lanes two by two in SIMD registers.
+/// Bit for bit equal to [`sin_cos`] (tested).
+#[inline(always)]
+pub(crate) fn sin_cos_lanes(x: &[f64; LANES]) -> ([f64; LANES], [f64; LANES]) {
+    let mut sin = [0.0; LANES];
+    let mut cos = [0.0; LANES];
+    for i in 0..LANES {
+        let x = x[i];
+        let kr = x * FRAC_2_PI + ROUND;
+        // kr = 1.5 2^52 + k exactly: its low mantissa bits are k mod 4
+        let n = kr.to_bits();
+        let k = kr - ROUND;
+        let r = (x - k * PIO2_1) - k * PIO2_1T;
+        let z = r * r;
+        let s = r + r * z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
+        let c = 1.0 - 0.5 * z + z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
+        // odd quadrant: swap (as a bit mask, all ones when odd)
+        let swap = (n & 1).wrapping_neg();
+        let (sb, cb) = (s.to_bits(), c.to_bits());
+        let s_sel = (sb & !swap) | (cb & swap);
+        let c_sel = (cb & !swap) | (sb & swap);
+        // quadrants 2, 3 negate the sine; 1, 2 the cosine
+        let s_neg = (n & 2) << 62;
+        let c_neg = (n.wrapping_add(1) & 2) << 62;
+        sin[i] = f64::from_bits(s_sel ^ s_neg);
+        cos[i] = f64::from_bits(c_sel ^ c_neg);
+    }
+    (sin, cos)
 }
 
 #[cfg(test)]
@@ -77,6 +116,29 @@ mod tests {
             }
         }
         assert!(worst < 2.5e-16, "{worst:e}");
+    }
+
+    /// The lanes give the scalar function's results bit for bit (signs of
+    /// zeros included), over the quadrants and the whole reduced range.
+    #[test]
+    fn lanes_match_scalar_bit_for_bit() {
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        for i in 0..100_000 {
+            let range = [4.0, 10.0, 1e3, 1e5][i % 4];
+            let mut x = [0.0; LANES];
+            for v in &mut x {
+                *v = rng.random_range(-range..range);
+            }
+            if i == 0 {
+                x = [0.0, -0.0, 1e-300, -1e5, 1e5, std::f64::consts::PI, -3.0, 2.0];
+            }
+            let (s, c) = sin_cos_lanes(&x);
+            for k in 0..LANES {
+                let (s1, c1) = sin_cos(x[k]);
+                assert_eq!(s[k].to_bits(), s1.to_bits(), "sin {}", x[k]);
+                assert_eq!(c[k].to_bits(), c1.to_bits(), "cos {}", x[k]);
+            }
+        }
     }
 
     #[test]
