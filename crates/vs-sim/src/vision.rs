@@ -564,7 +564,7 @@ impl RenderedSensor {
             let t = &self.trackers[0];
             self.sample = Some(vs_vision::draw_overlay(
                 self.renderer.image(),
-                self.detector.detections(),
+                &self.whole,
                 t.centres(),
                 t.matches(),
                 t.config().gate_px,
