@@ -364,10 +364,11 @@ impl RenderedSensor {
 
     /// Frame `k` at time `t`: fills the truth (`s_true`, `z_true`) as the
     /// analytic sensor does, renders the image of the true `c_m_o`, detects
-    /// the dots, associates them around the estimator's `predicted` features
-    /// (its estimate before this frame's correction) and fills `meas` with the
-    /// associated ones (pixels back to normalized with the estimator's
-    /// intrinsics).
+    /// the dots, keeps the whole ones, associates them using the estimator's
+    /// `predicted` features (its estimate before this frame's correction: the
+    /// predicted positions, and the predicted motion since
+    /// [`Self::after_correction`]) and fills `meas` with the associated ones
+    /// (pixels back to normalized with the estimator's intrinsics).
     #[allow(clippy::too_many_arguments)]
     pub fn observe(
         &mut self,

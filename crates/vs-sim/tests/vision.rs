@@ -151,3 +151,22 @@ fn scenario_option_parses_validates_and_writes_a_sample() {
     assert!(json.contains("\"wrong_associations\""), "{json}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn clutter_dot_and_noise_on_the_target() {
+    // a fifth dot at the target's centre (5 cm from every feature: 30 px or
+    // more at the start, 80 px at the end) and sensor noise: seen every frame,
+    // never taken for a feature by the predicted tracker
+    let (mut scn, path) = scenario("paper-b-fov-pose-correction");
+    scn.measurement.mode = MeasurementMode::Rendered;
+    scn.measurement.clutter = vec![[0.0, 0.0, 0.0]];
+    scn.measurement.image_noise_sigma = 3.0;
+    let out = run(&scn, &path);
+    let s = &out.summary;
+    let v = s.vision.as_ref().expect("rendered path reports");
+    print("predicted, clutter + noise", &v.tracker);
+    print("last_seen, clutter + noise", &v.shadow);
+    assert_eq!(v.max_detections, 5, "the clutter dot is detected");
+    assert_eq!(v.tracker.wrong_associations, 0, "{v:?}");
+    assert!(s.converged, "{}", s.outcome);
+}
