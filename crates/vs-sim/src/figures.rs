@@ -61,11 +61,13 @@ pub const DEPTH_ERROR_FLOOR: f64 = 1e-9;
 /// The stems of the figures [`write_figures`] writes, in order (each as `.svg` and `.png`).
 pub const FIGURE_STEMS: [&str; 3] = ["image", "errors", "depth"];
 
-const FONT: &str = "sans-serif";
+/// The family name under which the bundled font is registered with plotters.
+pub(crate) const FONT: &str = "sans-serif";
 static FONT_BYTES: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 
-/// Registers the bundled font with plotters once per process.
-fn ensure_font() -> Result<(), String> {
+/// Registers the bundled font (DejaVu Sans, `assets/`) with plotters once per
+/// process, as [`FONT`]; every figure of the crate draws its text with it.
+pub(crate) fn ensure_font() -> Result<(), String> {
     static REGISTERED: OnceLock<Result<(), String>> = OnceLock::new();
     REGISTERED
         .get_or_init(|| {

@@ -13,7 +13,6 @@ use crate::error::SimError;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
 
 /// The stems of the plots [`write_plots`] writes (each as `.svg` and `.png`).
 pub const PLOT_STEMS: [&str; 2] = ["success_vs_occlusion", "final_error"];
@@ -22,8 +21,7 @@ pub const PLOT_STEMS: [&str; 2] = ["success_vs_occlusion", "final_error"];
 pub const ERROR_FLOOR_M: f64 = 1e-9;
 
 const SIZE: (u32, u32) = (1000, 600);
-const FAMILY: &str = "vs-sim-campaign-sans";
-static FONT_BYTES: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+use crate::figures::FONT as FAMILY;
 
 /// One colour per strategy, in table order (cycled beyond seven).
 pub const COLORS: [RGBColor; 7] = [
@@ -36,15 +34,7 @@ pub const COLORS: [RGBColor; 7] = [
     RGBColor(23, 190, 207),
 ];
 
-fn font() -> Result<(), String> {
-    static REGISTERED: OnceLock<Result<(), String>> = OnceLock::new();
-    REGISTERED
-        .get_or_init(|| {
-            plotters::style::register_font(FAMILY, FontStyle::Normal, FONT_BYTES)
-                .map_err(|_| "the bundled DejaVuSans.ttf is not a valid font".to_string())
-        })
-        .clone()
-}
+use crate::figures::ensure_font as font;
 
 fn color(i: usize) -> RGBColor {
     COLORS[i % COLORS.len()]
