@@ -72,7 +72,7 @@ pub use interaction::{
 };
 pub use lstsq::{
     FAST_PATH_MIN_PIVOT_RATIO, IllConditioned, LeastSquares, NormalEquations, SolvePath,
-    ldlt_solve6,
+    ldlt_solve6, residual_sum_sq,
 };
 pub use pinv::{DEFAULT_RCOND, PinvWorkspace, pinv, pinv_8x6};
 pub use pose::Pose;

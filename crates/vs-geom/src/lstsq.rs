@@ -52,28 +52,35 @@ pub fn ldlt_solve6(
     b: &Vector6<f64>,
     min_pivot_ratio: f64,
 ) -> core::result::Result<Vector6<f64>, IllConditioned> {
-    let mut l = Matrix6::<f64>::identity();
+    // Fixed-size arrays and no early exit inside the factorisation, so that
+    // every loop unrolls; `w[i][k] = L_ik D_k` saves a product per term and the
+    // reciprocal pivots turn the solve's divisions into products.
+    let mut l = [[0.0_f64; 6]; 6];
+    let mut w = [[0.0_f64; 6]; 6];
     let mut d = [0.0_f64; 6];
+    let mut inv_d = [0.0_f64; 6];
     for j in 0..6 {
         let mut dj = a[(j, j)];
         for k in 0..j {
-            dj -= l[(j, k)] * l[(j, k)] * d[k];
+            dj -= w[j][k] * l[j][k];
         }
         d[j] = dj;
-        if !(dj > 0.0) {
-            return Err(IllConditioned {
-                index: j,
-                pivot_ratio: 0.0,
-            });
-        }
-        let inv = 1.0 / dj;
+        inv_d[j] = 1.0 / dj;
         for i in (j + 1)..6 {
-            let mut lij = a[(i, j)];
+            let mut wij = a[(i, j)];
             for k in 0..j {
-                lij -= l[(i, k)] * l[(j, k)] * d[k];
+                wij -= w[i][k] * l[j][k];
             }
-            l[(i, j)] = lij * inv;
+            w[i][j] = wij;
+            l[i][j] = wij * inv_d[j];
         }
+    }
+    // the first pivot that is not positive (or NaN) refuses the system
+    if let Some(index) = d.iter().position(|&dj| !(dj > 0.0)) {
+        return Err(IllConditioned {
+            index,
+            pivot_ratio: 0.0,
+        });
     }
     let (mut dmin, mut dmax, mut imin) = (d[0], d[0], 0);
     for (i, &di) in d.iter().enumerate() {
@@ -91,21 +98,21 @@ pub fn ldlt_solve6(
         });
     }
     // forward: L y = b; diagonal: z = y / d; backward: L^T x = z
-    let mut x = *b;
+    let mut x = [b[0], b[1], b[2], b[3], b[4], b[5]];
     for i in 0..6 {
         for k in 0..i {
-            x[i] -= l[(i, k)] * x[k];
+            x[i] -= l[i][k] * x[k];
         }
     }
     for i in 0..6 {
-        x[i] /= d[i];
+        x[i] *= inv_d[i];
     }
     for i in (0..6).rev() {
         for k in (i + 1)..6 {
-            x[i] -= l[(k, i)] * x[k];
+            x[i] -= l[k][i] * x[k];
         }
     }
-    Ok(x)
+    Ok(Vector6::from(x))
 }
 
 /// Normal equations `L^T L x = L^T e` accumulated row by row (or point by point,
@@ -246,21 +253,62 @@ impl NormalEquations {
         ey: &[f64],
     ) -> Result<()> {
         let n = x.len();
-        for (what, got) in [
-            ("points y", y.len()),
-            ("depths", z.len()),
-            ("residuals x", ex.len()),
-            ("residuals y", ey.len()),
-        ] {
-            if got != n {
-                return Err(GeomError::DimensionMismatch {
-                    what,
-                    expected: n,
-                    got,
-                });
-            }
-        }
-        let k = crate::simd::normal_sums(x, y, z, ex, ey);
+        check_lengths(
+            n,
+            &[
+                ("points y", y.len()),
+                ("depths", z.len()),
+                ("residuals x", ex.len()),
+                ("residuals y", ey.len()),
+            ],
+        )?;
+        let k = crate::simd::normal_sums(x, y, z, ex, ey, false);
+        self.add_sums(&k, n);
+        Ok(())
+    }
+
+    /// As [`Self::add_points`] with the residuals formed from measurements:
+    /// `e_i = (sx[i] - x[i], sy[i] - y[i])`, where `(x[i], y[i])` is the model's
+    /// feature (at which eq (3) is evaluated) and `(sx[i], sy[i])` the measured
+    /// one. Returns `sum_i |e_i|^2`. One pass over the arrays, vectorised.
+    ///
+    /// ```
+    /// use vs_geom::NormalEquations;
+    /// let (x, y, z) = ([-0.1, 0.1, 0.1, -0.1, 0.0], [-0.1, -0.1, 0.1, 0.1, 0.05], [0.5; 5]);
+    /// let (sx, sy) = ([-0.09, 0.11, 0.11, -0.09, 0.01], [-0.1, -0.1, 0.1, 0.1, 0.05]);
+    /// let mut ne = NormalEquations::new();
+    /// let sq = ne.add_measured_points(&x, &y, &z, &sx, &sy).unwrap();
+    /// assert!((sq - 5.0 * 0.01 * 0.01).abs() < 1e-15);
+    /// ```
+    ///
+    /// # Errors
+    ///
+    /// Slices of different lengths (`DimensionMismatch`, nothing added).
+    pub fn add_measured_points(
+        &mut self,
+        x: &[f64],
+        y: &[f64],
+        z: &[f64],
+        sx: &[f64],
+        sy: &[f64],
+    ) -> Result<f64> {
+        let n = x.len();
+        check_lengths(
+            n,
+            &[
+                ("points y", y.len()),
+                ("depths", z.len()),
+                ("measurements x", sx.len()),
+                ("measurements y", sy.len()),
+            ],
+        )?;
+        let k = crate::simd::normal_sums(x, y, z, sx, sy, true);
+        self.add_sums(&k, n);
+        Ok(k[crate::simd::N_SUMS])
+    }
+
+    /// Adds the sums of `crate::simd::normal_sums` over `n` points.
+    fn add_sums(&mut self, k: &[f64; crate::simd::N_SUMS + 1], n: usize) {
         let m = &mut self.jtj;
         m[(0, 0)] += k[0];
         m[(0, 2)] += k[1];
@@ -286,7 +334,6 @@ impl NormalEquations {
             self.jte[j] += k[17 + j];
         }
         self.rows += 2 * n;
-        Ok(())
     }
 
     /// The full symmetric `L^T L` (the point updates write the upper triangle;
@@ -322,6 +369,42 @@ impl NormalEquations {
         }
         ldlt_solve6(&self.symmetric(), &self.jte, min_pivot_ratio)
     }
+}
+
+/// `Err(DimensionMismatch)` naming the first slice whose length is not `n`.
+fn check_lengths(n: usize, lengths: &[(&'static str, usize)]) -> Result<()> {
+    match lengths.iter().find(|(_, got)| *got != n) {
+        Some(&(what, got)) => Err(GeomError::DimensionMismatch {
+            what,
+            expected: n,
+            got,
+        }),
+        None => Ok(()),
+    }
+}
+
+/// `sum_i (sx[i] - x[i])^2 + (sy[i] - y[i])^2`: the squared norm of the
+/// residual between measured features `s` and model features `(x, y)`, stored
+/// as separate arrays; vectorised as [`NormalEquations::add_points`].
+///
+/// ```
+/// let sq = vs_geom::residual_sum_sq(&[0.0, 1.0], &[0.0, 0.0], &[0.1, 1.0], &[0.0, -0.2]).unwrap();
+/// assert!((sq - 0.05).abs() < 1e-15);
+/// ```
+///
+/// # Errors
+///
+/// Slices of different lengths (`DimensionMismatch`).
+pub fn residual_sum_sq(x: &[f64], y: &[f64], sx: &[f64], sy: &[f64]) -> Result<f64> {
+    check_lengths(
+        x.len(),
+        &[
+            ("features y", y.len()),
+            ("measurements x", sx.len()),
+            ("measurements y", sy.len()),
+        ],
+    )?;
+    Ok(crate::simd::sum_sq(x, y, sx, sy))
 }
 
 /// Which path [`LeastSquares::solve`] took.
@@ -512,6 +595,47 @@ mod tests {
             "{path:?}"
         );
         assert!(x.iter().all(|v| v.is_finite()));
+    }
+
+    proptest! {
+        /// The measured form equals `add_points` with the residuals formed
+        /// beforehand, and returns their squared norm (1e-12 relative, as
+        /// `batch_equals_point_by_point`); `residual_sum_sq` gives the same norm.
+        #[test]
+        fn measured_equals_residual_form(pts in prop::collection::vec((-0.5..0.5f64, -0.5..0.5f64, 0.2..3.0f64, -0.1..0.1f64, -0.1..0.1f64), 0..23)) {
+            let col = |k: usize| -> Vec<f64> {
+                pts.iter().map(|p| [p.0, p.1, p.2, p.3, p.4][k]).collect()
+            };
+            let (x, y, z) = (col(0), col(1), col(2));
+            let sx: Vec<f64> = x.iter().zip(col(3)).map(|(a, e)| a + e).collect();
+            let sy: Vec<f64> = y.iter().zip(col(4)).map(|(a, e)| a + e).collect();
+            let ex: Vec<f64> = sx.iter().zip(&x).map(|(s, a)| s - a).collect();
+            let ey: Vec<f64> = sy.iter().zip(&y).map(|(s, a)| s - a).collect();
+            let mut a = NormalEquations::new();
+            let sq = a.add_measured_points(&x, &y, &z, &sx, &sy).expect("sizes");
+            let mut b = NormalEquations::new();
+            b.add_points(&x, &y, &z, &ex, &ey).expect("sizes");
+            let expected: f64 = ex.iter().chain(&ey).map(|e| e * e).sum();
+            prop_assert!((sq - expected).abs() <= 1e-12 * expected.max(1e-300));
+            let sq2 = residual_sum_sq(&x, &y, &sx, &sy).expect("sizes");
+            prop_assert!((sq2 - expected).abs() <= 1e-12 * expected.max(1e-300));
+            prop_assert_eq!(a.rows(), b.rows());
+            let scale = b.symmetric().norm().max(1e-300);
+            prop_assert!((a.symmetric() - b.symmetric()).norm() <= 1e-12 * scale);
+            prop_assert!((a.jte - b.jte).norm() <= 1e-12 * (b.jte.norm() + 1e-300));
+        }
+
+        /// The 6 x 6 solve of a random symmetric positive definite system
+        /// (A = M M^T + I, cond below ~1e3) leaves a residual at rounding
+        /// level (1e-11 relative).
+        #[test]
+        fn ldlt_solves_spd(m in prop::array::uniform32(-1.0..1.0f64), b in prop::array::uniform6(-1.0..1.0f64)) {
+            let mm = Matrix6::from_fn(|i, j| m[(6 * i + j) % 32] * if (i + j) % 3 == 0 { 1.0 } else { 0.5 });
+            let a = mm * mm.transpose() + Matrix6::identity();
+            let b = Vector6::from_column_slice(&b);
+            let x = ldlt_solve6(&a, &b, 1e-12).expect("positive definite");
+            prop_assert!((a * x - b).norm() <= 1e-11 * (a.norm() * x.norm() + b.norm()));
+        }
     }
 
     #[test]

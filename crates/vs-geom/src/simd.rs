@@ -76,7 +76,10 @@ fn point_terms<S: Simd>(
     acc[22] = fma(y, ex, simd.neg_f64s(fma(x, ey, simd.neg_f64s(acc[22]))));
 }
 
-struct NormalSums<'a> {
+/// The normal-equation sums over points; with `MEASURED` the last two arrays
+/// are measurements `s` and the residuals `s - (x, y)` are formed on the fly
+/// (and their squared sum returned as sum number [`N_SUMS`]).
+struct NormalSums<'a, const MEASURED: bool> {
     x: &'a [f64],
     y: &'a [f64],
     z: &'a [f64],
@@ -84,43 +87,109 @@ struct NormalSums<'a> {
     ey: &'a [f64],
 }
 
-impl WithSimd for NormalSums<'_> {
-    type Output = [f64; N_SUMS];
+impl<const MEASURED: bool> WithSimd for NormalSums<'_, MEASURED> {
+    type Output = [f64; N_SUMS + 1];
 
     #[inline(always)]
     fn with_simd<S: Simd>(self, simd: S) -> Self::Output {
+        #[inline(always)]
+        #[allow(clippy::too_many_arguments)]
+        fn step<S: Simd, const MEASURED: bool>(
+            simd: S,
+            acc: &mut [S::f64s; N_SUMS],
+            sq: &mut S::f64s,
+            x: S::f64s,
+            y: S::f64s,
+            z: S::f64s,
+            e1: S::f64s,
+            e2: S::f64s,
+        ) {
+            let (ex, ey) = if MEASURED {
+                let (ex, ey) = (simd.sub_f64s(e1, x), simd.sub_f64s(e2, y));
+                *sq = simd.mul_add_e_f64s(ex, ex, simd.mul_add_e_f64s(ey, ey, *sq));
+                (ex, ey)
+            } else {
+                (e1, e2)
+            };
+            point_terms(simd, acc, x, y, z, ex, ey);
+        }
         let (xh, xt) = S::as_simd_f64s(self.x);
         let (yh, yt) = S::as_simd_f64s(self.y);
         let (zh, zt) = S::as_simd_f64s(self.z);
         let (exh, ext) = S::as_simd_f64s(self.ex);
         let (eyh, eyt) = S::as_simd_f64s(self.ey);
         let mut acc = [simd.splat_f64s(0.0); N_SUMS];
+        let mut sq = simd.splat_f64s(0.0);
         for ((((&x, &y), &z), &ex), &ey) in xh.iter().zip(yh).zip(zh).zip(exh).zip(eyh) {
-            point_terms(simd, &mut acc, x, y, z, ex, ey);
+            step::<S, MEASURED>(simd, &mut acc, &mut sq, x, y, z, ex, ey);
         }
         let mut tail = [0.0; N_SUMS];
+        let mut tail_sq = 0.0;
         for ((((&x, &y), &z), &ex), &ey) in xt.iter().zip(yt).zip(zt).zip(ext).zip(eyt) {
-            point_terms(Scalar, &mut tail, x, y, z, ex, ey);
+            step::<Scalar, MEASURED>(Scalar, &mut tail, &mut tail_sq, x, y, z, ex, ey);
         }
-        let mut out = [0.0; N_SUMS];
+        let mut out = [0.0; N_SUMS + 1];
         for k in 0..N_SUMS {
             out[k] = simd.reduce_sum_f64s(acc[k]) + tail[k];
         }
+        out[N_SUMS] = simd.reduce_sum_f64s(sq) + tail_sq;
         out
     }
 }
 
 /// The sums of [`point_terms`] over the points `(x_i, y_i)` at depths `z_i`
-/// with residuals `(ex_i, ey_i)`. The slices must have one length (checked by
-/// the caller; extra entries of longer slices are ignored).
+/// with residuals `(ex_i, ey_i)`, or, with `measured`, with residuals
+/// `(ex_i - x_i, ey_i - y_i)` (then the last entry is the sum of their squares;
+/// 0 otherwise). The slices must have one length (checked by the caller;
+/// extra entries of longer slices are ignored).
 pub(crate) fn normal_sums(
     x: &[f64],
     y: &[f64],
     z: &[f64],
     ex: &[f64],
     ey: &[f64],
-) -> [f64; N_SUMS] {
-    Arch::new().dispatch(NormalSums { x, y, z, ex, ey })
+    measured: bool,
+) -> [f64; N_SUMS + 1] {
+    if measured {
+        Arch::new().dispatch(NormalSums::<true> { x, y, z, ex, ey })
+    } else {
+        Arch::new().dispatch(NormalSums::<false> { x, y, z, ex, ey })
+    }
+}
+
+struct SumSq<'a> {
+    x: &'a [f64],
+    y: &'a [f64],
+    sx: &'a [f64],
+    sy: &'a [f64],
+}
+
+impl WithSimd for SumSq<'_> {
+    type Output = f64;
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) -> f64 {
+        let (xh, xt) = S::as_simd_f64s(self.x);
+        let (yh, yt) = S::as_simd_f64s(self.y);
+        let (sxh, sxt) = S::as_simd_f64s(self.sx);
+        let (syh, syt) = S::as_simd_f64s(self.sy);
+        let mut acc = simd.splat_f64s(0.0);
+        for (((&x, &y), &sx), &sy) in xh.iter().zip(yh).zip(sxh).zip(syh) {
+            let (ex, ey) = (simd.sub_f64s(sx, x), simd.sub_f64s(sy, y));
+            acc = simd.mul_add_e_f64s(ex, ex, simd.mul_add_e_f64s(ey, ey, acc));
+        }
+        let mut tail = 0.0;
+        for (((&x, &y), &sx), &sy) in xt.iter().zip(yt).zip(sxt).zip(syt) {
+            let (ex, ey) = (sx - x, sy - y);
+            tail += ex * ex + ey * ey;
+        }
+        simd.reduce_sum_f64s(acc) + tail
+    }
+}
+
+/// `sum_i (sx_i - x_i)^2 + (sy_i - y_i)^2` (one length, checked by the caller).
+pub(crate) fn sum_sq(x: &[f64], y: &[f64], sx: &[f64], sy: &[f64]) -> f64 {
+    Arch::new().dispatch(SumSq { x, y, sx, sy })
 }
 
 /// `cP = R oP + t` and `s = (X/Z, Y/Z)` for one lane group; returns `Z`.

@@ -18,57 +18,12 @@
 //! measured features and `Z_m <- f_Z(x_m)`.
 
 use crate::error::{PredictError, Result};
-use crate::estimate::FeatureEstimate;
 use crate::estimator::{Estimator, EstimatorData};
-use crate::exp_map::exp_se3;
 use crate::measurements::Measurements;
 use crate::report::{CorrectionReport, FallbackReason};
 use crate::scheme::{Correction, Prediction};
-use nalgebra::{Vector3, Vector6};
-use vs_geom::{GeomError, NormalEquations, Pose};
-
-/// Which buffer holds the projection of the current pose iterate.
-#[derive(Clone, Copy, PartialEq, Eq)]
-enum Buf {
-    Features,
-    A,
-    B,
-}
-
-fn buf(data: &EstimatorData, b: Buf) -> &[FeatureEstimate] {
-    match b {
-        Buf::Features => &data.features,
-        Buf::A => &data.scratch_a,
-        Buf::B => &data.scratch_b,
-    }
-}
-
-/// Sum of squared `s - model` over the visible features.
-fn sum_sq(meas: &Measurements, model: &[FeatureEstimate]) -> f64 {
-    let mut acc = 0.0;
-    for ((s, &vis), m) in meas.s.iter().zip(&meas.visible).zip(model) {
-        if vis {
-            let (ex, ey) = (s.x - m.s.x, s.y - m.s.y);
-            acc += ex * ex + ey * ey;
-        }
-    }
-    acc
-}
-
-/// Accumulates the normal equations of the visible rows and returns the sum of
-/// squared residuals.
-fn accumulate(ne: &mut NormalEquations, meas: &Measurements, model: &[FeatureEstimate]) -> f64 {
-    ne.clear();
-    let mut acc = 0.0;
-    for ((s, &vis), m) in meas.s.iter().zip(&meas.visible).zip(model) {
-        if vis {
-            let e = [s.x - m.s.x, s.y - m.s.y];
-            acc += e[0] * e[0] + e[1] * e[1];
-            ne.add_point(&m.s, m.z, e);
-        }
-    }
-    acc
-}
+use nalgebra::Vector6;
+use vs_geom::{GeomError, NormalEquations, Pose, Twist, residual_sum_sq};
 
 impl Estimator {
     /// Correction with this frame's measurements; sets the measured flags.
@@ -111,10 +66,11 @@ impl Estimator {
                 },
             });
         }
-        // one pass: check the visible measurements, count them, and sum the
-        // squared innovation s - s_m
+        // one pass: check the visible measurements, count them, sum the
+        // squared innovation s - s_m, and pack the measured rows
         let mut m = 0usize;
         let mut innovation_sq = 0.0;
+        let rows = &mut data.rows;
         for (index, ((s, &vis), f)) in meas
             .s
             .iter()
@@ -130,6 +86,9 @@ impl Estimator {
                         value: if s.x.is_finite() { s.y } else { s.x },
                     });
                 }
+                rows.index[m] = index;
+                rows.mx[m] = s.x;
+                rows.my[m] = s.y;
                 m += 1;
                 let (ex, ey) = (s.x - f.s.x, s.y - f.s.y);
                 innovation_sq += ex * ex + ey * ey;
@@ -163,8 +122,8 @@ impl Estimator {
                     required,
                 });
             } else {
-                match self.pose_correction(data, meas, m, iterations, tolerance)? {
-                    Ok((c_m_o, cur, it, sq)) => {
+                match self.pose_correction(data, m, iterations, tolerance)? {
+                    Ok((c_m_o, cur, sq, it)) => {
                         self.commit_pose(data, meas, c_m_o, cur);
                         report.pose_corrected = true;
                         report.iterations = it;
@@ -182,34 +141,34 @@ impl Estimator {
                 }
                 f.measured = vis;
             }
-            if m > 0 {
-                data.projected = false;
-            }
         }
         data.last = Some(report);
         Ok(report)
     }
 
-    /// Gauss-Newton on the pose model over the visible rows. Writes only the
-    /// scratch buffers; returns the final pose, the buffer holding its
-    /// projection, the number of updates and the final sum of squared residuals,
-    /// or the reason no update was applied.
+    /// Gauss-Newton on the pose model over the `m` visible rows (packed in
+    /// `data.rows`). Writes only the scratch buffers (and caches the projection
+    /// of the current pose model); returns the final pose, the projection
+    /// buffer holding its projection, the number of updates and the final sum of
+    /// squared residuals, or the reason no update was applied.
     #[allow(clippy::type_complexity)]
     fn pose_correction(
         &self,
         data: &mut EstimatorData,
-        meas: &Measurements,
         m: usize,
         iterations: usize,
         tolerance: f64,
-    ) -> Result<core::result::Result<(Pose, Buf, usize, f64), FallbackReason>> {
-        let mut cur = if data.projected {
-            Buf::Features
-        } else {
-            self.target()
-                .project(&data.c_m_o_m, &mut data.scratch_a)
-                .map_err(|e| PredictError::geom("pose correction (10): f_s(x_m)", e))?;
-            Buf::A
+    ) -> Result<core::result::Result<(Pose, usize, f64, usize), FallbackReason>> {
+        let mut cur = match data.proj_valid {
+            Some(k) => k,
+            None => {
+                let k = data.free_proj();
+                self.target()
+                    .project_soa(&data.c_m_o_m, &mut data.proj[k])
+                    .map_err(|e| PredictError::geom("pose correction (10): f_s(x_m)", e))?;
+                data.proj_valid = Some(k);
+                k
+            }
         };
         let tol_sq = tolerance * tolerance * (2 * m) as f64;
         let mut pose = data.c_m_o_m;
@@ -217,13 +176,18 @@ impl Estimator {
         let mut ne = NormalEquations::new();
         loop {
             let solve = it < iterations;
+            let [x, y, z, mx, my] = data.rows.packed(&data.proj[cur], m);
+            // the residual s - f_s(x_m) over the measured rows, and with it the
+            // normal equations when an update is to be taken
             let sq = if solve {
-                accumulate(&mut ne, meas, buf(data, cur))
+                ne.clear();
+                ne.add_measured_points(x, y, z, mx, my)
             } else {
-                sum_sq(meas, buf(data, cur))
-            };
+                residual_sum_sq(x, y, mx, my)
+            }
+            .map_err(|e| PredictError::geom("pose correction (10): normal equations", e))?;
             if !solve || (tolerance > 0.0 && sq <= tol_sq) {
-                return Ok(Ok((pose, cur, it, sq)));
+                return Ok(Ok((pose, cur, sq, it)));
             }
             let delta: Vector6<f64> = match ne.try_solve(self.thresholds().min_pivot_ratio) {
                 Ok(d) if d.iter().all(|x| x.is_finite()) => d,
@@ -255,16 +219,9 @@ impl Estimator {
                 }
             };
             // cMo_m <- exp(-delta^) cMo_m
-            let next = exp_se3(
-                &Vector3::new(delta[0], delta[1], delta[2]),
-                &Vector3::new(delta[3], delta[4], delta[5]),
-                -1.0,
-            ) * pose;
-            let (next_buf, out) = match cur {
-                Buf::Features | Buf::B => (Buf::A, &mut data.scratch_a),
-                Buf::A => (Buf::B, &mut data.scratch_b),
-            };
-            match self.target().project(&next, out) {
+            let next = Twist::from_vector6(&delta).exp(-1.0) * pose;
+            let next_buf = 1 - cur;
+            match self.target().project_soa(&next, &mut data.proj[next_buf]) {
                 Ok(()) => {}
                 Err(GeomError::PointBehindCamera { index, z, .. }) => {
                     return Ok(first_or_done(
@@ -288,6 +245,11 @@ impl Estimator {
                     ));
                 }
             }
+            if it == 0 {
+                // a further update would overwrite the cached projection of
+                // cMo_m; from here on the correction ends in a commit
+                data.proj_valid = None;
+            }
             pose = next;
             cur = next_buf;
             it += 1;
@@ -295,34 +257,29 @@ impl Estimator {
     }
 
     /// (11) after a pose correction: the pose model, `Z_m <- f_Z(x_m)`, `s_m`.
-    fn commit_pose(&self, data: &mut EstimatorData, meas: &Measurements, c_m_o: Pose, cur: Buf) {
+    fn commit_pose(&self, data: &mut EstimatorData, meas: &Measurements, c_m_o: Pose, cur: usize) {
         let pose_pred = matches!(self.scheme().prediction, Prediction::Pose(_));
         data.c_m_o_m = c_m_o;
-        let EstimatorData {
-            features,
-            scratch_a,
-            scratch_b,
-            ..
-        } = data;
-        let proj: Option<&[FeatureEstimate]> = match cur {
-            Buf::Features => None,
-            Buf::A => Some(scratch_a),
-            Buf::B => Some(scratch_b),
-        };
-        for (i, f) in features.iter_mut().enumerate() {
-            if let Some(p) = proj {
-                f.z = p[i].z;
-                if pose_pred {
-                    f.s = p[i].s;
-                }
-            }
-            let vis = meas.visible[i];
+        let p = &data.proj[cur];
+        for (((((f, &x), &y), &z), s), &vis) in data
+            .features
+            .iter_mut()
+            .zip(&p.x)
+            .zip(&p.y)
+            .zip(&p.z)
+            .zip(&meas.s)
+            .zip(&meas.visible)
+        {
+            f.z = z;
             if vis {
-                f.s = meas.s[i];
+                f.s = *s;
+            } else if pose_pred {
+                f.s.x = x;
+                f.s.y = y;
             }
             f.measured = vis;
         }
-        data.projected = false;
+        data.proj_valid = Some(cur);
     }
 }
 
@@ -331,13 +288,13 @@ impl Estimator {
 fn first_or_done(
     it: usize,
     pose: Pose,
-    cur: Buf,
+    cur: usize,
     sq: f64,
     reason: FallbackReason,
-) -> core::result::Result<(Pose, Buf, usize, f64), FallbackReason> {
+) -> core::result::Result<(Pose, usize, f64, usize), FallbackReason> {
     if it == 0 {
         Err(reason)
     } else {
-        Ok((pose, cur, it, sq))
+        Ok((pose, cur, sq, it))
     }
 }

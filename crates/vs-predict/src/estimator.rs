@@ -6,6 +6,7 @@ use crate::estimate::FeatureEstimate;
 use crate::report::CorrectionReport;
 use crate::scheme::Scheme;
 use crate::target::Target;
+use crate::workspace::{Projection, VisibleRows};
 use nalgebra::Point3;
 use vs_geom::{FAST_PATH_MIN_PIVOT_RATIO, Pose};
 
@@ -143,16 +144,32 @@ impl Estimator {
 /// measured flags, the pose model `cMo_m` when the scheme keeps one, and the
 /// scratch buffers of the per-frame steps. Sized once in [`Self::new`]; the
 /// steps allocate nothing.
-#[derive(Clone, Debug, PartialEq)]
+///
+/// Equality compares the state (feature models, flags, pose model, last
+/// report), not the scratch buffers.
+#[derive(Clone, Debug)]
 pub struct EstimatorData {
     pub(crate) features: Vec<FeatureEstimate>,
-    pub(crate) scratch_a: Vec<FeatureEstimate>,
-    pub(crate) scratch_b: Vec<FeatureEstimate>,
+    /// The (4)(5) step is computed here, then swapped with `features`.
+    pub(crate) scratch: Vec<FeatureEstimate>,
+    /// Two projections of the target (the pose iterate and the next one).
+    pub(crate) proj: [Projection; 2],
+    /// Which of `proj` holds `f_s(x_m)`, `f_Z(x_m)` of the current `cMo_m`.
+    pub(crate) proj_valid: Option<usize>,
+    /// The measured rows of the current frame.
+    pub(crate) rows: VisibleRows,
     pub(crate) c_m_o_m: Pose,
     pub(crate) has_pose: bool,
-    /// True when `features[i] = (f_s(x_m), f_Z(x_m))` for every i.
-    pub(crate) projected: bool,
     pub(crate) last: Option<CorrectionReport>,
+}
+
+impl PartialEq for EstimatorData {
+    fn eq(&self, other: &Self) -> bool {
+        self.features == other.features
+            && self.c_m_o_m == other.c_m_o_m
+            && self.has_pose == other.has_pose
+            && self.last == other.last
+    }
 }
 
 impl EstimatorData {
@@ -165,15 +182,25 @@ impl EstimatorData {
         let n = est.n_features();
         let mut data = Self {
             features: vec![FeatureEstimate::default(); n],
-            scratch_a: vec![FeatureEstimate::default(); n],
-            scratch_b: vec![FeatureEstimate::default(); n],
+            scratch: vec![FeatureEstimate::default(); n],
+            proj: [Projection::new(n), Projection::new(n)],
+            proj_valid: None,
+            rows: VisibleRows::new(n),
             c_m_o_m: Pose::identity(),
             has_pose: est.scheme().keeps_pose(),
-            projected: false,
             last: None,
         };
         data.reset(est, c_m_o_model)?;
         Ok(data)
+    }
+
+    /// The projection buffer that does not hold the current pose's projection
+    /// (written by a step that may still fail).
+    pub(crate) fn free_proj(&self) -> usize {
+        match self.proj_valid {
+            Some(k) => 1 - k,
+            None => 0,
+        }
     }
 
     /// Re-initialises the model from `x_m` as [`Self::new`] does, without
@@ -190,12 +217,13 @@ impl EstimatorData {
                 value: comps[index],
             });
         }
+        let k = self.free_proj();
         est.target()
-            .project(c_m_o_model, &mut self.scratch_a)
+            .project_soa(c_m_o_model, &mut self.proj[k])
             .map_err(|e| PredictError::geom("initial model f_s(x_m)", e))?;
-        core::mem::swap(&mut self.features, &mut self.scratch_a);
+        self.proj[k].write_features(&mut self.features);
+        self.proj_valid = Some(k);
         self.c_m_o_m = *c_m_o_model;
-        self.projected = true;
         self.last = None;
         Ok(())
     }

@@ -2,7 +2,7 @@
 
 use crate::estimate::FeatureEstimate;
 use nalgebra::Vector6;
-use vs_geom::{ImagePoint, depth_interaction, point_interaction};
+use vs_geom::ImagePoint;
 
 /// Eqs (4)(5) of the paper for one feature: one Euler step of length `tau` of
 /// the feature `s` and its depth `Z` under the camera twist `c_v` (camera frame,
@@ -25,12 +25,17 @@ use vs_geom::{ImagePoint, depth_interaction, point_interaction};
 /// ```
 #[inline]
 pub fn image_step(s: &ImagePoint, z: f64, c_v: &Vector6<f64>, tau: f64) -> (ImagePoint, f64) {
-    let ds = point_interaction(s, z) * c_v;
-    let dz = depth_interaction(s, z) * c_v;
-    (
-        ImagePoint::new(s.x + tau * ds[0], s.y + tau * ds[1]),
-        z + tau * dz[0],
-    )
+    // tau L_s c_v and tau L_Z c_v written out (eqs (3)(7)), with tau folded
+    // into the twist and one division
+    let (vx, vy, vz) = (tau * c_v[0], tau * c_v[1], tau * c_v[2]);
+    let (wx, wy, wz) = (tau * c_v[3], tau * c_v[4], tau * c_v[5]);
+    let (x, y) = (s.x, s.y);
+    let iz = 1.0 / z;
+    let xy = x * y;
+    let dx = (x * vz - vx) * iz + xy * wx - (1.0 + x * x) * wy + y * wz;
+    let dy = (y * vz - vy) * iz + (1.0 + y * y) * wx - xy * wy - x * wz;
+    let dz = -vz + z * (x * wy - y * wx);
+    (ImagePoint::new(x + dx, y + dy), z + dz)
 }
 
 /// Eqs (4)(5) over all features: `out[i]` is one Euler step of `inp[i]`
@@ -87,6 +92,23 @@ mod tests {
             let moved = ((s1.x - s0.x).powi(2) + (s1.y - s0.y).powi(2) + (z1 - z0).powi(2)).sqrt();
             let pred = ((sp.x - s0.x).powi(2) + (sp.y - s0.y).powi(2) + (zp - z0).powi(2)).sqrt();
             prop_assert!((moved - pred).abs() <= 1e-6 + 1e-3 * moved);
+        }
+    }
+
+    proptest! {
+        /// The written-out step equals `s + tau L_s c_v`, `Z + tau L_Z c_v`
+        /// with vs-geom's matrices (3)(7) (1e-14: the same products summed in
+        /// another order, on values of order 1).
+        #[test]
+        fn equals_the_interaction_matrices(x in -0.5..0.5f64, y in -0.5..0.5f64, z in 0.2..3.0f64,
+                                           v in prop::array::uniform6(-1.0..1.0f64), tau in 1e-4..0.1f64) {
+            let c_v = Vector6::from_column_slice(&v);
+            let s = ImagePoint::new(x, y);
+            let ds = vs_geom::point_interaction(&s, z) * c_v * tau;
+            let dz = vs_geom::depth_interaction(&s, z) * c_v * tau;
+            let (sp, zp) = image_step(&s, z, &c_v, tau);
+            prop_assert!((sp.x - (x + ds[0])).abs() < 1e-14 && (sp.y - (y + ds[1])).abs() < 1e-14);
+            prop_assert!((zp - (z + dz[0])).abs() < 1e-14);
         }
     }
 

@@ -71,7 +71,6 @@ mod correct;
 mod error;
 mod estimate;
 mod estimator;
-mod exp_map;
 mod image;
 mod measurements;
 mod pose_model;
@@ -79,6 +78,7 @@ mod predict;
 mod report;
 mod scheme;
 mod target;
+mod workspace;
 
 pub use error::{PredictError, Result};
 pub use estimate::FeatureEstimate;

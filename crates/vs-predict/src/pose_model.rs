@@ -14,7 +14,6 @@
 //! `c_k M c_k+1 = exp(tau c_v^)`, so `c_k+1 M o = exp(-tau c_v^) c_k M o`.
 
 use crate::error::{PredictError, Result};
-use crate::exp_map::exp_se3;
 use crate::scheme::PoseIntegrator;
 use nalgebra::Vector6;
 use vs_geom::{Pose, Twist, o_m_c_rate};
@@ -48,7 +47,7 @@ pub fn integrate_pose(
     integrator: PoseIntegrator,
 ) -> Result<Pose> {
     match integrator {
-        PoseIntegrator::Exact => Ok(exp_se3(&c_v.v, &c_v.w, -tau) * *c_m_o),
+        PoseIntegrator::Exact => Ok(c_v.exp(-tau) * *c_m_o),
         PoseIntegrator::Euler => {
             let rate = o_m_c_rate(c_m_o, c_v);
             // the 6-vector of oMc: (o t_c, theta u(oRc)), theta u(oRc) = -theta u(cRo)

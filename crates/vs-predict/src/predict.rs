@@ -46,7 +46,7 @@ impl Estimator {
         match self.scheme().prediction {
             Prediction::Image => {
                 if let Err(i) =
-                    image_step_all(&data.features, &mut data.scratch_a, &v6, tau, MIN_DEPTH)
+                    image_step_all(&data.features, &mut data.scratch, &v6, tau, MIN_DEPTH)
                 {
                     let f = &data.features[i];
                     let (s, z) = image_step(&f.s, f.z, &v6, tau);
@@ -72,23 +72,29 @@ impl Estimator {
                     });
                 }
                 if data.has_pose {
+                    // the pose model moves by the exact motion; its projection is
+                    // kept for the next pose correction (10)
                     let next = integrate_pose(&data.c_m_o_m, c_v, tau, PoseIntegrator::Exact)?;
-                    self.target().check_in_front(&next).map_err(|e| {
-                        PredictError::geom("pose model moved with the image prediction", e)
-                    })?;
+                    let k = data.free_proj();
+                    self.target()
+                        .project_soa(&next, &mut data.proj[k])
+                        .map_err(|e| {
+                            PredictError::geom("pose model moved with the image prediction", e)
+                        })?;
                     data.c_m_o_m = next;
+                    data.proj_valid = Some(k);
                 }
-                core::mem::swap(&mut data.features, &mut data.scratch_a);
-                data.projected = false;
+                core::mem::swap(&mut data.features, &mut data.scratch);
             }
             Prediction::Pose(integrator) => {
                 let next = integrate_pose(&data.c_m_o_m, c_v, tau, integrator)?;
+                let k = data.free_proj();
                 self.target()
-                    .project(&next, &mut data.scratch_a)
+                    .project_soa(&next, &mut data.proj[k])
                     .map_err(|e| PredictError::geom("pose prediction (8)", e))?;
-                core::mem::swap(&mut data.features, &mut data.scratch_a);
+                data.proj[k].write_features(&mut data.features);
                 data.c_m_o_m = next;
-                data.projected = true;
+                data.proj_valid = Some(k);
             }
         }
         Ok(())

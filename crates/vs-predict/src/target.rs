@@ -3,6 +3,7 @@
 
 use crate::error::{PredictError, Result};
 use crate::estimate::FeatureEstimate;
+use crate::workspace::Projection;
 use nalgebra::Point3;
 use vs_geom::{GeomError, ImagePoint, MIN_DEPTH, Pose};
 
@@ -100,6 +101,18 @@ impl Target {
             };
         }
         Ok(())
+    }
+
+    /// Eqs (1)(2) into separate arrays (the vectorised path of
+    /// [`vs_geom::project_points_soa`]), with the errors of [`Self::project`].
+    pub(crate) fn project_soa(
+        &self,
+        c_m_o: &Pose,
+        out: &mut Projection,
+    ) -> core::result::Result<(), GeomError> {
+        vs_geom::project_points_soa(
+            c_m_o, &self.x, &self.y, &self.z, &mut out.x, &mut out.y, &mut out.z,
+        )
     }
 
     /// Eq (2) for the depths only: writes `Z_i = f_Z(x)` into `out[i].z`, with

@@ -1,0 +1,87 @@
+//! The scratch buffers of the per-frame steps, in the layout the vectorised
+//! kernels of `vs-geom` read: points as separate x / y / z arrays.
+
+use crate::estimate::FeatureEstimate;
+
+/// The projection of the target through one pose: `s_x`, `s_y`, `Z` per point.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Projection {
+    pub(crate) x: Vec<f64>,
+    pub(crate) y: Vec<f64>,
+    pub(crate) z: Vec<f64>,
+}
+
+impl Projection {
+    /// N points, zeroed.
+    pub(crate) fn new(n: usize) -> Self {
+        Self {
+            x: vec![0.0; n],
+            y: vec![0.0; n],
+            z: vec![0.0; n],
+        }
+    }
+
+    /// Writes every feature model from this projection: `s_m = f_s(x_m)`,
+    /// `Z_m = f_Z(x_m)`, flagged predicted.
+    pub(crate) fn write_features(&self, out: &mut [FeatureEstimate]) {
+        for (((f, &x), &y), &z) in out.iter_mut().zip(&self.x).zip(&self.y).zip(&self.z) {
+            f.s.x = x;
+            f.s.y = y;
+            f.z = z;
+            f.measured = false;
+        }
+    }
+}
+
+/// The measured rows of one frame, packed: indices and measurements of the M
+/// visible features (filled by the validation pass of `correct`), and the
+/// model's values at those features for the normal equations.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct VisibleRows {
+    /// Index of the k-th visible feature.
+    pub(crate) index: Vec<usize>,
+    /// Its measurement.
+    pub(crate) mx: Vec<f64>,
+    pub(crate) my: Vec<f64>,
+    /// The model's `f_s`, `f_Z` at it (filled only when M < N: with every
+    /// feature visible the projection's own arrays are read).
+    pub(crate) x: Vec<f64>,
+    pub(crate) y: Vec<f64>,
+    pub(crate) z: Vec<f64>,
+}
+
+impl VisibleRows {
+    /// Room for N rows.
+    pub(crate) fn new(n: usize) -> Self {
+        Self {
+            index: vec![0; n],
+            mx: vec![0.0; n],
+            my: vec![0.0; n],
+            x: vec![0.0; n],
+            y: vec![0.0; n],
+            z: vec![0.0; n],
+        }
+    }
+
+    /// The first `m` visible rows against the projection `p` (of N points):
+    /// `(x, y, z)` of the model and `(mx, my)` of the measurements, packed
+    /// when `m < N` (with every feature visible the projection is read as is).
+    pub(crate) fn packed<'a>(&'a mut self, p: &'a Projection, m: usize) -> [&'a [f64]; 5] {
+        let n = p.x.len();
+        if m == n {
+            return [&p.x, &p.y, &p.z, &self.mx[..n], &self.my[..n]];
+        }
+        for (k, &i) in self.index[..m].iter().enumerate() {
+            self.x[k] = p.x[i];
+            self.y[k] = p.y[i];
+            self.z[k] = p.z[i];
+        }
+        [
+            &self.x[..m],
+            &self.y[..m],
+            &self.z[..m],
+            &self.mx[..m],
+            &self.my[..m],
+        ]
+    }
+}

@@ -1,0 +1,147 @@
+//! The whole per-frame step (correct, control law (14) with DESIRED `Lhat`,
+//! predict) allocates nothing once the estimator, the law and their data are
+//! built: a counting global allocator watches the test thread over many frames
+//! of every scheme, at N = 4 and N = 1024, with every feature measured, one
+//! hidden, and none.
+
+// Fixtures are built from constants: a failure is a bug of the test itself.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+// A global allocator is an unsafe trait; this test binary is the one place
+// where the facade needs it (it forwards to the system allocator unchanged).
+#![allow(unsafe_code)]
+
+use nalgebra::Point3;
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use vs_control::{Ibvs, IbvsConfig, IbvsData, Switching, Task};
+use vs_geom::{ImagePoint, Pose, project_points};
+use vs_predict::{Estimator, EstimatorData, Measurements, Scheme};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+thread_local! {
+    /// Only allocations of the thread under test count (the harness's own
+    /// threads may allocate at any time).
+    static TRACK: Cell<bool> = const { Cell::new(false) };
+}
+
+fn count() {
+    if TRACK.try_with(|t| t.get()).unwrap_or(false) {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+    }
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count();
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        count();
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        count();
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// A non-planar target of n points (n = 4: the paper's square).
+fn target(n: usize) -> Vec<Point3<f64>> {
+    if n == 4 {
+        return vec![
+            Point3::new(-0.05, -0.05, 0.0),
+            Point3::new(0.05, -0.05, 0.0),
+            Point3::new(0.05, 0.05, 0.0),
+            Point3::new(-0.05, 0.05, 0.0),
+        ];
+    }
+    (0..n)
+        .map(|i| {
+            let a = i as f64 * 0.618_033_988_75;
+            Point3::new(
+                0.15 * (a * 6.1).sin(),
+                0.15 * (a * 4.3).cos(),
+                0.05 * (a * 2.7).sin(),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn whole_frame_step_does_not_allocate() {
+    let tau = 1e-3;
+    for n in [4usize, 1024] {
+        let o_points = target(n);
+        let truth = Pose::from_vector6(&[0.01, -0.02, 1.0, 0.1, -0.1, 0.05]).unwrap();
+        let model = Pose::from_vector6(&[0.02, -0.02, 1.0, 0.1, -0.08, 0.05]).unwrap();
+        let star = Pose::from_vector6(&[0.0, 0.0, 0.8, 0.0, 0.0, 0.0]).unwrap();
+        let mut s_true = vec![ImagePoint::default(); n];
+        let mut z_true = vec![0.0; n];
+        project_points(&truth, &o_points, &mut s_true, &mut z_true).unwrap();
+        let task = Task::from_pose(&star, &o_points).unwrap();
+        let switching = Switching {
+            max_iterations: usize::MAX,
+            ..Default::default()
+        };
+        let ibvs = Ibvs::new(IbvsConfig::default(), vec![task], switching).unwrap();
+        for scheme in Scheme::PAPER {
+            let est = Estimator::new(o_points.clone(), scheme).unwrap();
+            let mut data = EstimatorData::new(&est, &model).unwrap();
+            let mut law = IbvsData::new(&ibvs);
+            let mut meas = Measurements::new(n);
+            let (mut s, mut z, mut measured) =
+                (vec![ImagePoint::default(); n], vec![0.0; n], vec![false; n]);
+            let frames = 600;
+            let mut checksum = 0.0;
+            let mut pose_corrected = 0;
+            TRACK.with(|t| t.set(true));
+            let before = ALLOCATIONS.load(Ordering::SeqCst);
+            for k in 0..frames {
+                // all measured, then one hidden, then none, in turn
+                meas.set_all(&s_true);
+                match k % 3 {
+                    0 => {}
+                    1 => meas.hide(k % n),
+                    _ => meas.hide_all(),
+                }
+                let report = est.correct(&mut data, &meas).unwrap();
+                pose_corrected += usize::from(report.pose_corrected);
+                for (i, f) in data.features().iter().enumerate() {
+                    (s[i], z[i], measured[i]) = (f.s, f.z, f.measured);
+                }
+                let out = ibvs
+                    .velocity(&mut law, &s, &z, &measured, k as f64 * tau)
+                    .unwrap();
+                checksum += out.error_norm + report.residual;
+                let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+                est.predict(&mut data, &out.twist.scaled(sign), tau)
+                    .unwrap();
+            }
+            let after = ALLOCATIONS.load(Ordering::SeqCst);
+            TRACK.with(|t| t.set(false));
+            assert!(checksum.is_finite(), "{} N = {n}", scheme.name());
+            // the step really ran its pose correction where the scheme has one
+            // (frames with all or all but one measured: two frames in three)
+            if scheme.keeps_pose() && !matches!(scheme.correction, vs_predict::Correction::Image) {
+                assert_eq!(pose_corrected, 2 * frames / 3, "{} N = {n}", scheme.name());
+            }
+            assert_eq!(
+                after - before,
+                0,
+                "{} N = {n}: {} allocations",
+                scheme.name(),
+                after - before
+            );
+        }
+    }
+}
