@@ -40,7 +40,7 @@ use crate::error::{ControlError, Result};
 use crate::ibvs::{Ibvs, TaskModel};
 use crate::task::{Status, StopOutcome};
 use crate::weight::visibility_weight;
-use nalgebra::{Matrix2x6, Matrix6, Vector2, Vector6};
+use nalgebra::{Matrix2x6, Matrix6, Matrix6x2, Vector2, Vector6};
 use vs_geom::{
     DEFAULT_RCOND, FAST_PATH_MIN_PIVOT_RATIO, ImagePoint, MIN_DEPTH, Twist, VelocityTwistMatrix,
     ldlt_solve6, point_interaction,
@@ -459,20 +459,45 @@ impl Ibvs {
         let mut x_inf = 0.0_f64;
         let err = |i: usize| Vector2::new(s[i].x - s_star[i].x, s[i].y - s_star[i].y);
         if all_one && self.config.interaction == InteractionChoice::Desired {
-            let mut q = Vector6::zeros();
-            for ((b, si), ss) in task.inv_blocks.iter().zip(s).zip(s_star) {
-                let e = Vector2::new(si.x - ss.x, si.y - ss.y);
+            // q = sum_i B_i e_i over 4 independent partial sums, so that the
+            // additions of consecutive features do not wait on each other
+            let n = self.n;
+            let (blocks, s, s_star) = (&task.inv_blocks[..n], &s[..n], &s_star[..n]);
+            let mut part = [Vector6::zeros(); 4];
+            let mut amax = [0.0_f64; 4];
+            let add = |q: &mut Vector6<f64>,
+                       a: &mut f64,
+                       b: &Matrix6x2<f64>,
+                       si: &ImagePoint,
+                       ss: &ImagePoint| {
+                let (ex, ey) = (si.x - ss.x, si.y - ss.y);
                 // plain comparisons: the inputs are finite (checked), no NaN rule needed
-                let a = if e.x.abs() > e.y.abs() {
-                    e.x.abs()
+                let m = if ex.abs() > ey.abs() {
+                    ex.abs()
                 } else {
-                    e.y.abs()
+                    ey.abs()
                 };
-                if a > x_inf {
-                    x_inf = a;
+                if m > *a {
+                    *a = m;
                 }
-                q += b * e;
+                *q += b.column(0) * ex + b.column(1) * ey;
+            };
+            let (bc, sc, ssc) = (
+                blocks.chunks_exact(4),
+                s.chunks_exact(4),
+                s_star.chunks_exact(4),
+            );
+            let (bt, st, sst) = (bc.remainder(), sc.remainder(), ssc.remainder());
+            for ((b, si), ss) in bc.zip(sc).zip(ssc) {
+                for k in 0..4 {
+                    add(&mut part[k], &mut amax[k], &b[k], &si[k], &ss[k]);
+                }
             }
+            for (k, ((b, si), ss)) in bt.iter().zip(st).zip(sst).enumerate() {
+                add(&mut part[k], &mut amax[k], b, si, ss);
+            }
+            let q = (part[0] + part[1]) + (part[2] + part[3]);
+            let x_inf = amax[0].max(amax[1]).max(amax[2].max(amax[3]));
             return Ok((q, LawSolve::Precomputed, x_inf));
         }
         let mut ata = Matrix6::zeros();
