@@ -168,14 +168,28 @@ impl Chain {
     /// with a non-finite entry is an `Err`.
     pub fn check_limits(&self, q: &[f64]) -> Result<LimitReport> {
         self.check_q(q)?;
+        Ok(self.limit_report(q))
+    }
+
+    /// [`Chain::check_limits`] for a `q` already checked by [`Chain::check_q`].
+    pub(crate) fn limit_report(&self, q: &[f64]) -> LimitReport {
         let mut report = LimitReport::default();
-        for v in self.limit_violations(q) {
-            report.violations += 1;
-            if report.worst.is_none_or(|w| v.excess() > w.excess()) {
-                report.worst = Some(v);
+        for (joint, (lim, &q)) in self.position_limits.iter().zip(q).enumerate() {
+            let Some((lower, upper)) = *lim else { continue };
+            if q < lower || q > upper {
+                let v = LimitViolation {
+                    joint,
+                    q,
+                    lower,
+                    upper,
+                };
+                report.violations += 1;
+                if report.worst.is_none_or(|w| v.excess() > w.excess()) {
+                    report.worst = Some(v);
+                }
             }
         }
-        Ok(report)
+        report
     }
 
     /// Every joint of `q` outside its limits, base to tip (no allocation).

@@ -70,6 +70,10 @@ impl Damping {
 
     /// `Err(InvalidParameter)` for a negative or non-finite parameter.
     pub fn validate(&self) -> Result<()> {
+        let ok = |v: f64| v.is_finite() && v >= 0.0;
+        if ok(self.singular_region) && ok(self.max_damping) {
+            return Ok(());
+        }
         for (what, value) in [
             ("damping singular_region", self.singular_region),
             ("damping max_damping", self.max_damping),
@@ -98,7 +102,7 @@ pub struct DlsInfo {
 /// Iterations of the inverse iteration at most.
 const MAX_ITERATIONS: usize = 60;
 /// Relative residual `|G v - lambda v| / lambda` at which the iteration stops.
-const TOLERANCE: f64 = 1e-3;
+const TOLERANCE: f64 = 1e-2;
 
 /// Scratch of [`dls_solve`]: the last eigenvector estimate, so that a robot
 /// moving smoothly gets its smallest singular value in one or two iterations.
@@ -307,7 +311,8 @@ pub fn dls_solve(
 /// The columns of a column-major 6 x n matrix.
 #[inline(always)]
 fn columns(j: &[f64]) -> impl Iterator<Item = &[f64; 6]> {
-    j.chunks_exact(6).filter_map(|c| <&[f64; 6]>::try_from(c).ok())
+    j.chunks_exact(6)
+        .filter_map(|c| <&[f64; 6]>::try_from(c).ok())
 }
 
 /// `n >= 6`: factor the 6 x 6 `J J^T (+ mu^2 I)`, `q_dot = J^T y`.
@@ -318,20 +323,52 @@ fn solve_wide(
     damping: &Damping,
     q_dot: &mut [f64],
 ) -> Result<DlsInfo> {
-    // J J^T (lower triangle)
-    let mut g = [[0.0f64; 6]; 6];
-    for v in columns(cols) {
+    if let Ok(square) = <&[f64; 36]>::try_from(cols) {
+        // n = 6, the common arm: every index a constant
+        let mut jc = [[0.0f64; 6]; 6];
+        for (c, col) in jc.iter_mut().enumerate() {
+            col.copy_from_slice(&square[6 * c..6 * c + 6]);
+        }
+        let mut g = gram(jc.iter());
+        let (y, info) = factor_and_solve(ws, &mut g, x, damping)?;
+        let mut out = [0.0; 6];
+        for c in 0..6 {
+            out[c] = dot(&jc[c], &y);
+        }
+        q_dot.copy_from_slice(&out);
+        return check_output(q_dot, info);
+    }
+    let mut g = gram(columns(cols));
+    let (y, info) = factor_and_solve(ws, &mut g, x, damping)?;
+    for (out, v) in q_dot.iter_mut().zip(columns(cols)) {
+        *out = dot(v, &y);
+    }
+    check_output(q_dot, info)
+}
+
+/// `J J^T` (lower triangle) from the columns of `J`.
+#[inline(always)]
+fn gram<'a>(cols: impl Iterator<Item = &'a [f64; 6]>) -> [[f64; 6]; 6] {
+    // packed, with constant indices once unrolled: the sums stay in registers
+    let mut packed = [0.0f64; 21];
+    for v in cols {
+        let mut k = 0;
         for a in 0..6 {
-            for b in 0..=a {
-                g[a][b] += v[a] * v[b];
+            for b in 0..a + 1 {
+                packed[k] += v[a] * v[b];
+                k += 1;
             }
         }
     }
-    let y = factor_and_solve(ws, &mut g, x, damping)?;
-    for (out, v) in q_dot.iter_mut().zip(columns(cols)) {
-        *out = dot(v, &y.0);
+    let mut g = [[0.0f64; 6]; 6];
+    let mut k = 0;
+    for a in 0..6 {
+        for b in 0..a + 1 {
+            g[a][b] = packed[k];
+            k += 1;
+        }
     }
-    check_output(q_dot, y.1)
+    g
 }
 
 /// `n < 6`: factor the n x n `J^T J (+ mu^2 I)`, `q_dot = y`.
@@ -351,9 +388,9 @@ fn solve_tall<const M: usize>(
             g[a][b] = dot(ca, cb);
         }
     }
-    let y = factor_and_solve(ws, &mut g, &rhs, damping)?;
-    q_dot.copy_from_slice(&y.0);
-    check_output(q_dot, y.1)
+    let (y, info) = factor_and_solve(ws, &mut g, &rhs, damping)?;
+    q_dot.copy_from_slice(&y);
+    check_output(q_dot, info)
 }
 
 /// The shared part: `sigma_min` of the Gram matrix `g` (lower triangle), the
@@ -487,9 +524,9 @@ mod tests {
                 let svd = j.clone().svd(false, false);
                 let s_min = svd.singular_values.min();
                 let s_max = svd.singular_values.max();
-                // residual 1e-3: lambda to ~1e-6 (residual^2 / relative gap) when
-                // separated, 1e-3 at worst; sigma to half that. 1/rho bounds
-                // lambda_min from above (Rayleigh quotient).
+                // residual 1e-2 lambda: lambda to ~1e-4 / (relative gap)
+                // (Kato-Temple, see the next test), sigma to half that; the
+                // estimate bounds lambda_min from above (Rayleigh quotient).
                 // (up to the Gram matrix's rounding, ~eps sigma_max^2 on sigma^2)
                 let rounding = 1e-15 * s_max * s_max / s_min;
                 assert!(
@@ -514,6 +551,74 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// The documented bound on the estimate, against the SVD: with
+    /// `lambda = sigma_est^2`, `lambda_min <= lambda` (Rayleigh quotient, up
+    /// to the Gram matrix's rounding) and, when `lambda_2 > lambda`,
+    /// `lambda - lambda_min <= (1e-2 lambda)^2 / (lambda_2 - lambda)`
+    /// (Kato-Temple with the stopping residual), for cold starts on random
+    /// matrices and for warm starts along a slowly turning one.
+    #[test]
+    fn estimate_obeys_the_kato_temple_bound() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut ws = DlsWorkspace::new();
+        let mut drift = DMatrix::<f64>::zeros(6, 6);
+        let mut stalled = 0;
+        for trial in 0..400 {
+            let n = 1 + trial % 8;
+            let warm = trial >= 200;
+            let j = if warm {
+                // warm start: each matrix a small step from the previous one
+                drift += DMatrix::from_fn(6, 6, |_, _| rng.random_range(-0.02..0.02));
+                DMatrix::<f64>::identity(6, 6) * 0.3 + &drift
+            } else {
+                ws = DlsWorkspace::new();
+                let mut j = DMatrix::from_fn(6, n, |_, _| rng.random_range(-1.0..1.0));
+                if trial % 3 == 0 {
+                    // a small singular value: scale a random direction down
+                    let c0 = j.column(0) * 1e-3;
+                    j.set_column(0, &c0);
+                }
+                j
+            };
+            let x = Vector6::from_fn(|_, _| rng.random_range(-1.0..1.0));
+            let mut q_dot = vec![0.0; j.ncols()];
+            let info = dls_solve(&mut ws, &j, &x, &Damping::default(), &mut q_dot).unwrap();
+            let mut sv: Vec<f64> = j
+                .clone()
+                .svd(false, false)
+                .singular_values
+                .iter()
+                .copied()
+                .collect();
+            sv.sort_by(f64::total_cmp);
+            let (l1, lambda) = (sv[0] * sv[0], info.min_singular_value.powi(2));
+            // rounding of the Gram matrix: ~ 10 eps sigma_max^2 on its eigenvalues
+            let rounding = 10.0 * f64::EPSILON * sv[sv.len() - 1].powi(2);
+            assert!(lambda >= l1 - rounding, "trial {trial}: {lambda} < {l1}");
+            if info.iterations == MAX_ITERATIONS {
+                // only a slow rate (lambda_1 / lambda_2)^k stalls it
+                let ratio = (sv[1] / sv[0]).powi(2);
+                assert!(ratio < 1.1, "trial {trial}: not converged, ratio {ratio}");
+                stalled += 1;
+            }
+            // (the bound needs the stopping residual: not when the 60
+            // iterations ran out, which happens for eigenvalues within a few
+            // per cent of each other; the estimate is then still an upper
+            // bound, and within the cluster)
+            if sv.len() > 1 && info.iterations < MAX_ITERATIONS {
+                let l2 = sv[1] * sv[1];
+                if l2 > lambda {
+                    let bound = (TOLERANCE * lambda).powi(2) / (l2 - lambda);
+                    assert!(
+                        lambda - l1 <= bound + rounding,
+                        "trial {trial}: {lambda} - {l1} > {bound}"
+                    );
+                }
+            }
+        }
+        assert!(stalled < 20, "{stalled} of 400 did not converge");
     }
 
     #[test]

@@ -10,8 +10,8 @@
 use crate::chain::{Chain, JointType};
 use crate::data::ChainData;
 use crate::error::{Result, RobotError};
-use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 use crate::trig::{LANES, sin_cos_lanes};
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
 use vs_geom::Pose;
 
 /// The frame in which [`Chain::jacobian`] expresses the tip's twist.
@@ -55,6 +55,10 @@ pub(crate) enum Motion {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct FastJoint {
     pre_t: [f64; 3],
+    /// The half angle fed to `sin_cos` is `half_scale q + half_offset`
+    /// (`sign / 2` and the folded offset; 0 and 0 for a prismatic joint).
+    half_scale: f64,
+    half_offset: f64,
     motion: Motion,
     axis: AxisKind,
     /// +1 or -1: the axis is `sign * e_k` for the coordinate kinds.
@@ -85,7 +89,11 @@ const FOLD_TOLERANCE: f64 = 4.0 * f64::EPSILON;
 fn half_angle_about(pre_q: &[f64; 4], u: &[f64; 3]) -> Option<f64> {
     let v = [pre_q[1], pre_q[2], pre_q[3]];
     let along = v[0] * u[0] + v[1] * u[1] + v[2] * u[2];
-    let off = [v[0] - along * u[0], v[1] - along * u[1], v[2] - along * u[2]];
+    let off = [
+        v[0] - along * u[0],
+        v[1] - along * u[1],
+        v[2] - along * u[2],
+    ];
     let off = (off[0] * off[0] + off[1] * off[1] + off[2] * off[2]).sqrt();
     (off <= FOLD_TOLERANCE).then(|| along.atan2(pre_q[0]))
 }
@@ -113,8 +121,8 @@ impl FastChain {
                     AxisKind::General(u) => u,
                 };
                 let motion = if chain.types[i] == JointType::Prismatic {
-                    let identity = pre_q[1..].iter().all(|v| v.abs() <= FOLD_TOLERANCE)
-                        && pre_q[0] > 0.0;
+                    let identity =
+                        pre_q[1..].iter().all(|v| v.abs() <= FOLD_TOLERANCE) && pre_q[0] > 0.0;
                     Motion::Translation {
                         pre_q: (!identity).then_some(pre_q),
                     }
@@ -124,8 +132,15 @@ impl FastChain {
                         None => Motion::Rotation { pre_q },
                     }
                 };
+                let (half_scale, half_offset) = match motion {
+                    Motion::FoldedRotation { half_offset } => (0.5 * sign, half_offset),
+                    Motion::Rotation { .. } => (0.5 * sign, 0.0),
+                    Motion::Translation { .. } => (0.0, 0.0),
+                };
                 FastJoint {
                     pre_t,
+                    half_scale,
+                    half_offset,
                     motion,
                     axis,
                     sign,
@@ -250,6 +265,7 @@ impl Chain {
         let mut r = [1.0, 0.0, 0.0, 0.0];
         let mut t = [0.0; 3];
         let joints = &self.fast.joints;
+        let mut first = true;
         let mut frames = data
             .joint_frames
             .iter_mut()
@@ -260,11 +276,7 @@ impl Chain {
             // cosines together (vectorised; the library beyond 1e5 rad)
             let mut half = [0.0; LANES];
             for ((h, j), &qi) in half.iter_mut().zip(block).zip(q_block) {
-                *h = match j.motion {
-                    Motion::FoldedRotation { half_offset } => 0.5 * j.sign * qi + half_offset,
-                    Motion::Rotation { .. } => 0.5 * j.sign * qi,
-                    Motion::Translation { .. } => 0.0,
-                };
+                *h = j.half_scale * qi + j.half_offset;
             }
             let (sin, cos) = if half.iter().all(|h| h.abs() <= 1e5) {
                 sin_cos_lanes(&half)
@@ -281,8 +293,14 @@ impl Chain {
                 .zip(sin.iter().zip(&cos))
                 .zip(&mut frames)
             {
-                let d = qrot(&r, &j.pre_t);
-                t = [t[0] + d[0], t[1] + d[1], t[2] + d[2]];
+                if first {
+                    // the base frame: no rotation yet
+                    t = j.pre_t;
+                    first = false;
+                } else {
+                    let d = qrot(&r, &j.pre_t);
+                    t = [t[0] + d[0], t[1] + d[1], t[2] + d[2]];
+                }
                 let z;
                 match j.motion {
                     Motion::FoldedRotation { .. } => {
@@ -407,5 +425,36 @@ impl Chain {
             col[3..].copy_from_slice(&ang);
         }
         Ok(data.b_m_e)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::BundledRobot;
+
+    /// The UR5's constant rotations are all about the next joint's axis (or
+    /// none): every joint is folded; the Panda's are about x for z axes: none is.
+    #[test]
+    fn constant_rotations_about_the_axis_are_folded() -> Result<()> {
+        let ur5 = BundledRobot::Ur5.chain()?;
+        let folded = |c: &Chain| {
+            c.fast
+                .joints
+                .iter()
+                .filter(|j| matches!(j.motion, Motion::FoldedRotation { .. }))
+                .count()
+        };
+        assert_eq!(folded(&ur5), 6);
+        // shoulder_lift and wrist_1: Ry(pi/2) before a y axis, half offset pi/4
+        for k in [1, 3] {
+            let Motion::FoldedRotation { half_offset } = ur5.fast.joints[k].motion else {
+                unreachable!("checked above")
+            };
+            assert!((half_offset - std::f64::consts::FRAC_PI_4).abs() < 1e-11);
+        }
+        let panda = BundledRobot::Panda.chain()?;
+        assert_eq!(folded(&panda), 1); // joint 1 only (no constant rotation)
+        Ok(())
     }
 }

@@ -47,7 +47,7 @@ pub struct JointVelocityReport {
 }
 
 /// `q_dot = eJe^+ e_v` (damped), then velocity-limit scaling; `data.chain`
-/// must hold the tip-frame Jacobian at `q`.
+/// must hold the tip-frame Jacobian at `q` (which that call checked).
 pub(crate) fn effector_twist_to_joints(
     chain: &Chain,
     data: &mut RigData,
@@ -56,7 +56,7 @@ pub(crate) fn effector_twist_to_joints(
     e_v: &Twist,
     q_dot: &mut [f64],
 ) -> Result<JointVelocityReport> {
-    let limits = chain.check_limits(q)?;
+    let limits = chain.limit_report(q);
     let info = dls_solve(
         &mut data.dls,
         &data.chain.jacobian,

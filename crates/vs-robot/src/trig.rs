@@ -130,7 +130,16 @@ mod tests {
                 *v = rng.random_range(-range..range);
             }
             if i == 0 {
-                x = [0.0, -0.0, 1e-300, -1e5, 1e5, std::f64::consts::PI, -3.0, 2.0];
+                x = [
+                    0.0,
+                    -0.0,
+                    1e-300,
+                    -1e5,
+                    1e5,
+                    std::f64::consts::PI,
+                    -3.0,
+                    2.0,
+                ];
             }
             let (s, c) = sin_cos_lanes(&x);
             for k in 0..LANES {
