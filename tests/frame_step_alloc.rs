@@ -6,54 +6,14 @@
 
 // Fixtures are built from constants: a failure is a bug of the test itself.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
-// A global allocator is an unsafe trait; this test binary is the one place
-// where the facade needs it (it forwards to the system allocator unchanged).
-#![allow(unsafe_code)]
 
 use nalgebra::Point3;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicUsize, Ordering};
 use vs_control::{Ibvs, IbvsConfig, IbvsData, Switching, Task};
 use vs_geom::{ImagePoint, Pose, project_points};
 use vs_predict::{Estimator, EstimatorData, Measurements, Scheme};
 
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-thread_local! {
-    /// Only allocations of the thread under test count (the harness's own
-    /// threads may allocate at any time).
-    static TRACK: Cell<bool> = const { Cell::new(false) };
-}
-
-fn count() {
-    if TRACK.try_with(|t| t.get()).unwrap_or(false) {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-    }
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        count();
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: vs_testkit::CountingAllocator = vs_testkit::CountingAllocator;
 
 /// A non-planar target of n points (n = 4: the paper's square).
 fn target(n: usize) -> Vec<Point3<f64>> {
@@ -104,8 +64,7 @@ fn whole_frame_step_does_not_allocate() {
             let frames = 600;
             let mut checksum = 0.0;
             let mut pose_corrected = 0;
-            TRACK.with(|t| t.set(true));
-            let before = ALLOCATIONS.load(Ordering::SeqCst);
+            let tracking = vs_testkit::track();
             for k in 0..frames {
                 // all measured, then one hidden, then none, in turn
                 meas.set_all(&s_true);
@@ -127,8 +86,8 @@ fn whole_frame_step_does_not_allocate() {
                 est.predict(&mut data, &out.twist.scaled(sign), tau)
                     .unwrap();
             }
-            let after = ALLOCATIONS.load(Ordering::SeqCst);
-            TRACK.with(|t| t.set(false));
+            let allocations = tracking.count();
+            drop(tracking);
             assert!(checksum.is_finite(), "{} N = {n}", scheme.name());
             // the step really ran its pose correction where the scheme has one
             // (frames with all or all but one measured: two frames in three)
@@ -136,11 +95,10 @@ fn whole_frame_step_does_not_allocate() {
                 assert_eq!(pose_corrected, 2 * frames / 3, "{} N = {n}", scheme.name());
             }
             assert_eq!(
-                after - before,
+                allocations,
                 0,
-                "{} N = {n}: {} allocations",
-                scheme.name(),
-                after - before
+                "{} N = {n}: {allocations} allocations",
+                scheme.name()
             );
         }
     }

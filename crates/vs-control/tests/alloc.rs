@@ -5,45 +5,19 @@
 
 // Test helpers outside #[test] functions panic on fixture errors by design.
 #![allow(clippy::expect_used)]
-// A counting global allocator needs `unsafe impl GlobalAlloc`; it only
-// forwards to the system allocator.
-#![allow(unsafe_code)]
 
 mod common;
 
 use common::*;
 use nalgebra::Point3;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
 use vs_control::{
     Gain, Ibvs, IbvsConfig, IbvsData, InteractionChoice, Inverse, LawSolve, MissingPolicy,
     Switching,
 };
 use vs_geom::{ImagePoint, ImageWindow, Pose, VelocityTwistMatrix, project_points};
 
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: vs_testkit::CountingAllocator = vs_testkit::CountingAllocator;
 
 /// Five points, three of them collinear (0, 1, 4): measuring only those three
 /// leaves a rank-deficient system, which takes the SVD fall-back.
@@ -119,7 +93,7 @@ fn no_allocation_per_frame() {
     ];
     let mut svd_frames = 0;
     let mut frames = 0;
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let tracking = vs_testkit::track();
     for (ibvs, data) in laws.iter_mut() {
         let mut c_m_o = c_m_o_initial();
         for k in 0..200 {
@@ -145,16 +119,14 @@ fn no_allocation_per_frame() {
             }
         }
     }
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    let allocations = tracking.count();
     assert_eq!(
-        after - before,
-        0,
-        "{} allocations in {frames} frames",
-        after - before
+        allocations, 0,
+        "{allocations} allocations in {frames} frames"
     );
     assert!(svd_frames > 0, "the SVD fall-back was not exercised");
     // the counter is live: one allocation is seen
     let probe: Vec<u8> = Vec::with_capacity(std::hint::black_box(8));
-    assert!(ALLOCATIONS.load(Ordering::SeqCst) > after);
+    assert!(tracking.count() > allocations);
     drop(probe);
 }

@@ -6,57 +6,17 @@
 
 // Test helpers outside #[test] functions unwrap fixtures built from constants.
 #![allow(clippy::unwrap_used)]
-// A global allocator is an unsafe trait; this test binary is the one place
-// where the crate needs it (it forwards to the system allocator unchanged).
-#![allow(unsafe_code)]
 
 use nalgebra::Point3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicUsize, Ordering};
 use vs_geom::{ImagePoint, Pose, Twist, project_points};
 use vs_predict::{
     Correction, Estimator, EstimatorData, Measurements, PoseIntegrator, Prediction, Scheme,
 };
 
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-thread_local! {
-    /// Only allocations of the thread under test count (the test harness's own
-    /// threads may allocate at any time).
-    static TRACK: Cell<bool> = const { Cell::new(false) };
-}
-
-fn count() {
-    if TRACK.try_with(|t| t.get()).unwrap_or(false) {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-    }
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        count();
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: vs_testkit::CountingAllocator = vs_testkit::CountingAllocator;
 
 #[test]
 fn per_frame_steps_do_not_allocate() {
@@ -117,8 +77,7 @@ fn per_frame_steps_do_not_allocate() {
             })
             .collect();
         let mut checksum = 0.0;
-        TRACK.with(|t| t.set(true));
-        let before = ALLOCATIONS.load(Ordering::SeqCst);
+        let tracking = vs_testkit::track();
         for k in 0..frames {
             for i in 0..n {
                 if vis[k][i] {
@@ -132,15 +91,14 @@ fn per_frame_steps_do_not_allocate() {
             checksum += data.features().iter().map(|f| f.s.x).sum::<f64>();
             est.predict(&mut data, &twists[k], 0.01).unwrap();
         }
-        let after = ALLOCATIONS.load(Ordering::SeqCst);
-        TRACK.with(|t| t.set(false));
+        let allocations = tracking.count();
+        drop(tracking);
         assert!(checksum.is_finite());
         assert_eq!(
-            after - before,
+            allocations,
             0,
-            "{}: {} allocations",
-            scheme.name(),
-            after - before
+            "{}: {allocations} allocations",
+            scheme.name()
         );
     }
 }

@@ -3,57 +3,18 @@
 //! reduced field of view, a mask, a sheet and clutter, through both gatings.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
-// A global allocator is an unsafe trait; this test binary is the one place
-// where the crate needs it (it forwards to the system allocator unchanged).
-#![allow(unsafe_code)]
 
 mod common;
 
 use nalgebra::{Point3, Vector3};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-use std::sync::atomic::{AtomicUsize, Ordering};
 use vs_geom::{CameraIntrinsics, ImageWindow, Pixel, Pose};
 use vs_vision::{
     Blob, Detector, DetectorConfig, Gating, RenderConfig, Renderer, Scene, Sheet, Tracker,
     TrackerConfig,
 };
 
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-thread_local! {
-    /// Only allocations of the thread under test count.
-    static TRACK: Cell<bool> = const { Cell::new(false) };
-}
-
-fn count() {
-    if TRACK.try_with(|t| t.get()).unwrap_or(false) {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-    }
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        count();
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: vs_testkit::CountingAllocator = vs_testkit::CountingAllocator;
 
 #[test]
 fn per_frame_path_allocates_nothing() {
@@ -95,8 +56,7 @@ fn per_frame_path_allocates_nothing() {
     ];
     let mut predicted = [Pixel::default(); 4];
     let mut associated = 0usize;
-    ALLOCATIONS.store(0, Ordering::SeqCst);
-    TRACK.with(|t| t.set(true));
+    let tracking = vs_testkit::track();
     for k in 0..200 {
         let a = k as f64 * 0.01;
         let c_m_o = Pose::from_vector6(&[
@@ -129,8 +89,8 @@ fn per_frame_path_allocates_nothing() {
             associated += m.iter().filter(|m| m.detection().is_some()).count();
         }
     }
-    TRACK.with(|t| t.set(false));
-    let n = ALLOCATIONS.load(Ordering::SeqCst);
+    let n = tracking.count();
+    drop(tracking);
     assert!(associated > 800, "the frames did associate ({associated})");
     assert_eq!(n, 0, "{n} allocations in 200 frames");
 }
