@@ -170,7 +170,11 @@ impl Sensor {
     ) -> Result<(ImagePoint, f64, Pixel), (ImagePoint, f64, Hidden)> {
         let Ok((s, z)) = project_point(c_m_o, o_p, index) else {
             let c_p = c_m_o.transform_point(o_p);
-            return Err((ImagePoint::new(f64::NAN, f64::NAN), c_p.z, Hidden::BehindCamera));
+            return Err((
+                ImagePoint::new(f64::NAN, f64::NAN),
+                c_p.z,
+                Hidden::BehindCamera,
+            ));
         };
         let pixel = self.camera.to_pixel(&s);
         if !self.window.contains_pixel(&pixel) {
@@ -221,8 +225,14 @@ mod tests {
         });
         let c = Vector3::zeros();
         assert!(sheet.hides(&c, &Vector3::new(0.0, 0.0, 1.0)));
-        assert!(!sheet.hides(&c, &Vector3::new(0.0, 0.0, 0.4)), "in front of the sheet");
-        assert!(!sheet.hides(&c, &Vector3::new(0.5, 0.0, 1.0)), "beside the sheet");
+        assert!(
+            !sheet.hides(&c, &Vector3::new(0.0, 0.0, 0.4)),
+            "in front of the sheet"
+        );
+        assert!(
+            !sheet.hides(&c, &Vector3::new(0.5, 0.0, 1.0)),
+            "beside the sheet"
+        );
     }
 
     #[test]
@@ -241,10 +251,32 @@ mod tests {
         let mut s = [ImagePoint::default(); 2];
         let mut z = [0.0; 2];
         let mut m = Measurements::new(2);
-        sensor.observe(0.0, &c_m_o, &Pose::identity(), &pts, &mut rng, &mut s, &mut z, &mut m);
+        sensor.observe(
+            0.0,
+            &c_m_o,
+            &Pose::identity(),
+            &pts,
+            &mut rng,
+            &mut s,
+            &mut z,
+            &mut m,
+        );
         assert_eq!(m.visible, vec![true, false], "x = 0.2 is outside +-0.12");
-        sensor.observe(1.5, &c_m_o, &Pose::identity(), &pts, &mut rng, &mut s, &mut z, &mut m);
-        assert_eq!(m.visible, vec![false, false], "the centre is occluded at t = 1.5");
+        sensor.observe(
+            1.5,
+            &c_m_o,
+            &Pose::identity(),
+            &pts,
+            &mut rng,
+            &mut s,
+            &mut z,
+            &mut m,
+        );
+        assert_eq!(
+            m.visible,
+            vec![false, false],
+            "the centre is occluded at t = 1.5"
+        );
         assert!((s[1].x - 0.2).abs() < 1e-15, "truth is kept when hidden");
     }
 }
