@@ -191,6 +191,30 @@ fn chol_solve<const M: usize>(l: &[[f64; M]; M], b: &[f64; M]) -> [f64; M] {
     y
 }
 
+/// [`chol_solve`] for two right-hand sides at once (the same operations side
+/// by side, which the compiler pairs in SIMD registers).
+#[inline(always)]
+fn chol_solve_pair<const M: usize>(l: &[[f64; M]; M], b: &[[f64; 2]; M]) -> [[f64; 2]; M] {
+    let mut y = [[0.0; 2]; M];
+    for i in 0..M {
+        let mut v = b[i];
+        for k in 0..i {
+            v[0] -= l[i][k] * y[k][0];
+            v[1] -= l[i][k] * y[k][1];
+        }
+        y[i] = [v[0] * l[i][i], v[1] * l[i][i]];
+    }
+    for i in (0..M).rev() {
+        let mut v = y[i];
+        for k in i + 1..M {
+            v[0] -= l[k][i] * y[k][0];
+            v[1] -= l[k][i] * y[k][1];
+        }
+        y[i] = [v[0] * l[i][i], v[1] * l[i][i]];
+    }
+    y
+}
+
 #[inline(always)]
 fn dot<const M: usize>(a: &[f64; M], b: &[f64; M]) -> f64 {
     let mut s = 0.0;
@@ -200,10 +224,15 @@ fn dot<const M: usize>(a: &[f64; M], b: &[f64; M]) -> f64 {
     s
 }
 
-/// `(lambda_min(G), solves)` by inverse iteration through the factor `l`
-/// (see [`DlsWorkspace`]).
+/// `(lambda_min(G), solves, G^-1 rhs)` by inverse iteration through the
+/// factor `l` (see [`DlsWorkspace`]); the first solve also solves for `rhs`
+/// (the undamped least squares, used when no damping applies).
 #[inline(always)]
-fn min_eigenvalue<const M: usize>(ws: &mut DlsWorkspace, l: &[[f64; M]; M]) -> (f64, usize) {
+fn min_eigenvalue<const M: usize>(
+    ws: &mut DlsWorkspace,
+    l: &[[f64; M]; M],
+    rhs: &[f64; M],
+) -> (f64, usize, [f64; M]) {
     let mut x = [0.0; M];
     x.copy_from_slice(&ws.x[..M]);
     let mut nx = dot(&x, &x).sqrt();
@@ -217,13 +246,28 @@ fn min_eigenvalue<const M: usize>(ws: &mut DlsWorkspace, l: &[[f64; M]; M]) -> (
     }
     let mut lambda = 0.0;
     let mut iterations = 0;
+    let mut solution = [0.0; M];
     for _ in 0..MAX_ITERATIONS {
         iterations += 1;
-        let y = chol_solve(l, &x);
+        let y = if iterations == 1 {
+            let mut both = [[0.0; 2]; M];
+            for k in 0..M {
+                both[k] = [x[k], rhs[k]];
+            }
+            let both = chol_solve_pair(l, &both);
+            let mut y = [0.0; M];
+            for k in 0..M {
+                y[k] = both[k][0];
+                solution[k] = both[k][1];
+            }
+            y
+        } else {
+            chol_solve(l, &x)
+        };
         let xy = dot(&x, &y);
         let yy = dot(&y, &y);
         if !(yy.is_finite() && yy > 0.0 && xy > 0.0) {
-            return (0.0, iterations);
+            return (0.0, iterations, solution);
         }
         // Rayleigh quotient and residual of the new iterate v = y / |y|
         lambda = xy / yy;
@@ -242,7 +286,7 @@ fn min_eigenvalue<const M: usize>(ws: &mut DlsWorkspace, l: &[[f64; M]; M]) -> (
         }
     }
     ws.x[..M].copy_from_slice(&x);
-    (lambda, iterations)
+    (lambda, iterations, solution)
 }
 
 /// Damped least squares `q_dot = J^T (J J^T + mu^2 I)^-1 x` for a 6 x n `J`,
@@ -413,11 +457,11 @@ fn factor_and_solve<const M: usize>(
         });
     }
     let mut l = [[0.0f64; M]; M];
-    let (min_singular_value, iterations) = if cholesky(g, &mut l) {
-        let (lambda, it) = min_eigenvalue(ws, &l);
-        (lambda.max(0.0).sqrt(), it)
+    let (min_singular_value, iterations, undamped) = if cholesky(g, &mut l) {
+        let (lambda, it, y) = min_eigenvalue(ws, &l, rhs);
+        (lambda.max(0.0).sqrt(), it, y)
     } else {
-        (0.0, 0)
+        (0.0, 0, [0.0; M])
     };
     let mu = damping.damping_factor(min_singular_value);
     // undamped at a singularity: sigma_min below DEFAULT_RCOND times |J|_F
@@ -425,16 +469,19 @@ fn factor_and_solve<const M: usize>(
     if mu == 0.0 && min_singular_value <= DEFAULT_RCOND * trace.sqrt() {
         return Err(RobotError::Singular { min_singular_value });
     }
-    if mu > 0.0 {
+    let y = if mu > 0.0 {
         for k in 0..M {
             g[k][k] += mu * mu;
         }
         if !cholesky(g, &mut l) {
             return Err(RobotError::Singular { min_singular_value });
         }
-    }
+        chol_solve(&l, rhs)
+    } else {
+        undamped
+    };
     Ok((
-        chol_solve(&l, rhs),
+        y,
         DlsInfo {
             min_singular_value,
             damping: mu,
