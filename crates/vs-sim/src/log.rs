@@ -179,6 +179,8 @@ pub struct RunSummary {
     pub pose_corrected_frames: usize,
     /// Number of tasks completed.
     pub tasks_completed: usize,
-    /// The rendered measurement path's metrics (`None`: analytic path).
+    /// The rendered measurement path's metrics (`None`: analytic path, and the
+    /// key is then left out of `summary.json`).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub vision: Option<crate::vision::VisionSummary>,
 }

@@ -86,6 +86,7 @@ fn md_cell(s: &str) -> String {
 ///     rig: "free_flying".into(), converged: true, outcome: "converged".into(), frames: 412,
 ///     final_error: 3.2e-5, final_true_error: 3.2e-5, final_pose_error_m: 1.1e-5,
 ///     final_pose_error_rad: 2.0e-5, max_prediction_error_px: Some(0.8),
+///     prediction_rmse_px: Some(0.3), frames_to_converge: Some(412),
 ///     final_depth_error_m: 1e-7, predicted_frames: 120, pose_corrected_frames: 290,
 ///     tasks_completed: 1,
 ///     vision: None,
