@@ -1,11 +1,17 @@
 //! Forward kinematics and the geometric Jacobian of the tip.
 //!
-//! The hot loop works on plain arrays: per joint, one quaternion product for
-//! the constant transform, one for the joint rotation (specialised when the
-//! axis is a coordinate axis, as in every bundled robot: 8 products instead of
-//! 16), one rotation of the constant translation; the Jacobian's axis column
-//! comes from the quaternion without forming the whole matrix. Quaternions
-//! are `[w, x, y, z]`.
+//! The hot loop works on plain arrays. At load time each joint is compiled:
+//! a constant rotation about the joint's own axis (the identity included, as
+//! for every UR5 joint) is folded into the angle as an offset, so that the
+//! joint costs one axis-specialised product (8 multiplications for a
+//! coordinate axis) instead of a full quaternion product plus that one; any
+//! other constant rotation keeps its product. Per call, the half angles of
+//! up to eight joints go through one branch-free `sin_cos` evaluated two
+//! lanes at a time; then per joint one rotation of the constant translation
+//! (skipped for the first joint, which starts from the base), the joint's
+//! product, and its axis in the base read from the quaternion without
+//! forming the matrix. The Jacobian's columns come from the axes and origins
+//! so computed. Quaternions are `[w, x, y, z]`.
 
 use crate::chain::{Chain, JointType};
 use crate::data::ChainData;

@@ -3,9 +3,10 @@
 //! Cody-Waite reduction by pi/2 (fdlibm's two-part constant, exact products
 //! for `|k| < 2^20`) and fdlibm's minimax kernels on `[-pi/4, pi/4]`; the
 //! quadrant picks signs and order. Within 2 ulp of `f64::sin_cos` over
-//! `|x| <= 1e5` (tested); beyond that, and for non-finite input, it defers to
-//! `f64::sin_cos`. It inlines and has no call or table, which makes the six
-//! joint angles of an arm about twice as fast as the library call here.
+//! `|x| <= 1e5` (tested); beyond that, and for non-finite input, the caller
+//! uses `f64::sin_cos`. [`sin_cos_lanes`] takes eight arguments without a
+//! branch or a call, so that the compiler evaluates them two by two in SIMD
+//! registers.
 
 // The constants are fdlibm's, digit for digit as published.
 #![allow(clippy::excessive_precision)]
