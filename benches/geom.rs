@@ -2,8 +2,12 @@
 //! `cMo`, build the point interaction matrix (3), and solve the least-squares
 //! pose displacement `delta = L^+ e`, for N = 4, 16, 64, 256, 1024.
 //!
-//! - `geom/normal_equations/N`: the fast path (normal equations accumulated
-//!   point by point, 6 x 6 LDL^T; `L` is never stored);
+//! - `geom/normal_equations_soa/N`: the fast path as the estimator runs it:
+//!   points as x/y/z arrays, `project_points_soa` and
+//!   `NormalEquations::add_measured_points` (4 points per SIMD step), 6 x 6
+//!   LDL^T; `L` is never stored;
+//! - `geom/normal_equations/N`: the same with the scalar point-by-point API
+//!   (`project_points`, `add_point`);
 //! - `geom/svd_faer/N`: stacked `2N x 6` matrix and faer's SVD with a workspace
 //!   sized once;
 //! - `geom/svd_nalgebra/N`: the same with nalgebra's dynamic SVD (allocates);
@@ -17,7 +21,7 @@ use nalgebra::{DMatrix, Point3, SMatrix};
 use std::hint::black_box;
 use vs_geom::{
     DEFAULT_RCOND, FAST_PATH_MIN_PIVOT_RATIO, ImagePoint, NormalEquations, PinvWorkspace, Pose,
-    pinv_8x6, project_points, stack_point_interaction,
+    pinv_8x6, project_points, project_points_soa, stack_point_interaction,
 };
 
 const SIZES: [usize; 5] = [4, 16, 64, 256, 1024];
@@ -64,6 +68,30 @@ fn bench_geom(c: &mut Criterion) {
     let mut g = c.benchmark_group("geom");
     for &n in &SIZES {
         let mut f = fixture(n);
+        let o_x: Vec<f64> = f.o_points.iter().map(|p| p.x).collect();
+        let o_y: Vec<f64> = f.o_points.iter().map(|p| p.y).collect();
+        let o_z: Vec<f64> = f.o_points.iter().map(|p| p.z).collect();
+        let m_x: Vec<f64> = f.s_meas.iter().map(|p| p.x).collect();
+        let m_y: Vec<f64> = f.s_meas.iter().map(|p| p.y).collect();
+        let (mut s_x, mut s_y, mut s_z) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        g.bench_with_input(BenchmarkId::new("normal_equations_soa", n), &n, |b, _| {
+            b.iter(|| {
+                project_points_soa(
+                    black_box(&f.c_m_o),
+                    &o_x,
+                    &o_y,
+                    &o_z,
+                    &mut s_x,
+                    &mut s_y,
+                    &mut s_z,
+                )
+                .expect("in front");
+                let mut ne = NormalEquations::new();
+                ne.add_measured_points(&s_x, &s_y, &s_z, &m_x, &m_y)
+                    .expect("sizes");
+                black_box(ne.solve(FAST_PATH_MIN_PIVOT_RATIO))
+            })
+        });
         g.bench_with_input(BenchmarkId::new("normal_equations", n), &n, |b, _| {
             b.iter(|| {
                 project_points(black_box(&f.c_m_o), &f.o_points, &mut f.s, &mut f.z)
