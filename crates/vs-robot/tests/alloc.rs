@@ -1,36 +1,14 @@
 //! The per-frame calls allocate nothing after construction (counting allocator).
-// A global allocator is an unsafe trait: the only unsafe code of the crate, in this test.
-#![allow(unsafe_code)]
 // Test code: a failed unwrap is a failed test.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
 use vs_geom::{Pose, Twist};
 use vs_robot::{BundledRobot, ChainData, EyeInHand, EyeToHand, JacobianFrame, RigData};
 
-struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: vs_testkit::CountingAllocator = vs_testkit::CountingAllocator;
 
-/// One test only in this binary, so that no other test thread allocates
-/// while counting.
+/// Allocations of this test's thread only are counted (`vs-testkit`).
 #[test]
 fn per_frame_calls_allocate_nothing() {
     for robot in [BundledRobot::Ur5, BundledRobot::Panda] {
@@ -46,7 +24,7 @@ fn per_frame_calls_allocate_nothing() {
         q[3] = -1.5;
         let mut q_dot = vec![0.0; n];
         let tw = Twist::new([0.01, -0.02, 0.03], [0.05, 0.1, -0.05]);
-        let before = ALLOCS.load(Ordering::SeqCst);
+        let tracking = vs_testkit::track();
         let mut acc = 0.0;
         for frame in 0..1000 {
             q[0] = 0.3 + 1e-3 * frame as f64;
@@ -68,13 +46,12 @@ fn per_frame_calls_allocate_nothing() {
             acc += e2h.c_m_o(&mut rd, &q).unwrap().translation().z;
             acc += e2h.c_v_e(&mut rd, &q).unwrap().t.x;
         }
-        let after = ALLOCS.load(Ordering::SeqCst);
+        let allocations = tracking.count();
+        drop(tracking);
         assert!(acc.is_finite());
         assert_eq!(
-            after - before,
-            0,
-            "{robot:?}: {} allocations in 1000 frames",
-            after - before
+            allocations, 0,
+            "{robot:?}: {allocations} allocations in 1000 frames"
         );
     }
 }
