@@ -191,59 +191,33 @@ impl Estimator {
             }
             let delta: Vector6<f64> = match ne.try_solve(self.thresholds().min_pivot_ratio) {
                 Ok(d) if d.iter().all(|x| x.is_finite()) => d,
-                Ok(_) => {
-                    // cannot happen after a passed pivot test on finite input;
-                    // refuse rather than propagate a NaN
-                    return Ok(first_or_done(
-                        it,
-                        pose,
-                        cur,
-                        sq,
-                        FallbackReason::IllConditioned {
-                            pivot_ratio: 0.0,
-                            pivot_index: 0,
-                        },
-                    ));
-                }
-                Err(ill) => {
-                    return Ok(first_or_done(
-                        it,
-                        pose,
-                        cur,
-                        sq,
-                        FallbackReason::IllConditioned {
-                            pivot_ratio: ill.pivot_ratio,
-                            pivot_index: ill.index,
-                        },
-                    ));
+                refused => {
+                    // a non-finite step cannot follow a passed pivot test on
+                    // finite input; refuse it rather than propagate a NaN
+                    let (pivot_ratio, pivot_index) = refused
+                        .err()
+                        .map_or((0.0, 0), |ill| (ill.pivot_ratio, ill.index));
+                    let reason = FallbackReason::IllConditioned {
+                        pivot_ratio,
+                        pivot_index,
+                    };
+                    return Ok(first_or_done(it, pose, cur, sq, reason));
                 }
             };
             // cMo_m <- exp(-delta^) cMo_m
             let next = Twist::from_vector6(&delta).exp(-1.0) * pose;
             let next_buf = 1 - cur;
-            match self.target().project_soa(&next, &mut data.proj[next_buf]) {
-                Ok(()) => {}
-                Err(GeomError::PointBehindCamera { index, z, .. }) => {
-                    return Ok(first_or_done(
-                        it,
-                        pose,
-                        cur,
-                        sq,
-                        FallbackReason::StepBehindCamera { index, z },
-                    ));
-                }
-                Err(_) => {
-                    return Ok(first_or_done(
-                        it,
-                        pose,
-                        cur,
-                        sq,
-                        FallbackReason::IllConditioned {
-                            pivot_ratio: 0.0,
-                            pivot_index: 0,
-                        },
-                    ));
-                }
+            if let Err(e) = self.target().project_soa(&next, &mut data.proj[next_buf]) {
+                let reason = match e {
+                    GeomError::PointBehindCamera { index, z, .. } => {
+                        FallbackReason::StepBehindCamera { index, z }
+                    }
+                    _ => FallbackReason::IllConditioned {
+                        pivot_ratio: 0.0,
+                        pivot_index: 0,
+                    },
+                };
+                return Ok(first_or_done(it, pose, cur, sq, reason));
             }
             if it == 0 {
                 // a further update would overwrite the cached projection of
