@@ -53,6 +53,7 @@
 
 mod camera;
 mod error;
+mod features;
 mod interaction;
 mod lstsq;
 mod pinv;
@@ -66,13 +67,14 @@ mod velocity_twist;
 
 pub use camera::{CameraIntrinsics, ImagePoint, ImageWindow, Pixel};
 pub use error::{GeomError, Result};
+pub use features::PointFeatures;
 pub use interaction::{
     c_m_o_rate, depth_interaction, l_omega, l_x_c_m_o, l_x_o_m_c, o_m_c_rate, point_interaction,
     stack_depth_interaction, stack_point_interaction,
 };
 pub use lstsq::{
-    FAST_PATH_MIN_PIVOT_RATIO, IllConditioned, LeastSquares, NormalEquations, SolvePath,
-    ldlt_solve6, residual_sum_sq,
+    FAST_PATH_MIN_PIVOT_RATIO, IllConditioned, InteractionErrorSums, LeastSquares, NormalEquations,
+    SolvePath, interaction_error_sums, ldlt_solve6, residual_sum_sq,
 };
 pub use pinv::{DEFAULT_RCOND, PinvWorkspace, pinv, pinv_8x6};
 pub use pose::Pose;

@@ -407,6 +407,72 @@ pub fn residual_sum_sq(x: &[f64], y: &[f64], sx: &[f64], sy: &[f64]) -> Result<f
     Ok(crate::simd::sum_sq(x, y, sx, sy))
 }
 
+/// What the control law with a constant interaction matrix needs from a
+/// frame's features: see [`interaction_error_sums`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InteractionErrorSums {
+    /// `L*^T e`, with `L*` eq (3) stacked at the desired features and depths.
+    pub l_t_e: Vector6<f64>,
+    /// `sum_i |e_i|^2 = ||s - s*||^2`.
+    pub sum_sq: f64,
+    /// `max_i max(|e_ix|, |e_iy|) = ||s - s*||_inf`.
+    pub max_abs: f64,
+}
+
+/// `L*^T (s - s*)` without forming `L*`: eq (3) evaluated at the desired
+/// features `(x_star_i, y_star_i)` and inverse depths `inv_z_star_i = 1/Z*_i`,
+/// transposed and applied to `e_i = (x_i - x_star_i, y_i - y_star_i)`, summed
+/// over the features, with the squared and the infinity norms of `e` in the
+/// same pass (vectorised as [`NormalEquations::add_points`]).
+///
+/// With `P = (L*^T L*)^+` computed once, `P L*^T e = L*^+ e` is the law (14)
+/// with `Lhat = L*` in `O(N)` per frame and a memory traffic of five arrays.
+/// Non-finite inputs give a non-finite `sum_sq` (the caller's check).
+///
+/// ```
+/// use nalgebra::DMatrix;
+/// use vs_geom::{ImagePoint, interaction_error_sums, stack_point_interaction};
+/// let (xs, ys, zs) = ([-0.1, 0.1, 0.1], [-0.1, -0.1, 0.1], [0.5, 0.6, 0.7]);
+/// let (x, y) = ([-0.09, 0.1, 0.12], [-0.1, -0.08, 0.1]);
+/// let izs = zs.map(|z| 1.0 / z);
+/// let sums = interaction_error_sums(&xs, &ys, &izs, &x, &y).unwrap();
+/// // the same as stacking L* and multiplying
+/// let s: Vec<ImagePoint> = (0..3).map(|i| ImagePoint::new(xs[i], ys[i])).collect();
+/// let mut l = DMatrix::zeros(6, 6);
+/// stack_point_interaction(&s, &zs, &mut l).unwrap();
+/// let e = nalgebra::DVector::from_fn(6, |r, _| if r % 2 == 0 { x[r / 2] - xs[r / 2] } else { y[r / 2] - ys[r / 2] });
+/// let l_t_e = l.transpose() * &e;
+/// assert!((0..6).all(|k| (sums.l_t_e[k] - l_t_e[k]).abs() < 1e-15));
+/// assert!((sums.sum_sq - e.norm_squared()).abs() < 1e-18 && (sums.max_abs - 0.02).abs() < 1e-15);
+/// ```
+///
+/// # Errors
+///
+/// Slices of different lengths (`DimensionMismatch`).
+pub fn interaction_error_sums(
+    x_star: &[f64],
+    y_star: &[f64],
+    inv_z_star: &[f64],
+    x: &[f64],
+    y: &[f64],
+) -> Result<InteractionErrorSums> {
+    check_lengths(
+        x_star.len(),
+        &[
+            ("desired features y", y_star.len()),
+            ("desired inverse depths", inv_z_star.len()),
+            ("features x", x.len()),
+            ("features y", y.len()),
+        ],
+    )?;
+    let k = crate::simd::error_sums(x_star, y_star, inv_z_star, x, y);
+    Ok(InteractionErrorSums {
+        l_t_e: Vector6::new(k[0], k[1], k[2], k[3], k[4], k[5]),
+        sum_sq: k[6],
+        max_abs: k[7],
+    })
+}
+
 /// Which path [`LeastSquares::solve`] took.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SolvePath {
@@ -625,6 +691,42 @@ mod tests {
             prop_assert!((a.jte - b.jte).norm() <= 1e-12 * (b.jte.norm() + 1e-300));
         }
 
+        /// `interaction_error_sums` equals `L*^T e` of the stacked (3), the
+        /// squared norm and the infinity norm of `e`, for every length from 0
+        /// to 40 (so the 4- and 8-lane bodies and the scalar tails all run).
+        /// 1e-13 relative to `|L*| |e|`: sums of at most 40 products of terms of
+        /// order 10, reordered by the lanes.
+        #[test]
+        fn error_sums_equal_the_stacked_product(pts in prop::collection::vec((-0.5..0.5f64, -0.5..0.5f64, 0.2..3.0f64, -0.1..0.1f64, -0.1..0.1f64), 0..41)) {
+            let col = |k: usize| -> Vec<f64> {
+                pts.iter().map(|p| [p.0, p.1, p.2, p.3, p.4][k]).collect()
+            };
+            let (xs, ys, zs) = (col(0), col(1), col(2));
+            let izs: Vec<f64> = zs.iter().map(|z| 1.0 / z).collect();
+            let x: Vec<f64> = xs.iter().zip(col(3)).map(|(a, e)| a + e).collect();
+            let y: Vec<f64> = ys.iter().zip(col(4)).map(|(a, e)| a + e).collect();
+            let sums = interaction_error_sums(&xs, &ys, &izs, &x, &y).expect("sizes");
+            let n = pts.len();
+            if n == 0 {
+                prop_assert!(sums.l_t_e.norm() <= 0.0 && sums.sum_sq <= 0.0 && sums.max_abs <= 0.0);
+                return Ok(());
+            }
+            let s: Vec<ImagePoint> = (0..n).map(|i| ImagePoint::new(xs[i], ys[i])).collect();
+            let mut l = DMatrix::zeros(2 * n, 6);
+            stack_point_interaction(&s, &zs, &mut l).expect("sizes");
+            let e = nalgebra::DVector::from_fn(2 * n, |r, _| {
+                if r % 2 == 0 { x[r / 2] - xs[r / 2] } else { y[r / 2] - ys[r / 2] }
+            });
+            let l_t_e = l.transpose() * &e;
+            let scale = (l.norm() * e.norm()).max(1e-300);
+            for k in 0..6 {
+                prop_assert!((sums.l_t_e[k] - l_t_e[k]).abs() <= 1e-13 * scale);
+            }
+            prop_assert!((sums.sum_sq - e.norm_squared()).abs() <= 1e-13 * e.norm_squared().max(1e-300));
+            let amax = e.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+            prop_assert!((sums.max_abs - amax).abs() <= 1e-16);
+        }
+
         /// The 6 x 6 solve of a random symmetric positive definite system
         /// (A = M M^T + I, cond below ~1e3) leaves a residual at rounding
         /// level (1e-11 relative).
@@ -640,6 +742,10 @@ mod tests {
 
     #[test]
     fn batch_sizes_checked() {
+        assert!(matches!(
+            interaction_error_sums(&[0.0; 3], &[0.0; 3], &[1.0; 2], &[0.0; 3], &[0.0; 3]),
+            Err(GeomError::DimensionMismatch { what: "desired inverse depths", expected: 3, got: 2 })
+        ));
         let mut ne = NormalEquations::new();
         let e = ne
             .add_points(&[0.0; 4], &[0.0; 4], &[1.0; 3], &[0.0; 4], &[0.0; 4])

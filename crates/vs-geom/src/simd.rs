@@ -3,12 +3,30 @@
 //! accumulation of the normal equations of eq (3).
 //!
 //! Written once over [`pulp::Simd`] and dispatched at run time by
-//! [`pulp::Arch`] (AVX2 + FMA, 4 lanes of f64, on x86-64 machines that have
-//! it; plain scalar code otherwise). The last `N mod lanes` points go through
-//! the same generic code instantiated for [`pulp::Scalar`], so the formulas are
-//! written once.
+//! [`dispatch`]: AVX-512 (8 lanes of f64) from [`WIDE_FROM`] points on x86-64
+//! machines that have it, AVX2 + FMA (4 lanes) below that or on machines
+//! without AVX-512, plain scalar code otherwise. The last `N mod lanes` points
+//! go through the same generic code instantiated for [`pulp::Scalar`], so the
+//! formulas are written once.
 
 use pulp::{Arch, Scalar, Simd, WithSimd};
+
+/// From this many points the 8-lane kernels are used (below, a kernel of 8
+/// lanes would send every point of a small target through the scalar tail).
+pub(crate) const WIDE_FROM: usize = 16;
+
+/// Runs `op` with the widest vector unit worth using for `n` points.
+#[inline]
+pub(crate) fn dispatch<Op: WithSimd>(n: usize, op: Op) -> Op::Output {
+    #[cfg(target_arch = "x86_64")]
+    if n < WIDE_FROM {
+        if let Some(v3) = pulp::x86::V3::try_new() {
+            return Simd::vectorize(v3, op);
+        }
+    }
+    let _ = n;
+    Arch::new().dispatch(op)
+}
 
 /// Number of sums accumulated per point by [`normal_sums`] (see
 /// [`point_terms`] for their meaning).
@@ -151,9 +169,9 @@ pub(crate) fn normal_sums(
     measured: bool,
 ) -> [f64; N_SUMS + 1] {
     if measured {
-        Arch::new().dispatch(NormalSums::<true> { x, y, z, ex, ey })
+        dispatch(x.len(), NormalSums::<true> { x, y, z, ex, ey })
     } else {
-        Arch::new().dispatch(NormalSums::<false> { x, y, z, ex, ey })
+        dispatch(x.len(), NormalSums::<false> { x, y, z, ex, ey })
     }
 }
 
@@ -189,7 +207,7 @@ impl WithSimd for SumSq<'_> {
 
 /// `sum_i (sx_i - x_i)^2 + (sy_i - y_i)^2` (one length, checked by the caller).
 pub(crate) fn sum_sq(x: &[f64], y: &[f64], sx: &[f64], sy: &[f64]) -> f64 {
-    Arch::new().dispatch(SumSq { x, y, sx, sy })
+    dispatch(x.len(), SumSq { x, y, sx, sy })
 }
 
 /// `cP = R oP + t` and `s = (X/Z, Y/Z)` for one lane group; returns `Z`.
@@ -299,7 +317,7 @@ pub(crate) fn project(
     sz: &mut [f64],
     min_depth: f64,
 ) -> bool {
-    Arch::new().dispatch(Project {
+    dispatch(ox.len(), Project {
         r,
         t,
         ox,
@@ -310,4 +328,92 @@ pub(crate) fn project(
         sz,
         min_depth,
     })
+}
+
+/// The sums of the control law with a constant interaction matrix: over the
+/// features `(x_i, y_i)` and the desired ones `(xs_i, ys_i)` at inverse depths
+/// `izs_i`, with `e_i = (x_i - xs_i, y_i - ys_i)`, the six entries of
+/// `L*^T e = sum_i L*_i^T e_i` (eq (3) at `s*`, rows `[a, 0, b, xy, d, y]` and
+/// `[0, a, c, f, -xy, -x]` of [`point_terms`]), then `sum_i |e_i|^2` and
+/// `max_i |e_i|_inf`.
+struct ErrorSums<'a> {
+    xs: &'a [f64],
+    ys: &'a [f64],
+    izs: &'a [f64],
+    x: &'a [f64],
+    y: &'a [f64],
+}
+
+/// One lane group of [`ErrorSums`]: `acc[0..6]` the six sums, `acc[6]` the
+/// squared norm, `acc[7]` the running maximum of `|e|`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn error_terms<S: Simd>(
+    simd: S,
+    acc: &mut [S::f64s; 8],
+    xs: S::f64s,
+    ys: S::f64s,
+    iz: S::f64s,
+    x: S::f64s,
+    y: S::f64s,
+) {
+    let fma = |p: S::f64s, q: S::f64s, r: S::f64s| simd.mul_add_e_f64s(p, q, r);
+    let one = simd.splat_f64s(1.0);
+    let (ex, ey) = (simd.sub_f64s(x, xs), simd.sub_f64s(y, ys));
+    let xy = simd.mul_f64s(xs, ys);
+    // a = -1/Z: accumulate +iz and negate at the end
+    acc[0] = fma(iz, ex, acc[0]);
+    acc[1] = fma(iz, ey, acc[1]);
+    // b ex + c ey = iz (xs ex + ys ey)
+    acc[2] = fma(iz, fma(xs, ex, simd.mul_f64s(ys, ey)), acc[2]);
+    // xy ex + (1 + ys^2) ey
+    acc[3] = fma(xy, ex, fma(fma(ys, ys, one), ey, acc[3]));
+    // -(1 + xs^2) ex - xy ey: accumulate the negation
+    acc[4] = fma(fma(xs, xs, one), ex, fma(xy, ey, acc[4]));
+    // ys ex - xs ey
+    acc[5] = fma(ys, ex, simd.neg_f64s(fma(xs, ey, simd.neg_f64s(acc[5]))));
+    acc[6] = fma(ex, ex, fma(ey, ey, acc[6]));
+    acc[7] = simd.max_f64s(acc[7], simd.max_f64s(simd.abs_f64s(ex), simd.abs_f64s(ey)));
+}
+
+impl WithSimd for ErrorSums<'_> {
+    type Output = [f64; 8];
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) -> [f64; 8] {
+        let (xsh, xst) = S::as_simd_f64s(self.xs);
+        let (ysh, yst) = S::as_simd_f64s(self.ys);
+        let (izh, izt) = S::as_simd_f64s(self.izs);
+        let (xh, xt) = S::as_simd_f64s(self.x);
+        let (yh, yt) = S::as_simd_f64s(self.y);
+        let mut acc = [simd.splat_f64s(0.0); 8];
+        for ((((&xs, &ys), &iz), &x), &y) in xsh.iter().zip(ysh).zip(izh).zip(xh).zip(yh) {
+            error_terms(simd, &mut acc, xs, ys, iz, x, y);
+        }
+        let mut tail = [0.0; 8];
+        for ((((&xs, &ys), &iz), &x), &y) in xst.iter().zip(yst).zip(izt).zip(xt).zip(yt) {
+            error_terms(Scalar, &mut tail, xs, ys, iz, x, y);
+        }
+        let mut out = [0.0; 8];
+        for k in 0..7 {
+            out[k] = simd.reduce_sum_f64s(acc[k]) + tail[k];
+        }
+        out[0] = -out[0];
+        out[1] = -out[1];
+        out[4] = -out[4];
+        out[7] = simd.reduce_max_f64s(acc[7]).max(tail[7]);
+        out
+    }
+}
+
+/// See [`ErrorSums`]; the five slices must have one length (checked by the
+/// caller).
+pub(crate) fn error_sums(
+    xs: &[f64],
+    ys: &[f64],
+    izs: &[f64],
+    x: &[f64],
+    y: &[f64],
+) -> [f64; 8] {
+    dispatch(xs.len(), ErrorSums { xs, ys, izs, x, y })
 }
