@@ -92,3 +92,102 @@ impl<'a> PointFeatures<'a> {
         ImagePoint::new(self.x[i], self.y[i])
     }
 }
+
+/// Owned storage for N point features in the layout of [`PointFeatures`]:
+/// four arrays of one length, fixed at construction (the mutable accessors
+/// hand out slices, so the lengths cannot drift apart).
+///
+/// For callers that hold their features as [`ImagePoint`]s: fill a buffer
+/// once per frame ([`Self::fill_from`]) and pass [`Self::view`] on.
+///
+/// ```
+/// use vs_geom::{FeatureBuffer, ImagePoint};
+/// let mut buf = FeatureBuffer::new(2);
+/// buf.fill_from(&[ImagePoint::new(0.1, 0.2), ImagePoint::new(-0.1, 0.0)], &[1.0, 1.5], &[true, true])?;
+/// buf.set(1, ImagePoint::new(-0.12, 0.01), 1.4, false);
+/// let f = buf.view();
+/// assert_eq!((f.x()[1], f.z()[1], f.measured()[1]), (-0.12, 1.4, false));
+/// # Ok::<(), vs_geom::GeomError>(())
+/// ```
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FeatureBuffer {
+    x: Vec<f64>,
+    y: Vec<f64>,
+    z: Vec<f64>,
+    measured: Vec<bool>,
+}
+
+impl FeatureBuffer {
+    /// N features at the origin of the image, depth 1 m, not measured.
+    pub fn new(n: usize) -> Self {
+        Self {
+            x: vec![0.0; n],
+            y: vec![0.0; n],
+            z: vec![1.0; n],
+            measured: vec![false; n],
+        }
+    }
+
+    /// Number of features N.
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    /// True for N = 0.
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// The borrowed view.
+    pub fn view(&self) -> PointFeatures<'_> {
+        PointFeatures {
+            x: &self.x,
+            y: &self.y,
+            z: &self.z,
+            measured: &self.measured,
+        }
+    }
+
+    /// The four arrays, mutable at once: `(x, y, z, measured)`.
+    pub fn parts_mut(&mut self) -> (&mut [f64], &mut [f64], &mut [f64], &mut [bool]) {
+        (&mut self.x, &mut self.y, &mut self.z, &mut self.measured)
+    }
+
+    /// Feature `i`: its point, depth and flag.
+    ///
+    /// # Panics
+    ///
+    /// When `i >= self.len()` (as slice indexing).
+    #[track_caller]
+    pub fn set(&mut self, i: usize, s: ImagePoint, z: f64, measured: bool) {
+        self.x[i] = s.x;
+        self.y[i] = s.y;
+        self.z[i] = z;
+        self.measured[i] = measured;
+    }
+
+    /// Every feature from arrays of structs (`DimensionMismatch`, nothing
+    /// written, when a length differs from N). No allocation.
+    pub fn fill_from(&mut self, s: &[ImagePoint], z: &[f64], measured: &[bool]) -> Result<()> {
+        let n = self.len();
+        for (what, got) in [
+            ("features", s.len()),
+            ("depths", z.len()),
+            ("measured flags", measured.len()),
+        ] {
+            if got != n {
+                return Err(GeomError::DimensionMismatch {
+                    what,
+                    expected: n,
+                    got,
+                });
+            }
+        }
+        for ((x, y), p) in self.x.iter_mut().zip(self.y.iter_mut()).zip(s) {
+            (*x, *y) = (p.x, p.y);
+        }
+        self.z.copy_from_slice(z);
+        self.measured.copy_from_slice(measured);
+        Ok(())
+    }
+}

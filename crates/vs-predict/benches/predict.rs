@@ -81,9 +81,8 @@ fn fixture(scheme: Scheme, n: usize, seed: u64) -> Fixture {
 fn frame(f: &mut Fixture, sign: &mut f64) {
     let report = f.est.correct(&mut f.data, &f.meas).expect("valid");
     black_box(report);
-    let feats = f.data.features();
     let mut v = [0.0f64; 6];
-    for ((fe, st), cols) in feats.iter().zip(&f.s_star).zip(&f.l_pinv_cols) {
+    for ((fe, st), cols) in f.data.features().zip(&f.s_star).zip(&f.l_pinv_cols) {
         let (ex, ey) = (fe.s.x - st.x, fe.s.y - st.y);
         for (j, vj) in v.iter_mut().enumerate() {
             *vj += cols[0][j] * ex + cols[1][j] * ey;

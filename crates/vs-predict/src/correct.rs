@@ -66,34 +66,7 @@ impl Estimator {
                 },
             });
         }
-        // one pass: check the visible measurements, count them, sum the
-        // squared innovation s - s_m, and pack the measured rows
-        let mut m = 0usize;
-        let mut innovation_sq = 0.0;
-        let rows = &mut data.rows;
-        for (index, ((s, &vis), f)) in meas
-            .s
-            .iter()
-            .zip(&meas.visible)
-            .zip(&data.features)
-            .enumerate()
-        {
-            if vis {
-                if !s.is_finite() {
-                    return Err(PredictError::NonFinite {
-                        what: "measurement",
-                        index,
-                        value: if s.x.is_finite() { s.y } else { s.x },
-                    });
-                }
-                rows.index[m] = index;
-                rows.mx[m] = s.x;
-                rows.my[m] = s.y;
-                m += 1;
-                let (ex, ey) = (s.x - f.s.x, s.y - f.s.y);
-                innovation_sq += ex * ex + ey * ey;
-            }
-        }
+        let (m, innovation_sq) = Self::gather_measurements(data, meas)?;
         let rms = |sq: f64| {
             if m == 0 {
                 0.0
@@ -135,12 +108,17 @@ impl Estimator {
         }
         if !report.pose_corrected {
             // (9): s_m <- s where measured, everything else as it was
-            for ((f, s), &vis) in data.features.iter_mut().zip(&meas.s).zip(&meas.visible) {
-                if vis {
-                    f.s = *s;
+            let (x, y, _, measured) = data.feat.parts_mut();
+            if m == n {
+                x.copy_from_slice(&data.rows.mx[..n]);
+                y.copy_from_slice(&data.rows.my[..n]);
+            } else {
+                for (k, &i) in data.rows.index[..m].iter().enumerate() {
+                    x[i] = data.rows.mx[k];
+                    y[i] = data.rows.my[k];
                 }
-                f.measured = vis;
             }
+            measured.copy_from_slice(&meas.visible);
         }
         data.last = Some(report);
         Ok(report)
@@ -235,25 +213,75 @@ impl Estimator {
         let pose_pred = matches!(self.scheme().prediction, Prediction::Pose(_));
         data.c_m_o_m = c_m_o;
         let p = &data.proj[cur];
-        for (((((f, &x), &y), &z), s), &vis) in data
-            .features
-            .iter_mut()
-            .zip(&p.x)
-            .zip(&p.y)
-            .zip(&p.z)
-            .zip(&meas.s)
-            .zip(&meas.visible)
-        {
-            f.z = z;
-            if vis {
-                f.s = *s;
-            } else if pose_pred {
-                f.s.x = x;
-                f.s.y = y;
+        let rows = &data.rows;
+        let (x, y, z, measured) = data.feat.parts_mut();
+        let (n, m) = (p.x.len(), rows.measured);
+        z.copy_from_slice(&p.z);
+        if m == n {
+            x.copy_from_slice(&rows.mx[..n]);
+            y.copy_from_slice(&rows.my[..n]);
+        } else {
+            if pose_pred {
+                x.copy_from_slice(&p.x);
+                y.copy_from_slice(&p.y);
             }
-            f.measured = vis;
+            for (k, &i) in rows.index[..m].iter().enumerate() {
+                x[i] = rows.mx[k];
+                y[i] = rows.my[k];
+            }
         }
+        measured.copy_from_slice(&meas.visible);
         data.proj_valid = Some(cur);
+    }
+
+    /// Checks the visible measurements, counts them (M), packs them into
+    /// `data.rows` and sums the squared innovation `|s - s_m|^2` over them.
+    /// With every feature visible the pass is branch-free and vectorised; a
+    /// non-finite value is then located by a second, scalar pass.
+    fn gather_measurements(data: &mut EstimatorData, meas: &Measurements) -> Result<(usize, f64)> {
+        let n = meas.s.len();
+        let rows = &mut data.rows;
+        let f = data.feat.view();
+        let m = meas.visible.iter().filter(|&&v| v).count();
+        rows.measured = m;
+        let sq = if m == n {
+            for ((mx, my), s) in rows.mx.iter_mut().zip(rows.my.iter_mut()).zip(&meas.s) {
+                (*mx, *my) = (s.x, s.y);
+            }
+            residual_sum_sq(f.x(), f.y(), &rows.mx[..n], &rows.my[..n])
+                .map_err(|e| PredictError::geom("innovation", e))?
+        } else {
+            let mut k = 0;
+            let mut sq = 0.0;
+            for (i, (s, _)) in meas.s.iter().zip(&meas.visible).enumerate().filter(|(_, (_, v))| **v) {
+                rows.index[k] = i;
+                rows.mx[k] = s.x;
+                rows.my[k] = s.y;
+                let (ex, ey) = (s.x - f.x()[i], s.y - f.y()[i]);
+                sq += ex * ex + ey * ey;
+                k += 1;
+            }
+            sq
+        };
+        if !sq.is_finite() {
+            // s_m is finite (an invariant of the data), so a non-finite sum
+            // comes from a measurement, or from an overflow of finite ones
+            if let Some((index, s)) = meas
+                .s
+                .iter()
+                .zip(&meas.visible)
+                .enumerate()
+                .find(|(_, (s, v))| **v && !s.is_finite())
+                .map(|(i, (s, _))| (i, s))
+            {
+                return Err(PredictError::NonFinite {
+                    what: "measurement",
+                    index,
+                    value: if s.x.is_finite() { s.y } else { s.x },
+                });
+            }
+        }
+        Ok((m, sq))
     }
 }
 

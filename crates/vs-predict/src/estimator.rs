@@ -8,7 +8,7 @@ use crate::scheme::Scheme;
 use crate::target::Target;
 use crate::workspace::{Projection, VisibleRows};
 use nalgebra::Point3;
-use vs_geom::{FAST_PATH_MIN_PIVOT_RATIO, Pose};
+use vs_geom::{FAST_PATH_MIN_PIVOT_RATIO, FeatureBuffer, ImagePoint, PointFeatures, Pose};
 
 /// When the measured subset is allowed to correct the pose, (10)(11).
 ///
@@ -129,11 +129,11 @@ impl Estimator {
 
     pub(crate) fn check_data(&self, data: &EstimatorData) -> Result<()> {
         let n = self.n_features();
-        if data.features.len() != n || data.has_pose != self.scheme.keeps_pose() {
+        if data.feat.len() != n || data.has_pose != self.scheme.keeps_pose() {
             return Err(PredictError::DimensionMismatch {
                 what: "estimator data (built for another estimator)",
                 expected: n,
-                got: data.features.len(),
+                got: data.feat.len(),
             });
         }
         Ok(())
@@ -145,13 +145,18 @@ impl Estimator {
 /// scratch buffers of the per-frame steps. Sized once in [`Self::new`]; the
 /// steps allocate nothing.
 ///
+/// The features are kept as separate x / y / Z / flag arrays
+/// ([`vs_geom::FeatureBuffer`]); [`Self::point_features`] lends them to the
+/// control law (`vs_control::Ibvs::velocity_features`) without a copy.
+///
 /// Equality compares the state (feature models, flags, pose model, last
 /// report), not the scratch buffers.
 #[derive(Clone, Debug)]
 pub struct EstimatorData {
-    pub(crate) features: Vec<FeatureEstimate>,
-    /// The (4)(5) step is computed here, then swapped with `features`.
-    pub(crate) scratch: Vec<FeatureEstimate>,
+    /// `s_m` (x, y), `Z_m` and the measured flags.
+    pub(crate) feat: FeatureBuffer,
+    /// The (4)(5) step is computed here, then swapped with `feat`.
+    pub(crate) scratch: Projection,
     /// Two projections of the target (the pose iterate and the next one).
     pub(crate) proj: [Projection; 2],
     /// Which of `proj` holds `f_s(x_m)`, `f_Z(x_m)` of the current `cMo_m`.
@@ -165,7 +170,7 @@ pub struct EstimatorData {
 
 impl PartialEq for EstimatorData {
     fn eq(&self, other: &Self) -> bool {
-        self.features == other.features
+        self.feat == other.feat
             && self.c_m_o_m == other.c_m_o_m
             && self.has_pose == other.has_pose
             && self.last == other.last
@@ -181,8 +186,8 @@ impl EstimatorData {
     pub fn new(est: &Estimator, c_m_o_model: &Pose) -> Result<Self> {
         let n = est.n_features();
         let mut data = Self {
-            features: vec![FeatureEstimate::default(); n],
-            scratch: vec![FeatureEstimate::default(); n],
+            feat: FeatureBuffer::new(n),
+            scratch: Projection::new(n),
             proj: [Projection::new(n), Projection::new(n)],
             proj_valid: None,
             rows: VisibleRows::new(n),
@@ -221,7 +226,7 @@ impl EstimatorData {
         est.target()
             .project_soa(c_m_o_model, &mut self.proj[k])
             .map_err(|e| PredictError::geom("initial model f_s(x_m)", e))?;
-        self.proj[k].write_features(&mut self.features);
+        self.proj[k].write_features(&mut self.feat);
         self.proj_valid = Some(k);
         self.c_m_o_m = *c_m_o_model;
         self.last = None;
@@ -230,8 +235,35 @@ impl EstimatorData {
 
     /// Per feature, the value the control law uses: the measurement when the
     /// feature was measured this frame, else the prediction; `Z_m`; the flag.
-    pub fn features(&self) -> &[FeatureEstimate] {
-        &self.features
+    /// A view of the estimator's arrays, no copy: hand it to
+    /// `vs_control::Ibvs::velocity_features`.
+    pub fn point_features(&self) -> PointFeatures<'_> {
+        self.feat.view()
+    }
+
+    /// Feature `i` of [`Self::point_features`] as one value.
+    ///
+    /// # Panics
+    ///
+    /// When `i` is not below the number of features (as slice indexing).
+    #[track_caller]
+    pub fn feature(&self, i: usize) -> FeatureEstimate {
+        let f = self.feat.view();
+        FeatureEstimate {
+            s: f.point(i),
+            z: f.z()[i],
+            measured: f.measured()[i],
+        }
+    }
+
+    /// Every feature of [`Self::point_features`], in order, as values.
+    pub fn features(&self) -> impl ExactSizeIterator<Item = FeatureEstimate> + '_ {
+        let f = self.feat.view();
+        (0..f.len()).map(move |i| FeatureEstimate {
+            s: ImagePoint::new(f.x()[i], f.y()[i]),
+            z: f.z()[i],
+            measured: f.measured()[i],
+        })
     }
 
     /// The pose model `cMo_m` when the scheme keeps one.
@@ -247,6 +279,6 @@ impl EstimatorData {
 
     /// Number of features flagged measured.
     pub fn n_measured(&self) -> usize {
-        self.features.iter().filter(|f| f.measured).count()
+        self.feat.view().measured().iter().filter(|&&m| m).count()
     }
 }

@@ -1,6 +1,6 @@
 //! Prediction in the image, eqs (4)(5): Euler steps of a feature and its depth.
 
-use crate::estimate::FeatureEstimate;
+use crate::workspace::Projection;
 use nalgebra::Vector6;
 use vs_geom::ImagePoint;
 
@@ -38,28 +38,49 @@ pub fn image_step(s: &ImagePoint, z: f64, c_v: &Vector6<f64>, tau: f64) -> (Imag
     (ImagePoint::new(x + dx, y + dy), z + dz)
 }
 
-/// Eqs (4)(5) over all features: `out[i]` is one Euler step of `inp[i]`
-/// (`measured` flags cleared). Returns the index of the first feature whose
-/// predicted depth is not above `min_depth` or whose prediction is not finite.
+/// Eqs (4)(5) over all features: `out` receives one Euler step of every
+/// `(x_i, y_i, z_i)`. Returns the index of the first feature whose predicted
+/// depth is not above `min_depth` or whose prediction is not finite.
+///
+/// The loop has no branch (the check is a running conjunction), so that it
+/// vectorises; the offending index is searched only when the check fails.
 pub(crate) fn image_step_all(
-    inp: &[FeatureEstimate],
-    out: &mut [FeatureEstimate],
+    x: &[f64],
+    y: &[f64],
+    z: &[f64],
+    out: &mut Projection,
     c_v: &Vector6<f64>,
     tau: f64,
     min_depth: f64,
 ) -> Result<(), usize> {
-    for (i, (a, b)) in inp.iter().zip(out.iter_mut()).enumerate() {
-        let (s, z) = image_step(&a.s, a.z, c_v, tau);
-        if !(z > min_depth && z.is_finite() && s.is_finite()) {
-            return Err(i);
-        }
-        *b = FeatureEstimate {
-            s,
-            z,
-            measured: false,
-        };
+    let n = x.len().min(y.len()).min(z.len());
+    let (ox, oy, oz) = (&mut out.x[..n], &mut out.y[..n], &mut out.z[..n]);
+    let (x, y, z) = (&x[..n], &y[..n], &z[..n]);
+    let (vx, vy, vz) = (tau * c_v[0], tau * c_v[1], tau * c_v[2]);
+    let (wx, wy, wz) = (tau * c_v[3], tau * c_v[4], tau * c_v[5]);
+    let mut ok = true;
+    for i in 0..n {
+        // image_step written out on the arrays
+        let (xi, yi, zi) = (x[i], y[i], z[i]);
+        let iz = 1.0 / zi;
+        let xy = xi * yi;
+        let dx = (xi * vz - vx) * iz + xy * wx - (1.0 + xi * xi) * wy + yi * wz;
+        let dy = (yi * vz - vy) * iz + (1.0 + yi * yi) * wx - xy * wy - xi * wz;
+        let dz = -vz + zi * (xi * wy - yi * wx);
+        let (nx, ny, nz) = (xi + dx, yi + dy, zi + dz);
+        ox[i] = nx;
+        oy[i] = ny;
+        oz[i] = nz;
+        // finite and deep enough, without a branch (`&`, not `&&`)
+        ok &= (nz > min_depth) & nz.is_finite() & nx.is_finite() & ny.is_finite();
     }
-    Ok(())
+    if ok {
+        return Ok(());
+    }
+    let bad = (0..n).find(|&i| {
+        !(oz[i] > min_depth && oz[i].is_finite() && ox[i].is_finite() && oy[i].is_finite())
+    });
+    Err(bad.unwrap_or(0))
 }
 
 #[cfg(test)]
@@ -114,24 +135,36 @@ mod tests {
 
     #[test]
     fn all_features_reports_the_depth_crossing() {
-        let inp = [
-            FeatureEstimate {
-                s: ImagePoint::new(0.0, 0.0),
-                z: 1.0,
-                measured: true,
-            },
-            FeatureEstimate {
-                s: ImagePoint::new(0.0, 0.0),
-                z: 0.001,
-                measured: true,
-            },
-        ];
-        let mut out = [FeatureEstimate::default(); 2];
+        let (x, y, z) = ([0.0, 0.0], [0.0, 0.0], [1.0, 0.001]);
+        let mut out = Projection::new(2);
         // moving 0.1 m/s forward for 0.1 s crosses the second point
         let c_v = Vector6::new(0.0, 0.0, 0.1, 0.0, 0.0, 0.0);
-        assert_eq!(image_step_all(&inp, &mut out, &c_v, 0.1, 1e-6), Err(1));
+        assert_eq!(image_step_all(&x, &y, &z, &mut out, &c_v, 0.1, 1e-6), Err(1));
         let c_v = Vector6::new(0.0, 0.0, -0.1, 0.0, 0.0, 0.0);
-        assert_eq!(image_step_all(&inp, &mut out, &c_v, 0.1, 1e-6), Ok(()));
-        assert!(!out[0].measured && (out[1].z - 0.011).abs() < 1e-15);
+        assert_eq!(image_step_all(&x, &y, &z, &mut out, &c_v, 0.1, 1e-6), Ok(()));
+        assert!((out.z[1] - 0.011).abs() < 1e-15);
+        // a NaN anywhere is found, at its index
+        let y = [0.0, f64::NAN];
+        assert_eq!(image_step_all(&x, &y, &z, &mut out, &c_v, 0.1, 1e-6), Err(1));
+    }
+
+    proptest! {
+        /// The array form is `image_step` applied to every feature (bitwise:
+        /// the same operations in the same order).
+        #[test]
+        fn all_features_equal_one_by_one(pts in prop::collection::vec((-0.5..0.5f64, -0.5..0.5f64, 0.5..3.0f64), 0..20),
+                                         v in prop::array::uniform6(-1.0..1.0f64)) {
+            let x: Vec<f64> = pts.iter().map(|p| p.0).collect();
+            let y: Vec<f64> = pts.iter().map(|p| p.1).collect();
+            let z: Vec<f64> = pts.iter().map(|p| p.2).collect();
+            let c_v = Vector6::from_column_slice(&v);
+            let mut out = Projection::new(pts.len());
+            prop_assert_eq!(image_step_all(&x, &y, &z, &mut out, &c_v, 1e-3, 1e-6), Ok(()));
+            for i in 0..pts.len() {
+                let (s, zi) = image_step(&ImagePoint::new(x[i], y[i]), z[i], &c_v, 1e-3);
+                prop_assert!((out.x[i] - s.x).abs() <= 1e-15 && (out.y[i] - s.y).abs() <= 1e-15);
+                prop_assert!((out.z[i] - zi).abs() <= 1e-15);
+            }
+        }
     }
 }

@@ -50,7 +50,7 @@
 //!     meas.set_all(&s);
 //!     let report = est.correct(&mut data, &meas)?;
 //!     assert!(report.pose_corrected);
-//!     // ... the control law reads data.features() here ...
+//!     // ... the control law reads data.point_features() here ...
 //!     est.predict(&mut data, &Twist::zero(), 0.04)?;
 //! }
 //! let (dt, dr) = data.c_m_o_model().unwrap().distance(&c_m_o);
@@ -61,9 +61,9 @@
 //! meas.hide(3);
 //! let report = est.correct(&mut data, &meas)?;
 //! assert!(!report.pose_corrected && report.fallback.is_some());
-//! assert!(data.features()[0].measured && !data.features()[3].measured);
+//! assert!(data.feature(0).measured && !data.feature(3).measured);
 //! // the hidden features are predicted from the (now exact) pose model
-//! assert!((data.features()[3].s.x - s[3].x).abs() < 1e-9);
+//! assert!((data.feature(3).s.x - s[3].x).abs() < 1e-9);
 //! # Ok(()) }
 //! ```
 

@@ -45,11 +45,11 @@ impl Estimator {
         }
         match self.scheme().prediction {
             Prediction::Image => {
+                let f = data.feat.view();
                 if let Err(i) =
-                    image_step_all(&data.features, &mut data.scratch, &v6, tau, MIN_DEPTH)
+                    image_step_all(f.x(), f.y(), f.z(), &mut data.scratch, &v6, tau, MIN_DEPTH)
                 {
-                    let f = &data.features[i];
-                    let (s, z) = image_step(&f.s, f.z, &v6, tau);
+                    let (s, z) = image_step(&f.point(i), f.z()[i], &v6, tau);
                     return Err(if z.is_finite() && s.is_finite() {
                         PredictError::geom(
                             "image prediction (4)(5)",
@@ -84,7 +84,11 @@ impl Estimator {
                     data.c_m_o_m = next;
                     data.proj_valid = Some(k);
                 }
-                core::mem::swap(&mut data.features, &mut data.scratch);
+                let (x, y, z, measured) = data.feat.parts_mut();
+                x.copy_from_slice(&data.scratch.x);
+                y.copy_from_slice(&data.scratch.y);
+                z.copy_from_slice(&data.scratch.z);
+                measured.fill(false);
             }
             Prediction::Pose(integrator) => {
                 let next = integrate_pose(&data.c_m_o_m, c_v, tau, integrator)?;
@@ -92,7 +96,7 @@ impl Estimator {
                 self.target()
                     .project_soa(&next, &mut data.proj[k])
                     .map_err(|e| PredictError::geom("pose prediction (8)", e))?;
-                data.proj[k].write_features(&mut data.features);
+                data.proj[k].write_features(&mut data.feat);
                 data.c_m_o_m = next;
                 data.proj_valid = Some(k);
             }

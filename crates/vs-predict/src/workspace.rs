@@ -1,7 +1,7 @@
 //! The scratch buffers of the per-frame steps, in the layout the vectorised
 //! kernels of `vs-geom` read: points as separate x / y / z arrays.
 
-use crate::estimate::FeatureEstimate;
+use vs_geom::FeatureBuffer;
 
 /// The projection of the target through one pose: `s_x`, `s_y`, `Z` per point.
 #[derive(Clone, Debug, Default)]
@@ -22,14 +22,13 @@ impl Projection {
     }
 
     /// Writes every feature model from this projection: `s_m = f_s(x_m)`,
-    /// `Z_m = f_Z(x_m)`, flagged predicted.
-    pub(crate) fn write_features(&self, out: &mut [FeatureEstimate]) {
-        for (((f, &x), &y), &z) in out.iter_mut().zip(&self.x).zip(&self.y).zip(&self.z) {
-            f.s.x = x;
-            f.s.y = y;
-            f.z = z;
-            f.measured = false;
-        }
+    /// `Z_m = f_Z(x_m)`, flagged predicted (three copies and a fill).
+    pub(crate) fn write_features(&self, out: &mut FeatureBuffer) {
+        let (x, y, z, measured) = out.parts_mut();
+        x.copy_from_slice(&self.x);
+        y.copy_from_slice(&self.y);
+        z.copy_from_slice(&self.z);
+        measured.fill(false);
     }
 }
 
@@ -38,7 +37,9 @@ impl Projection {
 /// model's values at those features for the normal equations.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct VisibleRows {
-    /// Index of the k-th visible feature.
+    /// M, the number of visible features of the frame.
+    pub(crate) measured: usize,
+    /// Index of the k-th visible feature (filled only when M < N).
     pub(crate) index: Vec<usize>,
     /// Its measurement.
     pub(crate) mx: Vec<f64>,
@@ -54,6 +55,7 @@ impl VisibleRows {
     /// Room for N rows.
     pub(crate) fn new(n: usize) -> Self {
         Self {
+            measured: 0,
             index: vec![0; n],
             mx: vec![0.0; n],
             my: vec![0.0; n],

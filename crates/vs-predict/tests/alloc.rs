@@ -88,7 +88,7 @@ fn per_frame_steps_do_not_allocate() {
             }
             let report = est.correct(&mut data, &meas).unwrap();
             checksum += report.residual;
-            checksum += data.features().iter().map(|f| f.s.x).sum::<f64>();
+            checksum += data.features().map(|f| f.s.x).sum::<f64>();
             est.predict(&mut data, &twists[k], 0.01).unwrap();
         }
         let allocations = tracking.count();

@@ -45,7 +45,7 @@ fn project(c_m_o: &Pose, pts: &[Point3<f64>]) -> (Vec<ImagePoint>, Vec<f64>) {
 fn max_feature_error(data: &EstimatorData, s: &[ImagePoint], z: &[f64]) -> (f64, f64) {
     let mut es: f64 = 0.0;
     let mut ez: f64 = 0.0;
-    for (f, (si, zi)) in data.features().iter().zip(s.iter().zip(z)) {
+    for (f, (si, zi)) in data.features().zip(s.iter().zip(z)) {
         es = es.max((f.s.x - si.x).abs()).max((f.s.y - si.y).abs());
         ez = ez.max((f.z - zi).abs());
     }
@@ -207,7 +207,7 @@ fn wrong_model_converges_under_11() {
                 converged_at = Some(k);
             }
             // measured features are the measurements; depths come from the pose
-            assert!(data.features().iter().all(|f| f.measured));
+            assert!(data.features().all(|f| f.measured));
             est.predict(&mut data, &Twist::zero(), 0.04).unwrap();
         }
         assert!(last_err < 1e-9, "{}: {last_err:e}", scheme.name());
@@ -260,7 +260,7 @@ fn correction_9_leaves_depth_errors() {
     for scheme in [Scheme::IMAGE_PRED_IMAGE_CORR, Scheme::POSE_PRED_IMAGE_CORR] {
         let est = Estimator::new(pts.clone(), scheme).unwrap();
         let mut data = EstimatorData::new(&est, &x_wrong()).unwrap();
-        let z0: Vec<f64> = data.features().iter().map(|f| f.z).collect();
+        let z0: Vec<f64> = data.features().map(|f| f.z).collect();
         for _ in 0..50 {
             let r = est.correct(&mut data, &meas).unwrap();
             assert!(!r.pose_corrected && r.fallback.is_none() && r.iterations == 0);
@@ -268,7 +268,7 @@ fn correction_9_leaves_depth_errors() {
             assert!(es < 1e-15, "measured features are the measurements");
             est.predict(&mut data, &Twist::zero(), 0.04).unwrap();
         }
-        for (f, (z0i, zi)) in data.features().iter().zip(z0.iter().zip(&z)) {
+        for (f, (z0i, zi)) in data.features().zip(z0.iter().zip(&z)) {
             // a zero twist leaves the depth model bit for bit
             assert!((f.z - z0i).abs() < 1e-15, "{}", scheme.name());
             assert!((f.z - zi).abs() > 0.5, "the depth error is still there");
@@ -348,14 +348,14 @@ fn partial_visibility_3_2_0() {
     assert_eq!(data.last_correction(), Some(&r));
     assert_eq!(data.c_m_o_model(), before.c_m_o_model());
     for i in 0..4 {
-        let f = data.features()[i];
+        let f = data.feature(i);
         assert_eq!(f.measured, i < 2);
         if i < 2 {
             assert_eq!(f.s, s[i]);
         } else {
-            assert_eq!(f.s, before.features()[i].s);
+            assert_eq!(f.s, before.feature(i).s);
         }
-        assert_eq!(f.z, before.features()[i].z, "(9) leaves depths");
+        assert_eq!(f.z, before.feature(i).z, "(9) leaves depths");
     }
 
     // 0 measured: prediction only
@@ -370,7 +370,7 @@ fn partial_visibility_3_2_0() {
         })
     );
     assert_eq!(r.residual, 0.0);
-    for (a, b) in data.features().iter().zip(before.features()) {
+    for (a, b) in data.features().zip(before.features()) {
         assert_eq!((a.s, a.z, a.measured), (b.s, b.z, false));
     }
 }
@@ -398,7 +398,7 @@ fn collinear_subset_is_ill_conditioned() {
         "{r:?}"
     );
     assert!(!r.pose_corrected);
-    assert!(data.features()[0].measured && (data.features()[0].s.x - s[0].x - 1e-3).abs() < 1e-15);
+    assert!(data.feature(0).measured && (data.feature(0).s.x - s[0].x - 1e-3).abs() < 1e-15);
     // all four: fine
     meas.set(3, s[3]);
     let r = est.correct(&mut data, &meas).unwrap();
@@ -416,11 +416,11 @@ fn image_pred_pose_corr_missing_features() {
     let mut meas = Measurements::new(pts.len());
     meas.set_all(&s);
     meas.hide(5);
-    let before = data.features()[5];
+    let before = data.feature(5);
     for _ in 0..30 {
         est.correct(&mut data, &meas).unwrap();
     }
-    let f = data.features()[5];
+    let f = data.feature(5);
     assert!(!f.measured);
     assert_eq!(f.s, before.s, "no (4)(5) step was taken: s_m unchanged");
     assert!(
@@ -550,7 +550,6 @@ fn all_missing_for_thousands_of_frames() {
             est.predict(&mut data, &c_v, 0.01).unwrap();
             assert!(
                 data.features()
-                    .iter()
                     .all(|f| f.s.is_finite() && f.z.is_finite() && f.z > 0.0),
                 "{}: frame {k}",
                 scheme.name()
@@ -590,7 +589,6 @@ fn diverging_image_prediction_is_an_error_not_a_nan() {
     );
     assert!(
         data.features()
-            .iter()
             .all(|f| f.s.is_finite() && f.z.is_finite() && f.z > 0.0)
     );
 }
