@@ -744,7 +744,11 @@ mod tests {
     fn batch_sizes_checked() {
         assert!(matches!(
             interaction_error_sums(&[0.0; 3], &[0.0; 3], &[1.0; 2], &[0.0; 3], &[0.0; 3]),
-            Err(GeomError::DimensionMismatch { what: "desired inverse depths", expected: 3, got: 2 })
+            Err(GeomError::DimensionMismatch {
+                what: "desired inverse depths",
+                expected: 3,
+                got: 2
+            })
         ));
         let mut ne = NormalEquations::new();
         let e = ne

@@ -317,17 +317,20 @@ pub(crate) fn project(
     sz: &mut [f64],
     min_depth: f64,
 ) -> bool {
-    dispatch(ox.len(), Project {
-        r,
-        t,
-        ox,
-        oy,
-        oz,
-        sx,
-        sy,
-        sz,
-        min_depth,
-    })
+    dispatch(
+        ox.len(),
+        Project {
+            r,
+            t,
+            ox,
+            oy,
+            oz,
+            sx,
+            sy,
+            sz,
+            min_depth,
+        },
+    )
 }
 
 /// The sums of the control law with a constant interaction matrix: over the
@@ -408,12 +411,6 @@ impl WithSimd for ErrorSums<'_> {
 
 /// See [`ErrorSums`]; the five slices must have one length (checked by the
 /// caller).
-pub(crate) fn error_sums(
-    xs: &[f64],
-    ys: &[f64],
-    izs: &[f64],
-    x: &[f64],
-    y: &[f64],
-) -> [f64; 8] {
+pub(crate) fn error_sums(xs: &[f64], ys: &[f64], izs: &[f64], x: &[f64], y: &[f64]) -> [f64; 8] {
     dispatch(xs.len(), ErrorSums { xs, ys, izs, x, y })
 }

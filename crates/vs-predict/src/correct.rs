@@ -251,15 +251,19 @@ impl Estimator {
             residual_sum_sq(f.x(), f.y(), &rows.mx[..n], &rows.my[..n])
                 .map_err(|e| PredictError::geom("innovation", e))?
         } else {
-            let mut k = 0;
             let mut sq = 0.0;
-            for (i, (s, _)) in meas.s.iter().zip(&meas.visible).enumerate().filter(|(_, (_, v))| **v) {
+            let visible = meas
+                .s
+                .iter()
+                .enumerate()
+                .zip(&meas.visible)
+                .filter(|(_, v)| **v);
+            for (k, ((i, s), _)) in visible.enumerate() {
                 rows.index[k] = i;
                 rows.mx[k] = s.x;
                 rows.my[k] = s.y;
                 let (ex, ey) = (s.x - f.x()[i], s.y - f.y()[i]);
                 sq += ex * ex + ey * ey;
-                k += 1;
             }
             sq
         };

@@ -139,13 +139,22 @@ mod tests {
         let mut out = Projection::new(2);
         // moving 0.1 m/s forward for 0.1 s crosses the second point
         let c_v = Vector6::new(0.0, 0.0, 0.1, 0.0, 0.0, 0.0);
-        assert_eq!(image_step_all(&x, &y, &z, &mut out, &c_v, 0.1, 1e-6), Err(1));
+        assert_eq!(
+            image_step_all(&x, &y, &z, &mut out, &c_v, 0.1, 1e-6),
+            Err(1)
+        );
         let c_v = Vector6::new(0.0, 0.0, -0.1, 0.0, 0.0, 0.0);
-        assert_eq!(image_step_all(&x, &y, &z, &mut out, &c_v, 0.1, 1e-6), Ok(()));
+        assert_eq!(
+            image_step_all(&x, &y, &z, &mut out, &c_v, 0.1, 1e-6),
+            Ok(())
+        );
         assert!((out.z[1] - 0.011).abs() < 1e-15);
         // a NaN anywhere is found, at its index
         let y = [0.0, f64::NAN];
-        assert_eq!(image_step_all(&x, &y, &z, &mut out, &c_v, 0.1, 1e-6), Err(1));
+        assert_eq!(
+            image_step_all(&x, &y, &z, &mut out, &c_v, 0.1, 1e-6),
+            Err(1)
+        );
     }
 
     proptest! {
