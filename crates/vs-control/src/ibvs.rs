@@ -4,7 +4,7 @@
 use crate::config::{IbvsConfig, Inverse};
 use crate::error::{ControlError, Result};
 use crate::task::{Switching, Task};
-use nalgebra::{DMatrix, Matrix2x6, Matrix6, Matrix6x2};
+use nalgebra::{DMatrix, Matrix2x6, Matrix6};
 use vs_geom::{DEFAULT_RCOND, ImageWindow, pinv, point_interaction, stack_point_interaction};
 
 /// What is precomputed for one task.
@@ -15,9 +15,18 @@ pub(crate) struct TaskModel {
     pub(crate) l_star: Vec<Matrix2x6<f64>>,
     /// `L*_i^T L*_i`, for the normal equations of `Drop` and `Weight`.
     pub(crate) gram: Vec<Matrix6<f64>>,
-    /// Columns `2i, 2i+1` of `L*^+` (or of the damped inverse): the law with
-    /// every feature at weight 1 is `sum_i B_i e_i`.
-    pub(crate) inv_blocks: Vec<Matrix6x2<f64>>,
+    /// `s*` and `1/Z*` as separate arrays, for
+    /// [`vs_geom::interaction_error_sums`].
+    pub(crate) x_star: Vec<f64>,
+    pub(crate) y_star: Vec<f64>,
+    pub(crate) inv_z_star: Vec<f64>,
+    /// `P = (L*^T L*)^+` (rank and threshold of the SVD of `L*`) or, for
+    /// damped least squares, `(L*^T L* + mu^2 I)^-1`: the law with every
+    /// feature at weight 1 is `P L*^T e`, which equals `L*^+ e` (resp. the
+    /// damped `(L*^T L* + mu^2 I)^-1 L*^T e`) exactly, since
+    /// `L^+ = (L^T L)^+ L^T`. Formed as `A^+ (A^+)^T` from the SVD's `A^+`
+    /// (`A = L*`, resp. `[L*; mu I]`), whose product is `(A^T A)^+`.
+    pub(crate) p: Matrix6<f64>,
     /// Numerical rank of `L*` found by the SVD.
     pub(crate) rank: usize,
 }
@@ -51,14 +60,16 @@ impl TaskModel {
                 pinv(&a, DEFAULT_RCOND)?
             }
         };
-        let inv_blocks = (0..n)
-            .map(|i| inv.fixed_view::<6, 2>(0, 2 * i).into_owned())
-            .collect();
+        let p = &inv * inv.transpose();
+        let p = Matrix6::from_fn(|r, c| 0.5 * (p[(r, c)] + p[(c, r)]));
         Ok(Self {
+            x_star: task.s_star.iter().map(|s| s.x).collect(),
+            y_star: task.s_star.iter().map(|s| s.y).collect(),
+            inv_z_star: task.z_star.iter().map(|z| 1.0 / z).collect(),
             task,
             l_star,
             gram,
-            inv_blocks,
+            p,
             rank,
         })
     }

@@ -15,8 +15,11 @@
 //!
 //! Three paths, cheapest first (the one taken is [`ControlOutput::solve`]):
 //!
-//! 1. `Desired` with every weight 1: `q = L*^+ e` with `L*^+` computed once
-//!    per task at construction (SVD): a 6 x 2N product.
+//! 1. `Desired` with every weight 1: `q = L*^+ e = P L*^T e` with
+//!    `P = (L*^T L*)^+` computed once per task at construction (SVD of `L*`),
+//!    and `L*^T e` summed in one vectorised pass over the features
+//!    ([`vs_geom::interaction_error_sums`], which also gives `|e|` and
+//!    `|e|_inf`); no `2N`-column matrix is read per frame.
 //! 2. Otherwise the 6 x 6 normal equations `(A^T A) q = A^T b`, `A = W Lhat`,
 //!    `b = W e`, accumulated feature by feature (for `Desired` from the
 //!    precomputed `L*_i^T L*_i`) and solved by vs-geom's `ldlt_solve6`. For
@@ -40,10 +43,11 @@ use crate::error::{ControlError, Result};
 use crate::ibvs::{Ibvs, TaskModel};
 use crate::task::{Status, StopOutcome};
 use crate::weight::visibility_weight;
-use nalgebra::{Matrix2x6, Matrix6, Matrix6x2, Vector2, Vector6};
+use nalgebra::{Matrix2x6, Matrix6, Vector2, Vector6};
 use vs_geom::{
-    DEFAULT_RCOND, FAST_PATH_MIN_PIVOT_RATIO, ImagePoint, MIN_DEPTH, Twist, VelocityTwistMatrix,
-    ldlt_solve6, point_interaction,
+    DEFAULT_RCOND, FAST_PATH_MIN_PIVOT_RATIO, ImagePoint, InteractionErrorSums, MIN_DEPTH,
+    PointFeatures, Twist, VelocityTwistMatrix, interaction_error_sums, ldlt_solve6,
+    point_interaction,
 };
 
 /// How a frame's `Lhat^+ W e` was computed (see the module docs).
@@ -82,6 +86,14 @@ pub struct ControlOutput {
     pub used_features: usize,
     /// Which path computed `Lhat^+ W e`.
     pub solve: LawSolve,
+}
+
+/// The weights of a frame (see `Ibvs::weights`).
+struct Weighting {
+    used: usize,
+    all_one: bool,
+    e2: f64,
+    sums: Option<InteractionErrorSums>,
 }
 
 /// What a frame produced before its final twist is formed.
@@ -143,7 +155,47 @@ impl Ibvs {
         measured: &[bool],
         t: f64,
     ) -> Result<ControlOutput> {
-        let f = self.frame(data, s, z, measured, t)?;
+        self.with_buffer(data, s, z, measured, |ibvs, data, f| {
+            ibvs.velocity_features(data, f, t)
+        })
+    }
+
+    /// [`Ibvs::velocity`] on features held as separate arrays (the layout of
+    /// `vs_predict::EstimatorData::point_features`, read without a copy; the
+    /// fastest form of the law). The errors are those of [`Ibvs::velocity`],
+    /// with a feature count other than [`Ibvs::n_features`] named
+    /// `"features"`.
+    ///
+    /// ```
+    /// use nalgebra::Point3;
+    /// use vs_control::{Ibvs, IbvsConfig, IbvsData, Switching, Task};
+    /// use vs_geom::{FeatureBuffer, ImagePoint, Pose, project_points};
+    /// # fn main() -> Result<(), vs_control::ControlError> {
+    /// let o_points = [
+    ///     Point3::new(-0.05, -0.05, 0.0), Point3::new(0.05, -0.05, 0.0),
+    ///     Point3::new(0.05, 0.05, 0.0), Point3::new(-0.05, 0.05, 0.0),
+    /// ];
+    /// let task = Task::from_pose(&Pose::from_vector6(&[0.0, 0.0, 0.5, 0.0, 0.0, 0.0])?, &o_points)?;
+    /// let ibvs = Ibvs::new(IbvsConfig::default(), vec![task], Switching::default())?;
+    /// let mut data = IbvsData::new(&ibvs);
+    /// let (mut s, mut z) = ([ImagePoint::default(); 4], [0.0; 4]);
+    /// project_points(&Pose::from_vector6(&[0.01, 0.0, 0.6, 0.0, 0.0, 0.1])?, &o_points, &mut s, &mut z)?;
+    /// let mut features = FeatureBuffer::new(4);
+    /// features.fill_from(&s, &z, &[true; 4])?;
+    /// let out = ibvs.velocity_features(&mut data, &features.view(), 0.0)?;
+    /// // the same twist as the array-of-structs form
+    /// let mut data2 = IbvsData::new(&ibvs);
+    /// let out2 = ibvs.velocity(&mut data2, &s, &z, &[true; 4], 0.0)?;
+    /// assert!((out.twist.to_vector6() - out2.twist.to_vector6()).norm() < 1e-15);
+    /// # Ok(()) }
+    /// ```
+    pub fn velocity_features(
+        &self,
+        data: &mut IbvsData,
+        features: &PointFeatures<'_>,
+        t: f64,
+    ) -> Result<ControlOutput> {
+        let f = self.frame(data, features, t)?;
         let raw = Twist::from_vector6(&(f.q * -f.lambda));
         Ok(self.finish_output(data, f, raw))
     }
@@ -168,11 +220,55 @@ impl Ibvs {
         t: f64,
         e_v_c: &VelocityTwistMatrix,
     ) -> Result<ControlOutput> {
+        self.with_buffer(data, s, z, measured, |ibvs, data, f| {
+            ibvs.velocity_eye_to_hand_features(data, f, t, e_v_c)
+        })
+    }
+
+    /// [`Ibvs::velocity_eye_to_hand`] on features held as separate arrays
+    /// (see [`Ibvs::velocity_features`]).
+    pub fn velocity_eye_to_hand_features(
+        &self,
+        data: &mut IbvsData,
+        features: &PointFeatures<'_>,
+        t: f64,
+        e_v_c: &VelocityTwistMatrix,
+    ) -> Result<ControlOutput> {
         crate::error::check_finite("e_v_c (rotation)", e_v_c.r.as_slice())?;
         crate::error::check_finite("e_v_c (translation)", e_v_c.t.as_slice())?;
-        let f = self.frame(data, s, z, measured, t)?;
+        let f = self.frame(data, features, t)?;
         let raw = e_v_c.apply(&Twist::from_vector6(&(f.q * f.lambda)));
         Ok(self.finish_output(data, f, raw))
+    }
+
+    /// Checks the lengths of array-of-structs inputs, copies them into the
+    /// data's feature arrays and runs `law` on them (no allocation: the
+    /// buffer is moved out and back).
+    fn with_buffer(
+        &self,
+        data: &mut IbvsData,
+        s: &[ImagePoint],
+        z: &[f64],
+        measured: &[bool],
+        law: impl FnOnce(&Self, &mut IbvsData, &PointFeatures<'_>) -> Result<ControlOutput>,
+    ) -> Result<ControlOutput> {
+        self.check_data(data)?;
+        for (what, got) in [("s", s.len()), ("z", z.len()), ("measured", measured.len())] {
+            if got != self.n {
+                return Err(ControlError::DimensionMismatch {
+                    what,
+                    expected: self.n,
+                    got,
+                });
+            }
+        }
+        let mut buf = core::mem::take(&mut data.buf);
+        let out = match buf.fill_from(s, z, measured) {
+            Ok(()) => law(self, data, &buf.view()),
+            Err(e) => Err(e.into()),
+        };
+        data.buf = buf;
+        out
     }
 
     fn finish_output(&self, data: &IbvsData, f: Frame, raw: Twist) -> ControlOutput {
@@ -192,14 +288,7 @@ impl Ibvs {
         }
     }
 
-    fn check_inputs(
-        &self,
-        data: &IbvsData,
-        s: &[ImagePoint],
-        z: &[f64],
-        measured: &[bool],
-        t: f64,
-    ) -> Result<()> {
+    fn check_data(&self, data: &IbvsData) -> Result<()> {
         if data.n != self.n || data.n_tasks != self.tasks.len() {
             return Err(ControlError::DimensionMismatch {
                 what: "data (built for another model)",
@@ -207,14 +296,17 @@ impl Ibvs {
                 got: data.n,
             });
         }
-        for (what, got) in [("s", s.len()), ("z", z.len()), ("measured", measured.len())] {
-            if got != self.n {
-                return Err(ControlError::DimensionMismatch {
-                    what,
-                    expected: self.n,
-                    got,
-                });
-            }
+        Ok(())
+    }
+
+    fn check_inputs(&self, data: &IbvsData, f: &PointFeatures<'_>, t: f64) -> Result<()> {
+        self.check_data(data)?;
+        if f.len() != self.n {
+            return Err(ControlError::DimensionMismatch {
+                what: "features",
+                expected: self.n,
+                got: f.len(),
+            });
         }
         if !t.is_finite() {
             return Err(ControlError::NonFinite {
@@ -231,46 +323,82 @@ impl Ibvs {
         Ok(())
     }
 
+    /// `L*^T e`, `|e|^2` and `|e|_inf` of task `task` over every feature
+    /// (vectorised), with the check that every `s` is finite.
+    fn error_sums(task: &TaskModel, f: &PointFeatures<'_>) -> Result<InteractionErrorSums> {
+        let sums =
+            interaction_error_sums(&task.x_star, &task.y_star, &task.inv_z_star, f.x(), f.y())?;
+        if !sums.sum_sq.is_finite() {
+            // a non-finite s, or finite ones whose squares overflow (then the
+            // norm is infinite and the run diverges)
+            if let Some(i) = (0..f.len()).find(|&i| !f.point(i).is_finite()) {
+                return Err(Self::non_finite_s(i, &f.point(i)));
+            }
+        }
+        Ok(sums)
+    }
+
     /// Fills `data.weights`, checks the values the law will read; returns the
     /// number of features with a non-zero weight, whether all weights are 1,
-    /// and `||s - s*||^2` over them for task `task`.
+    /// `||s - s*||^2` over them for task `task`, and, for `Desired` with every
+    /// feature used, the sums of [`interaction_error_sums`].
     fn weights(
         &self,
         data: &mut IbvsData,
         task: &TaskModel,
-        s: &[ImagePoint],
-        z: &[f64],
-        measured: &[bool],
-    ) -> Result<(usize, bool, f64)> {
-        let needs_z = self.config.interaction != InteractionChoice::Desired;
+        f: &PointFeatures<'_>,
+    ) -> Result<Weighting> {
+        let desired = self.config.interaction == InteractionChoice::Desired;
         let policy = self.config.missing;
-        let s = &s[..self.n];
-        let z = &z[..self.n];
-        let measured = &measured[..self.n];
-        let s_star = &task.task.s_star[..self.n];
-        let weights = &mut data.weights[..self.n];
-        let mut e2 = 0.0;
+        let n = self.n;
+        let (x, y, z, measured) = (&f.x()[..n], &f.y()[..n], &f.z()[..n], &f.measured()[..n]);
+        let s_star = &task.task.s_star[..n];
         if policy == MissingPolicy::Predict {
-            // every feature, weight 1: one tight loop
-            for i in 0..s.len() {
-                let (ex, ey) = (s[i].x - s_star[i].x, s[i].y - s_star[i].y);
-                if !(ex.is_finite() && ey.is_finite()) {
-                    return Err(Self::non_finite_s(i, &s[i]));
+            // every feature, weight 1
+            let e2 = if desired {
+                let sums = Self::error_sums(task, f)?;
+                if !data.weights_all_one {
+                    data.weights.fill(1.0);
+                    data.weights_all_one = true;
                 }
-                if needs_z {
+                return Ok(Weighting {
+                    used: n,
+                    all_one: true,
+                    e2: sums.sum_sq,
+                    sums: Some(sums),
+                });
+            } else {
+                let mut e2 = 0.0;
+                for i in 0..n {
+                    let (ex, ey) = (x[i] - s_star[i].x, y[i] - s_star[i].y);
+                    if !(ex.is_finite() && ey.is_finite()) {
+                        return Err(Self::non_finite_s(i, &f.point(i)));
+                    }
                     Self::check_depth(i, z[i])?;
+                    e2 += ex * ex + ey * ey;
                 }
-                e2 += ex * ex + ey * ey;
-                weights[i] = 1.0;
+                e2
+            };
+            if !data.weights_all_one {
+                data.weights.fill(1.0);
+                data.weights_all_one = true;
             }
-            return Ok((s.len(), true, e2));
+            return Ok(Weighting {
+                used: n,
+                all_one: true,
+                e2,
+                sums: None,
+            });
         }
+        let weights = &mut data.weights[..n];
+        let mut e2 = 0.0;
         let mut used = 0;
         let mut all_one = true;
-        for i in 0..s.len() {
+        for i in 0..n {
+            let si = f.point(i);
             let w = if measured[i] {
-                if !s[i].is_finite() {
-                    return Err(Self::non_finite_s(i, &s[i]));
+                if !si.is_finite() {
+                    return Err(Self::non_finite_s(i, &si));
                 }
                 if policy == MissingPolicy::Drop {
                     1.0
@@ -279,7 +407,7 @@ impl Ibvs {
                         &self.window,
                         &self.config.camera,
                         self.config.weight_border,
-                        &s[i],
+                        &si,
                     )
                 }
             } else {
@@ -287,16 +415,22 @@ impl Ibvs {
             };
             if w > 0.0 {
                 used += 1;
-                if needs_z {
+                if !desired {
                     Self::check_depth(i, z[i])?;
                 }
-                let (ex, ey) = (s[i].x - s_star[i].x, s[i].y - s_star[i].y);
+                let (ex, ey) = (si.x - s_star[i].x, si.y - s_star[i].y);
                 e2 += ex * ex + ey * ey;
             }
             all_one &= w == 1.0;
             weights[i] = w;
         }
-        Ok((used, all_one, e2))
+        data.weights_all_one = all_one;
+        Ok(Weighting {
+            used,
+            all_one,
+            e2,
+            sums: None,
+        })
     }
 
     #[cold]
@@ -328,11 +462,11 @@ impl Ibvs {
         }
     }
 
-    fn error_norm(task: &TaskModel, s: &[ImagePoint], weights: &[f64]) -> f64 {
+    fn error_norm(task: &TaskModel, f: &PointFeatures<'_>, weights: &[f64]) -> f64 {
         let mut acc = 0.0;
-        for ((si, ss), &w) in s.iter().zip(&task.task.s_star).zip(weights) {
+        for (((x, y), ss), &w) in f.x().iter().zip(f.y()).zip(&task.task.s_star).zip(weights) {
             if w > 0.0 {
-                let (ex, ey) = (si.x - ss.x, si.y - ss.y);
+                let (ex, ey) = (x - ss.x, y - ss.y);
                 acc += ex * ex + ey * ey;
             }
         }
@@ -354,21 +488,18 @@ impl Ibvs {
     }
 
     /// Inputs, weights, sequence rule, then the solve.
-    fn frame(
-        &self,
-        data: &mut IbvsData,
-        s: &[ImagePoint],
-        z: &[f64],
-        measured: &[bool],
-        t: f64,
-    ) -> Result<Frame> {
-        self.check_inputs(data, s, z, measured, t)?;
+    fn frame(&self, data: &mut IbvsData, f: &PointFeatures<'_>, t: f64) -> Result<Frame> {
+        self.check_inputs(data, f, t)?;
         if let Some(outcome) = data.finished {
             let (e, u) = (data.last_error_norm, data.last_used);
             return Ok(Self::stop(data, outcome, e, u));
         }
-        let (used, all_one, e2) =
-            self.weights(data, &self.tasks[data.task_index], s, z, measured)?;
+        let Weighting {
+            used,
+            all_one,
+            e2,
+            mut sums,
+        } = self.weights(data, &self.tasks[data.task_index], f)?;
         data.iteration += 1;
         let sw = &self.switching;
         let mut error_norm = e2.sqrt();
@@ -399,7 +530,15 @@ impl Ibvs {
                     from,
                     to: data.task_index,
                 };
-                error_norm = Self::error_norm(&self.tasks[data.task_index], s, &data.weights);
+                let next = &self.tasks[data.task_index];
+                error_norm = match sums {
+                    Some(_) => {
+                        let next_sums = Self::error_sums(next, f)?;
+                        sums = Some(next_sums);
+                        next_sums.sum_sq.sqrt()
+                    }
+                    None => Self::error_norm(next, f, &data.weights),
+                };
                 if !(error_norm <= sw.diverge_above) {
                     return Ok(Self::stop(data, StopOutcome::Diverged, error_norm, used));
                 }
@@ -416,7 +555,7 @@ impl Ibvs {
             ));
         }
         let task = &self.tasks[data.task_index];
-        let (mut q, solve, x_inf) = self.solve(data, task, s, z, all_one)?;
+        let (mut q, solve, x_inf) = self.solve(data, task, f, all_one, sums)?;
         crate::error::check_finite("Lhat^+ e", q.as_slice())?;
         let lambda = self.config.gain.value(x_inf);
         if let Some(mu) = self.config.continuity_mu {
@@ -450,55 +589,22 @@ impl Ibvs {
         &self,
         data: &mut IbvsData,
         task: &TaskModel,
-        s: &[ImagePoint],
-        z: &[f64],
+        f: &PointFeatures<'_>,
         all_one: bool,
+        sums: Option<InteractionErrorSums>,
     ) -> Result<(Vector6<f64>, LawSolve, f64)> {
         let s_star = &task.task.s_star;
         let w = &data.weights;
         let mut x_inf = 0.0_f64;
-        let err = |i: usize| Vector2::new(s[i].x - s_star[i].x, s[i].y - s_star[i].y);
+        let (x, y, z) = (f.x(), f.y(), f.z());
+        let err = |i: usize| Vector2::new(x[i] - s_star[i].x, y[i] - s_star[i].y);
         if all_one && self.config.interaction == InteractionChoice::Desired {
-            // q = sum_i B_i e_i over 4 independent partial sums, so that the
-            // additions of consecutive features do not wait on each other
-            let n = self.n;
-            let (blocks, s, s_star) = (&task.inv_blocks[..n], &s[..n], &s_star[..n]);
-            let mut part = [Vector6::zeros(); 4];
-            let mut amax = [0.0_f64; 4];
-            let add = |q: &mut Vector6<f64>,
-                       a: &mut f64,
-                       b: &Matrix6x2<f64>,
-                       si: &ImagePoint,
-                       ss: &ImagePoint| {
-                let (ex, ey) = (si.x - ss.x, si.y - ss.y);
-                // plain comparisons: the inputs are finite (checked), no NaN rule needed
-                let m = if ex.abs() > ey.abs() {
-                    ex.abs()
-                } else {
-                    ey.abs()
-                };
-                if m > *a {
-                    *a = m;
-                }
-                *q += b.column(0) * ex + b.column(1) * ey;
+            // q = L*^+ e = P L*^T e (see `TaskModel::p`), one vectorised pass
+            let sums = match sums {
+                Some(sums) => sums,
+                None => Self::error_sums(task, f)?,
             };
-            let (bc, sc, ssc) = (
-                blocks.chunks_exact(4),
-                s.chunks_exact(4),
-                s_star.chunks_exact(4),
-            );
-            let (bt, st, sst) = (bc.remainder(), sc.remainder(), ssc.remainder());
-            for ((b, si), ss) in bc.zip(sc).zip(ssc) {
-                for k in 0..4 {
-                    add(&mut part[k], &mut amax[k], &b[k], &si[k], &ss[k]);
-                }
-            }
-            for (k, ((b, si), ss)) in bt.iter().zip(st).zip(sst).enumerate() {
-                add(&mut part[k], &mut amax[k], b, si, ss);
-            }
-            let q = (part[0] + part[1]) + (part[2] + part[3]);
-            let x_inf = amax[0].max(amax[1]).max(amax[2].max(amax[3]));
-            return Ok((q, LawSolve::Precomputed, x_inf));
+            return Ok((task.p * sums.l_t_e, LawSolve::Precomputed, sums.max_abs));
         }
         let mut ata = Matrix6::zeros();
         let mut atb = Vector6::zeros();
@@ -514,7 +620,7 @@ impl Ibvs {
                 ata += task.gram[i] * w2;
                 atb += task.l_star[i].tr_mul(&e) * w2;
             } else {
-                let l = self.lhat(task, i, &s[i], z[i]);
+                let l = self.lhat(task, i, &f.point(i), z[i]);
                 ata += l.tr_mul(&l) * w2;
                 atb += l.tr_mul(&e) * w2;
             }
@@ -539,7 +645,7 @@ impl Ibvs {
         for i in 0..n {
             let wi = data.weights[i];
             let (l, e) = if wi > 0.0 {
-                (self.lhat(task, i, &s[i], z[i]) * wi, err(i) * wi)
+                (self.lhat(task, i, &f.point(i), z[i]) * wi, err(i) * wi)
             } else {
                 (Matrix2x6::zeros(), Vector2::zeros())
             };
