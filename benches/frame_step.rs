@@ -1,7 +1,9 @@
 //! The whole per-frame step a user runs per camera frame, on the crates' real
 //! API: `Estimator::correct` with the frame's measurements, the control law (14)
 //! with `Lhat = L(s*, Z*)` (DESIRED, its pseudo-inverse computed once at
-//! construction), and `Estimator::predict` with the twist just computed.
+//! construction) on the estimator's features (`Ibvs::velocity_features` on
+//! `EstimatorData::point_features`, no copy), and `Estimator::predict` with the
+//! twist just computed.
 //!
 //! - `frame_step/<scheme>/<N>`: the paper's four schemes, N = 4 ... 1024, every
 //!   feature measured;
@@ -62,9 +64,6 @@ struct Fixture {
     meas: Measurements,
     ibvs: Ibvs,
     law: IbvsData,
-    s: Vec<ImagePoint>,
-    z: Vec<f64>,
-    measured: Vec<bool>,
     k: u64,
 }
 
@@ -96,9 +95,6 @@ fn fixture(scheme: Scheme, n: usize, hidden: &[usize]) -> Fixture {
         meas,
         ibvs,
         law,
-        s: vec![ImagePoint::default(); n],
-        z: vec![0.0; n],
-        measured: vec![false; n],
         k: 0,
     }
 }
@@ -108,13 +104,10 @@ fn fixture(scheme: Scheme, n: usize, hidden: &[usize]) -> Fixture {
 fn frame_step(f: &mut Fixture) {
     let report = f.est.correct(&mut f.data, &f.meas).expect("valid");
     black_box(report);
-    for (i, fe) in f.data.features().iter().enumerate() {
-        (f.s[i], f.z[i], f.measured[i]) = (fe.s, fe.z, fe.measured);
-    }
     let t = f.k as f64 * TAU;
     let out = f
         .ibvs
-        .velocity(&mut f.law, &f.s, &f.z, &f.measured, t)
+        .velocity_features(&mut f.law, &f.data.point_features(), t)
         .expect("valid");
     let sign = if f.k % 2 == 0 { 1.0 } else { -1.0 };
     f.k += 1;

@@ -10,7 +10,7 @@
 
 use nalgebra::Point3;
 use vs_control::{Ibvs, IbvsConfig, IbvsData, Status, StopOutcome, Switching, Task};
-use vs_geom::{CameraIntrinsics, ImagePoint, ImageWindow, Pose, Twist, project_point};
+use vs_geom::{CameraIntrinsics, ImageWindow, Pose, Twist, project_point};
 use vs_predict::{Estimator, EstimatorData, Measurements, Scheme};
 use vs_robot::{BundledRobot, EyeInHand, RigData};
 
@@ -86,7 +86,6 @@ fn main() -> Result<(), Error> {
     let mut est_data = EstimatorData::new(&estimator, &initial_guess)?;
     let mut law_data = IbvsData::new(&ibvs);
     let mut meas = Measurements::new(o_points.len());
-    let (mut s, mut z, mut measured) = ([ImagePoint::default(); 4], [0.0; 4], [false; 4]);
     let mut q_dot = [0.0; 6];
 
     // --- the stand-ins (the world) -------------------------------------------
@@ -109,14 +108,13 @@ fn main() -> Result<(), Error> {
         tracker.measure(&rig.b_m_c(&mut rig_data, &q)?, &mut meas);
         // 2. correct the models with them, (9) or (10)(11)
         estimator.correct(&mut est_data, &meas)?;
-        for (i, f) in est_data.features().iter().enumerate() {
-            (s[i], z[i], measured[i]) = (f.s, f.z, f.measured);
-        }
-        if measured.iter().any(|m| !m) {
+        let features = est_data.point_features();
+        let n_measured = est_data.n_measured();
+        if features.measured().iter().any(|m| !m) {
             predicted_frames += 1;
         }
-        // 3. the control law (14): camera twist
-        let out = ibvs.velocity(&mut law_data, &s, &z, &measured, t)?;
+        // 3. the control law (14): camera twist, on the estimator's arrays
+        let out = ibvs.velocity_features(&mut law_data, &features, t)?;
         if let Status::Finished(outcome) = out.status {
             println!(
                 "frame {k}: {outcome:?}, ||e|| = {:.2e}, {predicted_frames} frames with predicted features",
@@ -137,8 +135,8 @@ fn main() -> Result<(), Error> {
         estimator.predict(&mut est_data, &c_v, period)?;
         if k % 100 == 0 {
             println!(
-                "frame {k:4}: ||e|| = {:.3e}, measured {:?}",
-                out.error_norm, measured
+                "frame {k:4}: ||e|| = {:.3e}, {n_measured} of 4 features measured",
+                out.error_norm
             );
         }
     }

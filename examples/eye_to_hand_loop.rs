@@ -8,7 +8,7 @@
 
 use nalgebra::Point3;
 use vs_control::{Ibvs, IbvsConfig, IbvsData, Status, StopOutcome, Switching, Task};
-use vs_geom::{ImagePoint, Pose, project_point};
+use vs_geom::{Pose, project_point};
 use vs_predict::{Estimator, EstimatorData, Measurements, Scheme};
 use vs_robot::{BundledRobot, EyeToHand, RigData};
 
@@ -51,7 +51,6 @@ fn main() -> Result<(), Error> {
     )?;
     let mut law = IbvsData::new(&ibvs);
     let mut meas = Measurements::new(4);
-    let (mut s, mut z, mut measured) = ([ImagePoint::default(); 4], [0.0; 4], [false; 4]);
     let mut q_dot = [0.0; 6];
 
     for k in 0..3000 {
@@ -64,13 +63,11 @@ fn main() -> Result<(), Error> {
             }
         }
         estimator.correct(&mut est, &meas)?;
-        for (i, f) in est.features().iter().enumerate() {
-            (s[i], z[i], measured[i]) = (f.s, f.z, f.measured);
-        }
         // (15): the effector twist, with eVc from the calibration and FK
         let e_v_c = rig.c_v_e(&mut data, &q)?.inverse();
+        let features = est.point_features();
         let out =
-            ibvs.velocity_eye_to_hand(&mut law, &s, &z, &measured, k as f64 * period, &e_v_c)?;
+            ibvs.velocity_eye_to_hand_features(&mut law, &features, k as f64 * period, &e_v_c)?;
         if let Status::Finished(outcome) = out.status {
             println!("frame {k}: {outcome:?}, ||e|| = {:.2e}", out.error_norm);
             return match outcome {

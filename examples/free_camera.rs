@@ -40,7 +40,6 @@ fn servo(scheme: Scheme) -> Result<(bool, f64), Error> {
     let mut meas = Measurements::new(4);
     let mut c_m_o = Pose::from_vector6(&[-0.072, -0.035, 1.21, -0.35, 0.34, 0.050])?; // the truth
     let (mut s_true, mut z_true) = ([ImagePoint::default(); 4], [0.0; 4]);
-    let (mut s, mut z, mut measured) = ([ImagePoint::default(); 4], [0.0; 4], [false; 4]);
     let mut k = 0usize;
     loop {
         project_points(&c_m_o, &o_points, &mut s_true, &mut z_true)?;
@@ -52,10 +51,7 @@ fn servo(scheme: Scheme) -> Result<(bool, f64), Error> {
             }
         }
         estimator.correct(&mut est, &meas)?;
-        for (i, f) in est.features().iter().enumerate() {
-            (s[i], z[i], measured[i]) = (f.s, f.z, f.measured);
-        }
-        let out = ibvs.velocity(&mut law, &s, &z, &measured, k as f64 * tau)?;
+        let out = ibvs.velocity_features(&mut law, &est.point_features(), k as f64 * tau)?;
         if let Status::Finished(outcome) = out.status {
             let (dt, _) = c_m_o.distance(&desired);
             println!(

@@ -59,8 +59,6 @@ fn whole_frame_step_does_not_allocate() {
             let mut data = EstimatorData::new(&est, &model).unwrap();
             let mut law = IbvsData::new(&ibvs);
             let mut meas = Measurements::new(n);
-            let (mut s, mut z, mut measured) =
-                (vec![ImagePoint::default(); n], vec![0.0; n], vec![false; n]);
             let frames = 600;
             let mut checksum = 0.0;
             let mut pose_corrected = 0;
@@ -75,11 +73,8 @@ fn whole_frame_step_does_not_allocate() {
                 }
                 let report = est.correct(&mut data, &meas).unwrap();
                 pose_corrected += usize::from(report.pose_corrected);
-                for (i, f) in data.features().iter().enumerate() {
-                    (s[i], z[i], measured[i]) = (f.s, f.z, f.measured);
-                }
                 let out = ibvs
-                    .velocity(&mut law, &s, &z, &measured, k as f64 * tau)
+                    .velocity_features(&mut law, &data.point_features(), k as f64 * tau)
                     .unwrap();
                 checksum += out.error_norm + report.residual;
                 let sign = if k % 2 == 0 { 1.0 } else { -1.0 };

@@ -32,7 +32,8 @@ fn law_q(cfg: IbvsConfig, task: &Task, s: &[ImagePoint]) -> Vector6<f64> {
     let ibvs = Ibvs::new(cfg, vec![task.clone()], switching).expect("valid");
     let mut data = IbvsData::new(&ibvs);
     let mut buf = FeatureBuffer::new(n);
-    buf.fill_from(s, &vec![1.0; n], &vec![true; n]).expect("sizes");
+    buf.fill_from(s, &vec![1.0; n], &vec![true; n])
+        .expect("sizes");
     let out = ibvs
         .velocity_features(&mut data, &buf.view(), 0.0)
         .expect("valid");

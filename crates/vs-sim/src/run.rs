@@ -194,7 +194,7 @@ impl Simulation {
                     &mut rng,
                     &mut s_true,
                     &mut z_true,
-                    edata.features(),
+                    edata.point_features(),
                     &mut meas,
                 ) {
                     break format!("failed: vision: {e}");
@@ -216,21 +216,22 @@ impl Simulation {
                 Err(e) => break format!("failed: {e}"),
             };
             if let Some(r) = rendered.as_mut() {
-                r.after_correction(edata.features(), edata.c_m_o_model(), &self.o_points);
+                r.after_correction(edata.point_features(), edata.c_m_o_model(), &self.o_points);
             }
-            for (i, f) in edata.features().iter().enumerate() {
+            let features = edata.point_features();
+            let out = if eye_to_hand {
+                let e_v_c = world.e_v_c_model();
+                self.ibvs
+                    .velocity_eye_to_hand_features(&mut cdata, &features, t, &e_v_c)
+            } else {
+                self.ibvs.velocity_features(&mut cdata, &features, t)
+            };
+            // the log's and the statistics' copy of what the law used
+            for (i, f) in edata.features().enumerate() {
                 s_used[i] = f.s;
                 z_used[i] = f.z;
                 measured[i] = f.measured;
             }
-            let out = if eye_to_hand {
-                let e_v_c = world.e_v_c_model();
-                self.ibvs
-                    .velocity_eye_to_hand(&mut cdata, &s_used, &z_used, &measured, t, &e_v_c)
-            } else {
-                self.ibvs
-                    .velocity(&mut cdata, &s_used, &z_used, &measured, t)
-            };
             let out = match out {
                 Ok(o) => o,
                 Err(e) => break format!("failed: {e}"),

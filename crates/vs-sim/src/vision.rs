@@ -27,8 +27,9 @@ use nalgebra::{Point3, Vector3};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use std::path::Path;
+use vs_geom::PointFeatures;
 use vs_geom::{CameraIntrinsics, ImagePoint, ImageWindow, Pixel, Pose};
-use vs_predict::{FeatureEstimate, Measurements, Prediction};
+use vs_predict::{Measurements, Prediction};
 use vs_vision::{
     Blob, Detection, Detector, DetectorConfig, Dot, Gating, PixelRect, RenderConfig, RenderedDot,
     Renderer, RgbImage, Scene, Sheet, Tracker, TrackerConfig, VisionError,
@@ -380,7 +381,7 @@ impl RenderedSensor {
         rng: &mut ChaCha8Rng,
         s_true: &mut [ImagePoint],
         z_true: &mut [f64],
-        predicted: &[FeatureEstimate],
+        predicted: PointFeatures<'_>,
         meas: &mut Measurements,
     ) -> Result<(), VisionError> {
         let n = self.n;
@@ -461,7 +462,7 @@ impl RenderedSensor {
                 tracker.associate_around(detections, &self.centres)?
             } else {
                 for i in 0..n {
-                    let p = self.camera_model.to_pixel(&predicted[i].s);
+                    let p = self.camera_model.to_pixel(&predicted.point(i));
                     let q = self.camera_model.to_pixel(&self.start[i]);
                     self.centres[i] = p;
                     self.motion[i] = Pixel::new(p.u - q.u, p.v - q.v);
@@ -494,7 +495,7 @@ impl RenderedSensor {
     /// corrected features `s_m`.
     pub fn after_correction(
         &mut self,
-        features: &[FeatureEstimate],
+        features: PointFeatures<'_>,
         c_m_o_model: Option<Pose>,
         o_points: &[Point3<f64>],
     ) {
@@ -502,7 +503,7 @@ impl RenderedSensor {
             self.start[i] = match (self.pose_prediction, c_m_o_model) {
                 (true, Some(m)) => vs_geom::project_point(&m, &o_points[i], i)
                     .map_or(ImagePoint::new(f64::NAN, f64::NAN), |(s, _)| s),
-                _ => features[i].s,
+                _ => features.point(i),
             };
         }
     }
