@@ -55,15 +55,11 @@ impl Estimator {
     ) -> Result<CorrectionReport> {
         self.check_data(data)?;
         let n = self.n_features();
-        if meas.s.len() != n || meas.visible.len() != n {
+        if meas.len() != n {
             return Err(PredictError::DimensionMismatch {
                 what: "measurements",
                 expected: n,
-                got: if meas.s.len() != n {
-                    meas.s.len()
-                } else {
-                    meas.visible.len()
-                },
+                got: meas.len(),
             });
         }
         let (m, innovation_sq) = Self::gather_measurements(data, meas)?;
@@ -95,7 +91,7 @@ impl Estimator {
                     required,
                 });
             } else {
-                match self.pose_correction(data, m, iterations, tolerance)? {
+                match self.pose_correction(data, meas, m, iterations, tolerance)? {
                     Ok((c_m_o, cur, sq, it)) => {
                         self.commit_pose(data, meas, c_m_o, cur);
                         report.pose_corrected = true;
@@ -110,22 +106,22 @@ impl Estimator {
             // (9): s_m <- s where measured, everything else as it was
             let (x, y, _, measured) = data.feat.parts_mut();
             if m == n {
-                x.copy_from_slice(&data.rows.mx[..n]);
-                y.copy_from_slice(&data.rows.my[..n]);
+                x.copy_from_slice(meas.x());
+                y.copy_from_slice(meas.y());
             } else {
                 for (k, &i) in data.rows.index[..m].iter().enumerate() {
                     x[i] = data.rows.mx[k];
                     y[i] = data.rows.my[k];
                 }
             }
-            measured.copy_from_slice(&meas.visible);
+            measured.copy_from_slice(meas.visible());
         }
         data.last = Some(report);
         Ok(report)
     }
 
     /// Gauss-Newton on the pose model over the `m` visible rows (packed in
-    /// `data.rows`). Writes only the scratch buffers (and caches the projection
+    /// `data.rows` when `m < N`, read from `meas` otherwise). Writes only the scratch buffers (and caches the projection
     /// of the current pose model); returns the final pose, the projection
     /// buffer holding its projection, the number of updates and the final sum of
     /// squared residuals, or the reason no update was applied.
@@ -133,6 +129,7 @@ impl Estimator {
     fn pose_correction(
         &self,
         data: &mut EstimatorData,
+        meas: &Measurements,
         m: usize,
         iterations: usize,
         tolerance: f64,
@@ -154,7 +151,7 @@ impl Estimator {
         let mut ne = NormalEquations::new();
         loop {
             let solve = it < iterations;
-            let [x, y, z, mx, my] = data.rows.packed(&data.proj[cur], m);
+            let [x, y, z, mx, my] = data.rows.packed(&data.proj[cur], meas, m);
             // the residual s - f_s(x_m) over the measured rows, and with it the
             // normal equations when an update is to be taken
             let sq = if solve {
@@ -218,8 +215,8 @@ impl Estimator {
         let (n, m) = (p.x.len(), rows.measured);
         z.copy_from_slice(&p.z);
         if m == n {
-            x.copy_from_slice(&rows.mx[..n]);
-            y.copy_from_slice(&rows.my[..n]);
+            x.copy_from_slice(meas.x());
+            y.copy_from_slice(meas.y());
         } else {
             if pose_pred {
                 x.copy_from_slice(&p.x);
@@ -230,7 +227,7 @@ impl Estimator {
                 y[i] = rows.my[k];
             }
         }
-        measured.copy_from_slice(&meas.visible);
+        measured.copy_from_slice(meas.visible());
         data.proj_valid = Some(cur);
     }
 
@@ -239,30 +236,24 @@ impl Estimator {
     /// With every feature visible the pass is branch-free and vectorised; a
     /// non-finite value is then located by a second, scalar pass.
     fn gather_measurements(data: &mut EstimatorData, meas: &Measurements) -> Result<(usize, f64)> {
-        let n = meas.s.len();
+        let n = meas.len();
         let rows = &mut data.rows;
         let f = data.feat.view();
-        let m = meas.visible.iter().filter(|&&v| v).count();
+        let (mx, my, visible) = (meas.x(), meas.y(), meas.visible());
+        let m = visible.iter().filter(|&&v| v).count();
         rows.measured = m;
         let sq = if m == n {
-            for ((mx, my), s) in rows.mx.iter_mut().zip(rows.my.iter_mut()).zip(&meas.s) {
-                (*mx, *my) = (s.x, s.y);
-            }
-            residual_sum_sq(f.x(), f.y(), &rows.mx[..n], &rows.my[..n])
+            // the measurement arrays are read as they are
+            residual_sum_sq(f.x(), f.y(), mx, my)
                 .map_err(|e| PredictError::geom("innovation", e))?
         } else {
             let mut sq = 0.0;
-            let visible = meas
-                .s
-                .iter()
-                .enumerate()
-                .zip(&meas.visible)
-                .filter(|(_, v)| **v);
-            for (k, ((i, s), _)) in visible.enumerate() {
+            let packed = (0..n).filter(|&i| visible[i]);
+            for (k, i) in packed.enumerate() {
                 rows.index[k] = i;
-                rows.mx[k] = s.x;
-                rows.my[k] = s.y;
-                let (ex, ey) = (s.x - f.x()[i], s.y - f.y()[i]);
+                rows.mx[k] = mx[i];
+                rows.my[k] = my[i];
+                let (ex, ey) = (mx[i] - f.x()[i], my[i] - f.y()[i]);
                 sq += ex * ex + ey * ey;
             }
             sq
@@ -270,18 +261,13 @@ impl Estimator {
         if !sq.is_finite() {
             // s_m is finite (an invariant of the data), so a non-finite sum
             // comes from a measurement, or from an overflow of finite ones
-            if let Some((index, s)) = meas
-                .s
-                .iter()
-                .zip(&meas.visible)
-                .enumerate()
-                .find(|(_, (s, v))| **v && !s.is_finite())
-                .map(|(i, (s, _))| (i, s))
+            if let Some(index) =
+                (0..n).find(|&i| visible[i] && !(mx[i].is_finite() && my[i].is_finite()))
             {
                 return Err(PredictError::NonFinite {
                     what: "measurement",
                     index,
-                    value: if s.x.is_finite() { s.y } else { s.x },
+                    value: if mx[index].is_finite() { my[index] } else { mx[index] },
                 });
             }
         }

@@ -1,6 +1,7 @@
 //! The scratch buffers of the per-frame steps, in the layout the vectorised
 //! kernels of `vs-geom` read: points as separate x / y / z arrays.
 
+use crate::measurements::Measurements;
 use vs_geom::FeatureBuffer;
 
 /// The projection of the target through one pose: `s_x`, `s_y`, `Z` per point.
@@ -67,11 +68,17 @@ impl VisibleRows {
 
     /// The first `m` visible rows against the projection `p` (of N points):
     /// `(x, y, z)` of the model and `(mx, my)` of the measurements, packed
-    /// when `m < N` (with every feature visible the projection is read as is).
-    pub(crate) fn packed<'a>(&'a mut self, p: &'a Projection, m: usize) -> [&'a [f64]; 5] {
+    /// when `m < N` (with every feature visible the projection and the
+    /// measurements are read as they are).
+    pub(crate) fn packed<'a>(
+        &'a mut self,
+        p: &'a Projection,
+        meas: &'a Measurements,
+        m: usize,
+    ) -> [&'a [f64]; 5] {
         let n = p.x.len();
         if m == n {
-            return [&p.x, &p.y, &p.z, &self.mx[..n], &self.my[..n]];
+            return [&p.x, &p.y, &p.z, meas.x(), meas.y()];
         }
         for (k, &i) in self.index[..m].iter().enumerate() {
             self.x[k] = p.x[i];

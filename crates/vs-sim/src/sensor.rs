@@ -261,7 +261,7 @@ mod tests {
             &mut z,
             &mut m,
         );
-        assert_eq!(m.visible, vec![true, false], "x = 0.2 is outside +-0.12");
+        assert_eq!(m.visible(), [true, false], "x = 0.2 is outside +-0.12");
         sensor.observe(
             1.5,
             &c_m_o,
@@ -273,8 +273,8 @@ mod tests {
             &mut m,
         );
         assert_eq!(
-            m.visible,
-            vec![false, false],
+            m.visible(),
+            [false, false],
             "the centre is occluded at t = 1.5"
         );
         assert!((s[1].x - 0.2).abs() < 1e-15, "truth is kept when hidden");

@@ -435,7 +435,7 @@ impl RenderedSensor {
                 y1: y1.max(0.0) as u32,
             };
             let masked = self.mask_rects.iter().any(|m| m.intersects(&touched));
-            self.in_view[i] = self.ref_meas.visible[i] && inside && !masked;
+            self.in_view[i] = self.ref_meas.visible()[i] && inside && !masked;
         }
         let all = self.detector.detect(self.renderer.image())?;
         self.whole.clear();
