@@ -262,7 +262,7 @@ impl NormalEquations {
                 ("residuals y", ey.len()),
             ],
         )?;
-        let k = crate::simd::normal_sums(x, y, z, ex, ey, false);
+        let k = crate::simd::normal_sums(x, y, z, ex, ey, false, false);
         self.add_sums(&k, n);
         Ok(())
     }
@@ -302,7 +302,47 @@ impl NormalEquations {
                 ("measurements y", sy.len()),
             ],
         )?;
-        let k = crate::simd::normal_sums(x, y, z, sx, sy, true);
+        let k = crate::simd::normal_sums(x, y, z, sx, sy, true, false);
+        self.add_sums(&k, n);
+        Ok(k[crate::simd::N_SUMS])
+    }
+
+    /// As [`Self::add_measured_points`], with the inverse depths `1/Z_i`
+    /// given instead of the depths (as [`crate::project_points_soa_inv_depth`]
+    /// writes them): no division per point.
+    ///
+    /// ```
+    /// use vs_geom::NormalEquations;
+    /// let (x, y, z) = ([-0.1, 0.1, 0.1, -0.1, 0.0], [-0.1, -0.1, 0.1, 0.1, 0.05], [0.5; 5]);
+    /// let (sx, sy) = ([-0.09, 0.11, 0.11, -0.09, 0.01], [-0.1, -0.1, 0.1, 0.1, 0.05]);
+    /// let (mut a, mut b) = (NormalEquations::new(), NormalEquations::new());
+    /// a.add_measured_points(&x, &y, &z, &sx, &sy).unwrap();
+    /// b.add_measured_points_inv_depth(&x, &y, &z.map(|z| 1.0 / z), &sx, &sy).unwrap();
+    /// assert!((a.solve(1e-8).unwrap() - b.solve(1e-8).unwrap()).norm() < 1e-15);
+    /// ```
+    ///
+    /// # Errors
+    ///
+    /// Slices of different lengths (`DimensionMismatch`, nothing added).
+    pub fn add_measured_points_inv_depth(
+        &mut self,
+        x: &[f64],
+        y: &[f64],
+        inv_z: &[f64],
+        sx: &[f64],
+        sy: &[f64],
+    ) -> Result<f64> {
+        let n = x.len();
+        check_lengths(
+            n,
+            &[
+                ("points y", y.len()),
+                ("inverse depths", inv_z.len()),
+                ("measurements x", sx.len()),
+                ("measurements y", sy.len()),
+            ],
+        )?;
+        let k = crate::simd::normal_sums(x, y, inv_z, sx, sy, true, true);
         self.add_sums(&k, n);
         Ok(k[crate::simd::N_SUMS])
     }
@@ -683,6 +723,14 @@ mod tests {
             b.add_points(&x, &y, &z, &ex, &ey).expect("sizes");
             let expected: f64 = ex.iter().chain(&ey).map(|e| e * e).sum();
             prop_assert!((sq - expected).abs() <= 1e-12 * expected.max(1e-300));
+            // with the inverse depths given: the same sums (1/Z formed by the
+            // same IEEE division in both)
+            let iz: Vec<f64> = z.iter().map(|z| 1.0 / z).collect();
+            let mut c = NormalEquations::new();
+            let sq3 = c.add_measured_points_inv_depth(&x, &y, &iz, &sx, &sy).expect("sizes");
+            prop_assert!((sq3 - sq).abs() <= 1e-15 * sq.max(1e-300));
+            prop_assert!((a.symmetric() - c.symmetric()).norm() <= 1e-15 * a.symmetric().norm().max(1e-300));
+            prop_assert!((a.jte - c.jte).norm() <= 1e-15 * a.jte.norm().max(1e-300));
             let sq2 = residual_sum_sq(&x, &y, &sx, &sy).expect("sizes");
             prop_assert!((sq2 - expected).abs() <= 1e-12 * expected.max(1e-300));
             prop_assert_eq!(a.rows(), b.rows());

@@ -103,6 +103,9 @@ pub fn project_points(
 /// a non-finite projection (`NonFinite`), as [`project_points`]. On error the
 /// output buffers are written (entirely) but meaningless.
 ///
+/// The kernels run 8 points per step with AVX-512 from 16 points (see
+/// `simd.rs`); [`project_points_soa_inv_depth`] also writes `1/Z_i`.
+///
 /// ```
 /// use vs_geom::{Pose, project_points_soa};
 /// # fn main() -> Result<(), vs_geom::GeomError> {
@@ -122,6 +125,49 @@ pub fn project_points_soa(
     s_y: &mut [f64],
     z: &mut [f64],
 ) -> Result<()> {
+    project_soa(c_m_o, o_x, o_y, o_z, s_x, s_y, z, None)
+}
+
+/// As [`project_points_soa`], with the inverse depths `inv_z[i] = 1/Z_i` too
+/// (the reciprocal the projection computes anyway), for
+/// [`crate::NormalEquations::add_measured_points_inv_depth`], which then needs
+/// no division.
+///
+/// ```
+/// use vs_geom::{Pose, project_points_soa_inv_depth};
+/// # fn main() -> Result<(), vs_geom::GeomError> {
+/// let c_m_o = Pose::from_vector6(&[0.0, 0.0, 0.5, 0.0, 0.0, 0.0])?;
+/// let (ox, oy, oz) = ([0.05, -0.05], [-0.05, 0.05], [0.0, 0.1]);
+/// let (mut sx, mut sy, mut z, mut iz) = ([0.0; 2], [0.0; 2], [0.0; 2], [0.0; 2]);
+/// project_points_soa_inv_depth(&c_m_o, &ox, &oy, &oz, &mut sx, &mut sy, &mut z, &mut iz)?;
+/// assert!((iz[1] - 1.0 / 0.6).abs() < 1e-15 && (z[1] - 0.6).abs() < 1e-15);
+/// # Ok(()) }
+/// ```
+#[allow(clippy::too_many_arguments)]
+pub fn project_points_soa_inv_depth(
+    c_m_o: &Pose,
+    o_x: &[f64],
+    o_y: &[f64],
+    o_z: &[f64],
+    s_x: &mut [f64],
+    s_y: &mut [f64],
+    z: &mut [f64],
+    inv_z: &mut [f64],
+) -> Result<()> {
+    project_soa(c_m_o, o_x, o_y, o_z, s_x, s_y, z, Some(inv_z))
+}
+
+#[allow(clippy::too_many_arguments)]
+fn project_soa(
+    c_m_o: &Pose,
+    o_x: &[f64],
+    o_y: &[f64],
+    o_z: &[f64],
+    s_x: &mut [f64],
+    s_y: &mut [f64],
+    z: &mut [f64],
+    inv_z: Option<&mut [f64]>,
+) -> Result<()> {
     let n = o_x.len();
     for (what, got) in [
         ("object points y", o_y.len()),
@@ -129,6 +175,10 @@ pub fn project_points_soa(
         ("features buffer x", s_x.len()),
         ("features buffer y", s_y.len()),
         ("depths buffer", z.len()),
+        (
+            "inverse depths buffer",
+            inv_z.as_ref().map_or(n, |b| b.len()),
+        ),
     ] {
         if got != n {
             return Err(GeomError::DimensionMismatch {
@@ -151,7 +201,18 @@ pub fn project_points_soa(
         m[(2, 1)],
         m[(2, 2)],
     ];
-    if crate::simd::project(r, [t.x, t.y, t.z], o_x, o_y, o_z, s_x, s_y, z, MIN_DEPTH) {
+    if crate::simd::project(
+        r,
+        [t.x, t.y, t.z],
+        o_x,
+        o_y,
+        o_z,
+        s_x,
+        s_y,
+        z,
+        inv_z,
+        MIN_DEPTH,
+    ) {
         return Ok(());
     }
     // locate the first offending point, with the checks of `project_point`
@@ -192,6 +253,13 @@ mod tests {
             let n = pts.len();
             let (mut sx, mut sy, mut z) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
             project_points_soa(&c_m_o, &ox, &oy, &oz, &mut sx, &mut sy, &mut z).expect("in front");
+            // the inverse-depth form writes the same values and 1/Z
+            let (mut sx2, mut sy2, mut z2, mut iz) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            project_points_soa_inv_depth(&c_m_o, &ox, &oy, &oz, &mut sx2, &mut sy2, &mut z2, &mut iz).expect("in front");
+            for i in 0..n {
+                prop_assert!((sx2[i] - sx[i]).abs() <= 0.0 && (sy2[i] - sy[i]).abs() <= 0.0 && (z2[i] - z[i]).abs() <= 0.0);
+                prop_assert!((iz[i] * z[i] - 1.0).abs() <= 2.0 * f64::EPSILON);
+            }
             for i in 0..n {
                 let (s, zi) = project_point(&c_m_o, &Point3::new(ox[i], oy[i], oz[i]), i).expect("in front");
                 prop_assert!((sx[i] - s.x).abs() <= 1e-15 * (1.0 + s.x.abs()));

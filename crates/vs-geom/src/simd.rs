@@ -50,12 +50,11 @@ fn point_terms<S: Simd>(
     acc: &mut [S::f64s; N_SUMS],
     x: S::f64s,
     y: S::f64s,
-    z: S::f64s,
+    iz: S::f64s,
     ex: S::f64s,
     ey: S::f64s,
 ) {
     let one = simd.splat_f64s(1.0);
-    let iz = simd.div_f64s(one, z);
     let a = simd.neg_f64s(iz);
     let b = simd.mul_f64s(x, iz);
     let c = simd.mul_f64s(y, iz);
@@ -97,7 +96,7 @@ fn point_terms<S: Simd>(
 /// The normal-equation sums over points; with `MEASURED` the last two arrays
 /// are measurements `s` and the residuals `s - (x, y)` are formed on the fly
 /// (and their squared sum returned as sum number [`N_SUMS`]).
-struct NormalSums<'a, const MEASURED: bool> {
+struct NormalSums<'a, const MEASURED: bool, const INV: bool> {
     x: &'a [f64],
     y: &'a [f64],
     z: &'a [f64],
@@ -105,14 +104,14 @@ struct NormalSums<'a, const MEASURED: bool> {
     ey: &'a [f64],
 }
 
-impl<const MEASURED: bool> WithSimd for NormalSums<'_, MEASURED> {
+impl<const MEASURED: bool, const INV: bool> WithSimd for NormalSums<'_, MEASURED, INV> {
     type Output = [f64; N_SUMS + 1];
 
     #[inline(always)]
     fn with_simd<S: Simd>(self, simd: S) -> Self::Output {
         #[inline(always)]
         #[allow(clippy::too_many_arguments)]
-        fn step<S: Simd, const MEASURED: bool>(
+        fn step<S: Simd, const MEASURED: bool, const INV: bool>(
             simd: S,
             acc: &mut [S::f64s; N_SUMS],
             sq: &mut S::f64s,
@@ -129,7 +128,12 @@ impl<const MEASURED: bool> WithSimd for NormalSums<'_, MEASURED> {
             } else {
                 (e1, e2)
             };
-            point_terms(simd, acc, x, y, z, ex, ey);
+            let iz = if INV {
+                z
+            } else {
+                simd.div_f64s(simd.splat_f64s(1.0), z)
+            };
+            point_terms(simd, acc, x, y, iz, ex, ey);
         }
         let (xh, xt) = S::as_simd_f64s(self.x);
         let (yh, yt) = S::as_simd_f64s(self.y);
@@ -139,12 +143,12 @@ impl<const MEASURED: bool> WithSimd for NormalSums<'_, MEASURED> {
         let mut acc = [simd.splat_f64s(0.0); N_SUMS];
         let mut sq = simd.splat_f64s(0.0);
         for ((((&x, &y), &z), &ex), &ey) in xh.iter().zip(yh).zip(zh).zip(exh).zip(eyh) {
-            step::<S, MEASURED>(simd, &mut acc, &mut sq, x, y, z, ex, ey);
+            step::<S, MEASURED, INV>(simd, &mut acc, &mut sq, x, y, z, ex, ey);
         }
         let mut tail = [0.0; N_SUMS];
         let mut tail_sq = 0.0;
         for ((((&x, &y), &z), &ex), &ey) in xt.iter().zip(yt).zip(zt).zip(ext).zip(eyt) {
-            step::<Scalar, MEASURED>(Scalar, &mut tail, &mut tail_sq, x, y, z, ex, ey);
+            step::<Scalar, MEASURED, INV>(Scalar, &mut tail, &mut tail_sq, x, y, z, ex, ey);
         }
         let mut out = [0.0; N_SUMS + 1];
         for k in 0..N_SUMS {
@@ -156,6 +160,7 @@ impl<const MEASURED: bool> WithSimd for NormalSums<'_, MEASURED> {
 }
 
 /// The sums of [`point_terms`] over the points `(x_i, y_i)` at depths `z_i`
+/// (or, with `inverse_depth`, at inverse depths `z_i = 1/Z_i`: no division)
 /// with residuals `(ex_i, ey_i)`, or, with `measured`, with residuals
 /// `(ex_i - x_i, ey_i - y_i)` (then the last entry is the sum of their squares;
 /// 0 otherwise). The slices must have one length (checked by the caller;
@@ -167,11 +172,14 @@ pub(crate) fn normal_sums(
     ex: &[f64],
     ey: &[f64],
     measured: bool,
+    inverse_depth: bool,
 ) -> [f64; N_SUMS + 1] {
-    if measured {
-        dispatch(x.len(), NormalSums::<true> { x, y, z, ex, ey })
-    } else {
-        dispatch(x.len(), NormalSums::<false> { x, y, z, ex, ey })
+    let n = x.len();
+    match (measured, inverse_depth) {
+        (true, false) => dispatch(n, NormalSums::<true, false> { x, y, z, ex, ey }),
+        (false, false) => dispatch(n, NormalSums::<false, false> { x, y, z, ex, ey }),
+        (true, true) => dispatch(n, NormalSums::<true, true> { x, y, z, ex, ey }),
+        (false, true) => dispatch(n, NormalSums::<false, true> { x, y, z, ex, ey }),
     }
 }
 
@@ -210,7 +218,8 @@ pub(crate) fn sum_sq(x: &[f64], y: &[f64], sx: &[f64], sy: &[f64]) -> f64 {
     dispatch(x.len(), SumSq { x, y, sx, sy })
 }
 
-/// `cP = R oP + t` and `s = (X/Z, Y/Z)` for one lane group; returns `Z`.
+/// `cP = R oP + t` and `s = (X/Z, Y/Z)` for one lane group, with `Z` and
+/// `1/Z`.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn project_terms<S: Simd>(
@@ -220,7 +229,7 @@ fn project_terms<S: Simd>(
     ox: S::f64s,
     oy: S::f64s,
     oz: S::f64s,
-) -> (S::f64s, S::f64s, S::f64s) {
+) -> (S::f64s, S::f64s, S::f64s, S::f64s) {
     let row = |k: usize| {
         simd.mul_add_e_f64s(
             r[3 * k],
@@ -234,7 +243,7 @@ fn project_terms<S: Simd>(
     };
     let (cx, cy, cz) = (row(0), row(1), row(2));
     let iz = simd.div_f64s(simd.splat_f64s(1.0), cz);
-    (simd.mul_f64s(cx, iz), simd.mul_f64s(cy, iz), cz)
+    (simd.mul_f64s(cx, iz), simd.mul_f64s(cy, iz), cz, iz)
 }
 
 struct Project<'a> {
@@ -246,6 +255,8 @@ struct Project<'a> {
     sx: &'a mut [f64],
     sy: &'a mut [f64],
     sz: &'a mut [f64],
+    /// `1/Z` of every point, when asked for (same length as `sz`).
+    siz: Option<&'a mut [f64]>,
     min_depth: f64,
 }
 
@@ -267,33 +278,62 @@ impl WithSimd for Project<'_> {
         // value is non-finite (inf * 0 = NaN)
         let mut min_z = simd.splat_f64s(f64::INFINITY);
         let mut check = zero;
-        for (((((&ox, &oy), &oz), sx), sy), sz) in oxh
-            .iter()
-            .zip(oyh)
-            .zip(ozh)
-            .zip(sxh.iter_mut())
-            .zip(syh.iter_mut())
-            .zip(szh.iter_mut())
-        {
-            let (x, y, z) = project_terms(simd, &r, &t, ox, oy, oz);
-            (*sx, *sy, *sz) = (x, y, z);
-            min_z = simd.min_f64s(min_z, z);
-            check = simd.mul_add_e_f64s(simd.add_f64s(simd.add_f64s(x, y), z), zero, check);
+        // (a closure would not inherit the target features of the dispatch:
+        // the two loops are written out)
+        let mut sizt = None;
+        match self.siz {
+            Some(siz) => {
+                let (sizh, tail) = S::as_mut_simd_f64s(siz);
+                sizt = Some(tail);
+                for ((((((&ox, &oy), &oz), sx), sy), sz), siz) in oxh
+                    .iter()
+                    .zip(oyh)
+                    .zip(ozh)
+                    .zip(sxh.iter_mut())
+                    .zip(syh.iter_mut())
+                    .zip(szh.iter_mut())
+                    .zip(sizh.iter_mut())
+                {
+                    let (x, y, z, iz) = project_terms(simd, &r, &t, ox, oy, oz);
+                    (*sx, *sy, *sz, *siz) = (x, y, z, iz);
+                    min_z = simd.min_f64s(min_z, z);
+                    check = simd.mul_add_e_f64s(simd.add_f64s(simd.add_f64s(x, y), z), zero, check);
+                }
+            }
+            None => {
+                for (((((&ox, &oy), &oz), sx), sy), sz) in oxh
+                    .iter()
+                    .zip(oyh)
+                    .zip(ozh)
+                    .zip(sxh.iter_mut())
+                    .zip(syh.iter_mut())
+                    .zip(szh.iter_mut())
+                {
+                    let (x, y, z, _) = project_terms(simd, &r, &t, ox, oy, oz);
+                    (*sx, *sy, *sz) = (x, y, z);
+                    min_z = simd.min_f64s(min_z, z);
+                    check = simd.mul_add_e_f64s(simd.add_f64s(simd.add_f64s(x, y), z), zero, check);
+                }
+            }
         }
         let mut ok =
             simd.reduce_min_f64s(min_z) > self.min_depth && !simd.reduce_sum_f64s(check).is_nan();
         let rs = self.r;
         let ts = self.t;
-        for (((((&ox, &oy), &oz), sx), sy), sz) in oxt
+        for (i, (((((&ox, &oy), &oz), sx), sy), sz)) in oxt
             .iter()
             .zip(oyt)
             .zip(ozt)
             .zip(sxt.iter_mut())
             .zip(syt.iter_mut())
             .zip(szt.iter_mut())
+            .enumerate()
         {
-            let (x, y, z) = project_terms(Scalar, &rs, &ts, ox, oy, oz);
+            let (x, y, z, iz) = project_terms(Scalar, &rs, &ts, ox, oy, oz);
             (*sx, *sy, *sz) = (x, y, z);
+            if let Some(t) = sizt.as_deref_mut() {
+                t[i] = iz;
+            }
             ok &= z > self.min_depth && x.is_finite() && y.is_finite() && z.is_finite();
         }
         ok
@@ -301,7 +341,8 @@ impl WithSimd for Project<'_> {
 }
 
 /// Projects the points `(ox_i, oy_i, oz_i)` through `cP = R oP + t` (`r` row
-/// major) into `(sx_i, sy_i) = (X/Z, Y/Z)` and `sz_i = Z`. Returns true when
+/// major) into `(sx_i, sy_i) = (X/Z, Y/Z)` and `sz_i = Z` (and, when given,
+/// `siz_i = 1/Z`, the reciprocal the projection computes anyway). Returns true when
 /// every depth is above `min_depth` and every output finite; otherwise the
 /// outputs are written but the caller must locate the offending point. The
 /// slices must have one length (checked by the caller).
@@ -315,6 +356,7 @@ pub(crate) fn project(
     sx: &mut [f64],
     sy: &mut [f64],
     sz: &mut [f64],
+    siz: Option<&mut [f64]>,
     min_depth: f64,
 ) -> bool {
     dispatch(
@@ -328,6 +370,7 @@ pub(crate) fn project(
             sx,
             sy,
             sz,
+            siz,
             min_depth,
         },
     )

@@ -121,10 +121,11 @@ impl Estimator {
     }
 
     /// Gauss-Newton on the pose model over the `m` visible rows (packed in
-    /// `data.rows` when `m < N`, read from `meas` otherwise). Writes only the scratch buffers (and caches the projection
-    /// of the current pose model); returns the final pose, the projection
-    /// buffer holding its projection, the number of updates and the final sum of
-    /// squared residuals, or the reason no update was applied.
+    /// `data.rows` when `m < N`, read from `meas` otherwise). Writes only the
+    /// scratch buffers (and caches the projection of the current pose model);
+    /// returns the final pose, the projection buffer holding its projection,
+    /// the number of updates and the final sum of squared residuals, or the
+    /// reason no update was applied.
     #[allow(clippy::type_complexity)]
     fn pose_correction(
         &self,
@@ -151,12 +152,12 @@ impl Estimator {
         let mut ne = NormalEquations::new();
         loop {
             let solve = it < iterations;
-            let [x, y, z, mx, my] = data.rows.packed(&data.proj[cur], meas, m);
+            let [x, y, iz, mx, my] = data.rows.packed(&data.proj[cur], meas, m);
             // the residual s - f_s(x_m) over the measured rows, and with it the
             // normal equations when an update is to be taken
             let sq = if solve {
                 ne.clear();
-                ne.add_measured_points(x, y, z, mx, my)
+                ne.add_measured_points_inv_depth(x, y, iz, mx, my)
             } else {
                 residual_sum_sq(x, y, mx, my)
             }
@@ -267,7 +268,11 @@ impl Estimator {
                 return Err(PredictError::NonFinite {
                     what: "measurement",
                     index,
-                    value: if mx[index].is_finite() { my[index] } else { mx[index] },
+                    value: if mx[index].is_finite() {
+                        my[index]
+                    } else {
+                        mx[index]
+                    },
                 });
             }
         }

@@ -110,8 +110,15 @@ impl Target {
         c_m_o: &Pose,
         out: &mut Projection,
     ) -> core::result::Result<(), GeomError> {
-        vs_geom::project_points_soa(
-            c_m_o, &self.x, &self.y, &self.z, &mut out.x, &mut out.y, &mut out.z,
+        vs_geom::project_points_soa_inv_depth(
+            c_m_o,
+            &self.x,
+            &self.y,
+            &self.z,
+            &mut out.x,
+            &mut out.y,
+            &mut out.z,
+            &mut out.iz,
         )
     }
 

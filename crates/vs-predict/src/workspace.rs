@@ -4,12 +4,15 @@
 use crate::measurements::Measurements;
 use vs_geom::FeatureBuffer;
 
-/// The projection of the target through one pose: `s_x`, `s_y`, `Z` per point.
+/// The projection of the target through one pose: `s_x`, `s_y`, `Z` and
+/// `1/Z` per point (the inverse depths feed the normal equations without a
+/// division; the image step (4)(5) leaves them unset).
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Projection {
     pub(crate) x: Vec<f64>,
     pub(crate) y: Vec<f64>,
     pub(crate) z: Vec<f64>,
+    pub(crate) iz: Vec<f64>,
 }
 
 impl Projection {
@@ -19,6 +22,7 @@ impl Projection {
             x: vec![0.0; n],
             y: vec![0.0; n],
             z: vec![0.0; n],
+            iz: vec![0.0; n],
         }
     }
 
@@ -45,11 +49,11 @@ pub(crate) struct VisibleRows {
     /// Its measurement.
     pub(crate) mx: Vec<f64>,
     pub(crate) my: Vec<f64>,
-    /// The model's `f_s`, `f_Z` at it (filled only when M < N: with every
-    /// feature visible the projection's own arrays are read).
+    /// The model's `f_s` and `1/f_Z` at it (filled only when M < N: with
+    /// every feature visible the projection's own arrays are read).
     pub(crate) x: Vec<f64>,
     pub(crate) y: Vec<f64>,
-    pub(crate) z: Vec<f64>,
+    pub(crate) iz: Vec<f64>,
 }
 
 impl VisibleRows {
@@ -62,12 +66,12 @@ impl VisibleRows {
             my: vec![0.0; n],
             x: vec![0.0; n],
             y: vec![0.0; n],
-            z: vec![0.0; n],
+            iz: vec![0.0; n],
         }
     }
 
     /// The first `m` visible rows against the projection `p` (of N points):
-    /// `(x, y, z)` of the model and `(mx, my)` of the measurements, packed
+    /// `(x, y, 1/Z)` of the model and `(mx, my)` of the measurements, packed
     /// when `m < N` (with every feature visible the projection and the
     /// measurements are read as they are).
     pub(crate) fn packed<'a>(
@@ -78,17 +82,17 @@ impl VisibleRows {
     ) -> [&'a [f64]; 5] {
         let n = p.x.len();
         if m == n {
-            return [&p.x, &p.y, &p.z, meas.x(), meas.y()];
+            return [&p.x, &p.y, &p.iz, meas.x(), meas.y()];
         }
         for (k, &i) in self.index[..m].iter().enumerate() {
             self.x[k] = p.x[i];
             self.y[k] = p.y[i];
-            self.z[k] = p.z[i];
+            self.iz[k] = p.iz[i];
         }
         [
             &self.x[..m],
             &self.y[..m],
-            &self.z[..m],
+            &self.iz[..m],
             &self.mx[..m],
             &self.my[..m],
         ]
