@@ -20,6 +20,7 @@ use crate::error::{GeomError, Result};
 /// assert_eq!(f.len(), 2);
 /// assert_eq!(f.point(1).y, 0.05);
 /// assert!(PointFeatures::new(&x, &y[..1], &z, &measured).is_err());
+/// assert_eq!(PointFeatures::truncated(&x, &y[..1], &z, &measured).len(), 1);
 /// # Ok::<(), vs_geom::GeomError>(())
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -50,6 +51,19 @@ impl<'a> PointFeatures<'a> {
             }
         }
         Ok(Self { x, y, z, measured })
+    }
+
+    /// The view of the first `min` of the four lengths entries of each array
+    /// (for owners whose arrays have one length by construction: nothing to
+    /// check, nothing to fail).
+    pub fn truncated(x: &'a [f64], y: &'a [f64], z: &'a [f64], measured: &'a [bool]) -> Self {
+        let n = x.len().min(y.len()).min(z.len()).min(measured.len());
+        Self {
+            x: &x[..n],
+            y: &y[..n],
+            z: &z[..n],
+            measured: &measured[..n],
+        }
     }
 
     /// Number of features N.

@@ -18,10 +18,11 @@
 //! measured features and `Z_m <- f_Z(x_m)`.
 
 use crate::error::{PredictError, Result};
-use crate::estimator::{Estimator, EstimatorData};
+use crate::estimator::{Estimator, EstimatorData, measured_buffer};
 use crate::measurements::Measurements;
 use crate::report::{CorrectionReport, FallbackReason};
 use crate::scheme::{Correction, Prediction};
+use crate::workspace::MEASURED_SLOT;
 use nalgebra::Vector6;
 use vs_geom::{GeomError, NormalEquations, Pose, Twist, residual_sum_sq};
 
@@ -104,17 +105,20 @@ impl Estimator {
         }
         if !report.pose_corrected {
             // (9): s_m <- s where measured, everything else as it was
-            let (x, y, _, measured) = data.feat.parts_mut();
             if m == n {
-                x.copy_from_slice(meas.x());
-                y.copy_from_slice(meas.y());
+                let b = &mut data.proj[MEASURED_SLOT];
+                b.x.copy_from_slice(meas.x());
+                b.y.copy_from_slice(meas.y());
+                data.xy = MEASURED_SLOT;
             } else {
+                let b = measured_buffer(&mut data.proj, data.xy);
                 for (k, &i) in data.rows.index[..m].iter().enumerate() {
-                    x[i] = data.rows.mx[k];
-                    y[i] = data.rows.my[k];
+                    b.x[i] = data.rows.mx[k];
+                    b.y[i] = data.rows.my[k];
                 }
+                data.xy = MEASURED_SLOT;
             }
-            measured.copy_from_slice(meas.visible());
+            data.measured.copy_from_slice(meas.visible());
         }
         data.last = Some(report);
         Ok(report)
@@ -210,25 +214,25 @@ impl Estimator {
     fn commit_pose(&self, data: &mut EstimatorData, meas: &Measurements, c_m_o: Pose, cur: usize) {
         let pose_pred = matches!(self.scheme().prediction, Prediction::Pose(_));
         data.c_m_o_m = c_m_o;
-        let p = &data.proj[cur];
-        let rows = &data.rows;
-        let (x, y, z, measured) = data.feat.parts_mut();
-        let (n, m) = (p.x.len(), rows.measured);
-        z.copy_from_slice(&p.z);
-        if m == n {
-            x.copy_from_slice(meas.x());
-            y.copy_from_slice(meas.y());
+        let m = data.rows.measured;
+        if m == meas.len() {
+            let b = &mut data.proj[MEASURED_SLOT];
+            b.x.copy_from_slice(meas.x());
+            b.y.copy_from_slice(meas.y());
+            data.xy = MEASURED_SLOT;
         } else {
-            if pose_pred {
-                x.copy_from_slice(&p.x);
-                y.copy_from_slice(&p.y);
+            // the unmeasured features: f_s(x_m) with pose prediction, their
+            // (4)(5) values with image prediction
+            let from = if pose_pred { cur } else { data.xy };
+            let b = measured_buffer(&mut data.proj, from);
+            for (k, &i) in data.rows.index[..m].iter().enumerate() {
+                b.x[i] = data.rows.mx[k];
+                b.y[i] = data.rows.my[k];
             }
-            for (k, &i) in rows.index[..m].iter().enumerate() {
-                x[i] = rows.mx[k];
-                y[i] = rows.my[k];
-            }
+            data.xy = MEASURED_SLOT;
         }
-        measured.copy_from_slice(meas.visible());
+        data.z = cur;
+        data.measured.copy_from_slice(meas.visible());
         data.proj_valid = Some(cur);
     }
 
@@ -238,15 +242,15 @@ impl Estimator {
     /// non-finite value is then located by a second, scalar pass.
     fn gather_measurements(data: &mut EstimatorData, meas: &Measurements) -> Result<(usize, f64)> {
         let n = meas.len();
+        let f = &data.proj[data.xy];
+        let (fx, fy) = (&f.x, &f.y);
         let rows = &mut data.rows;
-        let f = data.feat.view();
         let (mx, my, visible) = (meas.x(), meas.y(), meas.visible());
         let m = visible.iter().filter(|&&v| v).count();
         rows.measured = m;
         let sq = if m == n {
             // the measurement arrays are read as they are
-            residual_sum_sq(f.x(), f.y(), mx, my)
-                .map_err(|e| PredictError::geom("innovation", e))?
+            residual_sum_sq(fx, fy, mx, my).map_err(|e| PredictError::geom("innovation", e))?
         } else {
             let mut sq = 0.0;
             let packed = (0..n).filter(|&i| visible[i]);
@@ -254,7 +258,7 @@ impl Estimator {
                 rows.index[k] = i;
                 rows.mx[k] = mx[i];
                 rows.my[k] = my[i];
-                let (ex, ey) = (mx[i] - f.x()[i], my[i] - f.y()[i]);
+                let (ex, ey) = (mx[i] - fx[i], my[i] - fy[i]);
                 sq += ex * ex + ey * ey;
             }
             sq

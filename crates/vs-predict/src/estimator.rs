@@ -6,9 +6,9 @@ use crate::estimate::FeatureEstimate;
 use crate::report::CorrectionReport;
 use crate::scheme::Scheme;
 use crate::target::Target;
-use crate::workspace::{Projection, VisibleRows};
+use crate::workspace::{MEASURED_SLOT, N_SLOTS, Projection, VisibleRows};
 use nalgebra::Point3;
-use vs_geom::{FAST_PATH_MIN_PIVOT_RATIO, FeatureBuffer, ImagePoint, PointFeatures, Pose};
+use vs_geom::{FAST_PATH_MIN_PIVOT_RATIO, ImagePoint, PointFeatures, Pose};
 
 /// When the measured subset is allowed to correct the pose, (10)(11).
 ///
@@ -129,11 +129,11 @@ impl Estimator {
 
     pub(crate) fn check_data(&self, data: &EstimatorData) -> Result<()> {
         let n = self.n_features();
-        if data.feat.len() != n || data.has_pose != self.scheme.keeps_pose() {
+        if data.measured.len() != n || data.has_pose != self.scheme.keeps_pose() {
             return Err(PredictError::DimensionMismatch {
                 what: "estimator data (built for another estimator)",
                 expected: n,
-                got: data.feat.len(),
+                got: data.measured.len(),
             });
         }
         Ok(())
@@ -145,21 +145,27 @@ impl Estimator {
 /// scratch buffers of the per-frame steps. Sized once in [`Self::new`]; the
 /// steps allocate nothing.
 ///
-/// The features are kept as separate x / y / Z / flag arrays
-/// ([`vs_geom::FeatureBuffer`]); [`Self::point_features`] lends them to the
-/// control law (`vs_control::Ibvs::velocity_features`) without a copy.
+/// The features are kept as separate x / y / Z / flag arrays, in whichever
+/// buffer the last step wrote them (a projection, an image step, the copied
+/// measurements: the steps switch buffers instead of copying);
+/// [`Self::point_features`] lends them to the control law
+/// (`vs_control::Ibvs::velocity_features`) without a copy.
 ///
 /// Equality compares the state (feature models, flags, pose model, last
 /// report), not the scratch buffers.
 #[derive(Clone, Debug)]
 pub struct EstimatorData {
-    /// `s_m` (x, y), `Z_m` and the measured flags.
-    pub(crate) feat: FeatureBuffer,
-    /// The (4)(5) step is computed here, then swapped with `feat`.
-    pub(crate) scratch: Projection,
-    /// Two projections of the target (the pose iterate and the next one).
-    pub(crate) proj: [Projection; 2],
-    /// Which of `proj` holds `f_s(x_m)`, `f_Z(x_m)` of the current `cMo_m`.
+    /// The buffers (see `workspace.rs`): 0 and 1 projections of the target
+    /// (the pose iterate and the next one), 2 and 3 the image steps (4)(5),
+    /// 4 the measured features.
+    pub(crate) proj: [Projection; N_SLOTS],
+    /// Which buffer holds the `s_m` (x, y) of the features, and which their
+    /// `Z_m`.
+    pub(crate) xy: usize,
+    pub(crate) z: usize,
+    /// The measured flags.
+    pub(crate) measured: Vec<bool>,
+    /// Which of `proj[0..2]` holds `f_s(x_m)`, `f_Z(x_m)` of the current `cMo_m`.
     pub(crate) proj_valid: Option<usize>,
     /// The measured rows of the current frame.
     pub(crate) rows: VisibleRows,
@@ -170,7 +176,7 @@ pub struct EstimatorData {
 
 impl PartialEq for EstimatorData {
     fn eq(&self, other: &Self) -> bool {
-        self.feat == other.feat
+        self.point_features() == other.point_features()
             && self.c_m_o_m == other.c_m_o_m
             && self.has_pose == other.has_pose
             && self.last == other.last
@@ -186,9 +192,10 @@ impl EstimatorData {
     pub fn new(est: &Estimator, c_m_o_model: &Pose) -> Result<Self> {
         let n = est.n_features();
         let mut data = Self {
-            feat: FeatureBuffer::new(n),
-            scratch: Projection::new(n),
-            proj: [Projection::new(n), Projection::new(n)],
+            proj: core::array::from_fn(|_| Projection::new(n)),
+            xy: 0,
+            z: 0,
+            measured: vec![false; n],
             proj_valid: None,
             rows: VisibleRows::new(n),
             c_m_o_m: Pose::identity(),
@@ -226,8 +233,7 @@ impl EstimatorData {
         est.target()
             .project_soa(c_m_o_model, &mut self.proj[k])
             .map_err(|e| PredictError::geom("initial model f_s(x_m)", e))?;
-        self.proj[k].write_features(&mut self.feat);
-        self.proj_valid = Some(k);
+        self.show_projection(k);
         self.c_m_o_m = *c_m_o_model;
         self.last = None;
         Ok(())
@@ -238,9 +244,38 @@ impl EstimatorData {
     /// A view of the estimator's arrays, no copy: hand it to
     /// `vs_control::Ibvs::velocity_features`.
     pub fn point_features(&self) -> PointFeatures<'_> {
-        self.feat.view()
+        let (xy, z) = (&self.proj[self.xy], &self.proj[self.z]);
+        PointFeatures::truncated(&xy.x, &xy.y, &z.z, &self.measured)
     }
 
+    /// After a projection into `proj[k]` of the pose model: it is the cached
+    /// projection and the features are its values, all predicted.
+    pub(crate) fn show_projection(&mut self, k: usize) {
+        self.proj_valid = Some(k);
+        self.xy = k;
+        self.z = k;
+        self.measured.fill(false);
+    }
+}
+
+/// Makes the measured buffer hold the `s_m` of buffer `from` (a copy, unless
+/// it is that buffer) and returns it, for measured values to be written into
+/// it; the caller points the features at it.
+pub(crate) fn measured_buffer(proj: &mut [Projection; N_SLOTS], from: usize) -> &mut Projection {
+    // MEASURED_SLOT is the last buffer: every other one is in `head`
+    let (head, tail) = proj.split_at_mut(MEASURED_SLOT);
+    match (head.get(from), tail.first_mut()) {
+        (Some(a), Some(b)) => {
+            b.x.copy_from_slice(&a.x);
+            b.y.copy_from_slice(&a.y);
+            b
+        }
+        (_, Some(b)) => b,
+        (_, None) => &mut head[0],
+    }
+}
+
+impl EstimatorData {
     /// Feature `i` of [`Self::point_features`] as one value.
     ///
     /// # Panics
@@ -248,7 +283,7 @@ impl EstimatorData {
     /// When `i` is not below the number of features (as slice indexing).
     #[track_caller]
     pub fn feature(&self, i: usize) -> FeatureEstimate {
-        let f = self.feat.view();
+        let f = self.point_features();
         FeatureEstimate {
             s: f.point(i),
             z: f.z()[i],
@@ -258,7 +293,7 @@ impl EstimatorData {
 
     /// Every feature of [`Self::point_features`], in order, as values.
     pub fn features(&self) -> impl ExactSizeIterator<Item = FeatureEstimate> + '_ {
-        let f = self.feat.view();
+        let f = self.point_features();
         (0..f.len()).map(move |i| FeatureEstimate {
             s: ImagePoint::new(f.x()[i], f.y()[i]),
             z: f.z()[i],
@@ -279,6 +314,6 @@ impl EstimatorData {
 
     /// Number of features flagged measured.
     pub fn n_measured(&self) -> usize {
-        self.feat.view().measured().iter().filter(|&&m| m).count()
+        self.measured.iter().filter(|&&m| m).count()
     }
 }

@@ -5,6 +5,7 @@ use crate::estimator::{Estimator, EstimatorData};
 use crate::image::{image_step, image_step_all};
 use crate::pose_model::integrate_pose;
 use crate::scheme::{PoseIntegrator, Prediction};
+use crate::workspace::IMAGE_SLOTS;
 use vs_geom::{GeomError, MIN_DEPTH, Twist};
 
 impl Estimator {
@@ -45,10 +46,18 @@ impl Estimator {
         }
         match self.scheme().prediction {
             Prediction::Image => {
-                let f = data.feat.view();
-                if let Err(i) =
-                    image_step_all(f.x(), f.y(), f.z(), &mut data.scratch, &v6, tau, MIN_DEPTH)
-                {
+                // the step goes into an image buffer that is not a source
+                let d = if data.xy == IMAGE_SLOTS[0] || data.z == IMAGE_SLOTS[0] {
+                    IMAGE_SLOTS[1]
+                } else {
+                    IMAGE_SLOTS[0]
+                };
+                let mut out = core::mem::take(&mut data.proj[d]);
+                let f = data.point_features();
+                let step = image_step_all(f.x(), f.y(), f.z(), &mut out, &v6, tau, MIN_DEPTH);
+                if let Err(i) = step {
+                    data.proj[d] = out;
+                    let f = data.point_features();
                     let (s, z) = image_step(&f.point(i), f.z()[i], &v6, tau);
                     return Err(if z.is_finite() && s.is_finite() {
                         PredictError::geom(
@@ -71,6 +80,7 @@ impl Estimator {
                         }
                     });
                 }
+                data.proj[d] = out;
                 if data.has_pose {
                     // the pose model moves by the exact motion; its projection is
                     // kept for the next pose correction (10)
@@ -84,11 +94,9 @@ impl Estimator {
                     data.c_m_o_m = next;
                     data.proj_valid = Some(k);
                 }
-                let (x, y, z, measured) = data.feat.parts_mut();
-                x.copy_from_slice(&data.scratch.x);
-                y.copy_from_slice(&data.scratch.y);
-                z.copy_from_slice(&data.scratch.z);
-                measured.fill(false);
+                data.xy = d;
+                data.z = d;
+                data.measured.fill(false);
             }
             Prediction::Pose(integrator) => {
                 let next = integrate_pose(&data.c_m_o_m, c_v, tau, integrator)?;
@@ -96,9 +104,8 @@ impl Estimator {
                 self.target()
                     .project_soa(&next, &mut data.proj[k])
                     .map_err(|e| PredictError::geom("pose prediction (8)", e))?;
-                data.proj[k].write_features(&mut data.feat);
                 data.c_m_o_m = next;
-                data.proj_valid = Some(k);
+                data.show_projection(k);
             }
         }
         Ok(())

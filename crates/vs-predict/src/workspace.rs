@@ -2,7 +2,15 @@
 //! kernels of `vs-geom` read: points as separate x / y / z arrays.
 
 use crate::measurements::Measurements;
-use vs_geom::FeatureBuffer;
+
+/// Number of coordinate buffers of an `EstimatorData`: two projections of the
+/// target (`0`, `1`), two image steps (`2`, `3`) and the measured features.
+pub(crate) const N_SLOTS: usize = 5;
+/// The two buffers of the image step (4)(5) (it writes the one that is not
+/// its source).
+pub(crate) const IMAGE_SLOTS: [usize; 2] = [2, 3];
+/// The buffer the measured features are copied into (the last one).
+pub(crate) const MEASURED_SLOT: usize = 4;
 
 /// The projection of the target through one pose: `s_x`, `s_y`, `Z` and
 /// `1/Z` per point (the inverse depths feed the normal equations without a
@@ -24,16 +32,6 @@ impl Projection {
             z: vec![0.0; n],
             iz: vec![0.0; n],
         }
-    }
-
-    /// Writes every feature model from this projection: `s_m = f_s(x_m)`,
-    /// `Z_m = f_Z(x_m)`, flagged predicted (three copies and a fill).
-    pub(crate) fn write_features(&self, out: &mut FeatureBuffer) {
-        let (x, y, z, measured) = out.parts_mut();
-        x.copy_from_slice(&self.x);
-        y.copy_from_slice(&self.y);
-        z.copy_from_slice(&self.z);
-        measured.fill(false);
     }
 }
 

@@ -616,3 +616,112 @@ proptest! {
         prop_assert!(dt1 + dr1 <= 0.2 * (dt0 + dr0) + 1e-12, "{} {} -> {} {}", dt0, dr0, dt1, dr1);
     }
 }
+
+/// What (9) and (11) leave in the features, frame after frame, for every
+/// scheme under random visibility: the data keeps its values in several
+/// buffers and switches between them, so each step's result is checked
+/// against its definition (module docs of `estimator.rs`), not against a
+/// previous run.
+///
+/// - after `correct`: a visible feature is its measurement (exactly) and
+///   flagged; a hidden one is not flagged; with (11) applied, every `Z_m` is
+///   `f_Z(x_m)` and, with pose prediction, every hidden `s_m` is `f_s(x_m)`;
+///   otherwise hidden `s_m` and every `Z_m` are what they were before;
+/// - after `predict` with pose prediction: every feature is `f_s(x_m)`,
+///   `f_Z(x_m)`, all flagged predicted.
+///
+/// 1e-12: `f_s`, `f_Z` of the same pose by the scalar and the vectorised
+/// projection (values of order 1, a few roundings apart).
+#[test]
+fn features_follow_their_definitions_under_random_visibility() {
+    let pts = cloud();
+    let n = pts.len();
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    for scheme in Scheme::PAPER {
+        let est = Estimator::new(pts.clone(), scheme).unwrap();
+        let model0 = Pose::from_vector6(&[0.01, -0.01, 1.02, 0.02, -0.01, 0.0]).unwrap();
+        let mut data = EstimatorData::new(&est, &model0).unwrap();
+        let mut truth = Pose::from_vector6(&[0.0, 0.0, 1.0, 0.0, 0.0, 0.0]).unwrap();
+        let mut meas = Measurements::new(n);
+        let (mut corrected_partial, mut kept_partial) = (0, 0);
+        for k in 0..200 {
+            let (s, _) = project(&truth, &pts);
+            // all, none, or a random subset of at least 3 or fewer
+            let mode = rng.random_range(0..4);
+            for (i, si) in s.iter().enumerate() {
+                match mode {
+                    0 => meas.set(i, *si),
+                    1 => meas.hide(i),
+                    _ if rng.random_bool(0.5) => meas.set(i, *si),
+                    _ => meas.hide(i),
+                }
+            }
+            let before: Vec<_> = data.features().collect();
+            let report = est.correct(&mut data, &meas).unwrap();
+            let partial = report.measured > 0 && report.measured < n;
+            corrected_partial += usize::from(report.pose_corrected && partial);
+            kept_partial += usize::from(!report.pose_corrected && partial);
+            let model = data.c_m_o_model();
+            let at_model = model.map(|m| project(&m, &pts));
+            for i in 0..n {
+                let f = data.feature(i);
+                match meas.get(i) {
+                    Some(m) => assert!(f.measured && same(f.s, m), "{} frame {k}", scheme.name()),
+                    None => {
+                        assert!(!f.measured);
+                        let pose_pred = matches!(scheme.prediction, Prediction::Pose(_));
+                        if report.pose_corrected && pose_pred {
+                            let (ms, _) = at_model.as_ref().unwrap();
+                            assert!(
+                                (f.s.x - ms[i].x).abs() < 1e-12 && (f.s.y - ms[i].y).abs() < 1e-12
+                            );
+                        } else {
+                            assert!(
+                                same(f.s, before[i].s),
+                                "{} frame {k}: hidden s_m kept",
+                                scheme.name()
+                            );
+                        }
+                    }
+                }
+                if report.pose_corrected {
+                    let (_, mz) = at_model.as_ref().unwrap();
+                    assert!(
+                        (f.z - mz[i]).abs() < 1e-12,
+                        "{} frame {k}: Z_m = f_Z",
+                        scheme.name()
+                    );
+                } else {
+                    assert!(
+                        f.z.to_bits() == before[i].z.to_bits(),
+                        "{} frame {k}: Z_m kept by (9)",
+                        scheme.name()
+                    );
+                }
+            }
+            let c_v = random_twist(&mut rng, 0.05, 0.1).scaled(if k % 2 == 0 { 1.0 } else { -1.0 });
+            est.predict(&mut data, &c_v, 0.01).unwrap();
+            truth = c_v.exp(0.01).inverse() * truth;
+            if let (Prediction::Pose(_), Some(m)) = (scheme.prediction, data.c_m_o_model()) {
+                let (ms, mz) = project(&m, &pts);
+                for (i, f) in data.features().enumerate() {
+                    assert!(!f.measured);
+                    assert!((f.s.x - ms[i].x).abs() < 1e-12 && (f.s.y - ms[i].y).abs() < 1e-12);
+                    assert!((f.z - mz[i]).abs() < 1e-12);
+                }
+            } else {
+                assert!(data.features().all(|f| !f.measured));
+            }
+        }
+        // both kinds of partial frames were seen
+        assert!(kept_partial > 0, "{}", scheme.name());
+        if matches!(scheme.correction, Correction::ImagePose { .. }) {
+            assert!(corrected_partial > 0, "{}", scheme.name());
+        }
+    }
+}
+
+/// Bitwise the same point (a copy, not a recomputation).
+fn same(a: ImagePoint, b: ImagePoint) -> bool {
+    a.x.to_bits() == b.x.to_bits() && a.y.to_bits() == b.y.to_bits()
+}
