@@ -52,29 +52,20 @@ pub fn ldlt_solve6(
     b: &Vector6<f64>,
     min_pivot_ratio: f64,
 ) -> core::result::Result<Vector6<f64>, IllConditioned> {
-    // Fixed-size arrays and no early exit inside the factorisation, so that
-    // every loop unrolls; `w[i][k] = L_ik D_k` saves a product per term and the
+    // In place on a copy of the columns (`c[j][i] = a_ij`, the lower triangle
+    // read): column j of `L` overwrites rows i > j of column j. Every loop has
+    // constant bounds (one instance per column, below), so all of it unrolls
+    // into straight-line code; no early exit inside the factorisation; the
     // reciprocal pivots turn the solve's divisions into products.
-    let mut l = [[0.0_f64; 6]; 6];
-    let mut w = [[0.0_f64; 6]; 6];
+    let mut c = a.data.0;
     let mut d = [0.0_f64; 6];
     let mut inv_d = [0.0_f64; 6];
-    for j in 0..6 {
-        let mut dj = a[(j, j)];
-        for k in 0..j {
-            dj -= w[j][k] * l[j][k];
-        }
-        d[j] = dj;
-        inv_d[j] = 1.0 / dj;
-        for i in (j + 1)..6 {
-            let mut wij = a[(i, j)];
-            for k in 0..j {
-                wij -= w[i][k] * l[j][k];
-            }
-            w[i][j] = wij;
-            l[i][j] = wij * inv_d[j];
-        }
-    }
+    ldlt_column::<0>(&mut c, &mut d, &mut inv_d);
+    ldlt_column::<1>(&mut c, &mut d, &mut inv_d);
+    ldlt_column::<2>(&mut c, &mut d, &mut inv_d);
+    ldlt_column::<3>(&mut c, &mut d, &mut inv_d);
+    ldlt_column::<4>(&mut c, &mut d, &mut inv_d);
+    ldlt_column::<5>(&mut c, &mut d, &mut inv_d);
     // the first pivot that is not positive (or NaN) refuses the system
     if let Some(index) = d.iter().position(|&dj| !(dj > 0.0)) {
         return Err(IllConditioned {
@@ -99,20 +90,42 @@ pub fn ldlt_solve6(
     }
     // forward: L y = b; diagonal: z = y / d; backward: L^T x = z
     let mut x = [b[0], b[1], b[2], b[3], b[4], b[5]];
-    for i in 0..6 {
+    for i in 1..6 {
         for k in 0..i {
-            x[i] -= l[i][k] * x[k];
+            x[i] -= c[k][i] * x[k];
         }
     }
     for i in 0..6 {
         x[i] *= inv_d[i];
     }
-    for i in (0..6).rev() {
+    for i in (0..5).rev() {
         for k in (i + 1)..6 {
-            x[i] -= l[k][i] * x[k];
+            x[i] -= c[i][k] * x[k];
         }
     }
     Ok(Vector6::from(x))
+}
+
+/// Column `J` of the in-place `L D L^T` of [`ldlt_solve6`]: with
+/// `v_k = L_Jk D_k`, `D_J = a_JJ - sum_k L_Jk v_k` and, for `i > J`,
+/// `L_iJ = (a_iJ - sum_k L_ik v_k) / D_J` (`k < J`).
+#[inline(always)]
+fn ldlt_column<const J: usize>(c: &mut [[f64; 6]; 6], d: &mut [f64; 6], inv_d: &mut [f64; 6]) {
+    let mut v = [0.0_f64; 6];
+    let mut dj = c[J][J];
+    for k in 0..J {
+        v[k] = c[k][J] * d[k];
+        dj -= c[k][J] * v[k];
+    }
+    d[J] = dj;
+    inv_d[J] = 1.0 / dj;
+    for i in (J + 1)..6 {
+        let mut w = c[J][i];
+        for k in 0..J {
+            w -= c[k][i] * v[k];
+        }
+        c[J][i] = w * inv_d[J];
+    }
 }
 
 /// Normal equations `L^T L x = L^T e` accumulated row by row (or point by point,
