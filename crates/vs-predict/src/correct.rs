@@ -63,7 +63,15 @@ impl Estimator {
                 got: meas.len(),
             });
         }
-        let (m, innovation_sq) = Self::gather_measurements(data, meas)?;
+        // with every feature visible and the features equal to the cached
+        // projection (pose prediction), the first normal equations of (10)
+        // give the innovation: its own pass is skipped
+        let pose_step = match self.scheme().correction {
+            Correction::ImagePose { .. } => n >= self.thresholds().min_points,
+            Correction::Image => false,
+        };
+        let defer = pose_step && data.proj_valid == Some(data.xy);
+        let (m, gathered) = Self::gather_measurements(data, meas, defer)?;
         let rms = |sq: f64| {
             if m == 0 {
                 0.0
@@ -71,7 +79,7 @@ impl Estimator {
                 (sq / (2 * m) as f64).sqrt()
             }
         };
-        let innovation = rms(innovation_sq);
+        let innovation = rms(gathered.unwrap_or(0.0));
         let mut report = CorrectionReport {
             measured: m,
             pose_corrected: false,
@@ -92,7 +100,16 @@ impl Estimator {
                     required,
                 });
             } else {
-                match self.pose_correction(data, meas, m, iterations, tolerance)? {
+                let (outcome, first_sq) =
+                    self.pose_correction(data, meas, m, iterations, tolerance)?;
+                if gathered.is_none() {
+                    if !first_sq.is_finite() {
+                        Self::check_measurements(meas)?;
+                    }
+                    report.innovation = rms(first_sq);
+                    report.residual = report.innovation;
+                }
+                match outcome {
                     Ok((c_m_o, cur, sq, it)) => {
                         self.commit_pose(data, meas, c_m_o, cur);
                         report.pose_corrected = true;
@@ -138,7 +155,11 @@ impl Estimator {
         m: usize,
         iterations: usize,
         tolerance: f64,
-    ) -> Result<core::result::Result<(Pose, usize, f64, usize), FallbackReason>> {
+    ) -> Result<(
+        core::result::Result<(Pose, usize, f64, usize), FallbackReason>,
+        f64,
+    )> {
+        let mut first_sq = f64::NAN;
         let mut cur = match data.proj_valid {
             Some(k) => k,
             None => {
@@ -166,8 +187,11 @@ impl Estimator {
                 residual_sum_sq(x, y, mx, my)
             }
             .map_err(|e| PredictError::geom("pose correction (10): normal equations", e))?;
+            if it == 0 {
+                first_sq = sq;
+            }
             if !solve || (tolerance > 0.0 && sq <= tol_sq) {
-                return Ok(Ok((pose, cur, sq, it)));
+                return Ok((Ok((pose, cur, sq, it)), first_sq));
             }
             let delta: Vector6<f64> = match ne.try_solve(self.thresholds().min_pivot_ratio) {
                 Ok(d) if d.iter().all(|x| x.is_finite()) => d,
@@ -181,7 +205,7 @@ impl Estimator {
                         pivot_ratio,
                         pivot_index,
                     };
-                    return Ok(first_or_done(it, pose, cur, sq, reason));
+                    return Ok((first_or_done(it, pose, cur, sq, reason), first_sq));
                 }
             };
             // cMo_m <- exp(-delta^) cMo_m
@@ -197,7 +221,7 @@ impl Estimator {
                         pivot_index: 0,
                     },
                 };
-                return Ok(first_or_done(it, pose, cur, sq, reason));
+                return Ok((first_or_done(it, pose, cur, sq, reason), first_sq));
             }
             if it == 0 {
                 // a further update would overwrite the cached projection of
@@ -240,7 +264,11 @@ impl Estimator {
     /// `data.rows` and sums the squared innovation `|s - s_m|^2` over them.
     /// With every feature visible the pass is branch-free and vectorised; a
     /// non-finite value is then located by a second, scalar pass.
-    fn gather_measurements(data: &mut EstimatorData, meas: &Measurements) -> Result<(usize, f64)> {
+    fn gather_measurements(
+        data: &mut EstimatorData,
+        meas: &Measurements,
+        defer: bool,
+    ) -> Result<(usize, Option<f64>)> {
         let n = meas.len();
         let f = &data.proj[data.xy];
         let (fx, fy) = (&f.x, &f.y);
@@ -248,6 +276,9 @@ impl Estimator {
         let (mx, my, visible) = (meas.x(), meas.y(), meas.visible());
         let m = visible.iter().filter(|&&v| v).count();
         rows.measured = m;
+        if m == n && defer {
+            return Ok((m, None));
+        }
         let sq = if m == n {
             // the measurement arrays are read as they are
             residual_sum_sq(fx, fy, mx, my).map_err(|e| PredictError::geom("innovation", e))?
@@ -264,23 +295,30 @@ impl Estimator {
             sq
         };
         if !sq.is_finite() {
-            // s_m is finite (an invariant of the data), so a non-finite sum
-            // comes from a measurement, or from an overflow of finite ones
-            if let Some(index) =
-                (0..n).find(|&i| visible[i] && !(mx[i].is_finite() && my[i].is_finite()))
-            {
-                return Err(PredictError::NonFinite {
-                    what: "measurement",
-                    index,
-                    value: if mx[index].is_finite() {
-                        my[index]
-                    } else {
-                        mx[index]
-                    },
-                });
-            }
+            Self::check_measurements(meas)?;
         }
-        Ok((m, sq))
+        Ok((m, Some(sq)))
+    }
+
+    /// The error for the first non-finite visible measurement, if any. Called
+    /// when a sum over the measurements is not finite: `s_m` is finite (an
+    /// invariant of the data), so the cause is a measurement, or an overflow
+    /// of finite ones (then `Ok`).
+    #[cold]
+    fn check_measurements(meas: &Measurements) -> Result<()> {
+        let (mx, my, visible) = (meas.x(), meas.y(), meas.visible());
+        match (0..meas.len()).find(|&i| visible[i] && !(mx[i].is_finite() && my[i].is_finite())) {
+            Some(index) => Err(PredictError::NonFinite {
+                what: "measurement",
+                index,
+                value: if mx[index].is_finite() {
+                    my[index]
+                } else {
+                    mx[index]
+                },
+            }),
+            None => Ok(()),
+        }
     }
 }
 

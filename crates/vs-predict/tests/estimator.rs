@@ -474,6 +474,24 @@ fn bad_input_is_an_error() {
             "{}: errors leave the data unchanged",
             scheme.name()
         );
+        // every feature visible, one of them NaN or infinite (the
+        // all-visible passes, and with pose prediction the check on the
+        // normal equations' sum that replaces the innovation pass)
+        let (s_true, _) = project(&x_true(), &pts);
+        for bad in [f64::NAN, f64::INFINITY] {
+            let mut all = Measurements::new(4);
+            all.set_all(&s_true);
+            all.set(2, ImagePoint::new(0.0, bad));
+            assert!(
+                matches!(
+                    est.correct(&mut data, &all),
+                    Err(PredictError::NonFinite { index: 2, .. })
+                ),
+                "{}",
+                scheme.name()
+            );
+            assert_eq!(data, before, "{}: all visible, {bad}", scheme.name());
+        }
         // a hidden NaN is not read
         meas.hide(2);
         assert!(est.correct(&mut data, &meas).is_ok());
@@ -658,6 +676,25 @@ fn features_follow_their_definitions_under_random_visibility() {
             }
             let before: Vec<_> = data.features().collect();
             let report = est.correct(&mut data, &meas).unwrap();
+            // the innovation: RMS of s - s_m over the visible features, s_m
+            // before the correction (1e-12: sums of a few squares of order 1e-2)
+            let (mut sq, mut m) = (0.0, 0);
+            for (i, b) in before.iter().enumerate() {
+                if let Some(s) = meas.get(i) {
+                    sq += (s.x - b.s.x).powi(2) + (s.y - b.s.y).powi(2);
+                    m += 1;
+                }
+            }
+            let expected = if m == 0 {
+                0.0
+            } else {
+                (sq / (2 * m) as f64).sqrt()
+            };
+            assert!(
+                (report.innovation - expected).abs() <= 1e-12 * (1.0 + expected),
+                "{} frame {k}",
+                scheme.name()
+            );
             let partial = report.measured > 0 && report.measured < n;
             corrected_partial += usize::from(report.pose_corrected && partial);
             kept_partial += usize::from(!report.pose_corrected && partial);
