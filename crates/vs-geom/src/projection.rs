@@ -125,7 +125,7 @@ pub fn project_points_soa(
     s_y: &mut [f64],
     z: &mut [f64],
 ) -> Result<()> {
-    project_soa(c_m_o, o_x, o_y, o_z, s_x, s_y, z, None)
+    project_soa(c_m_o, o_x, o_y, o_z, s_x, s_y, z, None, None).map(|_| ())
 }
 
 /// As [`project_points_soa`], with the inverse depths `inv_z[i] = 1/Z_i` too
@@ -154,7 +154,49 @@ pub fn project_points_soa_inv_depth(
     z: &mut [f64],
     inv_z: &mut [f64],
 ) -> Result<()> {
-    project_soa(c_m_o, o_x, o_y, o_z, s_x, s_y, z, Some(inv_z))
+    project_soa(c_m_o, o_x, o_y, o_z, s_x, s_y, z, Some(inv_z), None).map(|_| ())
+}
+
+/// As [`project_points_soa_inv_depth`], and in the same pass the squared
+/// norm of the residual to measurements `(m_x, m_y)`:
+/// `sum_i (m_x[i] - s_x[i])^2 + (m_y[i] - s_y[i])^2` (what a Gauss-Newton
+/// step needs after its update, without a second pass).
+///
+/// ```
+/// use vs_geom::{Pose, project_points_soa_measured};
+/// # fn main() -> Result<(), vs_geom::GeomError> {
+/// let c_m_o = Pose::from_vector6(&[0.0, 0.0, 0.5, 0.0, 0.0, 0.0])?;
+/// let (ox, oy, oz) = ([0.05, -0.05], [-0.05, 0.05], [0.0, 0.0]);
+/// let (mut sx, mut sy, mut z, mut iz) = ([0.0; 2], [0.0; 2], [0.0; 2], [0.0; 2]);
+/// let (mx, my) = ([0.11, -0.1], [-0.1, 0.1]);
+/// let sq = project_points_soa_measured(&c_m_o, &ox, &oy, &oz, &mut sx, &mut sy, &mut z, &mut iz, &mx, &my)?;
+/// assert!((sq - 1e-4).abs() < 1e-15);
+/// # Ok(()) }
+/// ```
+#[allow(clippy::too_many_arguments)]
+pub fn project_points_soa_measured(
+    c_m_o: &Pose,
+    o_x: &[f64],
+    o_y: &[f64],
+    o_z: &[f64],
+    s_x: &mut [f64],
+    s_y: &mut [f64],
+    z: &mut [f64],
+    inv_z: &mut [f64],
+    m_x: &[f64],
+    m_y: &[f64],
+) -> Result<f64> {
+    project_soa(
+        c_m_o,
+        o_x,
+        o_y,
+        o_z,
+        s_x,
+        s_y,
+        z,
+        Some(inv_z),
+        Some((m_x, m_y)),
+    )
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -167,7 +209,8 @@ fn project_soa(
     s_y: &mut [f64],
     z: &mut [f64],
     inv_z: Option<&mut [f64]>,
-) -> Result<()> {
+    meas: Option<(&[f64], &[f64])>,
+) -> Result<f64> {
     let n = o_x.len();
     for (what, got) in [
         ("object points y", o_y.len()),
@@ -201,7 +244,7 @@ fn project_soa(
         m[(2, 1)],
         m[(2, 2)],
     ];
-    if crate::simd::project(
+    let (ok, sq) = crate::simd::project(
         r,
         [t.x, t.y, t.z],
         o_x,
@@ -211,9 +254,11 @@ fn project_soa(
         s_y,
         z,
         inv_z,
+        meas,
         MIN_DEPTH,
-    ) {
-        return Ok(());
+    );
+    if ok {
+        return Ok(sq);
     }
     // locate the first offending point, with the checks of `project_point`
     for i in 0..n {
@@ -231,7 +276,7 @@ fn project_soa(
             });
         }
     }
-    Ok(())
+    Ok(sq)
 }
 
 #[cfg(test)]
@@ -260,6 +305,12 @@ mod tests {
                 prop_assert!((sx2[i] - sx[i]).abs() <= 0.0 && (sy2[i] - sy[i]).abs() <= 0.0 && (z2[i] - z[i]).abs() <= 0.0);
                 prop_assert!((iz[i] * z[i] - 1.0).abs() <= 2.0 * f64::EPSILON);
             }
+            // the fused residual equals the separate sum (1e-14 relative:
+            // the same squares summed in lanes)
+            let (mx, my): (Vec<f64>, Vec<f64>) = (0..n).map(|i| (sx[i] + 0.01 * (i as f64).sin(), sy[i] - 0.02)).unzip();
+            let sq = project_points_soa_measured(&c_m_o, &ox, &oy, &oz, &mut sx2, &mut sy2, &mut z2, &mut iz, &mx, &my).expect("in front");
+            let expected = crate::residual_sum_sq(&sx, &sy, &mx, &my).expect("sizes");
+            prop_assert!((sq - expected).abs() <= 1e-14 * expected);
             for i in 0..n {
                 let (s, zi) = project_point(&c_m_o, &Point3::new(ox[i], oy[i], oz[i]), i).expect("in front");
                 prop_assert!((sx[i] - s.x).abs() <= 1e-15 * (1.0 + s.x.abs()));

@@ -246,7 +246,7 @@ fn project_terms<S: Simd>(
     (simd.mul_f64s(cx, iz), simd.mul_f64s(cy, iz), cz, iz)
 }
 
-struct Project<'a> {
+struct Project<'a, const INV: bool, const RES: bool> {
     r: [f64; 9],
     t: [f64; 3],
     ox: &'a [f64],
@@ -255,16 +255,20 @@ struct Project<'a> {
     sx: &'a mut [f64],
     sy: &'a mut [f64],
     sz: &'a mut [f64],
-    /// `1/Z` of every point, when asked for (same length as `sz`).
-    siz: Option<&'a mut [f64]>,
+    /// `1/Z` of every point (written with `INV`; same length as `sz`).
+    siz: &'a mut [f64],
+    /// Measurements `(mx_i, my_i)` (read with `RES`): the sum of
+    /// `|m_i - s_i|^2` is returned.
+    mx: &'a [f64],
+    my: &'a [f64],
     min_depth: f64,
 }
 
-impl WithSimd for Project<'_> {
-    type Output = bool;
+impl<const INV: bool, const RES: bool> WithSimd for Project<'_, INV, RES> {
+    type Output = (bool, f64);
 
     #[inline(always)]
-    fn with_simd<S: Simd>(self, simd: S) -> bool {
+    fn with_simd<S: Simd>(self, simd: S) -> (bool, f64) {
         let r = self.r.map(|v| simd.splat_f64s(v));
         let t = self.t.map(|v| simd.splat_f64s(v));
         let (oxh, oxt) = S::as_simd_f64s(self.ox);
@@ -273,79 +277,68 @@ impl WithSimd for Project<'_> {
         let (sxh, sxt) = S::as_mut_simd_f64s(self.sx);
         let (syh, syt) = S::as_mut_simd_f64s(self.sy);
         let (szh, szt) = S::as_mut_simd_f64s(self.sz);
+        let (sizh, sizt) = S::as_mut_simd_f64s(self.siz);
+        let (mxh, mxt) = S::as_simd_f64s(self.mx);
+        let (myh, myt) = S::as_simd_f64s(self.my);
         let zero = simd.splat_f64s(0.0);
         // min of the depths, and 0 * (s_x + s_y + Z) summed: NaN as soon as one
         // value is non-finite (inf * 0 = NaN)
         let mut min_z = simd.splat_f64s(f64::INFINITY);
         let mut check = zero;
+        let mut sq = zero;
+        let h = oxh.len();
+        // one length for every array (checked by the caller): the bounds
+        // checks below fold into these
+        let (oyh, ozh, sxh, syh, szh) = (
+            &oyh[..h],
+            &ozh[..h],
+            &mut sxh[..h],
+            &mut syh[..h],
+            &mut szh[..h],
+        );
         // (a closure would not inherit the target features of the dispatch:
-        // the two loops are written out)
-        let mut sizt = None;
-        match self.siz {
-            Some(siz) => {
-                let (sizh, tail) = S::as_mut_simd_f64s(siz);
-                sizt = Some(tail);
-                for ((((((&ox, &oy), &oz), sx), sy), sz), siz) in oxh
-                    .iter()
-                    .zip(oyh)
-                    .zip(ozh)
-                    .zip(sxh.iter_mut())
-                    .zip(syh.iter_mut())
-                    .zip(szh.iter_mut())
-                    .zip(sizh.iter_mut())
-                {
-                    let (x, y, z, iz) = project_terms(simd, &r, &t, ox, oy, oz);
-                    (*sx, *sy, *sz, *siz) = (x, y, z, iz);
-                    min_z = simd.min_f64s(min_z, z);
-                    check = simd.mul_add_e_f64s(simd.add_f64s(simd.add_f64s(x, y), z), zero, check);
-                }
+        // the loop body is written out, its optional parts decided at compile
+        // time)
+        for i in 0..h {
+            let (x, y, z, iz) = project_terms(simd, &r, &t, oxh[i], oyh[i], ozh[i]);
+            (sxh[i], syh[i], szh[i]) = (x, y, z);
+            if INV {
+                sizh[i] = iz;
             }
-            None => {
-                for (((((&ox, &oy), &oz), sx), sy), sz) in oxh
-                    .iter()
-                    .zip(oyh)
-                    .zip(ozh)
-                    .zip(sxh.iter_mut())
-                    .zip(syh.iter_mut())
-                    .zip(szh.iter_mut())
-                {
-                    let (x, y, z, _) = project_terms(simd, &r, &t, ox, oy, oz);
-                    (*sx, *sy, *sz) = (x, y, z);
-                    min_z = simd.min_f64s(min_z, z);
-                    check = simd.mul_add_e_f64s(simd.add_f64s(simd.add_f64s(x, y), z), zero, check);
-                }
+            if RES {
+                let (ex, ey) = (simd.sub_f64s(mxh[i], x), simd.sub_f64s(myh[i], y));
+                sq = simd.mul_add_e_f64s(ex, ex, simd.mul_add_e_f64s(ey, ey, sq));
             }
+            min_z = simd.min_f64s(min_z, z);
+            check = simd.mul_add_e_f64s(simd.add_f64s(simd.add_f64s(x, y), z), zero, check);
         }
         let mut ok =
             simd.reduce_min_f64s(min_z) > self.min_depth && !simd.reduce_sum_f64s(check).is_nan();
-        let rs = self.r;
-        let ts = self.t;
-        for (i, (((((&ox, &oy), &oz), sx), sy), sz)) in oxt
-            .iter()
-            .zip(oyt)
-            .zip(ozt)
-            .zip(sxt.iter_mut())
-            .zip(syt.iter_mut())
-            .zip(szt.iter_mut())
-            .enumerate()
-        {
-            let (x, y, z, iz) = project_terms(Scalar, &rs, &ts, ox, oy, oz);
-            (*sx, *sy, *sz) = (x, y, z);
-            if let Some(t) = sizt.as_deref_mut() {
-                t[i] = iz;
+        let mut sq = if RES { simd.reduce_sum_f64s(sq) } else { 0.0 };
+        let (rs, ts) = (self.r, self.t);
+        for i in 0..oxt.len() {
+            let (x, y, z, iz) = project_terms(Scalar, &rs, &ts, oxt[i], oyt[i], ozt[i]);
+            (sxt[i], syt[i], szt[i]) = (x, y, z);
+            if INV {
+                sizt[i] = iz;
+            }
+            if RES {
+                let (ex, ey) = (mxt[i] - x, myt[i] - y);
+                sq += ex * ex + ey * ey;
             }
             ok &= z > self.min_depth && x.is_finite() && y.is_finite() && z.is_finite();
         }
-        ok
+        (ok, sq)
     }
 }
 
 /// Projects the points `(ox_i, oy_i, oz_i)` through `cP = R oP + t` (`r` row
-/// major) into `(sx_i, sy_i) = (X/Z, Y/Z)` and `sz_i = Z` (and, when given,
-/// `siz_i = 1/Z`, the reciprocal the projection computes anyway). Returns true when
-/// every depth is above `min_depth` and every output finite; otherwise the
-/// outputs are written but the caller must locate the offending point. The
-/// slices must have one length (checked by the caller).
+/// major) into `(sx_i, sy_i) = (X/Z, Y/Z)` and `sz_i = Z`, and, when given,
+/// `siz_i = 1/Z` (the reciprocal the projection computes anyway) and the sum
+/// of `|m_i - s_i|^2` over measurements `m = (mx, my)` (0 without). Returns
+/// whether every depth is above `min_depth` and every output finite (if not,
+/// the outputs are written but the caller must locate the offending point),
+/// and the sum. The slices must have one length (checked by the caller).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn project(
     r: [f64; 9],
@@ -357,23 +350,37 @@ pub(crate) fn project(
     sy: &mut [f64],
     sz: &mut [f64],
     siz: Option<&mut [f64]>,
+    meas: Option<(&[f64], &[f64])>,
     min_depth: f64,
-) -> bool {
-    dispatch(
-        ox.len(),
-        Project {
-            r,
-            t,
-            ox,
-            oy,
-            oz,
-            sx,
-            sy,
-            sz,
-            siz,
-            min_depth,
-        },
-    )
+) -> (bool, f64) {
+    let n = ox.len();
+    macro_rules! run {
+        ($inv:literal, $res:literal, $siz:expr, $mx:expr, $my:expr) => {
+            dispatch(
+                n,
+                Project::<$inv, $res> {
+                    r,
+                    t,
+                    ox,
+                    oy,
+                    oz,
+                    sx,
+                    sy,
+                    sz,
+                    siz: $siz,
+                    mx: $mx,
+                    my: $my,
+                    min_depth,
+                },
+            )
+        };
+    }
+    match (siz, meas) {
+        (None, None) => run!(false, false, &mut [], &[], &[]),
+        (Some(siz), None) => run!(true, false, siz, &[], &[]),
+        (None, Some((mx, my))) => run!(false, true, &mut [], mx, my),
+        (Some(siz), Some((mx, my))) => run!(true, true, siz, mx, my),
+    }
 }
 
 /// The sums of the control law with a constant interaction matrix: over the

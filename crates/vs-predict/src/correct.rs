@@ -175,6 +175,7 @@ impl Estimator {
         let mut pose = data.c_m_o_m;
         let mut it = 0;
         let mut ne = NormalEquations::new();
+        let mut fused_sq = None;
         loop {
             let solve = it < iterations;
             let [x, y, iz, mx, my] = data.rows.packed(&data.proj[cur], meas, m);
@@ -183,6 +184,8 @@ impl Estimator {
             let sq = if solve {
                 ne.clear();
                 ne.add_measured_points_inv_depth(x, y, iz, mx, my)
+            } else if let Some(sq) = fused_sq.take() {
+                Ok(sq)
             } else {
                 residual_sum_sq(x, y, mx, my)
             }
@@ -211,7 +214,16 @@ impl Estimator {
             // cMo_m <- exp(-delta^) cMo_m
             let next = Twist::from_vector6(&delta).exp(-1.0) * pose;
             let next_buf = 1 - cur;
-            if let Err(e) = self.target().project_soa(&next, &mut data.proj[next_buf]) {
+            // with every row visible and no update to follow, the residual
+            // at the new pose comes out of the projection itself
+            let projected = if m == meas.len() && it + 1 >= iterations {
+                self.target()
+                    .project_soa_measured(&next, &mut data.proj[next_buf], meas.x(), meas.y())
+                    .map(|sq| fused_sq = Some(sq))
+            } else {
+                self.target().project_soa(&next, &mut data.proj[next_buf])
+            };
+            if let Err(e) = projected {
                 let reason = match e {
                     GeomError::PointBehindCamera { index, z, .. } => {
                         FallbackReason::StepBehindCamera { index, z }

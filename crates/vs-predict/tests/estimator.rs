@@ -700,6 +700,24 @@ fn features_follow_their_definitions_under_random_visibility() {
             kept_partial += usize::from(!report.pose_corrected && partial);
             let model = data.c_m_o_model();
             let at_model = model.map(|m| project(&m, &pts));
+            if report.pose_corrected {
+                // the residual after the correction: RMS of s - f_s(x_m) over
+                // the visible features, at the corrected model
+                let (ms, _) = at_model.as_ref().unwrap();
+                let (mut sq, mut m) = (0.0, 0);
+                for (i, p) in ms.iter().enumerate() {
+                    if let Some(s) = meas.get(i) {
+                        sq += (s.x - p.x).powi(2) + (s.y - p.y).powi(2);
+                        m += 1;
+                    }
+                }
+                let expected = (sq / (2 * m) as f64).sqrt();
+                assert!(
+                    (report.residual - expected).abs() <= 1e-12 * (1.0 + expected),
+                    "{} frame {k}",
+                    scheme.name()
+                );
+            }
             for i in 0..n {
                 let f = data.feature(i);
                 match meas.get(i) {
