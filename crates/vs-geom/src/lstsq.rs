@@ -67,22 +67,22 @@ pub fn ldlt_solve6(
     ldlt_column::<4>(&mut c, &mut d, &mut inv_d);
     ldlt_column::<5>(&mut c, &mut d, &mut inv_d);
     // the first pivot that is not positive (or NaN) refuses the system
-    if let Some(index) = d.iter().position(|&dj| !(dj > 0.0)) {
+    let (mut positive, mut dmin, mut dmax) = (true, d[0], d[0]);
+    for &dj in &d {
+        positive &= dj > 0.0;
+        dmin = dmin.min(dj);
+        dmax = dmax.max(dj);
+    }
+    if !positive {
+        let index = d.iter().position(|&dj| !(dj > 0.0)).unwrap_or(0);
         return Err(IllConditioned {
             index,
             pivot_ratio: 0.0,
         });
     }
-    let (mut dmin, mut dmax, mut imin) = (d[0], d[0], 0);
-    for (i, &di) in d.iter().enumerate() {
-        if di < dmin {
-            dmin = di;
-            imin = i;
-        }
-        dmax = dmax.max(di);
-    }
     let ratio = dmin / dmax;
     if !(ratio > min_pivot_ratio) {
+        let imin = d.iter().position(|&dj| dj <= dmin).unwrap_or(0);
         return Err(IllConditioned {
             index: imin,
             pivot_ratio: if ratio.is_finite() { ratio } else { 0.0 },
@@ -90,20 +90,36 @@ pub fn ldlt_solve6(
     }
     // forward: L y = b; diagonal: z = y / d; backward: L^T x = z
     let mut x = [b[0], b[1], b[2], b[3], b[4], b[5]];
-    for i in 1..6 {
-        for k in 0..i {
-            x[i] -= c[k][i] * x[k];
-        }
-    }
+    ldlt_forward::<1>(&c, &mut x);
+    ldlt_forward::<2>(&c, &mut x);
+    ldlt_forward::<3>(&c, &mut x);
+    ldlt_forward::<4>(&c, &mut x);
+    ldlt_forward::<5>(&c, &mut x);
     for i in 0..6 {
         x[i] *= inv_d[i];
     }
-    for i in (0..5).rev() {
-        for k in (i + 1)..6 {
-            x[i] -= c[i][k] * x[k];
-        }
-    }
+    ldlt_backward::<4>(&c, &mut x);
+    ldlt_backward::<3>(&c, &mut x);
+    ldlt_backward::<2>(&c, &mut x);
+    ldlt_backward::<1>(&c, &mut x);
+    ldlt_backward::<0>(&c, &mut x);
     Ok(Vector6::from(x))
+}
+
+/// Row `I` of the forward substitution `L y = b` of [`ldlt_solve6`].
+#[inline(always)]
+fn ldlt_forward<const I: usize>(c: &[[f64; 6]; 6], x: &mut [f64; 6]) {
+    for k in 0..I {
+        x[I] -= c[k][I] * x[k];
+    }
+}
+
+/// Row `I` of the backward substitution `L^T x = z` of [`ldlt_solve6`].
+#[inline(always)]
+fn ldlt_backward<const I: usize>(c: &[[f64; 6]; 6], x: &mut [f64; 6]) {
+    for k in (I + 1)..6 {
+        x[I] -= c[I][k] * x[k];
+    }
 }
 
 /// Column `J` of the in-place `L D L^T` of [`ldlt_solve6`]: with
