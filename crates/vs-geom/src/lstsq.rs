@@ -440,15 +440,28 @@ impl NormalEquations {
     }
 }
 
-/// `Err(DimensionMismatch)` naming the first slice whose length is not `n`.
-fn check_lengths(n: usize, lengths: &[(&'static str, usize)]) -> Result<()> {
-    match lengths.iter().find(|(_, got)| *got != n) {
-        Some(&(what, got)) => Err(GeomError::DimensionMismatch {
-            what,
-            expected: n,
-            got,
-        }),
-        None => Ok(()),
+/// `Err(DimensionMismatch)` naming the first slice whose length is not `n`
+/// (inlined: on the per-frame path it is a handful of compares).
+#[inline(always)]
+pub(crate) fn check_lengths(n: usize, lengths: &[(&'static str, usize)]) -> Result<()> {
+    if lengths.iter().all(|&(_, got)| got == n) {
+        Ok(())
+    } else {
+        Err(length_mismatch(n, lengths))
+    }
+}
+
+#[cold]
+fn length_mismatch(n: usize, lengths: &[(&'static str, usize)]) -> GeomError {
+    let (what, got) = lengths
+        .iter()
+        .copied()
+        .find(|&(_, got)| got != n)
+        .unwrap_or(("slices", n));
+    GeomError::DimensionMismatch {
+        what,
+        expected: n,
+        got,
     }
 }
 

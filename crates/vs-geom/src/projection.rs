@@ -212,25 +212,22 @@ fn project_soa(
     meas: Option<(&[f64], &[f64])>,
 ) -> Result<f64> {
     let n = o_x.len();
-    for (what, got) in [
-        ("object points y", o_y.len()),
-        ("object points z", o_z.len()),
-        ("features buffer x", s_x.len()),
-        ("features buffer y", s_y.len()),
-        ("depths buffer", z.len()),
-        (
-            "inverse depths buffer",
-            inv_z.as_ref().map_or(n, |b| b.len()),
-        ),
-    ] {
-        if got != n {
-            return Err(GeomError::DimensionMismatch {
-                what,
-                expected: n,
-                got,
-            });
-        }
-    }
+    crate::lstsq::check_lengths(
+        n,
+        &[
+            ("object points y", o_y.len()),
+            ("object points z", o_z.len()),
+            ("features buffer x", s_x.len()),
+            ("features buffer y", s_y.len()),
+            ("depths buffer", z.len()),
+            (
+                "inverse depths buffer",
+                inv_z.as_ref().map_or(n, |b| b.len()),
+            ),
+            ("measurements x", meas.map_or(n, |m| m.0.len())),
+            ("measurements y", meas.map_or(n, |m| m.1.len())),
+        ],
+    )?;
     let m = c_m_o.rotation_matrix();
     let t = c_m_o.translation();
     let r = [
