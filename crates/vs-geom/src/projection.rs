@@ -281,6 +281,47 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
 
+    /// The 8-lane kernels form `1/Z` from the 14-bit estimate and two
+    /// Newton steps: over 4096 points at depths from 0.05 m to 20 m, `1/Z`
+    /// stays within 2 ulp of the division (the bound of the method) and the
+    /// features within 1e-15 relative of `project_point` (a few roundings on
+    /// values of order 1).
+    #[test]
+    fn wide_kernels_match_the_division() {
+        let n = 4096;
+        let c_m_o = Pose::from_vector6(&[0.01, -0.02, 0.0, 0.1, -0.2, 0.3]).expect("finite");
+        let (mut ox, mut oy, mut oz) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        for i in 0..n {
+            let u = i as f64 / n as f64;
+            // depths spread over 2.6 decades, points spread over the image
+            let depth = 0.05 * (400.0_f64).powf(u);
+            let c_p = Point3::new(
+                0.3 * depth * (7.0 * u).sin(),
+                0.2 * depth * (11.0 * u).cos(),
+                depth,
+            );
+            let o_p = c_m_o.inverse_transform_point(&c_p);
+            (ox[i], oy[i], oz[i]) = (o_p.x, o_p.y, o_p.z);
+        }
+        let (mut sx, mut sy, mut z, mut iz) =
+            (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        project_points_soa_inv_depth(&c_m_o, &ox, &oy, &oz, &mut sx, &mut sy, &mut z, &mut iz)
+            .expect("in front");
+        for i in 0..n {
+            let exact = 1.0 / z[i];
+            assert!(
+                (iz[i] - exact).abs() <= 2.0 * f64::EPSILON * exact,
+                "{i}: {} vs {exact}",
+                iz[i]
+            );
+            let (s, zi) =
+                project_point(&c_m_o, &Point3::new(ox[i], oy[i], oz[i]), i).expect("in front");
+            assert!((sx[i] - s.x).abs() <= 1e-15 * (1.0 + s.x.abs()));
+            assert!((sy[i] - s.y).abs() <= 1e-15 * (1.0 + s.y.abs()));
+            assert!((z[i] - zi).abs() <= 1e-15 * zi);
+        }
+    }
+
     proptest! {
         /// The vectorised projection equals `project_point` for every point,
         /// for counts that exercise the lane groups and the scalar tail (1e-15

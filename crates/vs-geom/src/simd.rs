@@ -218,12 +218,49 @@ pub(crate) fn sum_sq(x: &[f64], y: &[f64], sx: &[f64], sy: &[f64]) -> f64 {
     dispatch(x.len(), SumSq { x, y, sx, sy })
 }
 
+/// How a projection kernel forms `1/Z`.
+trait Reciprocal<S: Simd>: Copy {
+    fn recip(self, simd: S, z: S::f64s) -> S::f64s;
+}
+
+/// `1/Z` by division (correctly rounded; any instruction set).
+#[derive(Clone, Copy)]
+struct Divide;
+
+impl<S: Simd> Reciprocal<S> for Divide {
+    #[inline(always)]
+    fn recip(self, simd: S, z: S::f64s) -> S::f64s {
+        simd.div_f64s(simd.splat_f64s(1.0), z)
+    }
+}
+
+/// `1/Z` on AVX-512 by the 14-bit reciprocal estimate and two Newton steps
+/// `r <- r + r (1 - z r)` (relative error about `2^-14`, then `2^-28`, then
+/// the rounding of the last step: within 2 ulp of `1/Z`). The divider of this
+/// machine class takes 16 cycles per 8 lanes; this takes 5 instructions
+/// that pipeline.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+struct Rcp14Newton;
+
+#[cfg(target_arch = "x86_64")]
+impl Reciprocal<pulp::x86::V4> for Rcp14Newton {
+    #[inline(always)]
+    fn recip(self, simd: pulp::x86::V4, z: pulp::f64x8) -> pulp::f64x8 {
+        let one = simd.splat_f64s(1.0);
+        let r: pulp::f64x8 = pulp::cast(simd.avx512f._mm512_rcp14_pd(pulp::cast(z)));
+        let r = simd.mul_add_e_f64s(r, simd.mul_add_e_f64s(simd.neg_f64s(z), r, one), r);
+        simd.mul_add_e_f64s(r, simd.mul_add_e_f64s(simd.neg_f64s(z), r, one), r)
+    }
+}
+
 /// `cP = R oP + t` and `s = (X/Z, Y/Z)` for one lane group, with `Z` and
 /// `1/Z`.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn project_terms<S: Simd>(
+fn project_terms<S: Simd, R: Reciprocal<S>>(
     simd: S,
+    recip: R,
     r: &[S::f64s; 9],
     t: &[S::f64s; 3],
     ox: S::f64s,
@@ -242,7 +279,7 @@ fn project_terms<S: Simd>(
         )
     };
     let (cx, cy, cz) = (row(0), row(1), row(2));
-    let iz = simd.div_f64s(simd.splat_f64s(1.0), cz);
+    let iz = recip.recip(simd, cz);
     (simd.mul_f64s(cx, iz), simd.mul_f64s(cy, iz), cz, iz)
 }
 
@@ -269,6 +306,33 @@ impl<const INV: bool, const RES: bool> WithSimd for Project<'_, INV, RES> {
 
     #[inline(always)]
     fn with_simd<S: Simd>(self, simd: S) -> (bool, f64) {
+        self.run(simd, Divide)
+    }
+}
+
+/// [`Project`] on AVX-512 with [`Rcp14Newton`] for the lane groups.
+#[cfg(target_arch = "x86_64")]
+struct ProjectV4<'a, const INV: bool, const RES: bool> {
+    v4: pulp::x86::V4,
+    op: Project<'a, INV, RES>,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl<const INV: bool, const RES: bool> WithSimd for ProjectV4<'_, INV, RES> {
+    type Output = (bool, f64);
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _: S) -> (bool, f64) {
+        // run under the target features of `V4::vectorize`
+        self.op.run(self.v4, Rcp14Newton)
+    }
+}
+
+impl<const INV: bool, const RES: bool> Project<'_, INV, RES> {
+    /// The kernel, with `recip` for the lane groups (the scalar tail
+    /// divides).
+    #[inline(always)]
+    fn run<S: Simd, R: Reciprocal<S>>(self, simd: S, recip: R) -> (bool, f64) {
         let r = self.r.map(|v| simd.splat_f64s(v));
         let t = self.t.map(|v| simd.splat_f64s(v));
         let (oxh, oxt) = S::as_simd_f64s(self.ox);
@@ -300,7 +364,7 @@ impl<const INV: bool, const RES: bool> WithSimd for Project<'_, INV, RES> {
         // the loop body is written out, its optional parts decided at compile
         // time)
         for i in 0..h {
-            let (x, y, z, iz) = project_terms(simd, &r, &t, oxh[i], oyh[i], ozh[i]);
+            let (x, y, z, iz) = project_terms(simd, recip, &r, &t, oxh[i], oyh[i], ozh[i]);
             (sxh[i], syh[i], szh[i]) = (x, y, z);
             if INV {
                 sizh[i] = iz;
@@ -317,7 +381,7 @@ impl<const INV: bool, const RES: bool> WithSimd for Project<'_, INV, RES> {
         let mut sq = if RES { simd.reduce_sum_f64s(sq) } else { 0.0 };
         let (rs, ts) = (self.r, self.t);
         for i in 0..oxt.len() {
-            let (x, y, z, iz) = project_terms(Scalar, &rs, &ts, oxt[i], oyt[i], ozt[i]);
+            let (x, y, z, iz) = project_terms(Scalar, Divide, &rs, &ts, oxt[i], oyt[i], ozt[i]);
             (sxt[i], syt[i], szt[i]) = (x, y, z);
             if INV {
                 sizt[i] = iz;
@@ -354,26 +418,34 @@ pub(crate) fn project(
     min_depth: f64,
 ) -> (bool, f64) {
     let n = ox.len();
+    #[cfg(target_arch = "x86_64")]
+    let v4 = if n >= WIDE_FROM {
+        pulp::x86::V4::try_new()
+    } else {
+        None
+    };
     macro_rules! run {
-        ($inv:literal, $res:literal, $siz:expr, $mx:expr, $my:expr) => {
-            dispatch(
-                n,
-                Project::<$inv, $res> {
-                    r,
-                    t,
-                    ox,
-                    oy,
-                    oz,
-                    sx,
-                    sy,
-                    sz,
-                    siz: $siz,
-                    mx: $mx,
-                    my: $my,
-                    min_depth,
-                },
-            )
-        };
+        ($inv:literal, $res:literal, $siz:expr, $mx:expr, $my:expr) => {{
+            let op = Project::<$inv, $res> {
+                r,
+                t,
+                ox,
+                oy,
+                oz,
+                sx,
+                sy,
+                sz,
+                siz: $siz,
+                mx: $mx,
+                my: $my,
+                min_depth,
+            };
+            #[cfg(target_arch = "x86_64")]
+            if let Some(v4) = v4 {
+                return Simd::vectorize(v4, ProjectV4 { v4, op });
+            }
+            dispatch(n, op)
+        }};
     }
     match (siz, meas) {
         (None, None) => run!(false, false, &mut [], &[], &[]),
