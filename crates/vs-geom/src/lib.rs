@@ -79,8 +79,8 @@ pub use lstsq::{
 pub use pinv::{DEFAULT_RCOND, PinvWorkspace, pinv, pinv_8x6};
 pub use pose::Pose;
 pub use projection::{
-    MIN_DEPTH, project_point, project_points, project_points_soa, project_points_soa_inv_depth,
-    project_points_soa_measured,
+    MIN_DEPTH, project_depths_soa_measured, project_point, project_points, project_points_soa,
+    project_points_soa_inv_depth, project_points_soa_measured,
 };
 pub use theta_u::{
     quaternion_from_theta_u, rotation_from_theta_u, theta_u_from_quaternion, theta_u_from_rotation,

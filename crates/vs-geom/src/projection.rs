@@ -125,7 +125,7 @@ pub fn project_points_soa(
     s_y: &mut [f64],
     z: &mut [f64],
 ) -> Result<()> {
-    project_soa(c_m_o, o_x, o_y, o_z, s_x, s_y, z, None, None).map(|_| ())
+    project_soa(c_m_o, o_x, o_y, o_z, s_x, s_y, z, None, None, true).map(|_| ())
 }
 
 /// As [`project_points_soa`], with the inverse depths `inv_z[i] = 1/Z_i` too
@@ -154,7 +154,7 @@ pub fn project_points_soa_inv_depth(
     z: &mut [f64],
     inv_z: &mut [f64],
 ) -> Result<()> {
-    project_soa(c_m_o, o_x, o_y, o_z, s_x, s_y, z, Some(inv_z), None).map(|_| ())
+    project_soa(c_m_o, o_x, o_y, o_z, s_x, s_y, z, Some(inv_z), None, true).map(|_| ())
 }
 
 /// As [`project_points_soa_inv_depth`], and in the same pass the squared
@@ -196,6 +196,47 @@ pub fn project_points_soa_measured(
         z,
         Some(inv_z),
         Some((m_x, m_y)),
+        true,
+    )
+}
+
+/// The depths `z[i] = Z_i` of the points (object frame, x / y / z arrays)
+/// seen through `c_m_o` and, in the same pass, the squared norm of the
+/// residual of their features to measurements `(m_x, m_y)`, without storing
+/// the features: what the last Gauss-Newton update of a pose needs when
+/// every feature is measured. Errors as [`project_points_soa`].
+///
+/// ```
+/// use vs_geom::{Pose, project_depths_soa_measured};
+/// # fn main() -> Result<(), vs_geom::GeomError> {
+/// let c_m_o = Pose::from_vector6(&[0.0, 0.0, 0.5, 0.0, 0.0, 0.0])?;
+/// let (ox, oy, oz) = ([0.05, -0.05], [-0.05, 0.05], [0.0, 0.1]);
+/// let mut z = [0.0; 2];
+/// let (mx, my) = ([0.1, -0.05 / 0.6], [-0.1, 0.05 / 0.6]);
+/// let sq = project_depths_soa_measured(&c_m_o, &ox, &oy, &oz, &mut z, &mx, &my)?;
+/// assert!(sq < 1e-30 && (z[1] - 0.6).abs() < 1e-15);
+/// # Ok(()) }
+/// ```
+pub fn project_depths_soa_measured(
+    c_m_o: &Pose,
+    o_x: &[f64],
+    o_y: &[f64],
+    o_z: &[f64],
+    z: &mut [f64],
+    m_x: &[f64],
+    m_y: &[f64],
+) -> Result<f64> {
+    project_soa(
+        c_m_o,
+        o_x,
+        o_y,
+        o_z,
+        &mut [],
+        &mut [],
+        z,
+        None,
+        Some((m_x, m_y)),
+        false,
     )
 }
 
@@ -210,15 +251,17 @@ fn project_soa(
     z: &mut [f64],
     inv_z: Option<&mut [f64]>,
     meas: Option<(&[f64], &[f64])>,
+    store_xy: bool,
 ) -> Result<f64> {
     let n = o_x.len();
+    let xy_len = |b: &[f64]| if store_xy { b.len() } else { n };
     crate::lstsq::check_lengths(
         n,
         &[
             ("object points y", o_y.len()),
             ("object points z", o_z.len()),
-            ("features buffer x", s_x.len()),
-            ("features buffer y", s_y.len()),
+            ("features buffer x", xy_len(s_x)),
+            ("features buffer y", xy_len(s_y)),
             ("depths buffer", z.len()),
             (
                 "inverse depths buffer",
@@ -252,6 +295,7 @@ fn project_soa(
         z,
         inv_z,
         meas,
+        store_xy,
         MIN_DEPTH,
     );
     if ok {
@@ -265,11 +309,12 @@ fn project_soa(
             r[6] * o_x[i] + r[7] * o_y[i] + r[8] * o_z[i] + t.z,
         );
         check_camera_point(&c_p, i)?;
-        if !(s_x[i].is_finite() && s_y[i].is_finite()) {
+        let (x, y) = (c_p.x / c_p.z, c_p.y / c_p.z);
+        if !(x.is_finite() && y.is_finite()) {
             return Err(GeomError::NonFinite {
                 what: "projected point",
                 index: i,
-                value: if s_x[i].is_finite() { s_y[i] } else { s_x[i] },
+                value: if x.is_finite() { y } else { x },
             });
         }
     }
@@ -349,6 +394,13 @@ mod tests {
             let sq = project_points_soa_measured(&c_m_o, &ox, &oy, &oz, &mut sx2, &mut sy2, &mut z2, &mut iz, &mx, &my).expect("in front");
             let expected = crate::residual_sum_sq(&sx, &sy, &mx, &my).expect("sizes");
             prop_assert!((sq - expected).abs() <= 1e-14 * expected);
+            // and the depth-only form: the same depths and sum
+            let mut z3 = vec![0.0; n];
+            let sq3 = project_depths_soa_measured(&c_m_o, &ox, &oy, &oz, &mut z3, &mx, &my).expect("in front");
+            prop_assert!((sq3 - sq).abs() <= 1e-14 * expected);
+            for i in 0..n {
+                prop_assert!((z3[i] - z[i]).abs() <= 0.0);
+            }
             for i in 0..n {
                 let (s, zi) = project_point(&c_m_o, &Point3::new(ox[i], oy[i], oz[i]), i).expect("in front");
                 prop_assert!((sx[i] - s.x).abs() <= 1e-15 * (1.0 + s.x.abs()));

@@ -283,12 +283,13 @@ fn project_terms<S: Simd, R: Reciprocal<S>>(
     (simd.mul_f64s(cx, iz), simd.mul_f64s(cy, iz), cz, iz)
 }
 
-struct Project<'a, const INV: bool, const RES: bool> {
+struct Project<'a, const INV: bool, const RES: bool, const XY: bool> {
     r: [f64; 9],
     t: [f64; 3],
     ox: &'a [f64],
     oy: &'a [f64],
     oz: &'a [f64],
+    /// The features (written with `XY`; same length as `sz`).
     sx: &'a mut [f64],
     sy: &'a mut [f64],
     sz: &'a mut [f64],
@@ -301,7 +302,7 @@ struct Project<'a, const INV: bool, const RES: bool> {
     min_depth: f64,
 }
 
-impl<const INV: bool, const RES: bool> WithSimd for Project<'_, INV, RES> {
+impl<const INV: bool, const RES: bool, const XY: bool> WithSimd for Project<'_, INV, RES, XY> {
     type Output = (bool, f64);
 
     #[inline(always)]
@@ -312,13 +313,13 @@ impl<const INV: bool, const RES: bool> WithSimd for Project<'_, INV, RES> {
 
 /// [`Project`] on AVX-512 with [`Rcp14Newton`] for the lane groups.
 #[cfg(target_arch = "x86_64")]
-struct ProjectV4<'a, const INV: bool, const RES: bool> {
+struct ProjectV4<'a, const INV: bool, const RES: bool, const XY: bool> {
     v4: pulp::x86::V4,
-    op: Project<'a, INV, RES>,
+    op: Project<'a, INV, RES, XY>,
 }
 
 #[cfg(target_arch = "x86_64")]
-impl<const INV: bool, const RES: bool> WithSimd for ProjectV4<'_, INV, RES> {
+impl<const INV: bool, const RES: bool, const XY: bool> WithSimd for ProjectV4<'_, INV, RES, XY> {
     type Output = (bool, f64);
 
     #[inline(always)]
@@ -328,7 +329,7 @@ impl<const INV: bool, const RES: bool> WithSimd for ProjectV4<'_, INV, RES> {
     }
 }
 
-impl<const INV: bool, const RES: bool> Project<'_, INV, RES> {
+impl<const INV: bool, const RES: bool, const XY: bool> Project<'_, INV, RES, XY> {
     /// The kernel, with `recip` for the lane groups (the scalar tail
     /// divides).
     #[inline(always)]
@@ -353,19 +354,16 @@ impl<const INV: bool, const RES: bool> Project<'_, INV, RES> {
         let h = oxh.len();
         // one length for every array (checked by the caller): the bounds
         // checks below fold into these
-        let (oyh, ozh, sxh, syh, szh) = (
-            &oyh[..h],
-            &ozh[..h],
-            &mut sxh[..h],
-            &mut syh[..h],
-            &mut szh[..h],
-        );
+        let (oyh, ozh, szh) = (&oyh[..h], &ozh[..h], &mut szh[..h]);
         // (a closure would not inherit the target features of the dispatch:
         // the loop body is written out, its optional parts decided at compile
         // time)
         for i in 0..h {
             let (x, y, z, iz) = project_terms(simd, recip, &r, &t, oxh[i], oyh[i], ozh[i]);
-            (sxh[i], syh[i], szh[i]) = (x, y, z);
+            szh[i] = z;
+            if XY {
+                (sxh[i], syh[i]) = (x, y);
+            }
             if INV {
                 sizh[i] = iz;
             }
@@ -382,7 +380,10 @@ impl<const INV: bool, const RES: bool> Project<'_, INV, RES> {
         let (rs, ts) = (self.r, self.t);
         for i in 0..oxt.len() {
             let (x, y, z, iz) = project_terms(Scalar, Divide, &rs, &ts, oxt[i], oyt[i], ozt[i]);
-            (sxt[i], syt[i], szt[i]) = (x, y, z);
+            szt[i] = z;
+            if XY {
+                (sxt[i], syt[i]) = (x, y);
+            }
             if INV {
                 sizt[i] = iz;
             }
@@ -397,7 +398,9 @@ impl<const INV: bool, const RES: bool> Project<'_, INV, RES> {
 }
 
 /// Projects the points `(ox_i, oy_i, oz_i)` through `cP = R oP + t` (`r` row
-/// major) into `(sx_i, sy_i) = (X/Z, Y/Z)` and `sz_i = Z`, and, when given,
+/// major) into `(sx_i, sy_i) = (X/Z, Y/Z)` (unless `store_xy` is false, with
+/// `meas` given and no `siz`: then `sx`, `sy` may be empty) and `sz_i = Z`,
+/// and, when given,
 /// `siz_i = 1/Z` (the reciprocal the projection computes anyway) and the sum
 /// of `|m_i - s_i|^2` over measurements `m = (mx, my)` (0 without). Returns
 /// whether every depth is above `min_depth` and every output finite (if not,
@@ -415,6 +418,7 @@ pub(crate) fn project(
     sz: &mut [f64],
     siz: Option<&mut [f64]>,
     meas: Option<(&[f64], &[f64])>,
+    store_xy: bool,
     min_depth: f64,
 ) -> (bool, f64) {
     let n = ox.len();
@@ -425,8 +429,8 @@ pub(crate) fn project(
         None
     };
     macro_rules! run {
-        ($inv:literal, $res:literal, $siz:expr, $mx:expr, $my:expr) => {{
-            let op = Project::<$inv, $res> {
+        ($inv:literal, $res:literal, $xy:literal, $siz:expr, $mx:expr, $my:expr) => {{
+            let op = Project::<$inv, $res, $xy> {
                 r,
                 t,
                 ox,
@@ -447,11 +451,12 @@ pub(crate) fn project(
             dispatch(n, op)
         }};
     }
-    match (siz, meas) {
-        (None, None) => run!(false, false, &mut [], &[], &[]),
-        (Some(siz), None) => run!(true, false, siz, &[], &[]),
-        (None, Some((mx, my))) => run!(false, true, &mut [], mx, my),
-        (Some(siz), Some((mx, my))) => run!(true, true, siz, mx, my),
+    match (siz, meas, store_xy) {
+        (None, Some((mx, my)), false) => run!(false, true, false, &mut [], mx, my),
+        (None, None, _) => run!(false, false, true, &mut [], &[], &[]),
+        (Some(siz), None, _) => run!(true, false, true, siz, &[], &[]),
+        (None, Some((mx, my)), true) => run!(false, true, true, &mut [], mx, my),
+        (Some(siz), Some((mx, my)), _) => run!(true, true, true, siz, mx, my),
     }
 }
 

@@ -176,6 +176,7 @@ impl Estimator {
         let mut it = 0;
         let mut ne = NormalEquations::new();
         let mut fused_sq = None;
+        data.depths_only = false;
         loop {
             let solve = it < iterations;
             let [x, y, iz, mx, my] = data.rows.packed(&data.proj[cur], meas, m);
@@ -215,14 +216,18 @@ impl Estimator {
             let next = Twist::from_vector6(&delta).exp(-1.0) * pose;
             let next_buf = 1 - cur;
             // with every row visible and no update to follow, the residual
-            // at the new pose comes out of the projection itself
-            let projected = if m == meas.len() && it + 1 >= iterations {
+            // at the new pose comes out of the projection itself, and only the
+            // depths are stored (the features are the measurements; nothing
+            // is cached for a next correction, a prediction projects anew)
+            let last_all_visible = m == meas.len() && it + 1 >= iterations;
+            let projected = if last_all_visible {
                 self.target()
-                    .project_soa_measured(&next, &mut data.proj[next_buf], meas.x(), meas.y())
+                    .project_depths_measured(&next, &mut data.proj[next_buf], meas.x(), meas.y())
                     .map(|sq| fused_sq = Some(sq))
             } else {
                 self.target().project_soa(&next, &mut data.proj[next_buf])
             };
+            data.depths_only = last_all_visible && projected.is_ok();
             if let Err(e) = projected {
                 let reason = match e {
                     GeomError::PointBehindCamera { index, z, .. } => {
@@ -269,7 +274,7 @@ impl Estimator {
         }
         data.z = cur;
         data.measured.copy_from_slice(meas.visible());
-        data.proj_valid = Some(cur);
+        data.proj_valid = (!data.depths_only).then_some(cur);
     }
 
     /// Checks the visible measurements, counts them (M), packs them into

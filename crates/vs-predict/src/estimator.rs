@@ -167,6 +167,10 @@ pub struct EstimatorData {
     pub(crate) measured: Vec<bool>,
     /// Which of `proj[0..2]` holds `f_s(x_m)`, `f_Z(x_m)` of the current `cMo_m`.
     pub(crate) proj_valid: Option<usize>,
+    /// Set by a pose correction whose last update projected the depths only
+    /// (every feature measured): its buffer then holds `f_Z(x_m)` but no
+    /// `f_s(x_m)`, and nothing is cached.
+    pub(crate) depths_only: bool,
     /// The measured rows of the current frame.
     pub(crate) rows: VisibleRows,
     pub(crate) c_m_o_m: Pose,
@@ -197,6 +201,7 @@ impl EstimatorData {
             z: 0,
             measured: vec![false; n],
             proj_valid: None,
+            depths_only: false,
             rows: VisibleRows::new(n),
             c_m_o_m: Pose::identity(),
             has_pose: est.scheme().keeps_pose(),
@@ -211,7 +216,8 @@ impl EstimatorData {
     pub(crate) fn free_proj(&self) -> usize {
         match self.proj_valid {
             Some(k) => 1 - k,
-            None => 0,
+            // none cached: not the one the features read their values from
+            None => usize::from(self.z == 0 || self.xy == 0),
         }
     }
 

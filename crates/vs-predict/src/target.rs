@@ -122,27 +122,17 @@ impl Target {
         )
     }
 
-    /// [`Self::project_soa`], returning in the same pass the squared norm of
-    /// the residual to the measurements `(mx, my)` (one per point).
-    pub(crate) fn project_soa_measured(
+    /// The depths of [`Self::project_soa`] into `out.z` only, with the squared
+    /// norm of the residual to the measurements `(mx, my)` (one pass; the
+    /// features are not stored).
+    pub(crate) fn project_depths_measured(
         &self,
         c_m_o: &Pose,
         out: &mut Projection,
         mx: &[f64],
         my: &[f64],
     ) -> core::result::Result<f64, GeomError> {
-        vs_geom::project_points_soa_measured(
-            c_m_o,
-            &self.x,
-            &self.y,
-            &self.z,
-            &mut out.x,
-            &mut out.y,
-            &mut out.z,
-            &mut out.iz,
-            mx,
-            my,
-        )
+        vs_geom::project_depths_soa_measured(c_m_o, &self.x, &self.y, &self.z, &mut out.z, mx, my)
     }
 
     /// Eq (2) for the depths only: writes `Z_i = f_Z(x)` into `out[i].z`, with

@@ -674,6 +674,12 @@ fn features_follow_their_definitions_under_random_visibility() {
                     _ => meas.hide(i),
                 }
             }
+            if k % 5 == 0 {
+                // a correction on a corrected model (nothing cached after a
+                // correction with every feature measured): the second one is
+                // checked
+                est.correct(&mut data, &meas).unwrap();
+            }
             let before: Vec<_> = data.features().collect();
             let report = est.correct(&mut data, &meas).unwrap();
             // the innovation: RMS of s - s_m over the visible features, s_m
