@@ -69,8 +69,8 @@ pub use camera::{CameraIntrinsics, ImagePoint, ImageWindow, Pixel};
 pub use error::{GeomError, Result};
 pub use features::{FeatureBuffer, PointFeatures};
 pub use interaction::{
-    c_m_o_rate, depth_interaction, l_omega, l_x_c_m_o, l_x_o_m_c, o_m_c_rate, point_interaction,
-    stack_depth_interaction, stack_point_interaction,
+    c_m_o_rate, depth_interaction, euler_step_soa, l_omega, l_x_c_m_o, l_x_o_m_c, o_m_c_rate,
+    point_interaction, stack_depth_interaction, stack_point_interaction,
 };
 pub use lstsq::{
     FAST_PATH_MIN_PIVOT_RATIO, IllConditioned, InteractionErrorSums, LeastSquares, NormalEquations,

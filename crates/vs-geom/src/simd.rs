@@ -541,3 +541,132 @@ impl WithSimd for ErrorSums<'_> {
 pub(crate) fn error_sums(xs: &[f64], ys: &[f64], izs: &[f64], x: &[f64], y: &[f64]) -> [f64; 8] {
     dispatch(xs.len(), ErrorSums { xs, ys, izs, x, y })
 }
+
+/// Eqs (4)(5) of the paper over x / y / Z arrays: one Euler step
+/// `s += L_s(s, Z) (tau v)`, `Z += L_Z(s, Z) (tau v)` (the twist `tv` already
+/// scaled by `tau`), with the depth and finiteness check of [`Project`].
+struct EulerStep<'a> {
+    tv: [f64; 6],
+    x: &'a [f64],
+    y: &'a [f64],
+    z: &'a [f64],
+    ox: &'a mut [f64],
+    oy: &'a mut [f64],
+    oz: &'a mut [f64],
+    min_depth: f64,
+}
+
+/// One lane group of [`EulerStep`]: the step (4)(5) written out.
+#[inline(always)]
+fn euler_terms<S: Simd>(
+    simd: S,
+    tv: &[S::f64s; 6],
+    x: S::f64s,
+    y: S::f64s,
+    z: S::f64s,
+) -> (S::f64s, S::f64s, S::f64s) {
+    let fma = |p: S::f64s, q: S::f64s, r: S::f64s| simd.mul_add_e_f64s(p, q, r);
+    let one = simd.splat_f64s(1.0);
+    let [vx, vy, vz, wx, wy, wz] = *tv;
+    let iz = simd.div_f64s(one, z);
+    let xy = simd.mul_f64s(x, y);
+    // dx = (x vz - vx) / Z + xy wx - (1 + x^2) wy + y wz
+    let dx = fma(
+        simd.sub_f64s(simd.mul_f64s(x, vz), vx),
+        iz,
+        fma(
+            xy,
+            wx,
+            fma(y, wz, simd.neg_f64s(simd.mul_f64s(fma(x, x, one), wy))),
+        ),
+    );
+    // dy = (y vz - vy) / Z + (1 + y^2) wx - xy wy - x wz
+    let dy = fma(
+        simd.sub_f64s(simd.mul_f64s(y, vz), vy),
+        iz,
+        fma(
+            fma(y, y, one),
+            wx,
+            simd.neg_f64s(fma(xy, wy, simd.mul_f64s(x, wz))),
+        ),
+    );
+    // dZ = -vz + Z (x wy - y wx)
+    let dz = fma(
+        z,
+        simd.sub_f64s(simd.mul_f64s(x, wy), simd.mul_f64s(y, wx)),
+        simd.neg_f64s(vz),
+    );
+    (
+        simd.add_f64s(x, dx),
+        simd.add_f64s(y, dy),
+        simd.add_f64s(z, dz),
+    )
+}
+
+impl WithSimd for EulerStep<'_> {
+    type Output = bool;
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) -> bool {
+        let tv = self.tv.map(|v| simd.splat_f64s(v));
+        let (xh, xt) = S::as_simd_f64s(self.x);
+        let (yh, yt) = S::as_simd_f64s(self.y);
+        let (zh, zt) = S::as_simd_f64s(self.z);
+        let (oxh, oxt) = S::as_mut_simd_f64s(self.ox);
+        let (oyh, oyt) = S::as_mut_simd_f64s(self.oy);
+        let (ozh, ozt) = S::as_mut_simd_f64s(self.oz);
+        let zero = simd.splat_f64s(0.0);
+        let mut min_z = simd.splat_f64s(f64::INFINITY);
+        let mut check = zero;
+        let h = xh.len();
+        let (yh, zh, oxh, oyh, ozh) = (
+            &yh[..h],
+            &zh[..h],
+            &mut oxh[..h],
+            &mut oyh[..h],
+            &mut ozh[..h],
+        );
+        for i in 0..h {
+            let (x, y, z) = euler_terms(simd, &tv, xh[i], yh[i], zh[i]);
+            (oxh[i], oyh[i], ozh[i]) = (x, y, z);
+            min_z = simd.min_f64s(min_z, z);
+            check = simd.mul_add_e_f64s(simd.add_f64s(simd.add_f64s(x, y), z), zero, check);
+        }
+        let mut ok =
+            simd.reduce_min_f64s(min_z) > self.min_depth && !simd.reduce_sum_f64s(check).is_nan();
+        let tvs = self.tv;
+        for i in 0..xt.len() {
+            let (x, y, z) = euler_terms(Scalar, &tvs, xt[i], yt[i], zt[i]);
+            (oxt[i], oyt[i], ozt[i]) = (x, y, z);
+            ok &= z > self.min_depth && x.is_finite() && y.is_finite() && z.is_finite();
+        }
+        ok
+    }
+}
+
+/// See [`EulerStep`]; the slices must have one length (checked by the caller).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn euler_step(
+    tv: [f64; 6],
+    x: &[f64],
+    y: &[f64],
+    z: &[f64],
+    ox: &mut [f64],
+    oy: &mut [f64],
+    oz: &mut [f64],
+    min_depth: f64,
+) -> bool {
+    dispatch(
+        x.len(),
+        EulerStep {
+            tv,
+            x,
+            y,
+            z,
+            ox,
+            oy,
+            oz,
+            min_depth,
+        },
+    )
+}

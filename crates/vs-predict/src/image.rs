@@ -38,12 +38,16 @@ pub fn image_step(s: &ImagePoint, z: f64, c_v: &Vector6<f64>, tau: f64) -> (Imag
     (ImagePoint::new(x + dx, y + dy), z + dz)
 }
 
+/// Below this many features, (4)(5) is a plain loop (for the paper's 4
+/// points the vectorised kernel's call and reductions cost more than it saves:
+/// 12 % of `frame_step/image_pred_image_corr/4` measured).
+const KERNEL_FROM: usize = 8;
+
 /// Eqs (4)(5) over all features: `out` receives one Euler step of every
-/// `(x_i, y_i, z_i)`. Returns the index of the first feature whose predicted
-/// depth is not above `min_depth` or whose prediction is not finite.
-///
-/// The loop has no branch (the check is a running conjunction), so that it
-/// vectorises; the offending index is searched only when the check fails.
+/// `(x_i, y_i, z_i)` ([`vs_geom::euler_step_soa`], vectorised, from
+/// `KERNEL_FROM` features; [`image_step`] in a loop below). Returns the index
+/// of the first feature whose predicted depth is not above `min_depth` or
+/// whose prediction is not finite (searched only when the step's check fails).
 pub(crate) fn image_step_all(
     x: &[f64],
     y: &[f64],
@@ -53,27 +57,22 @@ pub(crate) fn image_step_all(
     tau: f64,
     min_depth: f64,
 ) -> Result<(), usize> {
-    let n = x.len().min(y.len()).min(z.len());
+    let n = x.len().min(y.len()).min(z.len()).min(out.x.len());
     let (ox, oy, oz) = (&mut out.x[..n], &mut out.y[..n], &mut out.z[..n]);
-    let (x, y, z) = (&x[..n], &y[..n], &z[..n]);
-    let (vx, vy, vz) = (tau * c_v[0], tau * c_v[1], tau * c_v[2]);
-    let (wx, wy, wz) = (tau * c_v[3], tau * c_v[4], tau * c_v[5]);
-    let mut ok = true;
-    for i in 0..n {
-        // image_step written out on the arrays
-        let (xi, yi, zi) = (x[i], y[i], z[i]);
-        let iz = 1.0 / zi;
-        let xy = xi * yi;
-        let dx = (xi * vz - vx) * iz + xy * wx - (1.0 + xi * xi) * wy + yi * wz;
-        let dy = (yi * vz - vy) * iz + (1.0 + yi * yi) * wx - xy * wy - xi * wz;
-        let dz = -vz + zi * (xi * wy - yi * wx);
-        let (nx, ny, nz) = (xi + dx, yi + dy, zi + dz);
-        ox[i] = nx;
-        oy[i] = ny;
-        oz[i] = nz;
-        // finite and deep enough, without a branch (`&`, not `&&`)
-        ok &= (nz > min_depth) & nz.is_finite() & nx.is_finite() & ny.is_finite();
-    }
+    let ok = if n < KERNEL_FROM {
+        let mut ok = true;
+        for i in 0..n {
+            let (s, zi) = image_step(&ImagePoint::new(x[i], y[i]), z[i], c_v, tau);
+            (ox[i], oy[i], oz[i]) = (s.x, s.y, zi);
+            // without a branch (`&`, not `&&`)
+            ok &= (zi > min_depth) & zi.is_finite() & s.x.is_finite() & s.y.is_finite();
+        }
+        ok
+    } else {
+        let c_v = vs_geom::Twist::from_vector6(c_v);
+        let (x, y, z) = (&x[..n], &y[..n], &z[..n]);
+        vs_geom::euler_step_soa(x, y, z, &c_v, tau, ox, oy, oz, min_depth) == Ok(true)
+    };
     if ok {
         return Ok(());
     }
@@ -158,8 +157,9 @@ mod tests {
     }
 
     proptest! {
-        /// The array form is `image_step` applied to every feature (bitwise:
-        /// the same operations in the same order).
+        /// The array form is `image_step` applied to every feature (1e-15:
+        /// the same terms, fused multiply-adds in the vectorised form, on
+        /// values of order 1).
         #[test]
         fn all_features_equal_one_by_one(pts in prop::collection::vec((-0.5..0.5f64, -0.5..0.5f64, 0.5..3.0f64), 0..20),
                                          v in prop::array::uniform6(-1.0..1.0f64)) {
