@@ -2,7 +2,8 @@
 //! keeps and the control law reads.
 
 use crate::camera::ImagePoint;
-use crate::error::{GeomError, Result};
+use crate::error::Result;
+use crate::lstsq::check_lengths;
 
 /// N point features as separate arrays: normalized coordinates `x_i = X_i/Z_i`,
 /// `y_i = Y_i/Z_i`, depths `Z_i` (metres) and a flag per feature (true when the
@@ -36,20 +37,14 @@ impl<'a> PointFeatures<'a> {
     /// first array whose length differs from `x`'s). Values are not checked
     /// here: the consumer checks those it reads.
     pub fn new(x: &'a [f64], y: &'a [f64], z: &'a [f64], measured: &'a [bool]) -> Result<Self> {
-        let n = x.len();
-        for (what, got) in [
-            ("features y", y.len()),
-            ("depths", z.len()),
-            ("measured flags", measured.len()),
-        ] {
-            if got != n {
-                return Err(GeomError::DimensionMismatch {
-                    what,
-                    expected: n,
-                    got,
-                });
-            }
-        }
+        check_lengths(
+            x.len(),
+            &[
+                ("features y", y.len()),
+                ("depths", z.len()),
+                ("measured flags", measured.len()),
+            ],
+        )?;
         Ok(Self { x, y, z, measured })
     }
 
@@ -183,20 +178,14 @@ impl FeatureBuffer {
     /// Every feature from arrays of structs (`DimensionMismatch`, nothing
     /// written, when a length differs from N). No allocation.
     pub fn fill_from(&mut self, s: &[ImagePoint], z: &[f64], measured: &[bool]) -> Result<()> {
-        let n = self.len();
-        for (what, got) in [
-            ("features", s.len()),
-            ("depths", z.len()),
-            ("measured flags", measured.len()),
-        ] {
-            if got != n {
-                return Err(GeomError::DimensionMismatch {
-                    what,
-                    expected: n,
-                    got,
-                });
-            }
-        }
+        check_lengths(
+            self.len(),
+            &[
+                ("features", s.len()),
+                ("depths", z.len()),
+                ("measured flags", measured.len()),
+            ],
+        )?;
         for ((x, y), p) in self.x.iter_mut().zip(self.y.iter_mut()).zip(s) {
             (*x, *y) = (p.x, p.y);
         }

@@ -321,19 +321,7 @@ impl NormalEquations {
         sx: &[f64],
         sy: &[f64],
     ) -> Result<f64> {
-        let n = x.len();
-        check_lengths(
-            n,
-            &[
-                ("points y", y.len()),
-                ("depths", z.len()),
-                ("measurements x", sx.len()),
-                ("measurements y", sy.len()),
-            ],
-        )?;
-        let k = crate::simd::normal_sums(x, y, z, sx, sy, true, false);
-        self.add_sums(&k, n);
-        Ok(k[crate::simd::N_SUMS])
+        self.add_measured(x, y, ("depths", z), sx, sy, false)
     }
 
     /// As [`Self::add_measured_points`], with the inverse depths `1/Z_i`
@@ -361,17 +349,31 @@ impl NormalEquations {
         sx: &[f64],
         sy: &[f64],
     ) -> Result<f64> {
+        self.add_measured(x, y, ("inverse depths", inv_z), sx, sy, true)
+    }
+
+    /// The two measured forms: `z` named for the length check, read as
+    /// inverse depths when `inverse_depth`.
+    fn add_measured(
+        &mut self,
+        x: &[f64],
+        y: &[f64],
+        (what, z): (&'static str, &[f64]),
+        sx: &[f64],
+        sy: &[f64],
+        inverse_depth: bool,
+    ) -> Result<f64> {
         let n = x.len();
         check_lengths(
             n,
             &[
                 ("points y", y.len()),
-                ("inverse depths", inv_z.len()),
+                (what, z.len()),
                 ("measurements x", sx.len()),
                 ("measurements y", sy.len()),
             ],
         )?;
-        let k = crate::simd::normal_sums(x, y, inv_z, sx, sy, true, true);
+        let k = crate::simd::normal_sums(x, y, z, sx, sy, true, inverse_depth);
         self.add_sums(&k, n);
         Ok(k[crate::simd::N_SUMS])
     }
