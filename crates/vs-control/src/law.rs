@@ -355,18 +355,9 @@ impl Ibvs {
         let s_star = &task.task.s_star[..n];
         if policy == MissingPolicy::Predict {
             // every feature, weight 1
-            let e2 = if desired {
+            let (e2, sums) = if desired {
                 let sums = Self::error_sums(task, f)?;
-                if !data.weights_all_one {
-                    data.weights.fill(1.0);
-                    data.weights_all_one = true;
-                }
-                return Ok(Weighting {
-                    used: n,
-                    all_one: true,
-                    e2: sums.sum_sq,
-                    sums: Some(sums),
-                });
+                (sums.sum_sq, Some(sums))
             } else {
                 let mut e2 = 0.0;
                 for i in 0..n {
@@ -377,7 +368,7 @@ impl Ibvs {
                     Self::check_depth(i, z[i])?;
                     e2 += ex * ex + ey * ey;
                 }
-                e2
+                (e2, None)
             };
             if !data.weights_all_one {
                 data.weights.fill(1.0);
@@ -387,7 +378,7 @@ impl Ibvs {
                 used: n,
                 all_one: true,
                 e2,
-                sums: None,
+                sums,
             });
         }
         let weights = &mut data.weights[..n];
