@@ -122,20 +122,8 @@ impl Estimator {
         }
         if !report.pose_corrected {
             // (9): s_m <- s where measured, everything else as it was
-            if m == n {
-                let b = &mut data.proj[MEASURED_SLOT];
-                b.x.copy_from_slice(meas.x());
-                b.y.copy_from_slice(meas.y());
-                data.xy = MEASURED_SLOT;
-            } else {
-                let b = measured_buffer(&mut data.proj, data.xy);
-                for (k, &i) in data.rows.index[..m].iter().enumerate() {
-                    b.x[i] = data.rows.mx[k];
-                    b.y[i] = data.rows.my[k];
-                }
-                data.xy = MEASURED_SLOT;
-            }
-            data.measured.copy_from_slice(meas.visible());
+            let from = data.xy;
+            show_measurements(data, meas, from);
         }
         data.last = Some(report);
         Ok(report)
@@ -255,25 +243,11 @@ impl Estimator {
     fn commit_pose(&self, data: &mut EstimatorData, meas: &Measurements, c_m_o: Pose, cur: usize) {
         let pose_pred = matches!(self.scheme().prediction, Prediction::Pose(_));
         data.c_m_o_m = c_m_o;
-        let m = data.rows.measured;
-        if m == meas.len() {
-            let b = &mut data.proj[MEASURED_SLOT];
-            b.x.copy_from_slice(meas.x());
-            b.y.copy_from_slice(meas.y());
-            data.xy = MEASURED_SLOT;
-        } else {
-            // the unmeasured features: f_s(x_m) with pose prediction, their
-            // (4)(5) values with image prediction
-            let from = if pose_pred { cur } else { data.xy };
-            let b = measured_buffer(&mut data.proj, from);
-            for (k, &i) in data.rows.index[..m].iter().enumerate() {
-                b.x[i] = data.rows.mx[k];
-                b.y[i] = data.rows.my[k];
-            }
-            data.xy = MEASURED_SLOT;
-        }
+        // the unmeasured features: f_s(x_m) with pose prediction, their
+        // (4)(5) values with image prediction
+        let from = if pose_pred { cur } else { data.xy };
+        show_measurements(data, meas, from);
         data.z = cur;
-        data.measured.copy_from_slice(meas.visible());
         data.proj_valid = (!data.depths_only).then_some(cur);
     }
 
@@ -337,6 +311,27 @@ impl Estimator {
             None => Ok(()),
         }
     }
+}
+
+/// Points the features at the measured buffer, holding this frame's
+/// measurements where visible and the `s_m` of buffer `from` elsewhere (with
+/// every feature visible, the measurements alone: two copies), and sets the
+/// measured flags. The visible rows are those packed by the frame's gather.
+fn show_measurements(data: &mut EstimatorData, meas: &Measurements, from: usize) {
+    let m = data.rows.measured;
+    if m == meas.len() {
+        let b = &mut data.proj[MEASURED_SLOT];
+        b.x.copy_from_slice(meas.x());
+        b.y.copy_from_slice(meas.y());
+    } else {
+        let b = measured_buffer(&mut data.proj, from);
+        for (k, &i) in data.rows.index[..m].iter().enumerate() {
+            b.x[i] = data.rows.mx[k];
+            b.y[i] = data.rows.my[k];
+        }
+    }
+    data.xy = MEASURED_SLOT;
+    data.measured.copy_from_slice(meas.visible());
 }
 
 /// The outcome when an update is refused: a fallback when nothing was applied
