@@ -99,8 +99,9 @@ fn fixture(scheme: Scheme, n: usize, hidden: &[usize]) -> Fixture {
     }
 }
 
-/// One camera frame: correct, control law (14), predict.
-#[inline]
+/// One camera frame: correct, control law (14), predict. Not inlined, so
+/// that a profiler can count the frames.
+#[inline(never)]
 fn frame_step(f: &mut Fixture) {
     let report = f.est.correct(&mut f.data, &f.meas).expect("valid");
     black_box(report);
