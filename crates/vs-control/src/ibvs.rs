@@ -7,6 +7,13 @@ use crate::task::{Switching, Task};
 use nalgebra::{DMatrix, Matrix2x6, Matrix6};
 use vs_geom::{DEFAULT_RCOND, ImageWindow, pinv, point_interaction, stack_point_interaction};
 
+/// Below this many features the law with every weight 1 and `Lhat = L*`
+/// reads the columns of `L*^+` (12 numbers per feature: one pass, no 6 x 6
+/// product); from this many, it sums `L*^T e` from `s*` and `1/Z*` (3 numbers
+/// per feature) and applies `P = (L*^T L*)^+`, which moves a quarter of the
+/// data.
+pub(crate) const PINV_COLUMNS_BELOW: usize = 16;
+
 /// What is precomputed for one task.
 #[derive(Clone, Debug)]
 pub(crate) struct TaskModel {
@@ -27,6 +34,11 @@ pub(crate) struct TaskModel {
     /// `L^+ = (L^T L)^+ L^T`. Formed as `A^+ (A^+)^T` from the SVD's `A^+`
     /// (`A = L*`, resp. `[L*; mu I]`), whose product is `(A^T A)^+`.
     pub(crate) p: Matrix6<f64>,
+    /// For fewer than [`PINV_COLUMNS_BELOW`] features: per feature `i`, the
+    /// columns `2i` and `2i + 1` of `L*^+` (resp. of the damped inverse), the
+    /// first six entries the column of `e_ix`, the last six that of `e_iy`;
+    /// the law is then `sum_i K_i e_i` in one pass (empty otherwise).
+    pub(crate) pinv_columns: Vec<[f64; 12]>,
     /// Numerical rank of `L*` found by the SVD.
     pub(crate) rank: usize,
 }
@@ -60,6 +72,13 @@ impl TaskModel {
                 pinv(&a, DEFAULT_RCOND)?
             }
         };
+        let pinv_columns = if n < PINV_COLUMNS_BELOW {
+            (0..n)
+                .map(|i| core::array::from_fn(|k| inv[(k % 6, 2 * i + k / 6)]))
+                .collect()
+        } else {
+            Vec::new()
+        };
         let p = &inv * inv.transpose();
         let p = Matrix6::from_fn(|r, c| 0.5 * (p[(r, c)] + p[(c, r)]));
         Ok(Self {
@@ -70,6 +89,7 @@ impl TaskModel {
             l_star,
             gram,
             p,
+            pinv_columns,
             rank,
         })
     }

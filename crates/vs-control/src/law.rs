@@ -15,11 +15,13 @@
 //!
 //! Three paths, cheapest first (the one taken is [`ControlOutput::solve`]):
 //!
-//! 1. `Desired` with every weight 1: `q = L*^+ e = P L*^T e` with
-//!    `P = (L*^T L*)^+` computed once per task at construction (SVD of `L*`),
-//!    and `L*^T e` summed in one vectorised pass over the features
-//!    ([`vs_geom::interaction_error_sums`], which also gives `|e|` and
-//!    `|e|_inf`); no `2N`-column matrix is read per frame.
+//! 1. `Desired` with every weight 1: `q = L*^+ e`, with `L*^+` computed once
+//!    per task at construction (SVD of `L*`). Below 16 features its columns
+//!    are read in one pass over the features, `q = sum_i K_i e_i`; from 16,
+//!    `q = P L*^T e` with `P = (L*^T L*)^+` formed at construction and
+//!    `L*^T e` summed in one vectorised pass from `s*` and `1/Z*`
+//!    ([`vs_geom::interaction_error_sums`]), so that no `2N`-column matrix is
+//!    read per frame. Both passes also give `|e|` and `|e|_inf`.
 //! 2. Otherwise the 6 x 6 normal equations `(A^T A) q = A^T b`, `A = W Lhat`,
 //!    `b = W e`, accumulated feature by feature (for `Desired` from the
 //!    precomputed `L*_i^T L*_i`) and solved by vs-geom's `ldlt_solve6`. For
@@ -45,9 +47,8 @@ use crate::task::{Status, StopOutcome};
 use crate::weight::visibility_weight;
 use nalgebra::{Matrix2x6, Matrix6, Vector2, Vector6};
 use vs_geom::{
-    DEFAULT_RCOND, FAST_PATH_MIN_PIVOT_RATIO, ImagePoint, InteractionErrorSums, MIN_DEPTH,
-    PointFeatures, Twist, VelocityTwistMatrix, interaction_error_sums, ldlt_solve6,
-    point_interaction,
+    DEFAULT_RCOND, FAST_PATH_MIN_PIVOT_RATIO, ImagePoint, MIN_DEPTH, PointFeatures, Twist,
+    VelocityTwistMatrix, interaction_error_sums, ldlt_solve6, point_interaction,
 };
 
 /// How a frame's `Lhat^+ W e` was computed (see the module docs).
@@ -93,7 +94,18 @@ struct Weighting {
     used: usize,
     all_one: bool,
     e2: f64,
-    sums: Option<InteractionErrorSums>,
+    sums: Option<DesiredLaw>,
+}
+
+/// The law with every weight 1 and `Lhat = L*` (see `Ibvs::desired_law`).
+#[derive(Clone, Copy)]
+struct DesiredLaw {
+    /// `L*^+ e`.
+    q: Vector6<f64>,
+    /// `|e|^2`.
+    sum_sq: f64,
+    /// `|e|_inf`.
+    max_abs: f64,
 }
 
 /// What a frame produced before its final twist is formed.
@@ -323,19 +335,62 @@ impl Ibvs {
         Ok(())
     }
 
-    /// `L*^T e`, `|e|^2` and `|e|_inf` of task `task` over every feature
-    /// (vectorised), with the check that every `s` is finite.
-    fn error_sums(task: &TaskModel, f: &PointFeatures<'_>) -> Result<InteractionErrorSums> {
-        let sums =
-            interaction_error_sums(&task.x_star, &task.y_star, &task.inv_z_star, f.x(), f.y())?;
-        if !sums.sum_sq.is_finite() {
+    /// The law with every weight 1 and `Lhat = L*` for task `task`:
+    /// `q = L*^+ e`, `|e|^2` and `|e|_inf`, with the check that every `s` is
+    /// finite. Below `PINV_COLUMNS_BELOW` (16) features, `sum_i K_i e_i` over the
+    /// stored columns of `L*^+`; from there, `P L*^T e` with `L*^T e` summed
+    /// by the vectorised [`interaction_error_sums`] (both are `L*^+ e`: see
+    /// `TaskModel::p`).
+    fn desired_law(task: &TaskModel, f: &PointFeatures<'_>) -> Result<DesiredLaw> {
+        let law = if task.pinv_columns.is_empty() {
+            let sums =
+                interaction_error_sums(&task.x_star, &task.y_star, &task.inv_z_star, f.x(), f.y())?;
+            DesiredLaw {
+                q: task.p * sums.l_t_e,
+                sum_sq: sums.sum_sq,
+                max_abs: sums.max_abs,
+            }
+        } else {
+            Self::desired_law_columns(task, f)?
+        };
+        if !law.sum_sq.is_finite() {
             // a non-finite s, or finite ones whose squares overflow (then the
             // norm is infinite and the run diverges)
             if let Some(i) = (0..f.len()).find(|&i| !f.point(i).is_finite()) {
                 return Err(Self::non_finite_s(i, &f.point(i)));
             }
         }
-        Ok(sums)
+        Ok(law)
+    }
+
+    /// `sum_i K_i e_i` over the columns of `L*^+` (see `TaskModel::pinv_columns`).
+    #[inline]
+    fn desired_law_columns(task: &TaskModel, f: &PointFeatures<'_>) -> Result<DesiredLaw> {
+        let n = task.pinv_columns.len();
+        let (x, y) = (f.x(), f.y());
+        if x.len() != n || y.len() != n {
+            return Err(ControlError::DimensionMismatch {
+                what: "features",
+                expected: n,
+                got: x.len().min(y.len()),
+            });
+        }
+        let (xs, ys) = (&task.x_star[..n], &task.y_star[..n]);
+        let mut q = [0.0; 6];
+        let (mut sum_sq, mut max_abs) = (0.0_f64, 0.0_f64);
+        for (i, k) in task.pinv_columns.iter().enumerate() {
+            let (ex, ey) = (x[i] - xs[i], y[i] - ys[i]);
+            for r in 0..6 {
+                q[r] += k[r] * ex + k[6 + r] * ey;
+            }
+            sum_sq += ex * ex + ey * ey;
+            max_abs = max_abs.max(ex.abs().max(ey.abs()));
+        }
+        Ok(DesiredLaw {
+            q: Vector6::from(q),
+            sum_sq,
+            max_abs,
+        })
     }
 
     /// Fills `data.weights`, checks the values the law will read; returns the
@@ -356,7 +411,7 @@ impl Ibvs {
         if policy == MissingPolicy::Predict {
             // every feature, weight 1
             let (e2, sums) = if desired {
-                let sums = Self::error_sums(task, f)?;
+                let sums = Self::desired_law(task, f)?;
                 (sums.sum_sq, Some(sums))
             } else {
                 let mut e2 = 0.0;
@@ -524,7 +579,7 @@ impl Ibvs {
                 let next = &self.tasks[data.task_index];
                 error_norm = match sums {
                     Some(_) => {
-                        let next_sums = Self::error_sums(next, f)?;
+                        let next_sums = Self::desired_law(next, f)?;
                         sums = Some(next_sums);
                         next_sums.sum_sq.sqrt()
                     }
@@ -582,7 +637,7 @@ impl Ibvs {
         task: &TaskModel,
         f: &PointFeatures<'_>,
         all_one: bool,
-        sums: Option<InteractionErrorSums>,
+        sums: Option<DesiredLaw>,
     ) -> Result<(Vector6<f64>, LawSolve, f64)> {
         let s_star = &task.task.s_star;
         let w = &data.weights;
@@ -593,9 +648,9 @@ impl Ibvs {
             // q = L*^+ e = P L*^T e (see `TaskModel::p`), one vectorised pass
             let sums = match sums {
                 Some(sums) => sums,
-                None => Self::error_sums(task, f)?,
+                None => Self::desired_law(task, f)?,
             };
-            return Ok((task.p * sums.l_t_e, LawSolve::Precomputed, sums.max_abs));
+            return Ok((sums.q, LawSolve::Precomputed, sums.max_abs));
         }
         let mut ata = Matrix6::zeros();
         let mut atb = Vector6::zeros();

@@ -1,5 +1,6 @@
-//! The `Desired` law with every feature used: `P L*^T e`, with
-//! `P = (L*^T L*)^+` computed once, against `L*^+ e` computed by nalgebra
+//! The `Desired` law with every feature used (below 16 features the stored
+//! columns of `L*^+`, from 16 `P L*^T e` with `P = (L*^T L*)^+`; both
+//! computed once), against `L*^+ e` computed by nalgebra
 //! (implementations independent of vs-geom's faer SVD): Householder QR at full
 //! rank for random targets, the SVD at rank 4 (two points), and for damped
 //! least squares `(L*^T L* + mu^2 I)^-1 L*^T e` by Cholesky.
@@ -58,7 +59,9 @@ fn task_of(pose: [f64; 6], o_points: &[Point3<f64>]) -> Task {
 }
 
 proptest! {
-    /// Full rank: `P L*^T e` equals `L*^+ e`. (nalgebra's `pseudo_inverse` of
+    /// Full rank: the law with every weight 1 (the stored columns of `L*^+`
+    /// below 16 features, `P L*^T e` from 16: the sizes drawn cover both)
+    /// equals `L*^+ e`. (nalgebra's `pseudo_inverse` of
     /// the SVD was tried as the reference first and left residuals 1e-6 off
     /// orthogonal on a cond-18 case where `P L*^T e` was orthogonal to 1e-15;
     /// QR is the reference.) Rounding: `L*^T e` carries an

@@ -2,7 +2,7 @@
 
 use crate::error::{GeomError, Result, check_finite};
 use crate::pose::Pose;
-use crate::series::{MCOSC_SERIES_BELOW, l_omega_coeff, mcosc, msinc, sinc};
+use crate::series::{MCOSC_SERIES_BELOW, l_omega_coeff, mcosc, msinc};
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3, Vector6};
 
 /// A velocity twist, linear part first: `v = (v, w)`, in m/s and rad/s.
@@ -86,16 +86,17 @@ impl Twist {
     /// assert!((k - 0.5).abs() < 1e-15 && (t.w.z - 0.05).abs() < 1e-15);
     /// ```
     pub fn saturated(&self, v_max: f64, w_max: f64) -> (Self, f64) {
-        let mut k: f64 = 1.0;
-        let mut limit = |x: f64, max: f64| {
-            if max > 0.0 && max.is_finite() && x.abs() > max {
-                k = k.min(max / x.abs());
+        // min over the components above their limit of limit / |x_i| is the
+        // limit over the largest |x_i| of the part
+        let factor = |x: &Vector3<f64>, max: f64| {
+            let largest = x.x.abs().max(x.y.abs()).max(x.z.abs());
+            if max > 0.0 && max.is_finite() && largest > max {
+                max / largest
+            } else {
+                1.0
             }
         };
-        for i in 0..3 {
-            limit(self.v[i], v_max);
-            limit(self.w[i], w_max);
-        }
+        let k = factor(&self.v, v_max).min(factor(&self.w, w_max));
         (self.scaled(k), k)
     }
 
@@ -113,25 +114,43 @@ impl Twist {
     /// directly as the unit quaternion `(cos(theta/2), sin(theta/2) u/theta)`
     /// (no Rodrigues matrix converted back), and above the series threshold
     /// `sin theta = 2 sin(theta/2) cos(theta/2)`, `1 - cos theta = 2 sin^2(theta/2)`
-    /// (free of the cancellation of `1 - cos theta` at small angles). It agrees
-    /// with the matrix form to rounding (tested against it).
+    /// (free of the cancellation of `1 - cos theta` at small angles). Below
+    /// `MCOSC_SERIES_BELOW` (2.5e-4 rad, the per-frame rotations of a
+    /// control loop) every function of the angle is its series and no
+    /// trigonometric function is called. It agrees with the matrix form to
+    /// rounding (tested against it).
     #[inline]
     pub fn exp(&self, dt: f64) -> Pose {
         let u = self.w * dt;
         let v_dt = self.v * dt;
         let theta = u.norm();
         let half = 0.5 * theta;
-        let (sh, ch) = half.sin_cos();
-        let (s, mc, ms) = if theta < MCOSC_SERIES_BELOW {
-            (sinc(theta), mcosc(theta), msinc(theta))
+        // (sinc, mcosc, msinc)(theta), cos(theta/2) and sin(theta/2)/theta
+        let (s, mc, ms, ch, k) = if theta < MCOSC_SERIES_BELOW {
+            // series, no libm call: with theta < 2.5e-4 the first omitted
+            // terms (theta^6/5040, half^6/720) are below 1e-25, far below
+            // the rounding of the leading 1
+            let (t2, h2) = (theta * theta, half * half);
+            (
+                1.0 - t2 * (1.0 / 6.0 - t2 / 120.0),
+                mcosc(theta),
+                msinc(theta),
+                1.0 - h2 * (0.5 - h2 / 24.0),
+                0.5 - h2 * (1.0 / 12.0 - h2 / 240.0),
+            )
         } else {
+            let (sh, ch) = half.sin_cos();
             let inv = 1.0 / theta;
             let s = 2.0 * sh * ch * inv;
-            (s, 2.0 * sh * sh * inv * inv, (1.0 - s) * inv * inv)
+            (
+                s,
+                2.0 * sh * sh * inv * inv,
+                (1.0 - s) * inv * inv,
+                ch,
+                sh * inv,
+            )
         };
         let t = v_dt * s + u * (u.dot(&v_dt) * ms) + u.cross(&v_dt) * mc;
-        // sin(theta/2)/theta = sinc(theta/2)/2, exact at 0
-        let k = 0.5 * sinc(half);
         let q = UnitQuaternion::new_normalize(Quaternion::new(ch, k * u.x, k * u.y, k * u.z));
         Pose::from_parts(t, q)
     }
@@ -169,6 +188,7 @@ impl Twist {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::series::sinc;
     use crate::theta_u::rotation_from_theta_u;
     use proptest::prelude::*;
 
