@@ -22,7 +22,7 @@
 // Fixtures are built from constants: a failure is a bug of the bench itself.
 #![allow(clippy::expect_used, clippy::unwrap_used, missing_docs)]
 
-use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use criterion::{BatchSize, BenchmarkId, Criterion, criterion_group, criterion_main};
 use nalgebra::Point3;
 use std::hint::black_box;
 use vs_control::{Ibvs, IbvsConfig, IbvsData, Switching, Task};
@@ -133,6 +133,45 @@ fn bench(c: &mut Criterion) {
         let mut f = fixture(scheme, 4, &[3]);
         g.bench_with_input(BenchmarkId::new(scheme.name(), 4), &4, |b, _| {
             b.iter(|| frame_step(&mut f))
+        });
+    }
+    g.finish();
+    // the three parts of a frame at N = 4, each from the state the frame
+    // leaves it in (inputs cloned outside the timed routine)
+    let mut g = c.benchmark_group("frame_step_parts");
+    for scheme in Scheme::PAPER {
+        let mut f = fixture(scheme, 4, &[]);
+        frame_step(&mut f);
+        let predicted = f.data.clone();
+        f.est.correct(&mut f.data, &f.meas).expect("valid");
+        let corrected = f.data.clone();
+        let twist = f
+            .ibvs
+            .velocity_features(&mut f.law, &corrected.point_features(), 0.0)
+            .expect("valid")
+            .twist;
+        g.bench_function(BenchmarkId::new("correct", scheme.name()), |b| {
+            b.iter_batched_ref(
+                || predicted.clone(),
+                |d| black_box(f.est.correct(d, &f.meas).expect("valid")),
+                BatchSize::SmallInput,
+            )
+        });
+        g.bench_function(BenchmarkId::new("control", scheme.name()), |b| {
+            b.iter(|| {
+                black_box(
+                    f.ibvs
+                        .velocity_features(&mut f.law, &corrected.point_features(), 0.0)
+                        .expect("valid"),
+                )
+            })
+        });
+        g.bench_function(BenchmarkId::new("predict", scheme.name()), |b| {
+            b.iter_batched_ref(
+                || corrected.clone(),
+                |d| f.est.predict(d, black_box(&twist), TAU).expect("in front"),
+                BatchSize::SmallInput,
+            )
         });
     }
     g.finish();
