@@ -185,7 +185,9 @@ impl NormalEquations {
 
     /// Resets to the empty system.
     pub fn clear(&mut self) {
-        *self = Self::new();
+        self.jtj.fill(0.0);
+        self.jte.fill(0.0);
+        self.rows = 0;
     }
 
     /// Number of rows accumulated.

@@ -171,7 +171,10 @@ impl Estimator {
             // the residual s - f_s(x_m) over the measured rows, and with it the
             // normal equations when an update is to be taken
             let sq = if solve {
-                ne.clear();
+                if it > 0 {
+                    // zeroed by `new` for the first update
+                    ne.clear();
+                }
                 ne.add_measured_points_inv_depth(x, y, iz, mx, my)
             } else if let Some(sq) = fused_sq.take() {
                 Ok(sq)
