@@ -396,7 +396,7 @@ impl Ibvs {
     /// Fills `data.weights`, checks the values the law will read; returns the
     /// number of features with a non-zero weight, whether all weights are 1,
     /// `||s - s*||^2` over them for task `task`, and, for `Desired` with every
-    /// feature used, the sums of [`interaction_error_sums`].
+    /// feature used, the law itself (`Self::desired_law`).
     fn weights(
         &self,
         data: &mut IbvsData,
@@ -645,7 +645,7 @@ impl Ibvs {
         let (x, y, z) = (f.x(), f.y(), f.z());
         let err = |i: usize| Vector2::new(x[i] - s_star[i].x, y[i] - s_star[i].y);
         if all_one && self.config.interaction == InteractionChoice::Desired {
-            // q = L*^+ e = P L*^T e (see `TaskModel::p`), one vectorised pass
+            // q = L*^+ e, one pass over the features (`Self::desired_law`)
             let sums = match sums {
                 Some(sums) => sums,
                 None => Self::desired_law(task, f)?,
