@@ -215,17 +215,13 @@ impl WithSimd for SumSq<'_> {
 
 /// `sum_i (sx_i - x_i)^2 + (sy_i - y_i)^2` (one length, checked by the caller).
 pub(crate) fn sum_sq(x: &[f64], y: &[f64], sx: &[f64], sy: &[f64]) -> f64 {
+    let op = SumSq { x, y, sx, sy };
     if x.len() < SUM_SQ_KERNEL_FROM {
-        // a few points: the loop inlined in the caller costs less than the
-        // kernel's call and reduction
-        let mut acc = 0.0;
-        for (((&x, &y), &sx), &sy) in x.iter().zip(y).zip(sx).zip(sy) {
-            let (ex, ey) = (sx - x, sy - y);
-            acc += ex * ex + ey * ey;
-        }
-        return acc;
+        // a few points: the scalar form inlined in the caller costs less than
+        // the vectorised kernel's call and reduction
+        return op.with_simd(Scalar);
     }
-    dispatch(x.len(), SumSq { x, y, sx, sy })
+    dispatch(x.len(), op)
 }
 
 /// From this many points [`sum_sq`] runs the vectorised kernel.
