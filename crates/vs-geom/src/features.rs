@@ -3,7 +3,6 @@
 
 use crate::camera::ImagePoint;
 use crate::error::Result;
-use crate::lstsq::check_lengths;
 
 /// N point features as separate arrays: normalized coordinates `x_i = X_i/Z_i`,
 /// `y_i = Y_i/Z_i`, depths `Z_i` (metres) and a flag per feature (true when the
@@ -37,9 +36,9 @@ impl<'a> PointFeatures<'a> {
     /// first array whose length differs from `x`'s). Values are not checked
     /// here: the consumer checks those it reads.
     pub fn new(x: &'a [f64], y: &'a [f64], z: &'a [f64], measured: &'a [bool]) -> Result<Self> {
-        check_lengths(
+        check_lengths!(
             x.len(),
-            &[
+            [
                 ("features y", y.len()),
                 ("depths", z.len()),
                 ("measured flags", measured.len()),
@@ -178,9 +177,9 @@ impl FeatureBuffer {
     /// Every feature from arrays of structs (`DimensionMismatch`, nothing
     /// written, when a length differs from N). No allocation.
     pub fn fill_from(&mut self, s: &[ImagePoint], z: &[f64], measured: &[bool]) -> Result<()> {
-        check_lengths(
+        check_lengths!(
             self.len(),
-            &[
+            [
                 ("features", s.len()),
                 ("depths", z.len()),
                 ("measured flags", measured.len()),

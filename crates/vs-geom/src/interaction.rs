@@ -198,9 +198,9 @@ pub fn euler_step_soa(
     out_z: &mut [f64],
     min_depth: f64,
 ) -> crate::Result<bool> {
-    crate::lstsq::check_lengths(
+    check_lengths!(
         x.len(),
-        &[
+        [
             ("features y", y.len()),
             ("depths", z.len()),
             ("output x", out_x.len()),

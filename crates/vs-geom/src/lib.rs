@@ -51,6 +51,21 @@
 //! # Ok(()) }
 //! ```
 
+/// `Err(GeomError::DimensionMismatch)` naming the first slice whose length is
+/// not `n`, as `check_lengths!(n, [("name", len), ...])`. The lengths are
+/// compared in line; the table of names is built only on the cold error path
+/// (on the per-frame path this is a handful of compares and no stores).
+macro_rules! check_lengths {
+    ($n:expr, [$(($what:expr, $len:expr $(,)?)),+ $(,)?] $(,)?) => {{
+        let n: usize = $n;
+        if true $(&& $len == n)+ {
+            Ok(())
+        } else {
+            Err($crate::lstsq::length_mismatch(n, &[$(($what, $len)),+]))
+        }
+    }};
+}
+
 mod camera;
 mod error;
 mod features;

@@ -284,9 +284,9 @@ impl NormalEquations {
         ey: &[f64],
     ) -> Result<()> {
         let n = x.len();
-        check_lengths(
+        check_lengths!(
             n,
-            &[
+            [
                 ("points y", y.len()),
                 ("depths", z.len()),
                 ("residuals x", ex.len()),
@@ -366,9 +366,9 @@ impl NormalEquations {
         inverse_depth: bool,
     ) -> Result<f64> {
         let n = x.len();
-        check_lengths(
+        check_lengths!(
             n,
-            &[
+            [
                 ("points y", y.len()),
                 (what, z.len()),
                 ("measurements x", sx.len()),
@@ -444,19 +444,10 @@ impl NormalEquations {
     }
 }
 
-/// `Err(DimensionMismatch)` naming the first slice whose length is not `n`
-/// (inlined: on the per-frame path it is a handful of compares).
-#[inline(always)]
-pub(crate) fn check_lengths(n: usize, lengths: &[(&'static str, usize)]) -> Result<()> {
-    if lengths.iter().all(|&(_, got)| got == n) {
-        Ok(())
-    } else {
-        Err(length_mismatch(n, lengths))
-    }
-}
-
+/// The error of `check_lengths!` (see `lib.rs`): the first slice whose
+/// length is not `n`.
 #[cold]
-fn length_mismatch(n: usize, lengths: &[(&'static str, usize)]) -> GeomError {
+pub(crate) fn length_mismatch(n: usize, lengths: &[(&'static str, usize)]) -> GeomError {
     let (what, got) = lengths
         .iter()
         .copied()
@@ -482,9 +473,9 @@ fn length_mismatch(n: usize, lengths: &[(&'static str, usize)]) -> GeomError {
 ///
 /// Slices of different lengths (`DimensionMismatch`).
 pub fn residual_sum_sq(x: &[f64], y: &[f64], sx: &[f64], sy: &[f64]) -> Result<f64> {
-    check_lengths(
+    check_lengths!(
         x.len(),
-        &[
+        [
             ("features y", y.len()),
             ("measurements x", sx.len()),
             ("measurements y", sy.len()),
@@ -542,9 +533,9 @@ pub fn interaction_error_sums(
     x: &[f64],
     y: &[f64],
 ) -> Result<InteractionErrorSums> {
-    check_lengths(
+    check_lengths!(
         x_star.len(),
-        &[
+        [
             ("desired features y", y_star.len()),
             ("desired inverse depths", inv_z_star.len()),
             ("features x", x.len()),
@@ -844,6 +835,18 @@ mod tests {
                 got: 2
             })
         ));
+        // the first slice of the wrong length is named, whichever follow
+        assert!(matches!(
+            residual_sum_sq(&[0.0; 3], &[0.0; 3], &[0.0; 2], &[0.0; 4]),
+            Err(GeomError::DimensionMismatch {
+                what: "measurements x",
+                expected: 3,
+                got: 2
+            })
+        ));
+        let sq = residual_sum_sq(&[0.0; 3], &[0.0; 3], &[1.0; 3], &[0.0; 3]).expect("sizes");
+        // three unit residuals: exact in floating point
+        assert!((sq - 3.0).abs() < 1e-15);
         let mut ne = NormalEquations::new();
         let e = ne
             .add_points(&[0.0; 4], &[0.0; 4], &[1.0; 3], &[0.0; 4], &[0.0; 4])

@@ -255,9 +255,9 @@ fn project_soa(
 ) -> Result<f64> {
     let n = o_x.len();
     let xy_len = |b: &[f64]| if store_xy { b.len() } else { n };
-    crate::lstsq::check_lengths(
+    check_lengths!(
         n,
-        &[
+        [
             ("object points y", o_y.len()),
             ("object points z", o_z.len()),
             ("features buffer x", xy_len(s_x)),
