@@ -23,6 +23,21 @@ pub fn sinc(x: f64) -> f64 {
     }
 }
 
+/// `(sinc(x), cos(x))` by their series `1 - x^2/6 + x^4/120` and
+/// `1 - x^2/2 + x^4/24`, for `|x| <` [`MCOSC_SERIES_BELOW`] (no libm call).
+/// There the first omitted terms, `x^6/5040` and `x^6/720`, are below 1e-25,
+/// far below the rounding of the leading 1: both values are those of
+/// `sin(x)/x` and `cos(x)` to rounding. Larger `|x|` is the caller's error
+/// (the series is then simply less accurate).
+#[inline]
+pub fn sinc_cos_small(x: f64) -> (f64, f64) {
+    let x2 = x * x;
+    (
+        1.0 - x2 * (1.0 / 6.0 - x2 / 120.0),
+        1.0 - x2 * (0.5 - x2 / 24.0),
+    )
+}
+
 /// `mcosc(x) = (1 - cos x)/x^2`, with `mcosc(0) = 1/2`.
 ///
 /// Below [`MCOSC_SERIES_BELOW`] the series `1/2 - x^2/24` is used (omitted term
@@ -104,6 +119,31 @@ mod tests {
         let a = l_omega_coeff(0.1 * (1.0 - 1e-12));
         let b = l_omega_coeff(0.1 * (1.0 + 1e-12));
         assert!((a - b).abs() < 1e-13);
+    }
+
+    /// The small-angle pair equals `sin(x)/x` and `cos(x)` to rounding up to
+    /// its threshold (2e-16: a few ulps of values near 1; at the threshold the
+    /// omitted terms are below 1e-25).
+    #[test]
+    fn small_angle_pair_matches_definitions() {
+        for &x in &[
+            1e-12_f64,
+            1e-8,
+            1e-6,
+            1e-5,
+            1e-4,
+            2e-4,
+            MCOSC_SERIES_BELOW * 0.999,
+        ] {
+            for x in [x, -x] {
+                let (s, c) = sinc_cos_small(x);
+                assert!((s - x.sin() / x).abs() < 2e-16, "{x}: {s}");
+                assert!((c - x.cos()).abs() < 2e-16, "{x}: {c}");
+            }
+        }
+        // the limits at 0, where sin(x)/x cannot be evaluated
+        let (s0, c0) = sinc_cos_small(0.0);
+        assert!((s0 - 1.0).abs() < 1e-16 && (c0 - 1.0).abs() < 1e-16);
     }
 
     /// Away from zero they equal their definitions.

@@ -2,7 +2,7 @@
 
 use crate::error::{GeomError, Result, check_finite};
 use crate::pose::Pose;
-use crate::series::{MCOSC_SERIES_BELOW, l_omega_coeff, mcosc, msinc};
+use crate::series::{MCOSC_SERIES_BELOW, l_omega_coeff, mcosc, msinc, sinc_cos_small};
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3, Vector6};
 
 /// A velocity twist, linear part first: `v = (v, w)`, in m/s and rad/s.
@@ -127,17 +127,11 @@ impl Twist {
         let half = 0.5 * theta;
         // (sinc, mcosc, msinc)(theta), cos(theta/2) and sin(theta/2)/theta
         let (s, mc, ms, ch, k) = if theta < MCOSC_SERIES_BELOW {
-            // series, no libm call: with theta < 2.5e-4 the first omitted
-            // terms (theta^6/5040, half^6/720) are below 1e-25, far below
-            // the rounding of the leading 1
-            let (t2, h2) = (theta * theta, half * half);
-            (
-                1.0 - t2 * (1.0 / 6.0 - t2 / 120.0),
-                mcosc(theta),
-                msinc(theta),
-                1.0 - h2 * (0.5 - h2 / 24.0),
-                0.5 - h2 * (1.0 / 12.0 - h2 / 240.0),
-            )
+            // series, no libm call
+            let (s, _) = sinc_cos_small(theta);
+            let (sinc_half, ch) = sinc_cos_small(half);
+            // sin(theta/2)/theta = sinc(theta/2)/2
+            (s, mcosc(theta), msinc(theta), ch, 0.5 * sinc_half)
         } else {
             let (sh, ch) = half.sin_cos();
             let inv = 1.0 / theta;
