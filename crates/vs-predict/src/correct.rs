@@ -162,7 +162,6 @@ impl Estimator {
         let tol_sq = tolerance * tolerance * (2 * m) as f64;
         let mut pose = data.c_m_o_m;
         let mut it = 0;
-        let mut ne = NormalEquations::new();
         let mut fused_sq = None;
         data.depths_only = false;
         loop {
@@ -170,11 +169,8 @@ impl Estimator {
             let [x, y, iz, mx, my] = data.rows.packed(&data.proj[cur], meas, m);
             // the residual s - f_s(x_m) over the measured rows, and with it the
             // normal equations when an update is to be taken
+            let mut ne = NormalEquations::new();
             let sq = if solve {
-                if it > 0 {
-                    // zeroed by `new` for the first update
-                    ne.clear();
-                }
                 ne.add_measured_points_inv_depth(x, y, iz, mx, my)
             } else if let Some(sq) = fused_sq.take() {
                 Ok(sq)
