@@ -94,7 +94,7 @@ struct Weighting {
     used: usize,
     all_one: bool,
     e2: f64,
-    sums: Option<DesiredLaw>,
+    desired: Option<DesiredLaw>,
 }
 
 /// The law with every weight 1 and `Lhat = L*` (see `Ibvs::desired_law`).
@@ -351,7 +351,7 @@ impl Ibvs {
                 max_abs: sums.max_abs,
             }
         } else {
-            Self::desired_law_columns(task, f)?
+            Self::desired_law_columns(task, f)
         };
         if !law.sum_sq.is_finite() {
             // a non-finite s, or finite ones whose squares overflow (then the
@@ -363,34 +363,26 @@ impl Ibvs {
         Ok(law)
     }
 
-    /// `sum_i K_i e_i` over the columns of `L*^+` (see `TaskModel::pinv_columns`).
+    /// `sum_i K_i e_i` over the columns of `L*^+` (see `TaskModel::pinv_columns`;
+    /// the feature count was checked by `check_inputs`).
     #[inline]
-    fn desired_law_columns(task: &TaskModel, f: &PointFeatures<'_>) -> Result<DesiredLaw> {
-        let n = task.pinv_columns.len();
-        let (x, y) = (f.x(), f.y());
-        if x.len() != n || y.len() != n {
-            return Err(ControlError::DimensionMismatch {
-                what: "features",
-                expected: n,
-                got: x.len().min(y.len()),
-            });
-        }
-        let (xs, ys) = (&task.x_star[..n], &task.y_star[..n]);
+    fn desired_law_columns(task: &TaskModel, f: &PointFeatures<'_>) -> DesiredLaw {
         let mut q = [0.0; 6];
         let (mut sum_sq, mut max_abs) = (0.0_f64, 0.0_f64);
-        for (i, k) in task.pinv_columns.iter().enumerate() {
-            let (ex, ey) = (x[i] - xs[i], y[i] - ys[i]);
+        let features = f.x().iter().zip(f.y()).zip(&task.x_star).zip(&task.y_star);
+        for ((((x, y), xs), ys), k) in features.zip(&task.pinv_columns) {
+            let (ex, ey) = (x - xs, y - ys);
             for r in 0..6 {
                 q[r] += k[r] * ex + k[6 + r] * ey;
             }
             sum_sq += ex * ex + ey * ey;
             max_abs = max_abs.max(ex.abs().max(ey.abs()));
         }
-        Ok(DesiredLaw {
+        DesiredLaw {
             q: Vector6::from(q),
             sum_sq,
             max_abs,
-        })
+        }
     }
 
     /// Fills `data.weights`, checks the values the law will read; returns the
@@ -410,9 +402,9 @@ impl Ibvs {
         let s_star = &task.task.s_star[..n];
         if policy == MissingPolicy::Predict {
             // every feature, weight 1
-            let (e2, sums) = if desired {
-                let sums = Self::desired_law(task, f)?;
-                (sums.sum_sq, Some(sums))
+            let (e2, law) = if desired {
+                let law = Self::desired_law(task, f)?;
+                (law.sum_sq, Some(law))
             } else {
                 let mut e2 = 0.0;
                 for i in 0..n {
@@ -433,7 +425,7 @@ impl Ibvs {
                 used: n,
                 all_one: true,
                 e2,
-                sums,
+                desired: law,
             });
         }
         let weights = &mut data.weights[..n];
@@ -475,7 +467,7 @@ impl Ibvs {
             used,
             all_one,
             e2,
-            sums: None,
+            desired: None,
         })
     }
 
@@ -544,7 +536,7 @@ impl Ibvs {
             used,
             all_one,
             e2,
-            mut sums,
+            mut desired,
         } = self.weights(data, &self.tasks[data.task_index], f)?;
         data.iteration += 1;
         let sw = &self.switching;
@@ -577,11 +569,11 @@ impl Ibvs {
                     to: data.task_index,
                 };
                 let next = &self.tasks[data.task_index];
-                error_norm = match sums {
+                error_norm = match desired {
                     Some(_) => {
-                        let next_sums = Self::desired_law(next, f)?;
-                        sums = Some(next_sums);
-                        next_sums.sum_sq.sqrt()
+                        let next_law = Self::desired_law(next, f)?;
+                        desired = Some(next_law);
+                        next_law.sum_sq.sqrt()
                     }
                     None => Self::error_norm(next, f, &data.weights),
                 };
@@ -601,7 +593,7 @@ impl Ibvs {
             ));
         }
         let task = &self.tasks[data.task_index];
-        let (mut q, solve, x_inf) = self.solve(data, task, f, all_one, sums)?;
+        let (mut q, solve, x_inf) = self.solve(data, task, f, all_one, desired)?;
         crate::error::check_finite("Lhat^+ e", q.as_slice())?;
         let lambda = self.config.gain.value(x_inf);
         if let Some(mu) = self.config.continuity_mu {
@@ -637,7 +629,7 @@ impl Ibvs {
         task: &TaskModel,
         f: &PointFeatures<'_>,
         all_one: bool,
-        sums: Option<DesiredLaw>,
+        desired: Option<DesiredLaw>,
     ) -> Result<(Vector6<f64>, LawSolve, f64)> {
         let s_star = &task.task.s_star;
         let w = &data.weights;
@@ -646,11 +638,11 @@ impl Ibvs {
         let err = |i: usize| Vector2::new(x[i] - s_star[i].x, y[i] - s_star[i].y);
         if all_one && self.config.interaction == InteractionChoice::Desired {
             // q = L*^+ e, one pass over the features (`Self::desired_law`)
-            let sums = match sums {
-                Some(sums) => sums,
+            let law = match desired {
+                Some(law) => law,
                 None => Self::desired_law(task, f)?,
             };
-            return Ok((sums.q, LawSolve::Precomputed, sums.max_abs));
+            return Ok((law.q, LawSolve::Precomputed, law.max_abs));
         }
         let mut ata = Matrix6::zeros();
         let mut atb = Vector6::zeros();
