@@ -52,12 +52,43 @@ pub fn ldlt_solve6(
     b: &Vector6<f64>,
     min_pivot_ratio: f64,
 ) -> core::result::Result<Vector6<f64>, IllConditioned> {
-    // In place on a copy of the columns (`c[j][i] = a_ij`, the lower triangle
-    // read): column j of `L` overwrites rows i > j of column j. Every loop has
-    // constant bounds (one instance per column, below), so all of it unrolls
-    // into straight-line code; no early exit inside the factorisation; the
-    // reciprocal pivots turn the solve's divisions into products.
-    let mut c = a.data.0;
+    // the lower triangle by columns: (i, j), i >= j, at `packed_index(i, j)`
+    let mut c = [0.0; PACKED];
+    for j in 0..6 {
+        for i in j..6 {
+            c[packed_index(i, j)] = a[(i, j)];
+        }
+    }
+    ldlt_solve_packed(&c, &b.data.0[0], min_pivot_ratio)
+}
+
+/// Number of entries of a packed 6 x 6 triangle.
+const PACKED: usize = 21;
+
+/// Where the entry `(i, j)`, `i >= j`, of the lower triangle of a symmetric
+/// 6 x 6 matrix sits when the triangle is stored column after column:
+/// `a_00 .. a_50, a_11 .. a_51, ..., a_55`. The same array read row after row
+/// is the upper triangle, `(j, i)`.
+#[inline(always)]
+const fn packed_index(i: usize, j: usize) -> usize {
+    // column j starts after the 6 + 5 + ... + (7 - j) entries of columns < j
+    j * (13 - j) / 2 + (i - j)
+}
+
+/// [`ldlt_solve6`] on the packed lower triangle `a` (see [`packed_index`]).
+///
+/// The factorisation runs in place on a copy: column j of `L` overwrites
+/// rows i > j of column j. Every loop has constant bounds (one instance per
+/// column, below), so all of it unrolls into straight-line code; no early
+/// exit inside the factorisation; the reciprocal pivots turn the solve's
+/// divisions into products.
+#[inline(always)]
+fn ldlt_solve_packed(
+    a: &[f64; PACKED],
+    b: &[f64; 6],
+    min_pivot_ratio: f64,
+) -> core::result::Result<Vector6<f64>, IllConditioned> {
+    let mut c = *a;
     let mut d = [0.0_f64; 6];
     let mut inv_d = [0.0_f64; 6];
     ldlt_column::<0>(&mut c, &mut d, &mut inv_d);
@@ -89,7 +120,7 @@ pub fn ldlt_solve6(
         });
     }
     // forward: L y = b; diagonal: z = y / d; backward: L^T x = z
-    let mut x = [b[0], b[1], b[2], b[3], b[4], b[5]];
+    let mut x = *b;
     ldlt_forward::<1>(&c, &mut x);
     ldlt_forward::<2>(&c, &mut x);
     ldlt_forward::<3>(&c, &mut x);
@@ -106,41 +137,41 @@ pub fn ldlt_solve6(
     Ok(Vector6::from(x))
 }
 
-/// Row `I` of the forward substitution `L y = b` of [`ldlt_solve6`].
+/// Row `I` of the forward substitution `L y = b` of [`ldlt_solve_packed`].
 #[inline(always)]
-fn ldlt_forward<const I: usize>(c: &[[f64; 6]; 6], x: &mut [f64; 6]) {
+fn ldlt_forward<const I: usize>(c: &[f64; PACKED], x: &mut [f64; 6]) {
     for k in 0..I {
-        x[I] -= c[k][I] * x[k];
+        x[I] -= c[packed_index(I, k)] * x[k];
     }
 }
 
-/// Row `I` of the backward substitution `L^T x = z` of [`ldlt_solve6`].
+/// Row `I` of the backward substitution `L^T x = z` of [`ldlt_solve_packed`].
 #[inline(always)]
-fn ldlt_backward<const I: usize>(c: &[[f64; 6]; 6], x: &mut [f64; 6]) {
+fn ldlt_backward<const I: usize>(c: &[f64; PACKED], x: &mut [f64; 6]) {
     for k in (I + 1)..6 {
-        x[I] -= c[I][k] * x[k];
+        x[I] -= c[packed_index(k, I)] * x[k];
     }
 }
 
-/// Column `J` of the in-place `L D L^T` of [`ldlt_solve6`]: with
+/// Column `J` of the in-place `L D L^T` of [`ldlt_solve_packed`]: with
 /// `v_k = L_Jk D_k`, `D_J = a_JJ - sum_k L_Jk v_k` and, for `i > J`,
 /// `L_iJ = (a_iJ - sum_k L_ik v_k) / D_J` (`k < J`).
 #[inline(always)]
-fn ldlt_column<const J: usize>(c: &mut [[f64; 6]; 6], d: &mut [f64; 6], inv_d: &mut [f64; 6]) {
+fn ldlt_column<const J: usize>(c: &mut [f64; PACKED], d: &mut [f64; 6], inv_d: &mut [f64; 6]) {
     let mut v = [0.0_f64; 6];
-    let mut dj = c[J][J];
+    let mut dj = c[packed_index(J, J)];
     for k in 0..J {
-        v[k] = c[k][J] * d[k];
-        dj -= c[k][J] * v[k];
+        v[k] = c[packed_index(J, k)] * d[k];
+        dj -= c[packed_index(J, k)] * v[k];
     }
     d[J] = dj;
     inv_d[J] = 1.0 / dj;
     for i in (J + 1)..6 {
-        let mut w = c[J][i];
+        let mut w = c[packed_index(i, J)];
         for k in 0..J {
-            w -= c[k][i] * v[k];
+            w -= c[packed_index(i, k)] * v[k];
         }
-        c[J][i] = w * inv_d[J];
+        c[packed_index(i, J)] = w * inv_d[J];
     }
 }
 
@@ -160,10 +191,11 @@ fn ldlt_column<const J: usize>(c: &mut [[f64; 6]; 6], d: &mut [f64; 6], inv_d: &
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NormalEquations {
-    /// `L^T L` (both triangles kept up to date).
-    pub jtj: Matrix6<f64>,
+    /// `L^T L`, symmetric: its upper triangle row after row, `(r, c)`,
+    /// `r <= c`, at `packed_index(c, r)` (the layout the factorisation reads).
+    jtj: [f64; PACKED],
     /// `L^T e`.
-    pub jte: Vector6<f64>,
+    jte: [f64; 6],
     rows: usize,
 }
 
@@ -177,17 +209,31 @@ impl NormalEquations {
     /// Empty system.
     pub fn new() -> Self {
         Self {
-            jtj: Matrix6::zeros(),
-            jte: Vector6::zeros(),
+            jtj: [0.0; PACKED],
+            jte: [0.0; 6],
             rows: 0,
         }
     }
 
     /// Resets to the empty system.
     pub fn clear(&mut self) {
-        self.jtj.fill(0.0);
-        self.jte.fill(0.0);
-        self.rows = 0;
+        *self = Self::new();
+    }
+
+    /// `L^T L`, both triangles.
+    pub fn jtj(&self) -> Matrix6<f64> {
+        Matrix6::from_fn(|r, c| self.jtj[packed_index(r.max(c), r.min(c))])
+    }
+
+    /// `L^T e`.
+    pub fn jte(&self) -> Vector6<f64> {
+        Vector6::from(self.jte)
+    }
+
+    /// Entry `(r, c)`, `r <= c`, of the upper triangle of `L^T L`.
+    #[inline(always)]
+    fn upper(&mut self, r: usize, c: usize) -> &mut f64 {
+        &mut self.jtj[packed_index(c, r)]
     }
 
     /// Number of rows accumulated.
@@ -197,8 +243,12 @@ impl NormalEquations {
 
     /// Adds one row `l` with residual `r`.
     pub fn add_row(&mut self, l: &RowVector6<f64>, r: f64) {
-        self.jtj += l.transpose() * l;
-        self.jte += l.transpose() * r;
+        for i in 0..6 {
+            for j in i..6 {
+                *self.upper(i, j) += l[i] * l[j];
+            }
+            self.jte[i] += l[i] * r;
+        }
         self.rows += 1;
     }
 
@@ -215,28 +265,27 @@ impl NormalEquations {
         let d = -(1.0 + x * x);
         let f = 1.0 + y * y;
         // row 1: [a, 0, b, xy, d, y]; row 2: [0, a, c, f, -xy, -x]
-        let m = &mut self.jtj;
         let aa = a * a;
-        m[(0, 0)] += aa;
-        m[(0, 2)] += a * b;
-        m[(0, 3)] += a * xy;
-        m[(0, 4)] += a * d;
-        m[(0, 5)] += a * y;
-        m[(1, 1)] += aa;
-        m[(1, 2)] += a * c;
-        m[(1, 3)] += a * f;
-        m[(1, 4)] -= a * xy;
-        m[(1, 5)] -= a * x;
-        m[(2, 2)] += b * b + c * c;
-        m[(2, 3)] += b * xy + c * f;
-        m[(2, 4)] += b * d - c * xy;
-        m[(2, 5)] += b * y - c * x;
-        m[(3, 3)] += xy * xy + f * f;
-        m[(3, 4)] += xy * d - f * xy;
-        m[(3, 5)] += xy * y - f * x;
-        m[(4, 4)] += d * d + xy * xy;
-        m[(4, 5)] += d * y + xy * x;
-        m[(5, 5)] += y * y + x * x;
+        *self.upper(0, 0) += aa;
+        *self.upper(0, 2) += a * b;
+        *self.upper(0, 3) += a * xy;
+        *self.upper(0, 4) += a * d;
+        *self.upper(0, 5) += a * y;
+        *self.upper(1, 1) += aa;
+        *self.upper(1, 2) += a * c;
+        *self.upper(1, 3) += a * f;
+        *self.upper(1, 4) -= a * xy;
+        *self.upper(1, 5) -= a * x;
+        *self.upper(2, 2) += b * b + c * c;
+        *self.upper(2, 3) += b * xy + c * f;
+        *self.upper(2, 4) += b * d - c * xy;
+        *self.upper(2, 5) += b * y - c * x;
+        *self.upper(3, 3) += xy * xy + f * f;
+        *self.upper(3, 4) += xy * d - f * xy;
+        *self.upper(3, 5) += xy * y - f * x;
+        *self.upper(4, 4) += d * d + xy * xy;
+        *self.upper(4, 5) += d * y + xy * x;
+        *self.upper(5, 5) += y * y + x * x;
         let (ex, ey) = (e[0], e[1]);
         let g = &mut self.jte;
         g[0] += a * ex;
@@ -382,45 +431,30 @@ impl NormalEquations {
 
     /// Adds the sums of `crate::simd::normal_sums` over `n` points.
     fn add_sums(&mut self, k: &[f64; crate::simd::N_SUMS + 1], n: usize) {
-        let m = &mut self.jtj;
-        m[(0, 0)] += k[0];
-        m[(0, 2)] += k[1];
-        m[(0, 3)] += k[2];
-        m[(0, 4)] += k[3];
-        m[(0, 5)] += k[4];
-        m[(1, 1)] += k[0];
-        m[(1, 2)] += k[5];
-        m[(1, 3)] += k[6];
-        m[(1, 4)] -= k[2];
-        m[(1, 5)] -= k[7];
-        m[(2, 2)] += k[8];
-        m[(2, 3)] += k[9];
-        m[(2, 4)] += k[10];
+        *self.upper(0, 0) += k[0];
+        *self.upper(0, 2) += k[1];
+        *self.upper(0, 3) += k[2];
+        *self.upper(0, 4) += k[3];
+        *self.upper(0, 5) += k[4];
+        *self.upper(1, 1) += k[0];
+        *self.upper(1, 2) += k[5];
+        *self.upper(1, 3) += k[6];
+        *self.upper(1, 4) -= k[2];
+        *self.upper(1, 5) -= k[7];
+        *self.upper(2, 2) += k[8];
+        *self.upper(2, 3) += k[9];
+        *self.upper(2, 4) += k[10];
         // (2, 5): b y - c x = 0 for every point
-        m[(3, 3)] += k[11];
-        m[(3, 4)] += k[12];
-        m[(3, 5)] -= k[13];
-        m[(4, 4)] += k[14];
-        m[(4, 5)] -= k[15];
-        m[(5, 5)] += k[16];
+        *self.upper(3, 3) += k[11];
+        *self.upper(3, 4) += k[12];
+        *self.upper(3, 5) -= k[13];
+        *self.upper(4, 4) += k[14];
+        *self.upper(4, 5) -= k[15];
+        *self.upper(5, 5) += k[16];
         for j in 0..6 {
             self.jte[j] += k[17 + j];
         }
         self.rows += 2 * n;
-    }
-
-    /// The full symmetric `L^T L` (the point updates write the upper triangle;
-    /// row updates write both).
-    fn symmetric(&self) -> Matrix6<f64> {
-        let mut m = self.jtj;
-        for i in 0..6 {
-            for j in 0..i {
-                // lower (i, j) from upper (j, i) for point updates; row updates
-                // keep both equal, so taking the upper value is right in both cases
-                m[(i, j)] = m[(j, i)];
-            }
-        }
-        m
     }
 
     /// Solves by `L D L^T` when the pivot ratio exceeds `min_pivot_ratio`;
@@ -440,7 +474,7 @@ impl NormalEquations {
                 pivot_ratio: 0.0,
             });
         }
-        ldlt_solve6(&self.symmetric(), &self.jte, min_pivot_ratio)
+        ldlt_solve_packed(&self.jtj, &self.jte, min_pivot_ratio)
     }
 }
 
@@ -634,6 +668,20 @@ mod tests {
     use crate::pinv::pinv;
     use proptest::prelude::*;
 
+    /// The packed layout: the 21 entries of the lower triangle, column after
+    /// column, each once.
+    #[test]
+    fn packed_index_walks_the_columns() {
+        let mut next = 0;
+        for j in 0..6 {
+            for i in j..6 {
+                assert_eq!(packed_index(i, j), next, "({i}, {j})");
+                next += 1;
+            }
+        }
+        assert_eq!(next, PACKED);
+    }
+
     proptest! {
         /// The point-structured accumulation equals L^T L and L^T e of the stacked
         /// matrix (1e-10 relative: sums of up to 2N products of size ~1/Z^2).
@@ -650,12 +698,12 @@ mod tests {
             }
             let jtj = l.transpose() * &l;
             let jte = l.transpose() * nalgebra::DVector::from_vec(e.clone());
-            let full = ne.symmetric();
+            let full = ne.jtj();
             for i in 0..6 { for j in 0..6 {
                 prop_assert!((full[(i, j)] - jtj[(i, j)]).abs() <= 1e-10 * jtj.norm());
             }}
             for i in 0..6 {
-                prop_assert!((ne.jte[i] - jte[i]).abs() <= 1e-10 * (jte.norm() + 1e-300));
+                prop_assert!((ne.jte()[i] - jte[i]).abs() <= 1e-10 * (jte.norm() + 1e-300));
             }
         }
 
@@ -677,13 +725,13 @@ mod tests {
             };
             batch.add_points(&col(0), &col(1), &col(2), &col(3), &col(4)).expect("sizes");
             prop_assert_eq!(batch.rows(), one.rows());
-            let (a, b) = (batch.symmetric(), one.symmetric());
+            let (a, b) = (batch.jtj(), one.jtj());
             let scale = b.norm();
             for i in 0..6 { for j in 0..6 {
                 prop_assert!((a[(i, j)] - b[(i, j)]).abs() <= 1e-12 * scale, "({}, {})", i, j);
             }}
             for i in 0..6 {
-                prop_assert!((batch.jte[i] - one.jte[i]).abs() <= 1e-12 * (one.jte.norm() + 1e-300));
+                prop_assert!((batch.jte()[i] - one.jte()[i]).abs() <= 1e-12 * (one.jte().norm() + 1e-300));
             }
         }
 
@@ -766,14 +814,14 @@ mod tests {
             let mut c = NormalEquations::new();
             let sq3 = c.add_measured_points_inv_depth(&x, &y, &iz, &sx, &sy).expect("sizes");
             prop_assert!((sq3 - sq).abs() <= 1e-15 * sq.max(1e-300));
-            prop_assert!((a.symmetric() - c.symmetric()).norm() <= 1e-15 * a.symmetric().norm().max(1e-300));
-            prop_assert!((a.jte - c.jte).norm() <= 1e-15 * a.jte.norm().max(1e-300));
+            prop_assert!((a.jtj() - c.jtj()).norm() <= 1e-15 * a.jtj().norm().max(1e-300));
+            prop_assert!((a.jte() - c.jte()).norm() <= 1e-15 * a.jte().norm().max(1e-300));
             let sq2 = residual_sum_sq(&x, &y, &sx, &sy).expect("sizes");
             prop_assert!((sq2 - expected).abs() <= 1e-12 * expected.max(1e-300));
             prop_assert_eq!(a.rows(), b.rows());
-            let scale = b.symmetric().norm().max(1e-300);
-            prop_assert!((a.symmetric() - b.symmetric()).norm() <= 1e-12 * scale);
-            prop_assert!((a.jte - b.jte).norm() <= 1e-12 * (b.jte.norm() + 1e-300));
+            let scale = b.jtj().norm().max(1e-300);
+            prop_assert!((a.jtj() - b.jtj()).norm() <= 1e-12 * scale);
+            prop_assert!((a.jte() - b.jte()).norm() <= 1e-12 * (b.jte().norm() + 1e-300));
         }
 
         /// `interaction_error_sums` equals `L*^T e` of the stacked (3), the

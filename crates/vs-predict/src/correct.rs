@@ -169,9 +169,10 @@ impl Estimator {
             let [x, y, iz, mx, my] = data.rows.packed(&data.proj[cur], meas, m);
             // the residual s - f_s(x_m) over the measured rows, and with it the
             // normal equations when an update is to be taken
-            let mut ne = NormalEquations::new();
+            let mut ne = None;
             let sq = if solve {
-                ne.add_measured_points_inv_depth(x, y, iz, mx, my)
+                ne.insert(NormalEquations::new())
+                    .add_measured_points_inv_depth(x, y, iz, mx, my)
             } else if let Some(sq) = fused_sq.take() {
                 Ok(sq)
             } else {
@@ -184,13 +185,14 @@ impl Estimator {
             if !solve || (tolerance > 0.0 && sq <= tol_sq) {
                 return Ok((Ok((pose, cur, sq, it)), first_sq));
             }
-            let delta: Vector6<f64> = match ne.try_solve(self.thresholds().min_pivot_ratio) {
-                Ok(d) if d.iter().all(|x| x.is_finite()) => d,
+            let solved = ne.map(|ne| ne.try_solve(self.thresholds().min_pivot_ratio));
+            let delta: Vector6<f64> = match solved {
+                Some(Ok(d)) if d.iter().all(|x| x.is_finite()) => d,
                 refused => {
                     // a non-finite step cannot follow a passed pivot test on
                     // finite input; refuse it rather than propagate a NaN
                     let (pivot_ratio, pivot_index) = refused
-                        .err()
+                        .and_then(|r| r.err())
                         .map_or((0.0, 0), |ill| (ill.pivot_ratio, ill.index));
                     let reason = FallbackReason::IllConditioned {
                         pivot_ratio,
