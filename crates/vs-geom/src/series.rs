@@ -23,19 +23,42 @@ pub fn sinc(x: f64) -> f64 {
     }
 }
 
-/// `(sinc(x), cos(x))` by their series `1 - x^2/6 + x^4/120` and
-/// `1 - x^2/2 + x^4/24`, for `|x| <` [`MCOSC_SERIES_BELOW`] (no libm call).
-/// There the first omitted terms, `x^6/5040` and `x^6/720`, are below 1e-25,
-/// far below the rounding of the leading 1: both values are those of
-/// `sin(x)/x` and `cos(x)` to rounding. Larger `|x|` is the caller's error
-/// (the series is then simply less accurate).
-#[inline]
-pub fn sinc_cos_small(x: f64) -> (f64, f64) {
-    let x2 = x * x;
-    (
-        1.0 - x2 * (1.0 / 6.0 - x2 / 120.0),
-        1.0 - x2 * (0.5 - x2 / 24.0),
-    )
+/// The functions of a small angle `x` that the exponential map needs, from
+/// `x^2` alone (every one is even in `x`: no square root is taken), for
+/// `|x| <` [`MCOSC_SERIES_BELOW`] (no libm call):
+///
+/// - `sinc(x) = 1 - x^2/6 + x^4/120` and `cos(x) = 1 - x^2/2 + x^4/24`: the
+///   first omitted terms, `x^6/5040` and `x^6/720`, are below 1e-25, far below
+///   the rounding of the leading 1, so both are `sin(x)/x` and `cos(x)` to
+///   rounding;
+/// - `mcosc(x) = 1/2 - x^2/24` and `msinc(x) = 1/6 - x^2/120` (ViSP's series;
+///   omitted terms `x^4/720 < 6e-18` and `x^4/5040`).
+///
+/// Larger `|x|` is the caller's error (the series is then simply less
+/// accurate).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SmallAngle {
+    /// `sin(x)/x`.
+    pub sinc: f64,
+    /// `cos(x)`.
+    pub cos: f64,
+    /// `(1 - cos x)/x^2`.
+    pub mcosc: f64,
+    /// `(1 - sin(x)/x)/x^2`.
+    pub msinc: f64,
+}
+
+impl SmallAngle {
+    /// The series at `x^2 = x2`.
+    #[inline]
+    pub fn from_sq(x2: f64) -> Self {
+        Self {
+            sinc: 1.0 - x2 * (1.0 / 6.0 - x2 / 120.0),
+            cos: 1.0 - x2 * (0.5 - x2 / 24.0),
+            mcosc: 0.5 - x2 / 24.0,
+            msinc: 1.0 / 6.0 - x2 / 120.0,
+        }
+    }
 }
 
 /// `mcosc(x) = (1 - cos x)/x^2`, with `mcosc(0) = 1/2`.
@@ -45,7 +68,7 @@ pub fn sinc_cos_small(x: f64) -> (f64, f64) {
 #[inline]
 pub fn mcosc(x: f64) -> f64 {
     if x.abs() < MCOSC_SERIES_BELOW {
-        0.5 - x * x / 24.0
+        SmallAngle::from_sq(x * x).mcosc
     } else {
         (1.0 - x.cos()) / x / x
     }
@@ -57,7 +80,7 @@ pub fn mcosc(x: f64) -> f64 {
 #[inline]
 pub fn msinc(x: f64) -> f64 {
     if x.abs() < MCOSC_SERIES_BELOW {
-        1.0 / 6.0 - x * x / 120.0
+        SmallAngle::from_sq(x * x).msinc
     } else {
         (1.0 - x.sin() / x) / x / x
     }
@@ -121,11 +144,14 @@ mod tests {
         assert!((a - b).abs() < 1e-13);
     }
 
-    /// The small-angle pair equals `sin(x)/x` and `cos(x)` to rounding up to
-    /// its threshold (2e-16: a few ulps of values near 1; at the threshold the
-    /// omitted terms are below 1e-25).
+    /// The small-angle `sinc` and `cos` equal `sin(x)/x` and `cos(x)` to
+    /// rounding up to the threshold (2e-16: a few ulps of values near 1; at
+    /// the threshold the omitted terms are below 1e-25); `mcosc` and `msinc`
+    /// equal their definitions evaluated in long form (the direct formulas
+    /// lose `eps/x^2` to cancellation, so the reference is the next terms of
+    /// the series: `x^4/720` and `x^4/5040`, 1e-16 relative covers them).
     #[test]
-    fn small_angle_pair_matches_definitions() {
+    fn small_angle_matches_definitions() {
         for &x in &[
             1e-12_f64,
             1e-8,
@@ -136,14 +162,20 @@ mod tests {
             MCOSC_SERIES_BELOW * 0.999,
         ] {
             for x in [x, -x] {
-                let (s, c) = sinc_cos_small(x);
-                assert!((s - x.sin() / x).abs() < 2e-16, "{x}: {s}");
-                assert!((c - x.cos()).abs() < 2e-16, "{x}: {c}");
+                let a = SmallAngle::from_sq(x * x);
+                assert!((a.sinc - x.sin() / x).abs() < 2e-16, "{x}: {}", a.sinc);
+                assert!((a.cos - x.cos()).abs() < 2e-16, "{x}: {}", a.cos);
+                let x2 = x * x;
+                let mcosc = 0.5 - x2 / 24.0 + x2 * x2 / 720.0;
+                let msinc = 1.0 / 6.0 - x2 / 120.0 + x2 * x2 / 5040.0;
+                assert!((a.mcosc - mcosc).abs() < 1e-16 * mcosc, "{x}: {}", a.mcosc);
+                assert!((a.msinc - msinc).abs() < 1e-16 * msinc, "{x}: {}", a.msinc);
             }
         }
         // the limits at 0, where sin(x)/x cannot be evaluated
-        let (s0, c0) = sinc_cos_small(0.0);
-        assert!((s0 - 1.0).abs() < 1e-16 && (c0 - 1.0).abs() < 1e-16);
+        let a = SmallAngle::from_sq(0.0);
+        assert!((a.sinc - 1.0).abs() < 1e-16 && (a.cos - 1.0).abs() < 1e-16);
+        assert!((a.mcosc - 0.5).abs() < 1e-16 && (a.msinc - 1.0 / 6.0).abs() < 1e-16);
     }
 
     /// Away from zero they equal their definitions.

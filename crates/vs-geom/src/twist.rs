@@ -2,7 +2,7 @@
 
 use crate::error::{GeomError, Result, check_finite};
 use crate::pose::Pose;
-use crate::series::{MCOSC_SERIES_BELOW, l_omega_coeff, mcosc, msinc, sinc_cos_small};
+use crate::series::{MCOSC_SERIES_BELOW, SmallAngle, l_omega_coeff};
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3, Vector6};
 
 /// A velocity twist, linear part first: `v = (v, w)`, in m/s and rad/s.
@@ -116,24 +116,26 @@ impl Twist {
     /// `sin theta = 2 sin(theta/2) cos(theta/2)`, `1 - cos theta = 2 sin^2(theta/2)`
     /// (free of the cancellation of `1 - cos theta` at small angles). Below
     /// `MCOSC_SERIES_BELOW` (2.5e-4 rad, the per-frame rotations of a
-    /// control loop) every function of the angle is its series and no
-    /// trigonometric function is called. It agrees with the matrix form to
-    /// rounding (tested against it).
+    /// control loop) every function of the angle is its series in `theta^2`
+    /// ([`SmallAngle`]): no trigonometric function, no square root. The
+    /// quaternion, of norm 1 to a few ulps by construction, is brought to 1 by
+    /// one Newton step of `1/|q|` (`q (3 - |q|^2)/2`, no square root or
+    /// division). It agrees with the matrix form to rounding (tested against
+    /// it).
     #[inline]
     pub fn exp(&self, dt: f64) -> Pose {
         let u = self.w * dt;
         let v_dt = self.v * dt;
-        let theta = u.norm();
-        let half = 0.5 * theta;
+        let theta_sq = u.norm_squared();
         // (sinc, mcosc, msinc)(theta), cos(theta/2) and sin(theta/2)/theta
-        let (s, mc, ms, ch, k) = if theta < MCOSC_SERIES_BELOW {
-            // series, no libm call
-            let (s, _) = sinc_cos_small(theta);
-            let (sinc_half, ch) = sinc_cos_small(half);
+        let (s, mc, ms, ch, k) = if theta_sq < MCOSC_SERIES_BELOW * MCOSC_SERIES_BELOW {
+            let full = SmallAngle::from_sq(theta_sq);
+            let half = SmallAngle::from_sq(0.25 * theta_sq);
             // sin(theta/2)/theta = sinc(theta/2)/2
-            (s, mcosc(theta), msinc(theta), ch, 0.5 * sinc_half)
+            (full.sinc, full.mcosc, full.msinc, half.cos, 0.5 * half.sinc)
         } else {
-            let (sh, ch) = half.sin_cos();
+            let theta = theta_sq.sqrt();
+            let (sh, ch) = (0.5 * theta).sin_cos();
             let inv = 1.0 / theta;
             let s = 2.0 * sh * ch * inv;
             (
@@ -145,7 +147,8 @@ impl Twist {
             )
         };
         let t = v_dt * s + u * (u.dot(&v_dt) * ms) + u.cross(&v_dt) * mc;
-        let q = UnitQuaternion::new_normalize(Quaternion::new(ch, k * u.x, k * u.y, k * u.z));
+        let q = Quaternion::new(ch, k * u.x, k * u.y, k * u.z);
+        let q = UnitQuaternion::new_unchecked(q * (1.5 - 0.5 * q.norm_squared()));
         Pose::from_parts(t, q)
     }
 
@@ -182,7 +185,7 @@ impl Twist {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::series::sinc;
+    use crate::series::{mcosc, msinc, sinc};
     use crate::theta_u::rotation_from_theta_u;
     use proptest::prelude::*;
 
@@ -238,6 +241,19 @@ mod tests {
             let tw = Twist::new(v, [w[0] * scale, w[1] * scale, w[2] * scale]);
             let (d_t, d_r) = tw.exp(dt).distance(&exp_visp_form(&tw, dt));
             prop_assert!(d_t < 1e-12 && d_r < 1e-14, "{} {}", d_t, d_r);
+        }
+    }
+
+    proptest! {
+        /// The quaternion of the exponential is unit to rounding (2.5e-16: a
+        /// few ulps of 1) on both branches, where the Newton step takes the
+        /// place of a normalisation.
+        #[test]
+        fn exp_quaternion_is_unit(w in prop::array::uniform3(-1.0..1.0f64),
+                                  scale in prop::sample::select(vec![0.0, 1e-9, 1e-4, 2.4e-4, 2.6e-4, 0.01, 0.5, 1.5, 3.0])) {
+            let tw = Twist::new([0.1, 0.2, 0.3], [w[0] * scale, w[1] * scale, w[2] * scale]);
+            let q = tw.exp(1.0).rotation().into_inner();
+            prop_assert!((q.norm() - 1.0).abs() < 2.5e-16, "{}", q.norm() - 1.0);
         }
     }
 
