@@ -70,6 +70,7 @@ mod camera;
 mod error;
 mod features;
 mod interaction;
+mod ldlt6;
 mod lstsq;
 mod pinv;
 mod pose;
@@ -87,9 +88,10 @@ pub use interaction::{
     c_m_o_rate, depth_interaction, euler_step_soa, l_omega, l_x_c_m_o, l_x_o_m_c, o_m_c_rate,
     point_interaction, stack_depth_interaction, stack_point_interaction,
 };
+pub use ldlt6::{IllConditioned, ldlt_solve6};
 pub use lstsq::{
-    FAST_PATH_MIN_PIVOT_RATIO, IllConditioned, InteractionErrorSums, LeastSquares, NormalEquations,
-    SolvePath, interaction_error_sums, ldlt_solve6, residual_sum_sq,
+    FAST_PATH_MIN_PIVOT_RATIO, InteractionErrorSums, LeastSquares, NormalEquations, SolvePath,
+    interaction_error_sums, residual_sum_sq,
 };
 pub use pinv::{DEFAULT_RCOND, PinvWorkspace, pinv, pinv_8x6};
 pub use pose::Pose;

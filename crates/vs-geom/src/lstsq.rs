@@ -6,7 +6,7 @@
 //! 6 x 6 normal equations `(L^T L) x = L^T e`. [`NormalEquations`] accumulates
 //! `L^T L` and `L^T e` point by point without ever storing `L` (cost linear in N,
 //! no `2N x 2N` work), and solves them by a square-root-free `L D L^T`
-//! factorisation.
+//! factorisation in 3 x 3 blocks ([`crate::ldlt_solve6`]).
 //!
 //! # When the fast path is refused
 //!
@@ -20,160 +20,12 @@
 
 use crate::camera::ImagePoint;
 use crate::error::{GeomError, Result};
+use crate::ldlt6::{IllConditioned, PACKED, packed_index, solve_packed};
 use crate::pinv::{DEFAULT_RCOND, PinvWorkspace};
 use nalgebra::{DMatrix, Matrix6, RowVector6, Vector6};
 
 /// Pivot ratio below which the normal-equation path is refused.
 pub const FAST_PATH_MIN_PIVOT_RATIO: f64 = 1e-8;
-
-/// Why [`ldlt_solve6`] refused a system.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct IllConditioned {
-    /// Index of the smallest pivot.
-    pub index: usize,
-    /// `min D_i / max D_i` (0 or negative when the matrix is singular or
-    /// indefinite, NaN never: non-finite input is refused with ratio 0).
-    pub pivot_ratio: f64,
-}
-
-/// Solves `A x = b` for a symmetric positive definite 6 x 6 `A` by `L D L^T`
-/// (only the lower triangle of `A` is read). Refuses, with the pivot ratio, when
-/// `min D_i <= min_pivot_ratio * max D_i`.
-///
-/// ```
-/// use nalgebra::{Matrix6, Vector6};
-/// let a = Matrix6::from_fn(|i, j| if i == j { 4.0 } else { 0.5 });
-/// let b = Vector6::from_fn(|i, _| i as f64);
-/// let x = vs_geom::ldlt_solve6(&a, &b, 1e-8).unwrap();
-/// assert!((a * x - b).norm() < 1e-14);
-/// ```
-pub fn ldlt_solve6(
-    a: &Matrix6<f64>,
-    b: &Vector6<f64>,
-    min_pivot_ratio: f64,
-) -> core::result::Result<Vector6<f64>, IllConditioned> {
-    // the lower triangle by columns: (i, j), i >= j, at `packed_index(i, j)`
-    let mut c = [0.0; PACKED];
-    for j in 0..6 {
-        for i in j..6 {
-            c[packed_index(i, j)] = a[(i, j)];
-        }
-    }
-    ldlt_solve_packed(&c, &b.data.0[0], min_pivot_ratio)
-}
-
-/// Number of entries of a packed 6 x 6 triangle.
-const PACKED: usize = 21;
-
-/// Where the entry `(i, j)`, `i >= j`, of the lower triangle of a symmetric
-/// 6 x 6 matrix sits when the triangle is stored column after column:
-/// `a_00 .. a_50, a_11 .. a_51, ..., a_55`. The same array read row after row
-/// is the upper triangle, `(j, i)`.
-#[inline(always)]
-const fn packed_index(i: usize, j: usize) -> usize {
-    // column j starts after the 6 + 5 + ... + (7 - j) entries of columns < j
-    j * (13 - j) / 2 + (i - j)
-}
-
-/// [`ldlt_solve6`] on the packed lower triangle `a` (see [`packed_index`]).
-///
-/// The factorisation runs in place on a copy: column j of `L` overwrites
-/// rows i > j of column j. Every loop has constant bounds (one instance per
-/// column, below), so all of it unrolls into straight-line code; no early
-/// exit inside the factorisation; the reciprocal pivots turn the solve's
-/// divisions into products.
-#[inline(always)]
-fn ldlt_solve_packed(
-    a: &[f64; PACKED],
-    b: &[f64; 6],
-    min_pivot_ratio: f64,
-) -> core::result::Result<Vector6<f64>, IllConditioned> {
-    let mut c = *a;
-    let mut d = [0.0_f64; 6];
-    let mut inv_d = [0.0_f64; 6];
-    ldlt_column::<0>(&mut c, &mut d, &mut inv_d);
-    ldlt_column::<1>(&mut c, &mut d, &mut inv_d);
-    ldlt_column::<2>(&mut c, &mut d, &mut inv_d);
-    ldlt_column::<3>(&mut c, &mut d, &mut inv_d);
-    ldlt_column::<4>(&mut c, &mut d, &mut inv_d);
-    ldlt_column::<5>(&mut c, &mut d, &mut inv_d);
-    // the first pivot that is not positive (or NaN) refuses the system
-    let (mut positive, mut dmin, mut dmax) = (true, d[0], d[0]);
-    for &dj in &d {
-        positive &= dj > 0.0;
-        dmin = dmin.min(dj);
-        dmax = dmax.max(dj);
-    }
-    if !positive {
-        let index = d.iter().position(|&dj| !(dj > 0.0)).unwrap_or(0);
-        return Err(IllConditioned {
-            index,
-            pivot_ratio: 0.0,
-        });
-    }
-    let ratio = dmin / dmax;
-    if !(ratio > min_pivot_ratio) {
-        let imin = d.iter().position(|&dj| dj <= dmin).unwrap_or(0);
-        return Err(IllConditioned {
-            index: imin,
-            pivot_ratio: if ratio.is_finite() { ratio } else { 0.0 },
-        });
-    }
-    // forward: L y = b; diagonal: z = y / d; backward: L^T x = z
-    let mut x = *b;
-    ldlt_forward::<1>(&c, &mut x);
-    ldlt_forward::<2>(&c, &mut x);
-    ldlt_forward::<3>(&c, &mut x);
-    ldlt_forward::<4>(&c, &mut x);
-    ldlt_forward::<5>(&c, &mut x);
-    for i in 0..6 {
-        x[i] *= inv_d[i];
-    }
-    ldlt_backward::<4>(&c, &mut x);
-    ldlt_backward::<3>(&c, &mut x);
-    ldlt_backward::<2>(&c, &mut x);
-    ldlt_backward::<1>(&c, &mut x);
-    ldlt_backward::<0>(&c, &mut x);
-    Ok(Vector6::from(x))
-}
-
-/// Row `I` of the forward substitution `L y = b` of [`ldlt_solve_packed`].
-#[inline(always)]
-fn ldlt_forward<const I: usize>(c: &[f64; PACKED], x: &mut [f64; 6]) {
-    for k in 0..I {
-        x[I] -= c[packed_index(I, k)] * x[k];
-    }
-}
-
-/// Row `I` of the backward substitution `L^T x = z` of [`ldlt_solve_packed`].
-#[inline(always)]
-fn ldlt_backward<const I: usize>(c: &[f64; PACKED], x: &mut [f64; 6]) {
-    for k in (I + 1)..6 {
-        x[I] -= c[packed_index(k, I)] * x[k];
-    }
-}
-
-/// Column `J` of the in-place `L D L^T` of [`ldlt_solve_packed`]: with
-/// `v_k = L_Jk D_k`, `D_J = a_JJ - sum_k L_Jk v_k` and, for `i > J`,
-/// `L_iJ = (a_iJ - sum_k L_ik v_k) / D_J` (`k < J`).
-#[inline(always)]
-fn ldlt_column<const J: usize>(c: &mut [f64; PACKED], d: &mut [f64; 6], inv_d: &mut [f64; 6]) {
-    let mut v = [0.0_f64; 6];
-    let mut dj = c[packed_index(J, J)];
-    for k in 0..J {
-        v[k] = c[packed_index(J, k)] * d[k];
-        dj -= c[packed_index(J, k)] * v[k];
-    }
-    d[J] = dj;
-    inv_d[J] = 1.0 / dj;
-    for i in (J + 1)..6 {
-        let mut w = c[packed_index(i, J)];
-        for k in 0..J {
-            w -= c[packed_index(i, k)] * v[k];
-        }
-        c[packed_index(i, J)] = w * inv_d[J];
-    }
-}
 
 /// Normal equations `L^T L x = L^T e` accumulated row by row (or point by point,
 /// using the structure of eq (3)), for 6 unknowns.
@@ -474,7 +326,7 @@ impl NormalEquations {
                 pivot_ratio: 0.0,
             });
         }
-        ldlt_solve_packed(&self.jtj, &self.jte, min_pivot_ratio)
+        solve_packed(&self.jtj, &self.jte, min_pivot_ratio)
     }
 }
 
@@ -668,20 +520,6 @@ mod tests {
     use crate::pinv::pinv;
     use proptest::prelude::*;
 
-    /// The packed layout: the 21 entries of the lower triangle, column after
-    /// column, each once.
-    #[test]
-    fn packed_index_walks_the_columns() {
-        let mut next = 0;
-        for j in 0..6 {
-            for i in j..6 {
-                assert_eq!(packed_index(i, j), next, "({i}, {j})");
-                next += 1;
-            }
-        }
-        assert_eq!(next, PACKED);
-    }
-
     proptest! {
         /// The point-structured accumulation equals L^T L and L^T e of the stacked
         /// matrix (1e-10 relative: sums of up to 2N products of size ~1/Z^2).
@@ -860,17 +698,6 @@ mod tests {
             prop_assert!((sums.max_abs - amax).abs() <= 1e-16);
         }
 
-        /// The 6 x 6 solve of a random symmetric positive definite system
-        /// (A = M M^T + I, cond below ~1e3) leaves a residual at rounding
-        /// level (1e-11 relative).
-        #[test]
-        fn ldlt_solves_spd(m in prop::array::uniform32(-1.0..1.0f64), b in prop::array::uniform6(-1.0..1.0f64)) {
-            let mm = Matrix6::from_fn(|i, j| m[(6 * i + j) % 32] * if (i + j) % 3 == 0 { 1.0 } else { 0.5 });
-            let a = mm * mm.transpose() + Matrix6::identity();
-            let b = Vector6::from_column_slice(&b);
-            let x = ldlt_solve6(&a, &b, 1e-12).expect("positive definite");
-            prop_assert!((a * x - b).norm() <= 1e-11 * (a.norm() * x.norm() + b.norm()));
-        }
     }
 
     #[test]
@@ -913,14 +740,9 @@ mod tests {
         assert_eq!(ne.rows(), 0);
     }
 
+    /// Fewer than 6 rows cannot determine 6 unknowns.
     #[test]
-    fn ldlt_refuses_singular_and_nan() {
-        let mut a = Matrix6::<f64>::identity();
-        a[(5, 5)] = 0.0;
-        assert!(ldlt_solve6(&a, &Vector6::zeros(), 1e-8).is_err());
-        let mut b = Matrix6::<f64>::identity();
-        b[(2, 2)] = f64::NAN;
-        assert!(ldlt_solve6(&b, &Vector6::zeros(), 1e-8).is_err());
+    fn too_few_rows_are_refused() {
         let l = point_interaction(&ImagePoint::new(0.0, 0.0), 1.0);
         let mut ne = NormalEquations::new();
         ne.add_row(&l.row(0).into_owned(), 1.0);
