@@ -99,6 +99,12 @@ fn sym_mul(s: &Sym3, v: [f64; 3]) -> [f64; 3] {
     ]
 }
 
+/// `v k`.
+#[inline(always)]
+fn scaled(v: [f64; 3], k: f64) -> [f64; 3] {
+    [v[0] * k, v[1] * k, v[2] * k]
+}
+
 /// The pivots of the scalar `L D L^T` of a symmetric 3 x 3 block from its
 /// leading minors: `(s_00, c_22 / s_00, det / c_22)`.
 #[inline(always)]
@@ -115,13 +121,16 @@ pub(crate) fn solve_packed(
 ) -> core::result::Result<Vector6<f64>, IllConditioned> {
     let e = |i: usize, j: usize| m[packed_index(i, j)];
     let a: Sym3 = [e(0, 0), e(1, 0), e(2, 0), e(1, 1), e(2, 1), e(2, 2)];
-    // bt[k][i] = B_ik = M_i,3+k
-    let bt = [0, 1, 2].map(|k| [e(3 + k, 0), e(3 + k, 1), e(3 + k, 2)]);
+    // bt[k][i] = B_ik = M_i,3+k (the arrays are written out: `map` is not
+    // always inlined)
+    let bt_row = |k: usize| [e(3 + k, 0), e(3 + k, 1), e(3 + k, 2)];
+    let bt = [bt_row(0), bt_row(1), bt_row(2)];
     let (adj_a, det_a) = adjugate(&a);
     let inv_a = 1.0 / det_a;
     // columns of X = A^-1 B, and z = A^-1 b_1
-    let x_cols = bt.map(|col| sym_mul(&adj_a, col).map(|v| v * inv_a));
-    let z = sym_mul(&adj_a, [b[0], b[1], b[2]]).map(|v| v * inv_a);
+    let x_col = |k: usize| scaled(sym_mul(&adj_a, bt[k]), inv_a);
+    let x_cols = [x_col(0), x_col(1), x_col(2)];
+    let z = scaled(sym_mul(&adj_a, [b[0], b[1], b[2]]), inv_a);
     let dot = |p: &[f64; 3], q: &[f64; 3]| p[0] * q[0] + p[1] * q[1] + p[2] * q[2];
     // S = C - B^T X (lower triangle) and y = b_2 - B^T z
     let s_kl = |k: usize, l: usize| e(3 + k, 3 + l) - dot(&bt[k], &x_cols[l]);
@@ -133,12 +142,14 @@ pub(crate) fn solve_packed(
         s_kl(2, 1),
         s_kl(2, 2),
     ];
-    let y = [0, 1, 2].map(|k| b[3 + k] - dot(&bt[k], &z));
+    let y_k = |k: usize| b[3 + k] - dot(&bt[k], &z);
+    let y = [y_k(0), y_k(1), y_k(2)];
     let (adj_s, det_s) = adjugate(&s);
-    let x2 = sym_mul(&adj_s, y).map(|v| v * (1.0 / det_s));
+    let x2 = scaled(sym_mul(&adj_s, y), 1.0 / det_s);
     // x_1 = z - X x_2
-    let x1 = [0, 1, 2]
-        .map(|i| z[i] - (x_cols[0][i] * x2[0] + x_cols[1][i] * x2[1] + x_cols[2][i] * x2[2]));
+    let x1_i =
+        |i: usize| z[i] - (x_cols[0][i] * x2[0] + x_cols[1][i] * x2[1] + x_cols[2][i] * x2[2]);
+    let x1 = [x1_i(0), x1_i(1), x1_i(2)];
     let [d0, d1, d2] = pivots(&a, &adj_a, det_a);
     let [d3, d4, d5] = pivots(&s, &adj_s, det_s);
     check_pivots(&[d0, d1, d2, d3, d4, d5], min_pivot_ratio)?;

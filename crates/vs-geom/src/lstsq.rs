@@ -283,30 +283,84 @@ impl NormalEquations {
 
     /// Adds the sums of `crate::simd::normal_sums` over `n` points.
     fn add_sums(&mut self, k: &[f64; crate::simd::N_SUMS + 1], n: usize) {
-        *self.upper(0, 0) += k[0];
-        *self.upper(0, 2) += k[1];
-        *self.upper(0, 3) += k[2];
-        *self.upper(0, 4) += k[3];
-        *self.upper(0, 5) += k[4];
-        *self.upper(1, 1) += k[0];
-        *self.upper(1, 2) += k[5];
-        *self.upper(1, 3) += k[6];
-        *self.upper(1, 4) -= k[2];
-        *self.upper(1, 5) -= k[7];
-        *self.upper(2, 2) += k[8];
-        *self.upper(2, 3) += k[9];
-        *self.upper(2, 4) += k[10];
-        // (2, 5): b y - c x = 0 for every point
-        *self.upper(3, 3) += k[11];
-        *self.upper(3, 4) += k[12];
-        *self.upper(3, 5) -= k[13];
-        *self.upper(4, 4) += k[14];
-        *self.upper(4, 5) -= k[15];
-        *self.upper(5, 5) += k[16];
-        for j in 0..6 {
-            self.jte[j] += k[17 + j];
+        let (upd, g) = sums_update(k);
+        for (m, u) in self.jtj.iter_mut().zip(upd) {
+            *m += u;
+        }
+        for (m, u) in self.jte.iter_mut().zip(g) {
+            *m += u;
         }
         self.rows += 2 * n;
+    }
+
+    /// The system of `n` points from their sums (`crate::simd::normal_sums`).
+    #[inline(always)]
+    fn from_sums(k: &[f64; crate::simd::N_SUMS + 1], n: usize) -> Self {
+        let (jtj, jte) = sums_update(k);
+        Self {
+            jtj,
+            jte,
+            rows: 2 * n,
+        }
+    }
+
+    /// The normal equations of the measured points of
+    /// [`Self::add_measured_points_inv_depth`] (an empty system plus those
+    /// points) and their solution by [`Self::try_solve`], in one vectorised
+    /// call: what one Gauss-Newton update of a pose from measured points
+    /// needs (eq (10)). The sums go from the vector kernel to the 6 x 6 solve
+    /// without a round trip through memory, and the solve is compiled for the
+    /// same instruction set as the kernel.
+    ///
+    /// ```
+    /// use vs_geom::NormalEquations;
+    /// let (x, y) = ([-0.1, 0.1, 0.1, -0.1], [-0.1, -0.1, 0.1, 0.1]);
+    /// let (iz, sx, sy) = ([2.0, 2.0, 2.5, 2.5], [-0.09, 0.11, 0.11, -0.09], y);
+    /// let step = NormalEquations::solve_measured_points_inv_depth(&x, &y, &iz, &sx, &sy, 1e-8)?;
+    /// let mut ne = NormalEquations::new();
+    /// let sq = ne.add_measured_points_inv_depth(&x, &y, &iz, &sx, &sy)?;
+    /// assert!((step.sum_sq - sq).abs() < 1e-18 && step.normal_equations == ne);
+    /// assert!((step.solution.unwrap() - ne.try_solve(1e-8).unwrap()).norm() < 1e-15);
+    /// # Ok::<(), vs_geom::GeomError>(())
+    /// ```
+    ///
+    /// # Errors
+    ///
+    /// Slices of different lengths (`DimensionMismatch`). A refused solve is
+    /// not an error: it is in [`MeasuredSolve::solution`].
+    pub fn solve_measured_points_inv_depth(
+        x: &[f64],
+        y: &[f64],
+        inv_z: &[f64],
+        sx: &[f64],
+        sy: &[f64],
+        min_pivot_ratio: f64,
+    ) -> Result<MeasuredSolve> {
+        let n = x.len();
+        check_lengths!(
+            n,
+            [
+                ("points y", y.len()),
+                ("inverse depths", inv_z.len()),
+                ("measurements x", sx.len()),
+                ("measurements y", sy.len()),
+            ],
+        )?;
+        let sums = crate::simd::NormalSums::<true, true> {
+            x,
+            y,
+            z: inv_z,
+            ex: sx,
+            ey: sy,
+        };
+        Ok(crate::simd::dispatch(
+            n,
+            SolveMeasured {
+                sums,
+                n,
+                min_pivot_ratio,
+            },
+        ))
     }
 
     /// Solves by `L D L^T` when the pivot ratio exceeds `min_pivot_ratio`;
@@ -316,6 +370,7 @@ impl NormalEquations {
     }
 
     /// As [`Self::solve`], with the reason for a refusal.
+    #[inline(always)]
     pub fn try_solve(
         &self,
         min_pivot_ratio: f64,
@@ -327,6 +382,70 @@ impl NormalEquations {
             });
         }
         solve_packed(&self.jtj, &self.jte, min_pivot_ratio)
+    }
+}
+
+/// The update of the packed upper triangle of `L^T L` (entry `(r, c)` at
+/// `packed_index(c, r)`) and of `L^T e` from the sums of
+/// `crate::simd::normal_sums`.
+#[inline(always)]
+fn sums_update(k: &[f64; crate::simd::N_SUMS + 1]) -> ([f64; PACKED], [f64; 6]) {
+    let mut upd = [0.0; PACKED];
+    let mut set = |r: usize, c: usize, v: f64| upd[packed_index(c, r)] = v;
+    set(0, 0, k[0]);
+    set(0, 2, k[1]);
+    set(0, 3, k[2]);
+    set(0, 4, k[3]);
+    set(0, 5, k[4]);
+    set(1, 1, k[0]);
+    set(1, 2, k[5]);
+    set(1, 3, k[6]);
+    set(1, 4, -k[2]);
+    set(1, 5, -k[7]);
+    set(2, 2, k[8]);
+    set(2, 3, k[9]);
+    set(2, 4, k[10]);
+    // (0, 1) and (2, 5) = b y - c x are 0 for every point
+    set(3, 3, k[11]);
+    set(3, 4, k[12]);
+    set(3, 5, -k[13]);
+    set(4, 4, k[14]);
+    set(4, 5, -k[15]);
+    set(5, 5, k[16]);
+    (upd, [k[17], k[18], k[19], k[20], k[21], k[22]])
+}
+
+/// What [`NormalEquations::solve_measured_points_inv_depth`] returns.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MeasuredSolve {
+    /// The normal equations of the points.
+    pub normal_equations: NormalEquations,
+    /// `sum_i |s_i - (x_i, y_i)|^2`, the squared norm of the residual.
+    pub sum_sq: f64,
+    /// Their solution, or why [`NormalEquations::try_solve`] refused it.
+    pub solution: core::result::Result<Vector6<f64>, IllConditioned>,
+}
+
+/// The kernel of [`NormalEquations::solve_measured_points_inv_depth`]: the
+/// sums, then the system and its solve, under one instruction set.
+struct SolveMeasured<'a> {
+    sums: crate::simd::NormalSums<'a, true, true>,
+    n: usize,
+    min_pivot_ratio: f64,
+}
+
+impl pulp::WithSimd for SolveMeasured<'_> {
+    type Output = MeasuredSolve;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, simd: S) -> MeasuredSolve {
+        let k = self.sums.with_simd(simd);
+        let normal_equations = NormalEquations::from_sums(&k, self.n);
+        MeasuredSolve {
+            normal_equations,
+            sum_sq: k[crate::simd::N_SUMS],
+            solution: normal_equations.try_solve(self.min_pivot_ratio),
+        }
     }
 }
 

@@ -96,12 +96,12 @@ fn point_terms<S: Simd>(
 /// The normal-equation sums over points; with `MEASURED` the last two arrays
 /// are measurements `s` and the residuals `s - (x, y)` are formed on the fly
 /// (and their squared sum returned as sum number [`N_SUMS`]).
-struct NormalSums<'a, const MEASURED: bool, const INV: bool> {
-    x: &'a [f64],
-    y: &'a [f64],
-    z: &'a [f64],
-    ex: &'a [f64],
-    ey: &'a [f64],
+pub(crate) struct NormalSums<'a, const MEASURED: bool, const INV: bool> {
+    pub(crate) x: &'a [f64],
+    pub(crate) y: &'a [f64],
+    pub(crate) z: &'a [f64],
+    pub(crate) ex: &'a [f64],
+    pub(crate) ey: &'a [f64],
 }
 
 impl<const MEASURED: bool, const INV: bool> WithSimd for NormalSums<'_, MEASURED, INV> {
@@ -145,16 +145,16 @@ impl<const MEASURED: bool, const INV: bool> WithSimd for NormalSums<'_, MEASURED
         for ((((&x, &y), &z), &ex), &ey) in xh.iter().zip(yh).zip(zh).zip(exh).zip(eyh) {
             step::<S, MEASURED, INV>(simd, &mut acc, &mut sq, x, y, z, ex, ey);
         }
-        let mut tail = [0.0; N_SUMS];
-        let mut tail_sq = 0.0;
+        // the lane sums, then the scalar tail added to them (nothing to add
+        // when the points fill the lanes)
+        let mut sums = acc.map(|v| simd.reduce_sum_f64s(v));
+        let mut sum_sq = simd.reduce_sum_f64s(sq);
         for ((((&x, &y), &z), &ex), &ey) in xt.iter().zip(yt).zip(zt).zip(ext).zip(eyt) {
-            step::<Scalar, MEASURED, INV>(Scalar, &mut tail, &mut tail_sq, x, y, z, ex, ey);
+            step::<Scalar, MEASURED, INV>(Scalar, &mut sums, &mut sum_sq, x, y, z, ex, ey);
         }
         let mut out = [0.0; N_SUMS + 1];
-        for k in 0..N_SUMS {
-            out[k] = simd.reduce_sum_f64s(acc[k]) + tail[k];
-        }
-        out[N_SUMS] = simd.reduce_sum_f64s(sq) + tail_sq;
+        out[..N_SUMS].copy_from_slice(&sums);
+        out[N_SUMS] = sum_sq;
         out
     }
 }

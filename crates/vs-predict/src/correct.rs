@@ -169,10 +169,15 @@ impl Estimator {
             let [x, y, iz, mx, my] = data.rows.packed(&data.proj[cur], meas, m);
             // the residual s - f_s(x_m) over the measured rows, and with it the
             // normal equations when an update is to be taken
-            let mut ne = None;
+            let mut solved = None;
+            let ratio = self.thresholds().min_pivot_ratio;
             let sq = if solve {
-                ne.insert(NormalEquations::new())
-                    .add_measured_points_inv_depth(x, y, iz, mx, my)
+                NormalEquations::solve_measured_points_inv_depth(x, y, iz, mx, my, ratio).map(
+                    |step| {
+                        solved = Some(step.solution);
+                        step.sum_sq
+                    },
+                )
             } else if let Some(sq) = fused_sq.take() {
                 Ok(sq)
             } else {
@@ -185,7 +190,6 @@ impl Estimator {
             if !solve || (tolerance > 0.0 && sq <= tol_sq) {
                 return Ok((Ok((pose, cur, sq, it)), first_sq));
             }
-            let solved = ne.map(|ne| ne.try_solve(self.thresholds().min_pivot_ratio));
             let delta: Vector6<f64> = match solved {
                 Some(Ok(d)) if d.iter().all(|x| x.is_finite()) => d,
                 refused => {
