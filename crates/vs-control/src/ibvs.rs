@@ -35,10 +35,11 @@ pub(crate) struct TaskModel {
     /// (`A = L*`, resp. `[L*; mu I]`), whose product is `(A^T A)^+`.
     pub(crate) p: Matrix6<f64>,
     /// For fewer than [`PINV_COLUMNS_BELOW`] features: per feature `i`, the
-    /// columns `2i` and `2i + 1` of `L*^+` (resp. of the damped inverse), the
-    /// first six entries the column of `e_ix`, the last six that of `e_iy`;
-    /// the law is then `sum_i K_i e_i` in one pass (empty otherwise).
-    pub(crate) pinv_columns: Vec<[f64; 12]>,
+    /// columns `2i` and `2i + 1` of `L*^+` (resp. of the damped inverse), as
+    /// [`vs_geom::column_pairs_error_product`] reads them (entries 0..6 the
+    /// column of `e_ix`, 8..14 that of `e_iy`, zero padding); the law is then
+    /// `sum_i K_i e_i` in one vectorised pass (empty otherwise).
+    pub(crate) pinv_columns: Vec<[f64; 16]>,
     /// Numerical rank of `L*` found by the SVD.
     pub(crate) rank: usize,
 }
@@ -74,7 +75,12 @@ impl TaskModel {
         };
         let pinv_columns = if n < PINV_COLUMNS_BELOW {
             (0..n)
-                .map(|i| core::array::from_fn(|k| inv[(k % 6, 2 * i + k / 6)]))
+                .map(|i| {
+                    core::array::from_fn(|k| {
+                        let (half, r) = (k / 8, k % 8);
+                        if r < 6 { inv[(r, 2 * i + half)] } else { 0.0 }
+                    })
+                })
                 .collect()
         } else {
             Vec::new()

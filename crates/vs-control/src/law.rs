@@ -48,7 +48,8 @@ use crate::weight::visibility_weight;
 use nalgebra::{Matrix2x6, Matrix6, Vector2, Vector6};
 use vs_geom::{
     DEFAULT_RCOND, FAST_PATH_MIN_PIVOT_RATIO, ImagePoint, MIN_DEPTH, PointFeatures, Twist,
-    VelocityTwistMatrix, interaction_error_sums, ldlt_solve6, point_interaction,
+    VelocityTwistMatrix, column_pairs_error_product, interaction_error_sums, ldlt_solve6,
+    point_interaction,
 };
 
 /// How a frame's `Lhat^+ W e` was computed (see the module docs).
@@ -351,7 +352,7 @@ impl Ibvs {
                 max_abs: sums.max_abs,
             }
         } else {
-            Self::desired_law_columns(task, f)
+            Self::desired_law_columns(task, f)?
         };
         if !law.sum_sq.is_finite() {
             // a non-finite s, or finite ones whose squares overflow (then the
@@ -363,26 +364,23 @@ impl Ibvs {
         Ok(law)
     }
 
-    /// `sum_i K_i e_i` over the columns of `L*^+` (see `TaskModel::pinv_columns`;
-    /// the feature count was checked by `check_inputs`).
+    /// `sum_i K_i e_i` over the columns of `L*^+` (see `TaskModel::pinv_columns`),
+    /// vectorised by vs-geom (its length check cannot fail after
+    /// `check_inputs`).
     #[inline]
-    fn desired_law_columns(task: &TaskModel, f: &PointFeatures<'_>) -> DesiredLaw {
-        let mut q = [0.0; 6];
-        let (mut sum_sq, mut max_abs) = (0.0_f64, 0.0_f64);
-        let features = f.x().iter().zip(f.y()).zip(&task.x_star).zip(&task.y_star);
-        for ((((x, y), xs), ys), k) in features.zip(&task.pinv_columns) {
-            let (ex, ey) = (x - xs, y - ys);
-            for r in 0..6 {
-                q[r] += k[r] * ex + k[6 + r] * ey;
-            }
-            sum_sq += ex * ex + ey * ey;
-            max_abs = max_abs.max(ex.abs().max(ey.abs()));
-        }
-        DesiredLaw {
-            q: Vector6::from(q),
-            sum_sq,
-            max_abs,
-        }
+    fn desired_law_columns(task: &TaskModel, f: &PointFeatures<'_>) -> Result<DesiredLaw> {
+        let k_e = column_pairs_error_product(
+            &task.pinv_columns,
+            &task.x_star,
+            &task.y_star,
+            f.x(),
+            f.y(),
+        )?;
+        Ok(DesiredLaw {
+            q: k_e.l_t_e,
+            sum_sq: k_e.sum_sq,
+            max_abs: k_e.max_abs,
+        })
     }
 
     /// Fills `data.weights`, checks the values the law will read; returns the

@@ -91,7 +91,7 @@ pub use interaction::{
 pub use ldlt6::{IllConditioned, ldlt_solve6};
 pub use lstsq::{
     FAST_PATH_MIN_PIVOT_RATIO, InteractionErrorSums, LeastSquares, MeasuredSolve, NormalEquations,
-    SolvePath, interaction_error_sums, residual_sum_sq,
+    SolvePath, column_pairs_error_product, interaction_error_sums, residual_sum_sq,
 };
 pub use pinv::{DEFAULT_RCOND, PinvWorkspace, pinv, pinv_8x6};
 pub use pose::Pose;

@@ -555,6 +555,53 @@ pub fn interaction_error_sums(
     })
 }
 
+/// `K (s - s*)` for a `6 x 2N` matrix `K` (for the control law: the
+/// pseudo-inverse `L*^+` of the interaction matrix at the desired features,
+/// computed once), with `|s - s*|^2` and `|s - s*|_inf`, in one vectorised
+/// pass over the features. `K` is given by its column pairs: for feature `i`,
+/// `columns[i]` holds column `2i` (the one that multiplies `e_ix`) in its
+/// entries 0..6 and column `2i + 1` in its entries 8..14 (entries 6, 7, 14,
+/// 15 are padding, read as 0 in the lanes that are summed and then dropped).
+/// The result's `l_t_e` is `K e`.
+///
+/// ```
+/// // K = [I_2 0; 0 0] for one feature: K e = (e_x, e_y, 0, 0, 0, 0)
+/// let mut k = [0.0; 16];
+/// k[0] = 1.0;
+/// k[9] = 1.0;
+/// let p = vs_geom::column_pairs_error_product(&[k], &[0.1], &[0.2], &[0.4], &[-0.2])?;
+/// assert!((p.l_t_e[0] - 0.3).abs() < 1e-15 && (p.l_t_e[1] + 0.4).abs() < 1e-15);
+/// assert!((p.sum_sq - 0.25).abs() < 1e-15 && (p.max_abs - 0.4).abs() < 1e-15);
+/// # Ok::<(), vs_geom::GeomError>(())
+/// ```
+///
+/// # Errors
+///
+/// Slices of different lengths (`DimensionMismatch`, naming the first).
+pub fn column_pairs_error_product(
+    columns: &[[f64; 16]],
+    x_star: &[f64],
+    y_star: &[f64],
+    x: &[f64],
+    y: &[f64],
+) -> Result<InteractionErrorSums> {
+    check_lengths!(
+        x_star.len(),
+        [
+            ("column pairs", columns.len()),
+            ("desired features y", y_star.len()),
+            ("features x", x.len()),
+            ("features y", y.len()),
+        ],
+    )?;
+    let k = crate::simd::column_product(columns, x_star, y_star, x, y);
+    Ok(InteractionErrorSums {
+        l_t_e: Vector6::new(k[0], k[1], k[2], k[3], k[4], k[5]),
+        sum_sq: k[6],
+        max_abs: k[7],
+    })
+}
+
 /// Which path [`LeastSquares::solve`] took.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SolvePath {
@@ -857,6 +904,36 @@ mod tests {
             "{e}"
         );
         assert_eq!(ne.rows(), 0);
+    }
+
+    proptest! {
+        /// The column-pair product equals the dense `K e` (1e-14 absolute:
+        /// sums of up to 40 products of entries below 1), and the norms of
+        /// `e` equal theirs, for counts on both sides of the 8-lane switch.
+        #[test]
+        fn column_pairs_product_equals_dense(k in prop::collection::vec(prop::array::uniform12(-1.0..1.0f64), 0..21),
+                                             e in prop::collection::vec((-0.5..0.5f64, -0.5..0.5f64, -0.5..0.5f64, -0.5..0.5f64), 21)) {
+            let n = k.len();
+            let (xs, ys): (Vec<f64>, Vec<f64>) = e[..n].iter().map(|p| (p.0, p.1)).unzip();
+            let (x, y): (Vec<f64>, Vec<f64>) = e[..n].iter().map(|p| (p.2, p.3)).unzip();
+            let pairs: Vec<[f64; 16]> = k
+                .iter()
+                .map(|c| core::array::from_fn(|j| if j % 8 < 6 { c[6 * (j / 8) + j % 8] } else { 0.0 }))
+                .collect();
+            let p = column_pairs_error_product(&pairs, &xs, &ys, &x, &y).expect("sizes");
+            let mut dense = Vector6::zeros();
+            let (mut sq, mut inf) = (0.0_f64, 0.0_f64);
+            for i in 0..n {
+                let (ex, ey) = (x[i] - xs[i], y[i] - ys[i]);
+                for r in 0..6 {
+                    dense[r] += k[i][r] * ex + k[i][6 + r] * ey;
+                }
+                sq += ex * ex + ey * ey;
+                inf = inf.max(ex.abs()).max(ey.abs());
+            }
+            prop_assert!((p.l_t_e - dense).amax() <= 1e-14);
+            prop_assert!((p.sum_sq - sq).abs() <= 1e-14 && (p.max_abs - inf).abs() <= 1e-16);
+        }
     }
 
     /// Fewer than 6 rows cannot determine 6 unknowns.

@@ -551,6 +551,74 @@ pub(crate) fn error_sums(xs: &[f64], ys: &[f64], izs: &[f64], x: &[f64], y: &[f6
     dispatch(xs.len(), ErrorSums { xs, ys, izs, x, y })
 }
 
+/// Entries per feature of the column pairs read by [`ColumnProduct`]: the
+/// column of `e_ix` padded from 6 to 8 entries, then that of `e_iy`.
+pub(crate) const COLUMN_PAIR: usize = 16;
+
+/// `K e` for a `6 x 2N` matrix `K` given by its column pairs (see
+/// [`COLUMN_PAIR`]), with `e_i = (x_i - xs_i, y_i - ys_i)`, then `|e|^2` and
+/// `|e|_inf`: per feature, the 8-entry columns times the splatted `e_ix`,
+/// `e_iy`, added in vector registers (two lane groups of 4, one of 8).
+struct ColumnProduct<'a> {
+    columns: &'a [[f64; COLUMN_PAIR]],
+    xs: &'a [f64],
+    ys: &'a [f64],
+    x: &'a [f64],
+    y: &'a [f64],
+}
+
+impl WithSimd for ColumnProduct<'_> {
+    type Output = [f64; 8];
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, simd: S) -> [f64; 8] {
+        let mut q = [0.0; 8];
+        let (mut sum_sq, mut max_abs) = (0.0_f64, 0.0_f64);
+        {
+            let (qh, qt) = S::as_mut_simd_f64s(&mut q);
+            let features = self.x.iter().zip(self.y).zip(self.xs).zip(self.ys);
+            for ((((&x, &y), &xs), &ys), k) in features.zip(self.columns) {
+                let (ex, ey) = (x - xs, y - ys);
+                let (kx, ky) = k.split_at(COLUMN_PAIR / 2);
+                let ((kxh, kxt), (kyh, kyt)) = (S::as_simd_f64s(kx), S::as_simd_f64s(ky));
+                let (exs, eys) = (simd.splat_f64s(ex), simd.splat_f64s(ey));
+                for ((q, &a), &b) in qh.iter_mut().zip(kxh).zip(kyh) {
+                    *q = simd.mul_add_e_f64s(exs, a, simd.mul_add_e_f64s(eys, b, *q));
+                }
+                for ((q, &a), &b) in qt.iter_mut().zip(kxt).zip(kyt) {
+                    *q += ex * a + ey * b;
+                }
+                sum_sq += ex * ex + ey * ey;
+                max_abs = max_abs.max(ex.abs().max(ey.abs()));
+            }
+        }
+        q[6] = sum_sq;
+        q[7] = max_abs;
+        q
+    }
+}
+
+/// See [`ColumnProduct`]; the slices must have one length (checked by the
+/// caller).
+pub(crate) fn column_product(
+    columns: &[[f64; COLUMN_PAIR]],
+    xs: &[f64],
+    ys: &[f64],
+    x: &[f64],
+    y: &[f64],
+) -> [f64; 8] {
+    dispatch(
+        xs.len(),
+        ColumnProduct {
+            columns,
+            xs,
+            ys,
+            x,
+            y,
+        },
+    )
+}
+
 /// Eqs (4)(5) of the paper over x / y / Z arrays: one Euler step
 /// `s += L_s(s, Z) (tau v)`, `Z += L_Z(s, Z) (tau v)` (the twist `tv` already
 /// scaled by `tau`), with the depth and finiteness check of [`Project`].
