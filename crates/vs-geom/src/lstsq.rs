@@ -501,6 +501,17 @@ pub struct InteractionErrorSums {
     pub max_abs: f64,
 }
 
+impl InteractionErrorSums {
+    /// From a kernel's output: the six sums, `|e|^2`, `|e|_inf`.
+    fn from_kernel(k: &[f64; 8]) -> Self {
+        Self {
+            l_t_e: Vector6::new(k[0], k[1], k[2], k[3], k[4], k[5]),
+            sum_sq: k[6],
+            max_abs: k[7],
+        }
+    }
+}
+
 /// `L*^T (s - s*)` without forming `L*`: eq (3) evaluated at the desired
 /// features `(x_star_i, y_star_i)` and inverse depths `inv_z_star_i = 1/Z*_i`,
 /// transposed and applied to `e_i = (x_i - x_star_i, y_i - y_star_i)`, summed
@@ -548,11 +559,7 @@ pub fn interaction_error_sums(
         ],
     )?;
     let k = crate::simd::error_sums(x_star, y_star, inv_z_star, x, y);
-    Ok(InteractionErrorSums {
-        l_t_e: Vector6::new(k[0], k[1], k[2], k[3], k[4], k[5]),
-        sum_sq: k[6],
-        max_abs: k[7],
-    })
+    Ok(InteractionErrorSums::from_kernel(&k))
 }
 
 /// `K (s - s*)` for a `6 x 2N` matrix `K` (for the control law: the
@@ -595,11 +602,7 @@ pub fn column_pairs_error_product(
         ],
     )?;
     let k = crate::simd::column_product(columns, x_star, y_star, x, y);
-    Ok(InteractionErrorSums {
-        l_t_e: Vector6::new(k[0], k[1], k[2], k[3], k[4], k[5]),
-        sum_sq: k[6],
-        max_abs: k[7],
-    })
+    Ok(InteractionErrorSums::from_kernel(&k))
 }
 
 /// Which path [`LeastSquares::solve`] took.
