@@ -343,16 +343,19 @@ impl Ibvs {
     /// by the vectorised [`interaction_error_sums`] (both are `L*^+ e`: see
     /// `TaskModel::p`).
     fn desired_law(task: &TaskModel, f: &PointFeatures<'_>) -> Result<DesiredLaw> {
-        let law = if task.pinv_columns.is_empty() {
-            let sums =
-                interaction_error_sums(&task.x_star, &task.y_star, &task.inv_z_star, f.x(), f.y())?;
-            DesiredLaw {
-                q: task.p * sums.l_t_e,
-                sum_sq: sums.sum_sq,
-                max_abs: sums.max_abs,
-            }
+        let (x_star, y_star) = (&task.x_star, &task.y_star);
+        let (q, sums) = if task.pinv_columns.is_empty() {
+            let sums = interaction_error_sums(x_star, y_star, &task.inv_z_star, f.x(), f.y())?;
+            (task.p * sums.l_t_e, sums)
         } else {
-            Self::desired_law_columns(task, f)?
+            // K e over the stored columns of L*^+ (its `l_t_e` is K e)
+            let k_e = column_pairs_error_product(&task.pinv_columns, x_star, y_star, f.x(), f.y())?;
+            (k_e.l_t_e, k_e)
+        };
+        let law = DesiredLaw {
+            q,
+            sum_sq: sums.sum_sq,
+            max_abs: sums.max_abs,
         };
         if !law.sum_sq.is_finite() {
             // a non-finite s, or finite ones whose squares overflow (then the
@@ -362,25 +365,6 @@ impl Ibvs {
             }
         }
         Ok(law)
-    }
-
-    /// `sum_i K_i e_i` over the columns of `L*^+` (see `TaskModel::pinv_columns`),
-    /// vectorised by vs-geom (its length check cannot fail after
-    /// `check_inputs`).
-    #[inline]
-    fn desired_law_columns(task: &TaskModel, f: &PointFeatures<'_>) -> Result<DesiredLaw> {
-        let k_e = column_pairs_error_product(
-            &task.pinv_columns,
-            &task.x_star,
-            &task.y_star,
-            f.x(),
-            f.y(),
-        )?;
-        Ok(DesiredLaw {
-            q: k_e.l_t_e,
-            sum_sq: k_e.sum_sq,
-            max_abs: k_e.max_abs,
-        })
     }
 
     /// Fills `data.weights`, checks the values the law will read; returns the

@@ -266,16 +266,7 @@ impl NormalEquations {
         sy: &[f64],
         inverse_depth: bool,
     ) -> Result<f64> {
-        let n = x.len();
-        check_lengths!(
-            n,
-            [
-                ("points y", y.len()),
-                (what, z.len()),
-                ("measurements x", sx.len()),
-                ("measurements y", sy.len()),
-            ],
-        )?;
+        let n = check_measured(x, y, (what, z), sx, sy)?;
         let k = crate::simd::normal_sums(x, y, z, sx, sy, true, inverse_depth);
         self.add_sums(&k, n);
         Ok(k[crate::simd::N_SUMS])
@@ -336,16 +327,7 @@ impl NormalEquations {
         sy: &[f64],
         min_pivot_ratio: f64,
     ) -> Result<MeasuredSolve> {
-        let n = x.len();
-        check_lengths!(
-            n,
-            [
-                ("points y", y.len()),
-                ("inverse depths", inv_z.len()),
-                ("measurements x", sx.len()),
-                ("measurements y", sy.len()),
-            ],
-        )?;
+        let n = check_measured(x, y, ("inverse depths", inv_z), sx, sy)?;
         let sums = crate::simd::NormalSums::<true, true> {
             x,
             y,
@@ -383,6 +365,29 @@ impl NormalEquations {
         }
         solve_packed(&self.jtj, &self.jte, min_pivot_ratio)
     }
+}
+
+/// The number of points of the measured forms of [`NormalEquations`], after
+/// the check that the slices have one length (`z` named `what`).
+#[inline(always)]
+fn check_measured(
+    x: &[f64],
+    y: &[f64],
+    (what, z): (&'static str, &[f64]),
+    sx: &[f64],
+    sy: &[f64],
+) -> Result<usize> {
+    let n = x.len();
+    check_lengths!(
+        n,
+        [
+            ("points y", y.len()),
+            (what, z.len()),
+            ("measurements x", sx.len()),
+            ("measurements y", sy.len()),
+        ],
+    )?;
+    Ok(n)
 }
 
 /// The update of the packed upper triangle of `L^T L` (entry `(r, c)` at
@@ -586,7 +591,7 @@ pub fn interaction_error_sums(
 ///
 /// Slices of different lengths (`DimensionMismatch`, naming the first).
 pub fn column_pairs_error_product(
-    columns: &[[f64; 16]],
+    columns: &[[f64; crate::simd::COLUMN_PAIR]],
     x_star: &[f64],
     y_star: &[f64],
     x: &[f64],
