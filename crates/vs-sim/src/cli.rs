@@ -138,15 +138,30 @@ fn progress(cli: &Cli, len: usize) -> ProgressBar {
 /// them, writes their outputs and the suite's summary and index, and prints the
 /// comparison table.
 fn run_files(cli: &Cli, files: &[PathBuf]) -> Result<(), SimError> {
-    let mut sims = Vec::with_capacity(files.len());
+    let mut sims: Vec<(Simulation, PathBuf)> = Vec::with_capacity(files.len());
     for f in files {
         let (scn, path) = Scenario::from_file(f)?;
-        sims.push(Simulation::new(&scn, &path)?);
+        let sim = Simulation::new(&scn, &path)?;
+        if let Some((_, first)) = sims.iter().find(|(s, _)| s.name == sim.name) {
+            return Err(SimError::Invalid {
+                path: path.clone(),
+                key: "name".to_string(),
+                reason: format!(
+                    "`{}` is also the run name of {}: one would replace the other's outputs",
+                    sim.name,
+                    first.display()
+                ),
+            });
+        }
+        // an existing directory of that name that this program did not
+        // write is refused now, before anything is written
+        crate::output::check_replaceable(&cli.out.join(&sim.name))?;
+        sims.push((sim, path));
     }
     std::fs::create_dir_all(&cli.out).map_err(|e| SimError::io(&cli.out, e))?;
     let pb = progress(cli, sims.len());
     let mut summaries: Vec<RunSummary> = Vec::with_capacity(sims.len());
-    for sim in sims {
+    for (sim, _) in sims {
         pb.set_message(sim.name.clone());
         let out = sim.run(true)?;
         write_run(&cli.out, &out, !cli.no_figures)?;

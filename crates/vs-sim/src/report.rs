@@ -211,10 +211,7 @@ pub fn write_index(out_dir: &Path, runs: &[RunSummary]) -> Result<PathBuf, SimEr
         reason: e.to_string(),
     })?;
     let path = out_dir.join("index.html");
-    std::fs::write(&path, index_html(runs)).map_err(|e| SimError::Output {
-        path: path.clone(),
-        reason: e.to_string(),
-    })?;
+    crate::output::write_file_atomic(&path, index_html(runs).as_bytes())?;
     Ok(path)
 }
 

@@ -391,6 +391,14 @@ impl Scenario {
             key: key.to_string(),
             reason,
         };
+        if let Err(reason) = crate::output::check_name(&self.run_name(path)) {
+            let key = if self.name.is_some() {
+                "name"
+            } else {
+                "name (absent: the file's stem names the run)"
+            };
+            return Err(bad(key, reason));
+        }
         if !(self.period.is_finite() && self.period > 0.0) {
             return Err(bad(
                 "period",

@@ -89,8 +89,44 @@ pub fn merge_command(
         || default_out_dir(&meta.name, Shard::ALL),
         Path::to_path_buf,
     );
+    refuse_out_onto_input(&dir, inputs)?;
     let agg = write_outputs(&dir, &meta, &rows, plots)?;
     Ok((agg, dir))
+}
+
+/// `merge --out DIR` must not write into one of its inputs: its
+/// `episodes.csv` and `campaign.json` would be replaced by the merged ones.
+fn refuse_out_onto_input(dir: &Path, inputs: &[PathBuf]) -> Result<(), SimError> {
+    let Ok(out) = dir.canonicalize() else {
+        // `dir` does not exist yet: it is none of the (existing) inputs
+        return Ok(());
+    };
+    for input in inputs {
+        let input_dir = if input.is_dir() {
+            input.clone()
+        } else {
+            input
+                .parent()
+                .map_or_else(|| PathBuf::from("."), Path::to_path_buf)
+        };
+        let input_dir = if input_dir.as_os_str().is_empty() {
+            PathBuf::from(".")
+        } else {
+            input_dir
+        };
+        if input_dir.canonicalize().is_ok_and(|d| d == out) {
+            return Err(SimError::Invalid {
+                path: input.clone(),
+                key: "--out".to_string(),
+                reason: format!(
+                    "{} is this input's directory: merging into it would overwrite the \
+                     shard; choose another --out",
+                    dir.display()
+                ),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// The global `--out` of the command line, when the user gave one: its

@@ -7,7 +7,7 @@ use crate::campaign::rows::{EpisodeRow, read_rows, write_rows};
 use crate::campaign::runner::{Campaign, Shard};
 use crate::campaign::spec::{CompareSpec, SuccessSpec};
 use crate::error::SimError;
-use crate::output::write_json;
+use crate::output::{MARKER, Staging, write_file_atomic, write_file_atomic_with, write_json};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -35,6 +35,32 @@ pub struct CampaignMeta {
     pub comparisons: Vec<CompareSpec>,
     /// This directory's slice, `[i, n]` (`[1, 1]`: the whole campaign).
     pub shard: [usize; 2],
+    /// The hash of the whole resolved definition ([`definition_hash`]): the
+    /// campaign file's every key and the base scenario's content. Shards merge
+    /// only when it agrees.
+    pub definition: String,
+}
+
+/// A hash of the resolved campaign definition, `fnv1a64:<16 hex digits>`: FNV-1a
+/// (64 bits) over the JSON of the campaign file's keys (`base` left out) and of
+/// the base scenario as read. Any difference in `max_frames`, `eps`, the model
+/// error ranges, the base scenario or any other key changes it (collisions aside).
+/// The base's path and the shard do not enter it.
+pub fn definition_hash(campaign: &Campaign) -> String {
+    use std::hash::Hasher as _;
+    let mut spec = campaign.spec.clone();
+    spec.base = PathBuf::new();
+    let mut h = fnv::FnvHasher::default();
+    for part in [
+        serde_json::to_vec(&spec),
+        serde_json::to_vec(&campaign.base),
+    ] {
+        // serialising plain data to JSON cannot fail; an error would hash as empty
+        let bytes = part.unwrap_or_default();
+        h.write(&(bytes.len() as u64).to_le_bytes());
+        h.write(&bytes);
+    }
+    format!("fnv1a64:{:016x}", h.finish())
 }
 
 impl CampaignMeta {
@@ -51,6 +77,7 @@ impl CampaignMeta {
             success: s.success,
             comparisons: s.comparisons.clone(),
             shard: [shard.index, shard.count],
+            definition: definition_hash(campaign),
         }
     }
 
@@ -69,6 +96,11 @@ impl CampaignMeta {
 /// Writes the rows, the meta, the aggregate (JSON and markdown) and, with
 /// `plots`, the plots into `dir` (created if missing); returns the aggregate.
 ///
+/// Every file is first written into a fresh temporary directory inside `dir`,
+/// then each is renamed over its older version: a failure while writing (a
+/// full disk) leaves the older outputs as they were, and the files of one
+/// directory always come from one run.
+///
 /// # Errors
 ///
 /// [`SimError::Io`] or [`SimError::Output`] naming the file.
@@ -79,20 +111,35 @@ pub fn write_outputs(
     plots: bool,
 ) -> Result<Aggregate, SimError> {
     std::fs::create_dir_all(dir).map_err(|e| SimError::io(dir, e))?;
-    let csv_path = dir.join("episodes.csv");
-    let file = std::fs::File::create(&csv_path).map_err(|e| SimError::io(&csv_path, e))?;
-    write_rows(std::io::BufWriter::new(file), rows).map_err(|e| SimError::Output {
-        path: csv_path.clone(),
-        reason: e.to_string(),
+    let staging = Staging::new(dir, "campaign")?;
+    let tmp = staging.path();
+    let csv_path = tmp.join("episodes.csv");
+    write_file_atomic_with(&csv_path, |w| {
+        write_rows(w, rows).map_err(std::io::Error::other)
     })?;
-    write_json(&dir.join("campaign.json"), meta)?;
+    write_json(&tmp.join("campaign.json"), meta)?;
     let agg = meta.aggregate(rows);
-    write_json(&dir.join("aggregate.json"), &agg)?;
-    let md = dir.join("aggregate.md");
-    std::fs::write(&md, agg.to_markdown()).map_err(|e| SimError::io(&md, e))?;
+    write_json(&tmp.join("aggregate.json"), &agg)?;
+    write_file_atomic(&tmp.join("aggregate.md"), agg.to_markdown().as_bytes())?;
     if plots {
-        crate::campaign::plots::write_plots(&agg, rows, Some(meta.success.pose_m), dir)?;
+        crate::campaign::plots::write_plots(&agg, rows, Some(meta.success.pose_m), tmp)?;
     }
+    // every file is complete: move them over the older ones (renames within
+    // one directory do not need space)
+    let entries = std::fs::read_dir(tmp).map_err(|e| SimError::io(tmp, e))?;
+    for entry in entries {
+        let entry = entry.map_err(|e| SimError::io(tmp, e))?;
+        let name = entry.file_name();
+        if name == MARKER {
+            continue;
+        }
+        let to = dir.join(&name);
+        std::fs::rename(entry.path(), &to).map_err(|e| SimError::io(&to, e))?;
+    }
+    write_file_atomic(&dir.join(MARKER), b"written by vs-sim\n")?;
+    // `staging` is dropped here: its directory, now holding only the marker,
+    // is removed
+    drop(staging);
     Ok(agg)
 }
 
@@ -173,6 +220,17 @@ pub fn merge(inputs: &[PathBuf]) -> Result<(CampaignMeta, Vec<EpisodeRow>), SimE
                 return Err(bad(
                     "duration_range",
                     "bins, success rule or comparisons differ from the other shards'".to_string(),
+                ));
+            }
+            if m.definition != first.definition {
+                return Err(bad(
+                    "definition",
+                    format!(
+                        "{}, other shards have {}: the campaigns differ (a key of the \
+                         campaign file such as max_frames, eps or the model ranges, or \
+                         the base scenario)",
+                        m.definition, first.definition
+                    ),
                 ));
             }
         }

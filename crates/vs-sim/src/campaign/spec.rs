@@ -338,6 +338,14 @@ impl CampaignSpec {
             key: key.to_string(),
             reason,
         };
+        if let Err(reason) = crate::output::check_name(&self.campaign_name(path)) {
+            let key = if self.name.is_some() {
+                "name"
+            } else {
+                "name (absent: the file's stem names the campaign)"
+            };
+            return Err(bad(key, reason));
+        }
         if self.episodes == 0 {
             return Err(bad("episodes", "0 (must be >= 1)".to_string()));
         }
