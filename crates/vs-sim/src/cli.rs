@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 /// Visual servoing with missing features: the paper's experiments and your own
 /// scenarios.
 #[derive(Debug, Parser)]
-#[command(name = "vs-sim", version, about, long_about = None)]
+#[command(name = "vs-sim", version, about, long_about = None, after_help = EXIT_CODES)]
 pub struct Cli {
     /// Output directory.
     #[arg(long, global = true, default_value = "vs-sim-out")]
@@ -66,9 +66,35 @@ pub enum Command {
     },
 }
 
-/// Parses the arguments and runs; the error is printed by `main`.
-pub fn try_main() -> Result<(), SimError> {
+/// The exit codes, as `--help` prints them.
+pub const EXIT_CODES: &str = "Exit codes:
+  0  every run converged with the real camera on target (campaign, merge, check, list, show: done)
+  1  some run did not converge (the table shows its outcome and why)
+  2  bad input or an I/O error (nothing is written when an input is bad)";
+
+/// What a command ended with, as the process's exit code ([`EXIT_CODES`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Verdict {
+    /// Exit code 0.
+    Done,
+    /// Exit code 1: some run did not converge.
+    NotConverged,
+}
+
+impl Verdict {
+    /// The exit code.
+    pub fn code(self) -> i32 {
+        match self {
+            Verdict::Done => 0,
+            Verdict::NotConverged => 1,
+        }
+    }
+}
+
+/// Parses the arguments and runs; the error is printed by `main` (exit code 2).
+pub fn try_main() -> Result<Verdict, SimError> {
     let cli = Cli::parse();
+    let done = |r: Result<(), SimError>| r.map(|()| Verdict::Done);
     match &cli.command {
         None => {
             let files: Vec<PathBuf> = BUNDLED.iter().map(|n| bundled_path(n)).collect();
@@ -89,23 +115,26 @@ pub fn try_main() -> Result<(), SimError> {
                         .unwrap_or("")
                 );
             }
-            Ok(())
+            Ok(Verdict::Done)
         }
         Some(Command::Campaign {
             file,
             shard,
             threads,
-        }) => crate::campaign::cli_campaign(
+        }) => done(crate::campaign::cli_campaign(
             file,
             shard.as_deref(),
             *threads,
             &cli.out,
             cli.quiet,
             !cli.no_figures,
-        ),
-        Some(Command::Merge { files }) => {
-            crate::campaign::cli_merge(files, &cli.out, cli.quiet, !cli.no_figures)
-        }
+        )),
+        Some(Command::Merge { files }) => done(crate::campaign::cli_merge(
+            files,
+            &cli.out,
+            cli.quiet,
+            !cli.no_figures,
+        )),
         Some(Command::Check { files }) => {
             for f in files {
                 let (scn, path) = Scenario::from_file(f)?;
@@ -114,7 +143,7 @@ pub fn try_main() -> Result<(), SimError> {
                     println!("{}: ok ({})", f.display(), scn.run_name(&path));
                 }
             }
-            Ok(())
+            Ok(Verdict::Done)
         }
     }
 }
@@ -137,7 +166,7 @@ fn progress(cli: &Cli, len: usize) -> ProgressBar {
 /// Validates every file first (nothing is written if one is bad), then runs
 /// them, writes their outputs and the suite's summary and index, and prints the
 /// comparison table.
-fn run_files(cli: &Cli, files: &[PathBuf]) -> Result<(), SimError> {
+fn run_files(cli: &Cli, files: &[PathBuf]) -> Result<Verdict, SimError> {
     let mut sims: Vec<(Simulation, PathBuf)> = Vec::with_capacity(files.len());
     for f in files {
         let (scn, path) = Scenario::from_file(f)?;
@@ -164,17 +193,25 @@ fn run_files(cli: &Cli, files: &[PathBuf]) -> Result<(), SimError> {
     for (sim, _) in sims {
         pb.set_message(sim.name.clone());
         let out = sim.run(true)?;
-        write_run(&cli.out, &out, !cli.no_figures)?;
+        write_run(&cli.out, &out, sim.scenario(), !cli.no_figures)?;
         summaries.push(out.summary);
         pb.inc(1);
     }
     pb.finish_and_clear();
     write_suite(&cli.out, &summaries)?;
     if !cli.quiet {
-        println!("{}", crate::report::comparison_table(&summaries));
+        print!("{}", crate::report::comparison_table(&summaries));
+        println!(
+            "{}",
+            crate::report::wrap(crate::report::TABLE_LEGEND, crate::report::TABLE_WIDTH, 0)
+        );
         println!("outputs in {}", display(&cli.out));
     }
-    Ok(())
+    Ok(if summaries.iter().all(|s| s.outcome.is_converged()) {
+        Verdict::Done
+    } else {
+        Verdict::NotConverged
+    })
 }
 
 fn display(p: &Path) -> String {

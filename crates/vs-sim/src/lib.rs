@@ -45,6 +45,7 @@ pub mod cli;
 mod error;
 pub mod figures;
 pub mod log;
+mod outcome;
 pub mod output;
 pub mod report;
 pub mod run;
@@ -56,5 +57,6 @@ pub mod world;
 
 pub use error::SimError;
 pub use log::{FrameRecord, RunLog, RunSummary};
+pub use outcome::RunOutcome;
 pub use run::{RunOutput, Simulation};
 pub use scenario::Scenario;

@@ -149,10 +149,11 @@ pub struct RunSummary {
     pub correction: String,
     /// Rig kind (`free_flying`, `eye_in_hand`, `eye_to_hand`).
     pub rig: String,
-    /// True when every task converged.
+    /// True when every task converged and the real camera is on target
+    /// ([`crate::RunOutcome::Converged`]).
     pub converged: bool,
-    /// How the run ended (`converged`, `iteration_limit`, `diverged`, `too_few_features`, `duration`).
-    pub outcome: String,
+    /// How the run ended.
+    pub outcome: crate::RunOutcome,
     /// Frames simulated.
     pub frames: usize,
     /// Final `||s - s*||` (normalized units) over the features used by the law.

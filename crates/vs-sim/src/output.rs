@@ -16,6 +16,7 @@
 use crate::error::SimError;
 use crate::log::RunSummary;
 use crate::run::RunOutput;
+use crate::scenario::Scenario;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -233,23 +234,40 @@ pub fn write_file_atomic_with(
     Ok(())
 }
 
-/// Writes one run into `out/<name>/`: `log.csv`, `summary.json` and the
+/// Writes one run into `out/<name>/`: `log.csv`, `summary.json`, `scenario.toml` and the
 /// figures, built in a [`Staging`] directory and moved into place at the end,
 /// so that a failure leaves the older output of that name intact.
 ///
 /// # Errors
 ///
 /// As [`Staging::new`] and [`Staging::commit`]; write errors naming the file.
-pub fn write_run(out: &Path, run: &RunOutput, figures: bool) -> Result<PathBuf, SimError> {
+pub fn write_run(
+    out: &Path,
+    run: &RunOutput,
+    scenario: &Scenario,
+    figures: bool,
+) -> Result<PathBuf, SimError> {
     let staging = Staging::new(out, &run.summary.name)?;
     run.log.write_csv_file(staging.path())?;
-    write_run_extras(staging.path(), run, figures)?;
+    write_run_extras(staging.path(), run, scenario, figures)?;
     staging.commit()
 }
 
-/// `summary.json`, the sample image and the figures of a run, into `dir`.
-pub(crate) fn write_run_extras(dir: &Path, run: &RunOutput, figures: bool) -> Result<(), SimError> {
+/// `summary.json`, `scenario.toml` (the scenario as it ran, every default
+/// written out), the sample image and the figures of a run, into `dir`.
+pub(crate) fn write_run_extras(
+    dir: &Path,
+    run: &RunOutput,
+    scenario: &Scenario,
+    figures: bool,
+) -> Result<(), SimError> {
     write_json(&dir.join("summary.json"), &run.summary)?;
+    let toml_path = dir.join("scenario.toml");
+    let text = toml::to_string(scenario).map_err(|e| SimError::Output {
+        path: toml_path.clone(),
+        reason: e.to_string(),
+    })?;
+    write_file_atomic(&toml_path, text.as_bytes())?;
     if let Some(img) = &run.sample_image {
         crate::vision::write_sample_image(dir, img)?;
     }

@@ -11,31 +11,35 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// The columns of [`comparison_table`].
-pub const TABLE_COLUMNS: [&str; 12] = [
-    "name",
-    "prediction",
-    "correction",
-    "converged",
-    "frames",
-    "final error",
-    "pose error (m)",
-    "pose error (rad)",
-    "max prediction error (px)",
-    "prediction RMSE (px)",
-    "final depth error (m)",
-    "predicted frames",
+pub const TABLE_COLUMNS: [&str; 8] = [
+    "name", "scheme", "outcome", "frames", "error", "pose m", "pred px", "pred fr",
 ];
 
 /// The first columns of [`TABLE_COLUMNS`] are text (left-aligned), the rest right-aligned.
 const TEXT_COLUMNS: usize = 3;
 
+/// The terminal's width the table fits in.
+pub const TABLE_WIDTH: usize = 100;
+
+/// Spaces between two columns.
+const GAP: usize = 2;
+
 /// A float in scientific notation with 3 decimals (`1.234e-5`); non-finite
-/// values as Rust prints them (`NaN`, `inf`).
+/// values as `-` (a missing value, as `null` in the JSON).
 fn sci(v: f64) -> String {
     if v.is_finite() {
         format!("{v:.3e}")
     } else {
-        format!("{v}")
+        "-".to_string()
+    }
+}
+
+/// A float in scientific notation with 1 decimal (`1.2e-5`), `-` when not finite.
+fn short(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.1e}")
+    } else {
+        "-".to_string()
     }
 }
 
@@ -47,96 +51,147 @@ fn yes_no(b: bool) -> &'static str {
     if b { "yes" } else { "no" }
 }
 
+/// `prediction/correction` in short words: `pose/pose` is the pose prediction
+/// (8) with the pose correction (11), `pose/image` the same prediction with the
+/// image correction (9), `image/...` the image prediction (4)(5), `euler/...`
+/// the Euler pose integration.
+pub fn scheme_label(r: &RunSummary) -> String {
+    let p = match r.prediction.as_str() {
+        "pose_exact" => "pose",
+        "pose_euler" => "euler",
+        other => other,
+    };
+    let c = match r.correction.as_str() {
+        "image_pose" => "pose",
+        other => other,
+    };
+    format!("{p}/{c}")
+}
+
 /// The cells of one row of [`comparison_table`].
-fn table_row(r: &RunSummary) -> [String; 12] {
+fn table_row(r: &RunSummary) -> [String; 8] {
     [
         r.name.clone(),
-        r.prediction.clone(),
-        r.correction.clone(),
-        yes_no(r.converged).to_string(),
+        scheme_label(r),
+        r.outcome.label().to_string(),
         r.frames.to_string(),
-        sci(r.final_error),
-        sci(r.final_pose_error_m),
-        sci(r.final_pose_error_rad),
-        opt_sci(r.max_prediction_error_px),
-        opt_sci(r.prediction_rmse_px),
-        sci(r.final_depth_error_m),
+        short(r.final_error),
+        short(r.final_pose_error_m),
+        r.max_prediction_error_px
+            .map_or_else(|| "-".to_string(), short),
         r.predicted_frames.to_string(),
     ]
 }
 
-/// Escapes a markdown table cell: `|` would end the cell, a newline the row.
-fn md_cell(s: &str) -> String {
-    s.replace('|', "\\|").replace(['\n', '\r'], " ")
+/// `s` cut to `w` characters, the last one an ellipsis when cut.
+fn fit(s: &str, w: usize) -> String {
+    if s.chars().count() <= w {
+        s.to_string()
+    } else {
+        let mut out: String = s.chars().take(w.saturating_sub(1)).collect();
+        out.push('…');
+        out
+    }
 }
 
-/// A markdown table comparing the runs, one row per run, columns
-/// [`TABLE_COLUMNS`] (name, prediction, correction, converged, frames, final
-/// `||s - s*||`, final pose error in m and rad, largest and RMS prediction error
-/// in px, final depth error in m, frames with a predicted feature). Columns are padded
-/// so that the table also reads as plain text; floats are in scientific notation
-/// with 3 decimals, a missing prediction error is `-`.
+/// Words of `text` on lines of at most `width` characters, each line after the
+/// first indented by `indent` spaces (a word longer than a line stays whole).
+pub(crate) fn wrap(text: &str, width: usize, indent: usize) -> String {
+    let mut out = String::new();
+    let mut col = 0;
+    for word in text.split_whitespace() {
+        let len = word.chars().count();
+        if col > 0 && col + 1 + len > width {
+            out.push('\n');
+            out.push_str(&" ".repeat(indent));
+            col = indent;
+        } else if col > 0 {
+            out.push(' ');
+            col += 1;
+        }
+        out.push_str(word);
+        col += len;
+    }
+    out
+}
+
+/// The terminal report of a suite: one row per run, columns [`TABLE_COLUMNS`]
+/// (name, `prediction/correction` ([`scheme_label`]), outcome, frames, final
+/// `||s - s*||`, final pose error in m, largest prediction error in px, frames
+/// with a predicted feature), padded to fit [`TABLE_WIDTH`] columns (a long
+/// name is cut with an ellipsis), then one line per run that did not converge
+/// with its outcome's message, wrapped to the same width. Missing values are `-`.
 ///
 /// # Example
 ///
 /// ```
-/// use vs_sim::RunSummary;
+/// use vs_sim::{RunOutcome, RunSummary};
 /// let run = RunSummary {
 ///     name: "fig3".into(), prediction: "pose_exact".into(), correction: "image_pose".into(),
-///     rig: "free_flying".into(), converged: true, outcome: "converged".into(), frames: 412,
-///     final_error: 3.2e-5, final_true_error: 3.2e-5, final_pose_error_m: 1.1e-5,
+///     rig: "free_flying".into(), converged: false, outcome: RunOutcome::IterationLimit,
+///     frames: 412, final_error: 3.2e-5, final_true_error: 3.2e-5, final_pose_error_m: 1.1e-5,
 ///     final_pose_error_rad: 2.0e-5, max_prediction_error_px: Some(0.8),
-///     prediction_rmse_px: Some(0.3), frames_to_converge: Some(412),
+///     prediction_rmse_px: Some(0.3), frames_to_converge: None,
 ///     final_depth_error_m: 1e-7, predicted_frames: 120, pose_corrected_frames: 290,
-///     tasks_completed: 1,
+///     tasks_completed: 0,
 ///     vision: None,
 /// };
 /// let table = vs_sim::report::comparison_table(&[run]);
 /// let lines: Vec<&str> = table.lines().collect();
-/// assert_eq!(lines.len(), 3); // header, separator, one run
-/// assert!(lines[0].starts_with("| name"));
-/// assert!(lines[2].contains("| fig3 ") && lines[2].contains("8.000e-1"));
+/// assert_eq!(lines.len(), 3); // header, one run, its outcome's message
+/// assert!(lines[0].starts_with("name"));
+/// assert!(lines[1].contains("pose/pose") && lines[1].contains("iteration_limit"));
+/// assert!(lines[2].starts_with("fig3: iteration_limit: "));
+/// assert!(lines.iter().all(|l| l.chars().count() <= vs_sim::report::TABLE_WIDTH));
 /// ```
 pub fn comparison_table(runs: &[RunSummary]) -> String {
-    let rows: Vec<[String; 12]> = runs
-        .iter()
-        .map(|r| table_row(r).map(|c| md_cell(&c)))
-        .collect();
-    let mut widths = TABLE_COLUMNS.map(|h| h.chars().count().max(3));
+    let rows: Vec<[String; 8]> = runs.iter().map(table_row).collect();
+    let mut widths = TABLE_COLUMNS.map(|h| h.chars().count());
     for row in &rows {
         for (w, c) in widths.iter_mut().zip(row) {
             *w = (*w).max(c.chars().count());
         }
     }
+    let total = widths.iter().sum::<usize>() + GAP * (widths.len() - 1);
+    if total > TABLE_WIDTH {
+        // the name gives way first: every other column is short and needed whole
+        widths[0] = widths[0]
+            .saturating_sub(total - TABLE_WIDTH)
+            .max(TABLE_COLUMNS[0].len());
+    }
     let mut out = String::new();
-    // text left (name, prediction, correction), the rest right (numbers, yes/no)
-    let line = |out: &mut String, cells: &mut dyn Iterator<Item = String>| {
-        for (k, (c, w)) in cells.zip(widths).enumerate() {
+    let line = |out: &mut String, cells: &[String]| {
+        let mut l = String::new();
+        for (k, (c, w)) in cells.iter().zip(widths).enumerate() {
+            if k > 0 {
+                l.push_str(&" ".repeat(GAP));
+            }
+            let c = fit(c, w);
             if k < TEXT_COLUMNS {
-                let _ = write!(out, "| {c:<w$} ");
+                let _ = write!(l, "{c:<w$}");
             } else {
-                let _ = write!(out, "| {c:>w$} ");
+                let _ = write!(l, "{c:>w$}");
             }
         }
-        out.push_str("|\n");
+        out.push_str(l.trim_end());
+        out.push('\n');
     };
-    line(&mut out, &mut TABLE_COLUMNS.iter().map(|h| h.to_string()));
-    line(
-        &mut out,
-        &mut widths.iter().enumerate().map(|(k, w)| {
-            if k < TEXT_COLUMNS {
-                "-".repeat(*w)
-            } else {
-                // markdown right alignment
-                format!("{}:", "-".repeat(w - 1))
-            }
-        }),
-    );
-    for row in rows {
-        line(&mut out, &mut row.into_iter());
+    line(&mut out, &TABLE_COLUMNS.map(str::to_string));
+    for row in &rows {
+        line(&mut out, row);
+    }
+    for r in runs.iter().filter(|r| !r.outcome.is_converged()) {
+        let text = format!("{}: {}", r.name, r.outcome);
+        out.push_str(&wrap(&text, TABLE_WIDTH, 4));
+        out.push('\n');
     }
     out
 }
+
+/// The legend printed under [`comparison_table`].
+pub const TABLE_LEGEND: &str = "scheme: prediction/correction; error: final ||s - s*|| \
+(normalized); pose m: final true pose error; pred px: largest prediction error; pred fr: \
+frames with a predicted feature";
 
 /// Escapes text for HTML element content and attribute values.
 fn html(s: &str) -> String {
@@ -169,27 +224,64 @@ fn url_segment(s: &str) -> String {
     out
 }
 
-/// The figures linked from each run's section: file name and caption.
-const FIGURES: [(&str, &str); 3] = [
+/// The figures linked from each run's section, when the run's directory holds
+/// them: file name and caption.
+pub const FIGURES: [(&str, &str); 4] = [
     ("image.svg", "image-plane paths"),
     ("errors.svg", "feature errors e_i(t)"),
     ("depth.svg", "depth errors |Z_m,i - Z_i|"),
+    (
+        "sample.png",
+        "rendered frame with detections and predictions",
+    ),
 ];
 
-const STYLE: &str = "body{font-family:sans-serif;margin:1.5em;color:#222}\
-table{border-collapse:collapse;font-size:14px}\
-th,td{border:1px solid #bbb;padding:4px 8px}\
-th{background:#eee}td.num{text-align:right;font-family:monospace}\
+const STYLE: &str = "body{font-family:sans-serif;margin:1.5em;color:#222;max-width:1360px}\
+table{border-collapse:collapse;font-size:13px}\
+th,td{border:1px solid #bbb;padding:3px 6px}\
+th{background:#eee;font-weight:normal}td.num{text-align:right;font-family:monospace}\
 td.yes{color:#060}td.no{color:#a00}\
 figure{display:inline-block;margin:0 1em 1em 0;vertical-align:top}\
-figure img{max-width:100%;border:1px solid #ddd}\
+figure img{width:420px;border:1px solid #ddd}\
+pre{background:#f6f6f6;padding:0.6em;font-size:12px;overflow-x:auto}\
+dl{display:grid;grid-template-columns:max-content auto;gap:2px 12px;font-size:14px}\
+dt{color:#555}dd{margin:0;font-family:monospace}\
 section{margin-top:2em}";
 
-/// Writes `out_dir/index.html` (creating `out_dir` if needed): a table of the runs
-/// with every [`RunSummary`] field, then for each run its three figures
-/// (`<run>/image.svg`, `<run>/errors.svg`, `<run>/depth.svg`, as `<img>`) and
-/// links to `<run>/log.csv` and `<run>/summary.json`. Links are relative, so the
-/// directory can be moved or served as it is. Returns the path written.
+/// The columns of the index's table (the rest of each summary is in the run's
+/// section): header and tooltip.
+const INDEX_COLUMNS: [(&str, &str); 13] = [
+    ("name", "run name"),
+    ("scheme", "prediction/correction"),
+    ("rig", "free_flying, eye_in_hand or eye_to_hand"),
+    ("outcome", "how the run ended"),
+    ("frames", "frames simulated"),
+    (
+        "error",
+        "final ||s - s*|| of the values the law used, normalized",
+    ),
+    ("true error", "final ||s_true - s*||, normalized"),
+    ("pose (m)", "final true pose error, m"),
+    ("pose (rad)", "final true pose error, rad"),
+    (
+        "pred max (px)",
+        "largest prediction error against the truth, px",
+    ),
+    (
+        "pred RMSE (px)",
+        "RMS prediction error against the truth, px",
+    ),
+    ("depth (m)", "largest final |Z_m - Z|, m"),
+    ("predicted", "frames with a predicted feature"),
+];
+
+/// Writes `out_dir/index.html` (creating `out_dir` if needed): a table of the
+/// runs (13 columns that fit a 1400 px window; missing values are `-`), then
+/// for each run every field of its [`RunSummary`], the outcome's message, its
+/// figures ([`FIGURES`], those present in `out_dir/<run>/`, each linked),
+/// links to `<run>/log.csv`, `<run>/summary.json` and `<run>/scenario.toml`, and
+/// the scenario's text when `<run>/scenario.toml` exists. Links are relative,
+/// so the directory can be moved or served as it is. Returns the path written.
 ///
 /// # Errors
 ///
@@ -211,12 +303,36 @@ pub fn write_index(out_dir: &Path, runs: &[RunSummary]) -> Result<PathBuf, SimEr
         reason: e.to_string(),
     })?;
     let path = out_dir.join("index.html");
-    crate::output::write_file_atomic(&path, index_html(runs).as_bytes())?;
+    let runs: Vec<RunPage> = runs
+        .iter()
+        .map(|r| {
+            let dir = out_dir.join(&r.name);
+            RunPage {
+                summary: r,
+                figures: FIGURES
+                    .iter()
+                    .filter(|(f, _)| dir.join(f).is_file())
+                    .copied()
+                    .collect(),
+                scenario: std::fs::read_to_string(dir.join("scenario.toml")).ok(),
+            }
+        })
+        .collect();
+    crate::output::write_file_atomic(&path, index_html(&runs).as_bytes())?;
     Ok(path)
 }
 
+/// What the index shows of one run.
+struct RunPage<'a> {
+    summary: &'a RunSummary,
+    /// The figures found in the run's directory.
+    figures: Vec<(&'static str, &'static str)>,
+    /// The scenario's text, when the run's directory holds it.
+    scenario: Option<String>,
+}
+
 /// The page [`write_index`] writes.
-fn index_html(runs: &[RunSummary]) -> String {
+fn index_html(runs: &[RunPage]) -> String {
     let mut h = String::new();
     h.push_str("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n");
     h.push_str("<title>Visual servoing with missing features: runs</title>\n");
@@ -224,37 +340,19 @@ fn index_html(runs: &[RunSummary]) -> String {
     h.push_str("<h1>Visual servoing with missing features: runs</h1>\n");
     let _ = writeln!(
         h,
-        "<p>{} run(s). Errors in normalized image units unless stated; \
-         the pose error is the distance between the final and the desired pose.</p>",
+        "<p>{} run(s). Errors in normalized image units unless stated; the pose error is \
+         the distance between the final true pose and the desired one. A dash is a value \
+         that does not exist (nothing predicted, a point behind the camera).</p>",
         runs.len()
     );
 
-    // the table: every field of RunSummary
     h.push_str("<table>\n<thead><tr>");
-    for head in [
-        "name",
-        "prediction",
-        "correction",
-        "rig",
-        "converged",
-        "outcome",
-        "frames",
-        "final error",
-        "final true error",
-        "final pose error (m)",
-        "final pose error (rad)",
-        "max prediction error (px)",
-        "prediction RMSE (px)",
-        "frames to converge",
-        "final depth error (m)",
-        "predicted frames",
-        "pose corrected frames",
-        "tasks completed",
-    ] {
-        let _ = write!(h, "<th>{}</th>", html(head));
+    for (head, tip) in INDEX_COLUMNS {
+        let _ = write!(h, "<th title=\"{}\">{}</th>", html(tip), html(head));
     }
     h.push_str("</tr></thead>\n<tbody>\n");
-    for r in runs {
+    for page in runs {
+        let r = page.summary;
         let text = |h: &mut String, s: &str| {
             let _ = write!(h, "<td>{}</td>", html(s));
         };
@@ -268,12 +366,10 @@ fn index_html(runs: &[RunSummary]) -> String {
             html(&url_segment(&r.name)),
             html(&r.name)
         );
-        text(&mut h, &r.prediction);
-        text(&mut h, &r.correction);
+        text(&mut h, &scheme_label(r));
         text(&mut h, &r.rig);
-        let yes = yes_no(r.converged);
-        let _ = write!(h, "<td class=\"{yes}\">{yes}</td>");
-        text(&mut h, &r.outcome);
+        let class = yes_no(r.outcome.is_converged());
+        let _ = write!(h, "<td class=\"{class}\">{}</td>", html(r.outcome.label()));
         num(&mut h, r.frames.to_string());
         num(&mut h, sci(r.final_error));
         num(&mut h, sci(r.final_true_error));
@@ -281,53 +377,103 @@ fn index_html(runs: &[RunSummary]) -> String {
         num(&mut h, sci(r.final_pose_error_rad));
         num(&mut h, opt_sci(r.max_prediction_error_px));
         num(&mut h, opt_sci(r.prediction_rmse_px));
-        num(
-            &mut h,
-            r.frames_to_converge
-                .map_or_else(|| "-".to_string(), |k| k.to_string()),
-        );
         num(&mut h, sci(r.final_depth_error_m));
         num(&mut h, r.predicted_frames.to_string());
-        num(&mut h, r.pose_corrected_frames.to_string());
-        num(&mut h, r.tasks_completed.to_string());
         h.push_str("</tr>\n");
     }
     h.push_str("</tbody>\n</table>\n");
 
-    // one section per run
-    for r in runs {
-        let dir = html(&url_segment(&r.name));
-        let name = html(&r.name);
-        let _ = writeln!(h, "<section id=\"run-{dir}\">\n<h2>{name}</h2>");
-        let _ = writeln!(
-            h,
-            "<p>prediction <b>{}</b>, correction <b>{}</b>, rig <b>{}</b>: {} after {} frames \
-             ({} predicted). <a href=\"{dir}/log.csv\">log.csv</a> · \
-             <a href=\"{dir}/summary.json\">summary.json</a></p>",
-            html(&r.prediction),
-            html(&r.correction),
-            html(&r.rig),
-            html(&r.outcome),
-            r.frames,
-            r.predicted_frames
-        );
-        for (file, caption) in FIGURES {
-            let _ = writeln!(
-                h,
-                "<figure><a href=\"{dir}/{file}\"><img src=\"{dir}/{file}\" alt=\"{name}: {cap}\" \
-                 width=\"640\"></a><figcaption>{cap}</figcaption></figure>",
-                cap = html(caption)
-            );
-        }
-        h.push_str("</section>\n");
+    for page in runs {
+        run_section(&mut h, page);
     }
     h.push_str("</body>\n</html>\n");
     h
 }
 
+/// One run's section: every summary field, the outcome's message, the figures,
+/// the links and the scenario.
+fn run_section(h: &mut String, page: &RunPage) {
+    let r = page.summary;
+    let dir = html(&url_segment(&r.name));
+    let name = html(&r.name);
+    let _ = writeln!(h, "<section id=\"run-{dir}\">\n<h2>{name}</h2>");
+    let _ = writeln!(
+        h,
+        "<p><b>{}</b>{}</p>",
+        html(r.outcome.label()),
+        r.outcome
+            .message()
+            .map_or_else(String::new, |m| format!(": {}", html(&m)))
+    );
+    h.push_str("<dl>\n");
+    let field = |h: &mut String, k: &str, v: String| {
+        let _ = writeln!(h, "<dt>{}</dt><dd>{}</dd>", html(k), html(&v));
+    };
+    field(h, "prediction", r.prediction.clone());
+    field(h, "correction", r.correction.clone());
+    field(h, "rig", r.rig.clone());
+    field(
+        h,
+        "converged (real camera on target)",
+        yes_no(r.converged).to_string(),
+    );
+    field(h, "frames", r.frames.to_string());
+    field(
+        h,
+        "frames to converge",
+        r.frames_to_converge
+            .map_or_else(|| "-".to_string(), |k| k.to_string()),
+    );
+    field(h, "final error", sci(r.final_error));
+    field(h, "final true error", sci(r.final_true_error));
+    field(h, "final pose error (m)", sci(r.final_pose_error_m));
+    field(h, "final pose error (rad)", sci(r.final_pose_error_rad));
+    field(
+        h,
+        "max prediction error (px)",
+        opt_sci(r.max_prediction_error_px),
+    );
+    field(h, "prediction RMSE (px)", opt_sci(r.prediction_rmse_px));
+    field(h, "final depth error (m)", sci(r.final_depth_error_m));
+    field(h, "predicted frames", r.predicted_frames.to_string());
+    field(
+        h,
+        "pose corrected frames",
+        r.pose_corrected_frames.to_string(),
+    );
+    field(h, "tasks completed", r.tasks_completed.to_string());
+    h.push_str("</dl>\n");
+    let _ = writeln!(
+        h,
+        "<p><a href=\"{dir}/log.csv\">log.csv</a> · <a href=\"{dir}/summary.json\">summary.json</a>{}</p>",
+        if page.scenario.is_some() {
+            format!(" · <a href=\"{dir}/scenario.toml\">scenario.toml</a>")
+        } else {
+            String::new()
+        }
+    );
+    for (file, caption) in &page.figures {
+        let _ = writeln!(
+            h,
+            "<figure><a href=\"{dir}/{file}\"><img src=\"{dir}/{file}\" alt=\"{name}: {cap}\"></a>\
+             <figcaption>{name}: {cap}</figcaption></figure>",
+            cap = html(caption)
+        );
+    }
+    if let Some(text) = &page.scenario {
+        let _ = writeln!(
+            h,
+            "<details><summary>scenario</summary><pre>{}</pre></details>",
+            html(text)
+        );
+    }
+    h.push_str("</section>\n");
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::RunOutcome;
 
     fn run(name: &str, pred_err: Option<f64>) -> RunSummary {
         RunSummary {
@@ -336,7 +482,7 @@ mod tests {
             correction: "image".into(),
             rig: "eye_in_hand".into(),
             converged: false,
-            outcome: "diverged".into(),
+            outcome: RunOutcome::Diverged,
             frames: 7,
             final_error: 0.25,
             final_true_error: f64::NAN,
@@ -353,6 +499,14 @@ mod tests {
         }
     }
 
+    fn page(r: &RunSummary) -> RunPage<'_> {
+        RunPage {
+            summary: r,
+            figures: FIGURES.to_vec(),
+            scenario: Some("[target]\npoints = [[0, 0, 0]] # <b>".to_string()),
+        }
+    }
+
     #[test]
     fn escapes_html_and_urls() {
         assert_eq!(
@@ -366,43 +520,62 @@ mod tests {
     }
 
     #[test]
-    fn table_has_one_aligned_row_per_run() {
-        let t = comparison_table(&[run("a|b", None), run("long-run-name", Some(12.5))]);
+    fn table_fits_100_columns_with_outcome_and_messages() {
+        let mut long = run(&"a-very-long-run-name-".repeat(4), Some(12.5));
+        long.outcome = RunOutcome::ConvergedOffTarget {
+            true_error: 0.4,
+            pose_error_m: 2.3,
+            pose_error_rad: 1.0,
+        };
+        let mut ok = run("ok", None);
+        ok.outcome = RunOutcome::Converged;
+        ok.converged = true;
+        let t = comparison_table(&[run("diverging", None), long, ok]);
         let lines: Vec<&str> = t.lines().collect();
-        assert_eq!(lines.len(), 4);
-        // every line has the same width: columns are padded
-        let w = lines[0].chars().count();
-        assert!(lines.iter().all(|l| l.chars().count() == w), "{t}");
-        assert!(lines[2].starts_with("| a\\|b "));
         assert!(
-            lines[2].contains(" - "),
-            "missing prediction error is `-`: {t}"
+            lines.iter().all(|l| l.chars().count() <= TABLE_WIDTH),
+            "{t}"
         );
-        assert!(lines[3].contains("1.250e1"));
-        assert!(lines[2].contains(" no |"), "converged column: {t}");
-        // 12 columns: 13 separators per line, the escaped `|` aside
-        assert_eq!(lines[3].matches('|').count(), 13);
-        // empty suite: header and separator only
-        assert_eq!(comparison_table(&[]).lines().count(), 2);
+        // header, three rows, then a message per run that did not converge
+        assert!(lines[1].starts_with("diverging ") && lines[1].contains("diverged"));
+        assert!(lines[1].contains("image/image"));
+        assert!(lines[2].contains('…') && lines[2].contains("converged_off_target"));
+        assert!(lines[2].contains("1.2e1"), "prediction error: {t}");
+        assert!(
+            lines[3].starts_with("ok ") && lines[3].contains(" - "),
+            "{t}"
+        );
+        assert!(lines[4].starts_with("diverging: diverged: "), "{t}");
+        assert!(t.contains("pose error 2.300e0 m"), "{t}");
+        assert!(!t.contains("ok: "), "no message for a convergence: {t}");
+        assert_eq!(comparison_table(&[]).lines().count(), 1);
     }
 
     #[test]
-    fn index_escapes_names_and_shows_every_field() {
-        let page = index_html(&[run("<script>", Some(1.0))]);
-        assert!(!page.contains("<script>"));
-        assert!(page.contains("&lt;script&gt;"));
-        assert!(page.contains("%3Cscript%3E/image.svg"));
-        // NaN is printed, not hidden
-        assert!(page.contains("<td class=\"num\">NaN</td>"));
-        // one column per RunSummary field: counted from its serialized form, so
-        // that a field added to RunSummary without a column fails here
-        let run = run("x", None);
-        let fields = serde_json::to_value(&run)
+    fn index_escapes_names_dashes_missing_values_and_shows_every_field() {
+        let bad = run("<script>", Some(1.0));
+        let page_html = index_html(&[page(&bad)]);
+        assert!(!page_html.contains("<script>"));
+        assert!(page_html.contains("&lt;script&gt;"));
+        assert!(page_html.contains("%3Cscript%3E/image.svg"));
+        assert!(page_html.contains("%3Cscript%3E/sample.png"));
+        // the scenario's text, escaped
+        assert!(page_html.contains("# &lt;b&gt;"));
+        // NaN is a dash, never printed
+        assert!(!page_html.contains("NaN") && !page_html.contains("inf<"));
+        assert!(page_html.contains("<td class=\"num\">-</td>"));
+        // every RunSummary field is shown: counted from its serialized form, so
+        // that a field added to RunSummary without a line here fails
+        let r = run("x", None);
+        let fields = serde_json::to_value(&r)
             .ok()
             .and_then(|v| v.as_object().map(|o| o.len()))
             .unwrap_or(0);
         assert!(fields > 10, "RunSummary serializes to an object");
-        assert_eq!(page.matches("<th>").count(), fields);
-        assert_eq!(page.matches("<td").count(), fields);
+        let one = index_html(&[page(&r)]);
+        // the name is the heading, the outcome the paragraph under it
+        assert_eq!(one.matches("<dt>").count(), fields - 2);
+        assert_eq!(one.matches("<th ").count(), INDEX_COLUMNS.len());
+        assert_eq!(one.matches("<td").count(), INDEX_COLUMNS.len());
     }
 }

@@ -10,6 +10,7 @@
 
 use crate::error::SimError;
 use crate::log::{FrameRecord, RunLog, RunSummary};
+use crate::outcome::RunOutcome;
 use crate::scenario::{MeasurementMode, RigSpec, Scenario};
 use crate::sensor::Sensor;
 use crate::vision::RenderedSensor;
@@ -130,8 +131,8 @@ impl Simulation {
         if config.weight_window.is_none() {
             config.weight_window = Some(sensor.window);
         }
-        let ibvs =
-            Ibvs::new(config, tasks, scenario.stop).map_err(|e| invalid(path, "control", e))?;
+        let ibvs = Ibvs::new(config, tasks, scenario.stop.rule())
+            .map_err(|e| invalid(path, "control", e))?;
         let world = build_world(scenario, path, &c_m_o0, seed)?;
         let rendered = match scenario.measurement.mode {
             MeasurementMode::Analytic => None,
@@ -180,7 +181,7 @@ impl Simulation {
         let velocity_sigma = self.scenario.noise.velocity_sigma;
         let mut rendered = self.rendered.clone();
         let mut k = 0usize;
-        let outcome = loop {
+        let ended = loop {
             let t = k as f64 * tau;
             let c_m_o = world.c_m_o();
             let w_m_c = world.w_m_c();
@@ -197,7 +198,7 @@ impl Simulation {
                     edata.point_features(),
                     &mut meas,
                 ) {
-                    break format!("failed: vision: {e}");
+                    break Ended::Failed(format!("vision: {e}"));
                 }
             } else {
                 self.sensor.observe(
@@ -213,7 +214,7 @@ impl Simulation {
             }
             let report = match self.estimator.correct(&mut edata, &meas) {
                 Ok(r) => r,
-                Err(e) => break format!("failed: {e}"),
+                Err(e) => break Ended::Failed(e.to_string()),
             };
             if let Some(r) = rendered.as_mut() {
                 r.after_correction(edata.point_features(), edata.c_m_o_model(), &self.o_points);
@@ -234,7 +235,7 @@ impl Simulation {
             }
             let out = match out {
                 Ok(o) => o,
-                Err(e) => break format!("failed: {e}"),
+                Err(e) => break Ended::Failed(e.to_string()),
             };
             stats.frame(&cam, &s_used, &measured, &s_true, report.pose_corrected);
             if let Status::TaskSwitched { .. } = out.status {
@@ -254,7 +255,7 @@ impl Simulation {
                 };
                 match world.step(&cmd, tau) {
                     Ok(v) => v,
-                    Err(e) => break format!("failed: {e}"),
+                    Err(e) => break Ended::Failed(e.to_string()),
                 }
             };
             stats.last_error = out.error_norm;
@@ -284,7 +285,7 @@ impl Simulation {
                 if o == StopOutcome::Converged {
                     stats.tasks_completed += 1;
                 }
-                break outcome_name(o).to_string();
+                break Ended::Stop(o);
             }
             let reported = if velocity_sigma > 0.0 {
                 noisy(&applied, velocity_sigma, &mut rng)
@@ -292,7 +293,7 @@ impl Simulation {
                 applied
             };
             if let Err(e) = self.estimator.predict(&mut edata, &reported, tau) {
-                break format!("failed: {e}");
+                break Ended::Failed(e.to_string());
             }
             k += 1;
         };
@@ -318,7 +319,24 @@ impl Simulation {
             None => (None, None),
         };
         let scheme = self.estimator.scheme();
-        let converged = outcome == "converged";
+        let outcome = match ended {
+            Ended::Stop(StopOutcome::Converged) => {
+                if self.scenario.stop.on_target(final_true_error, dt, dr) {
+                    RunOutcome::Converged
+                } else {
+                    RunOutcome::ConvergedOffTarget {
+                        true_error: final_true_error,
+                        pose_error_m: dt,
+                        pose_error_rad: dr,
+                    }
+                }
+            }
+            Ended::Stop(StopOutcome::IterationLimit) => RunOutcome::IterationLimit,
+            Ended::Stop(StopOutcome::Diverged) => RunOutcome::Diverged,
+            Ended::Stop(StopOutcome::TooFewFeatures) => RunOutcome::TooFewFeatures,
+            Ended::Failed(message) => RunOutcome::Failed { message },
+        };
+        let converged = outcome.is_converged();
         let summary = RunSummary {
             name: self.name.clone(),
             prediction: match scheme.prediction {
@@ -415,13 +433,12 @@ impl Stats {
     }
 }
 
-fn outcome_name(o: StopOutcome) -> &'static str {
-    match o {
-        StopOutcome::Converged => "converged",
-        StopOutcome::IterationLimit => "iteration_limit",
-        StopOutcome::Diverged => "diverged",
-        StopOutcome::TooFewFeatures => "too_few_features",
-    }
+/// Why the loop ended, before the truth is consulted.
+enum Ended {
+    /// The law's stop rule.
+    Stop(StopOutcome),
+    /// A step returned an error.
+    Failed(String),
 }
 
 fn vec6(p: &Pose) -> [f64; 6] {

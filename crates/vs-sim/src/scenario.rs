@@ -43,9 +43,9 @@ pub struct Scenario {
     /// unless given.
     #[serde(default)]
     pub control: IbvsConfig,
-    /// Stop and task-switching rule (vs-control's `Switching`).
+    /// Stop and task-switching rule, and the truth tolerances of a convergence.
     #[serde(default)]
-    pub stop: Switching,
+    pub stop: StopSpec,
     /// What the camera sees.
     #[serde(default)]
     pub visibility: VisibilitySpec,
@@ -63,6 +63,93 @@ pub struct Scenario {
 
 fn default_period() -> f64 {
     0.04
+}
+
+/// The `[stop]` table: the law's stop and task-switching rule (its first four
+/// keys, vs-control's rule) and the tolerances against the truth that tell a
+/// convergence of the real camera from a convergence of the estimate alone
+/// ([`crate::RunOutcome::ConvergedOffTarget`]).
+///
+/// The default tolerances (1e-2 normalized, 1 cm, 0.02 rad) sit between what
+/// noise and calibration errors leave and what a wrong model gives: pixel noise
+/// of sigma px moves the true features by about `sqrt(2 N) sigma / px` (3.5e-4
+/// for 4 points, 0.1 px, px = 800) and a 1 % focal error the depth by 1 %
+/// (5 mm at 0.5 m), while a pose model gone wrong leaves the camera decimetres
+/// to metres away.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct StopSpec {
+    /// Convergence threshold on `||s - s*||_2` of the values the law uses
+    /// (normalized, > 0). Default 1e-5.
+    pub eps: f64,
+    /// Consecutive frames below `eps` needed (>= 1). Default 5.
+    pub frames: usize,
+    /// Frames of the whole sequence at most (>= 1). Default 10000.
+    pub max_iterations: usize,
+    /// `||s - s*||` above this ends the run as diverged (> `eps`; infinity
+    /// disables it). Default 10.
+    pub diverge_above: f64,
+    /// Largest true `||s_true - s*||` (normalized, over every feature) of a
+    /// convergence (> 0; infinity disables the check). Default 1e-2.
+    pub true_error: f64,
+    /// Largest true translation error of a convergence, m (> 0). Default 0.01.
+    pub pose_m: f64,
+    /// Largest true rotation error of a convergence, rad (> 0). Default 0.02.
+    pub pose_rad: f64,
+}
+
+impl Default for StopSpec {
+    fn default() -> Self {
+        let rule = Switching::default();
+        Self {
+            eps: rule.eps,
+            frames: rule.frames,
+            max_iterations: rule.max_iterations,
+            diverge_above: rule.diverge_above,
+            true_error: 1e-2,
+            pose_m: 0.01,
+            pose_rad: 0.02,
+        }
+    }
+}
+
+impl StopSpec {
+    /// The law's stop rule (the first four keys).
+    pub fn rule(&self) -> Switching {
+        Switching {
+            eps: self.eps,
+            frames: self.frames,
+            max_iterations: self.max_iterations,
+            diverge_above: self.diverge_above,
+        }
+    }
+
+    /// True when the true errors are within the tolerances (a NaN error is not).
+    pub fn on_target(&self, true_error: f64, pose_m: f64, pose_rad: f64) -> bool {
+        true_error <= self.true_error && pose_m <= self.pose_m && pose_rad <= self.pose_rad
+    }
+
+    fn validate(&self, path: &Path) -> Result<(), SimError> {
+        self.rule().validate().map_err(|e| SimError::Invalid {
+            path: path.to_path_buf(),
+            key: "stop".to_string(),
+            reason: e.to_string(),
+        })?;
+        for (key, v) in [
+            ("stop.true_error", self.true_error),
+            ("stop.pose_m", self.pose_m),
+            ("stop.pose_rad", self.pose_rad),
+        ] {
+            if !(v > 0.0) {
+                return Err(SimError::Invalid {
+                    path: path.to_path_buf(),
+                    key: key.to_string(),
+                    reason: format!("{v} (must be > 0; infinity disables the check)"),
+                });
+            }
+        }
+        Ok(())
+    }
 }
 
 /// The target: its points in the object frame and its initial poses.
@@ -482,6 +569,7 @@ impl Scenario {
             }
         }
         self.measurement.validate(path)?;
+        self.stop.validate(path)?;
         if !(self.calibration.focal_relative.is_finite()
             && self.calibration.focal_relative > -0.5
             && self.calibration.principal_point_px.is_finite())

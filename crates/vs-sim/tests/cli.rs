@@ -135,3 +135,86 @@ fn list_and_check() {
     let o = vs_sim(&["check", file.to_str().expect("utf8")]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
+
+/// GOOD with every feature hidden by an occluder over the whole image from the
+/// start and a wrong initial model: the pose prediction drives the predicted
+/// features to `s*` while the real camera goes elsewhere.
+fn off_target() -> String {
+    GOOD.replace(
+        "model_c_m_o = [0.0, 0.0, 0.6, 0.0, 0.0, 0.1]",
+        "model_c_m_o = [0.05, 0.0, 0.9, 0.0, 0.0, 0.3]",
+    )
+    .replace(
+        "prediction = \"image\"",
+        "prediction = { pose = \"exact\" }",
+    ) + "[[visibility.occluder]]\nrect = { u_min = 0.0, v_min = 0.0, u_max = 640.0, v_max = 480.0 }\n"
+}
+
+#[test]
+fn exit_codes_and_outcomes() {
+    let dir = scratch("exit");
+    let good = dir.join("good.toml");
+    let off = dir.join("off.toml");
+    std::fs::write(&good, GOOD).expect("write");
+    std::fs::write(&off, off_target()).expect("write");
+    let out = dir.join("out");
+    let run = |files: &[&PathBuf]| {
+        let mut args = vec!["run".to_string()];
+        args.extend(files.iter().map(|f| f.to_string_lossy().into_owned()));
+        args.extend(["--out".to_string(), out.to_string_lossy().into_owned()]);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        vs_sim(&args)
+    };
+    // 0: every run converged on target
+    let o = run(&[&good]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    // 1: the estimate converged, the real camera did not; the table says so
+    let o = run(&[&good, &off]);
+    assert_eq!(o.status.code(), Some(1));
+    let table = String::from_utf8_lossy(&o.stdout);
+    assert!(table.lines().all(|l| l.chars().count() <= 100), "{table}");
+    assert!(
+        table.contains("converged_off_target") && table.contains("off: converged_off_target: "),
+        "{table}"
+    );
+    let json = std::fs::read_to_string(out.join("off/summary.json")).expect("json");
+    let v: serde_json::Value = serde_json::from_str(&json).expect("json");
+    assert_eq!(v["outcome"]["kind"], "converged_off_target", "{json}");
+    assert_eq!(v["converged"], false);
+    let pose = v["outcome"]["pose_error_m"].as_f64().expect("a number");
+    assert!(pose > 0.05, "the true pose error is carried: {pose}");
+    let html = std::fs::read_to_string(out.join("index.html")).expect("html");
+    assert!(html.contains("converged_off_target") && !html.contains("NaN"));
+    // a tolerance that accepts that pose: converged again
+    let lenient = dir.join("lenient.toml");
+    std::fs::write(
+        &lenient,
+        off_target().replace(
+            "eps = 1e-4",
+            "eps = 1e-4\ntrue_error = 10.0\npose_m = 10.0\npose_rad = 10.0",
+        ),
+    )
+    .expect("write");
+    assert_eq!(run(&[&lenient]).status.code(), Some(0));
+    // 2: bad input, nothing run
+    let bad = dir.join("bad.toml");
+    std::fs::write(
+        &bad,
+        GOOD.replace("eps = 1e-4", "eps = 1e-4\npose_m = -1.0"),
+    )
+    .expect("write");
+    let o = run(&[&good, &bad]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("stop.pose_m"));
+    // --help documents the codes
+    let help = String::from_utf8_lossy(&vs_sim(&["--help"]).stdout).into_owned();
+    assert!(
+        help.contains("Exit codes:") && help.contains("  1  "),
+        "{help}"
+    );
+}

@@ -8,6 +8,7 @@
 
 use std::path::{Path, PathBuf};
 use vs_geom::{CameraIntrinsics, ImagePoint, ImageWindow, Twist};
+use vs_sim::RunOutcome;
 use vs_sim::figures::{
     FIGURE_STEMS, MEASURED_CURVE, MEASURED_PATH, PREDICTED, TIME_PLOT_SIZE, WINDOW,
     image_figure_size, write_figures,
@@ -487,7 +488,11 @@ fn summary(name: &str, predicted: bool) -> RunSummary {
         correction: if predicted { "image_pose" } else { "image" }.into(),
         rig: "free_flying".into(),
         converged: predicted,
-        outcome: if predicted { "converged" } else { "diverged" }.into(),
+        outcome: if predicted {
+            RunOutcome::Converged
+        } else {
+            RunOutcome::Diverged
+        },
         frames: 120,
         final_error: 1.25e-5,
         final_true_error: 1.5e-5,
@@ -572,11 +577,13 @@ fn index_links_every_figure_log_and_summary() {
     for l in &links {
         assert!(out.0.join(decode(l)).exists(), "dangling link {l}");
     }
-    // every RunSummary field has its column
+    // every RunSummary field is shown
     assert!(html.contains("pose corrected frames") && html.contains("tasks completed"));
     assert!(html.contains("4.500e0") && html.contains("1.500e0") && html.contains(">110<"));
+    assert!(!html.contains("NaN"), "missing values are dashes");
 
+    // header, two runs, the message of the one that diverged
     let table = comparison_table(&runs);
-    assert_eq!(table.lines().count(), 4);
-    assert!(table.contains("fig3") && table.contains("4.500e0"));
+    assert_eq!(table.lines().count(), 4, "{table}");
+    assert!(table.contains("fig3") && table.contains("4.5e0"));
 }

@@ -7,6 +7,7 @@ use crate::campaign::strategy::Strategy;
 use crate::error::SimError;
 use crate::log::RunLog;
 use crate::log::RunSummary;
+use crate::outcome::RunOutcome;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -57,10 +58,13 @@ pub struct EpisodeRow {
     pub focal_relative: f64,
     /// Principal-point error of the estimator, px.
     pub principal_point_px: f64,
-    /// How the run ended (`converged`, `iteration_limit`, `diverged`,
-    /// `too_few_features`, `failed: ...`).
+    /// How the run ended: [`crate::RunOutcome::label`] (`converged`,
+    /// `converged_off_target`, `iteration_limit`, `diverged`,
+    /// `too_few_features`), with the message for `joint_limit: ...` and
+    /// `failed: ...`.
     pub outcome: String,
-    /// The stop rule's convergence.
+    /// The run converged with the real camera on target
+    /// ([`crate::RunOutcome::is_converged`]).
     pub converged: bool,
     /// The campaign's success rule ([`SuccessSpec`]).
     pub success: bool,
@@ -149,13 +153,26 @@ impl OutageStats {
     }
 }
 
-/// The success rule: the run ended by convergence or by the frame limit (not
-/// by divergence, too few features or a failure) with the final true camera
-/// pose within `success.pose_m` and `success.pose_rad` of the desired one.
+/// The success rule: the run ended by a convergence of the estimate or by the
+/// frame limit (not by divergence, too few features, a joint limit or a
+/// failure) with the final true camera pose within `success.pose_m` and
+/// `success.pose_rad` of the desired one. The campaign's own tolerances decide,
+/// not the `[stop]` ones: a `converged_off_target` run within them succeeds.
 pub fn is_success(summary: &RunSummary, success: &SuccessSpec) -> bool {
-    matches!(summary.outcome.as_str(), "converged" | "iteration_limit")
-        && summary.final_pose_error_m <= success.pose_m
+    matches!(
+        summary.outcome,
+        RunOutcome::Converged | RunOutcome::ConvergedOffTarget { .. } | RunOutcome::IterationLimit
+    ) && summary.final_pose_error_m <= success.pose_m
         && summary.final_pose_error_rad <= success.pose_rad
+}
+
+/// The `outcome` column: the label, with the message where the row's other
+/// columns do not already tell it (a joint limit, a failure).
+fn row_outcome(outcome: &RunOutcome) -> String {
+    match outcome {
+        RunOutcome::JointLimit { .. } | RunOutcome::Failed { .. } => outcome.to_string(),
+        _ => outcome.label().to_string(),
+    }
 }
 
 impl EpisodeRow {
@@ -191,7 +208,7 @@ impl EpisodeRow {
             velocity_sigma: episode.velocity_sigma,
             focal_relative: episode.focal_relative,
             principal_point_px: episode.principal_point_px,
-            outcome: summary.outcome.clone(),
+            outcome: row_outcome(&summary.outcome),
             converged: summary.converged,
             success: is_success(summary, success),
             frames: summary.frames,

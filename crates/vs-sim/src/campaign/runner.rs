@@ -211,7 +211,9 @@ fn failed_summary(sim: &Simulation, e: &SimError) -> RunSummary {
         correction: String::new(),
         rig: sim.scenario().rig.kind().to_string(),
         converged: false,
-        outcome: format!("failed: {e}"),
+        outcome: crate::RunOutcome::Failed {
+            message: e.to_string(),
+        },
         frames: 0,
         final_error: f64::NAN,
         final_true_error: f64::NAN,

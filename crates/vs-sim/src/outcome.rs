@@ -1,0 +1,162 @@
+//! How a run ended: the stop rule's verdict checked against the truth the
+//! simulator owns.
+//!
+//! The control law stops on the estimate: `||s - s*|| < eps` over the values it
+//! used (measured or predicted). A wrong pose model can satisfy that test while
+//! the real camera is far from the goal; the simulator knows the real camera,
+//! so a convergence of the estimate is reported as [`RunOutcome::Converged`]
+//! only when the true features and the true pose are also within the `[stop]`
+//! tolerances ([`crate::scenario::StopSpec`]), and as
+//! [`RunOutcome::ConvergedOffTarget`] otherwise.
+
+use serde::Serialize;
+use std::fmt;
+
+/// How a run ended (`summary.json`'s `outcome`, tagged by `kind`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum RunOutcome {
+    /// The last task converged on the estimate (`||s - s*|| < eps` for
+    /// `frames` frames) and the real camera is on target: the true feature
+    /// error and the true pose error are within the `[stop]` tolerances.
+    Converged,
+    /// The estimate converged but the real camera did not: the true error or
+    /// the true pose error exceeds its `[stop]` tolerance. Counted as a failure.
+    ConvergedOffTarget {
+        /// `||s_true - s*||` over every feature, normalized (NaN: a point is
+        /// behind the camera).
+        true_error: f64,
+        /// Distance between the true and the desired pose, m.
+        pose_error_m: f64,
+        /// Rotation angle between the true and the desired pose, rad.
+        pose_error_rad: f64,
+    },
+    /// `max_iterations` frames went by without convergence.
+    IterationLimit,
+    /// `||s - s*||` exceeded `diverge_above`.
+    Diverged,
+    /// Fewer features were usable than the law needs.
+    TooFewFeatures,
+    /// A joint left its URDF limits (the arm stops there).
+    JointLimit {
+        /// The joint's name in the URDF.
+        joint: String,
+        /// Its position, rad (or m for a prismatic joint).
+        position: f64,
+        /// The lower limit.
+        lower: f64,
+        /// The upper limit.
+        upper: f64,
+    },
+    /// A step of the loop returned an error (the message names it).
+    Failed {
+        /// The error.
+        message: String,
+    },
+}
+
+impl RunOutcome {
+    /// The outcome's name: `converged`, `converged_off_target`,
+    /// `iteration_limit`, `diverged`, `too_few_features`, `joint_limit`, `failed`.
+    pub fn label(&self) -> &'static str {
+        match self {
+            RunOutcome::Converged => "converged",
+            RunOutcome::ConvergedOffTarget { .. } => "converged_off_target",
+            RunOutcome::IterationLimit => "iteration_limit",
+            RunOutcome::Diverged => "diverged",
+            RunOutcome::TooFewFeatures => "too_few_features",
+            RunOutcome::JointLimit { .. } => "joint_limit",
+            RunOutcome::Failed { .. } => "failed",
+        }
+    }
+
+    /// True only for [`RunOutcome::Converged`]: the real camera reached the goal.
+    pub fn is_converged(&self) -> bool {
+        matches!(self, RunOutcome::Converged)
+    }
+
+    /// True when the law's stop rule ended the run on convergence of the
+    /// estimate, whether or not the truth agrees.
+    pub fn estimate_converged(&self) -> bool {
+        matches!(
+            self,
+            RunOutcome::Converged | RunOutcome::ConvergedOffTarget { .. }
+        )
+    }
+
+    /// What went wrong, in a sentence (`None` for a convergence).
+    pub fn message(&self) -> Option<String> {
+        match self {
+            RunOutcome::Converged => None,
+            RunOutcome::ConvergedOffTarget {
+                true_error,
+                pose_error_m,
+                pose_error_rad,
+            } => Some(format!(
+                "the estimate converged, the real camera did not: true feature error {}, \
+                 pose error {pose_error_m:.3e} m, {pose_error_rad:.3e} rad",
+                if true_error.is_finite() {
+                    format!("{true_error:.3e}")
+                } else {
+                    "undefined (a point is behind the camera)".to_string()
+                }
+            )),
+            RunOutcome::IterationLimit => {
+                Some("the frame limit (`stop.max_iterations`) was reached".to_string())
+            }
+            RunOutcome::Diverged => Some("||s - s*|| exceeded `stop.diverge_above`".to_string()),
+            RunOutcome::TooFewFeatures => {
+                Some("fewer features were usable than the law needs".to_string())
+            }
+            RunOutcome::JointLimit {
+                joint,
+                position,
+                lower,
+                upper,
+            } => Some(format!(
+                "joint `{joint}` at {position:.4} left its limits [{lower:.4}, {upper:.4}]"
+            )),
+            RunOutcome::Failed { message } => Some(message.clone()),
+        }
+    }
+}
+
+impl fmt::Display for RunOutcome {
+    /// The label, then `: ` and the message for anything but a convergence.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.message() {
+            None => f.write_str(self.label()),
+            Some(m) => write!(f, "{}: {m}", self.label()),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn labels_and_messages() {
+        assert_eq!(RunOutcome::Converged.to_string(), "converged");
+        assert!(RunOutcome::Converged.is_converged());
+        let off = RunOutcome::ConvergedOffTarget {
+            true_error: f64::NAN,
+            pose_error_m: 2.3,
+            pose_error_rad: 0.5,
+        };
+        assert!(!off.is_converged() && off.estimate_converged());
+        let text = off.to_string();
+        assert!(text.starts_with("converged_off_target: "), "{text}");
+        assert!(text.contains("2.300e0 m") && text.contains("behind the camera"));
+        let j = RunOutcome::JointLimit {
+            joint: "elbow_joint".into(),
+            position: 3.2,
+            lower: -3.0,
+            upper: 3.0,
+        };
+        assert!(j.to_string().contains("`elbow_joint`"));
+        let json = serde_json::to_value(&j).unwrap_or_default();
+        assert_eq!(json["kind"], "joint_limit");
+        assert_eq!(json["joint"], "elbow_joint");
+    }
+}
