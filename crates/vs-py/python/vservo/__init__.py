@@ -1,0 +1,80 @@
+"""vservo: image-based visual servoing that keeps working when features are
+missing (Cazy et al., ICRA 2015), from Python.
+
+The per-frame step, as in the Rust crates::
+
+    report = est.correct(s, visible)          # (9) or (10)(11)
+    out = law.control(est, t)                 # (14): camera twist
+    q_dot = rig.joint_velocity(q, out.twist)  # eJe^+ eVc c_v
+    est.predict(displacement=c0_m_c1)         # (4)(5) or (8)
+
+See docs/python.md.
+"""
+
+from ._errors import Error, InvalidValueError, NotFoundError, ShapeError
+from ._vservo import (
+    Camera,
+    ControlOutput,
+    CorrectionReport,
+    Detector,
+    Estimator,
+    EyeInHand,
+    EyeToHand,
+    Ibvs,
+    Measurements,
+    Robot,
+    StopRule,
+    Task,
+    Tracker,
+    __version__,
+    bundled_robots,
+    bundled_urdf,
+    check_scenario,
+    pose_matrix,
+    pose_vector,
+    project,
+    run_campaign,
+    run_scenario,
+    twist_exp,
+    twist_log,
+)
+
+#: The paper's four prediction/correction schemes, by their scenario names.
+SCHEMES = (
+    "image_pred_image_corr",
+    "image_pred_pose_corr",
+    "pose_pred_image_corr",
+    "pose_pred_pose_corr",
+)
+
+__all__ = [
+    "Camera",
+    "ControlOutput",
+    "CorrectionReport",
+    "Detector",
+    "Error",
+    "Estimator",
+    "EyeInHand",
+    "EyeToHand",
+    "Ibvs",
+    "InvalidValueError",
+    "Measurements",
+    "NotFoundError",
+    "Robot",
+    "SCHEMES",
+    "ShapeError",
+    "StopRule",
+    "Task",
+    "Tracker",
+    "__version__",
+    "bundled_robots",
+    "bundled_urdf",
+    "check_scenario",
+    "pose_matrix",
+    "pose_vector",
+    "project",
+    "run_campaign",
+    "run_scenario",
+    "twist_exp",
+    "twist_log",
+]

@@ -1,0 +1,202 @@
+//! vs-geom for Python: the pinhole camera, the projection of target points and
+//! the SE(3) exponential and logarithm.
+
+use crate::arrays::{Dim, f64_2d, pose, pose_out, twist, twist_out};
+use crate::errors::{IntoPy, value_error};
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
+use pyo3::prelude::*;
+use vs_geom::{CameraIntrinsics, ImagePoint, Pixel, Twist};
+
+/// Pinhole intrinsics: `u = u0 + px x`, `v = v0 + py y` (pixels), with the
+/// image size.
+///
+/// Args:
+///     px, py: focal length over pixel width / height (pixels, > 0).
+///     u0, v0: principal point (pixels).
+///     width, height: image size (pixels, > 0).
+#[pyclass(module = "vservo", frozen, name = "Camera")]
+#[derive(Clone, Copy, Debug)]
+pub struct PyCamera {
+    pub(crate) inner: CameraIntrinsics,
+}
+
+#[pymethods]
+impl PyCamera {
+    #[new]
+    #[pyo3(signature = (px=800.0, py=800.0, u0=320.0, v0=240.0, width=640, height=480))]
+    fn new(px: f64, py: f64, u0: f64, v0: f64, width: u32, height: u32) -> PyResult<Self> {
+        Ok(Self {
+            inner: CameraIntrinsics::new(px, py, u0, v0, width, height).py_err()?,
+        })
+    }
+
+    /// Focal length over pixel width, pixels.
+    #[getter]
+    fn px(&self) -> f64 {
+        self.inner.px
+    }
+    /// Focal length over pixel height, pixels.
+    #[getter]
+    fn py(&self) -> f64 {
+        self.inner.py
+    }
+    /// Principal point column, pixels.
+    #[getter]
+    fn u0(&self) -> f64 {
+        self.inner.u0
+    }
+    /// Principal point row, pixels.
+    #[getter]
+    fn v0(&self) -> f64 {
+        self.inner.v0
+    }
+    /// Image width, pixels.
+    #[getter]
+    fn width(&self) -> u32 {
+        self.inner.width
+    }
+    /// Image height, pixels.
+    #[getter]
+    fn height(&self) -> u32 {
+        self.inner.height
+    }
+
+    /// Normalized coordinates (N, 2) to pixels (N, 2).
+    fn to_pixels<'py>(
+        &self,
+        py: Python<'py>,
+        s: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let a = f64_2d(s, "s", Dim::Any("N"), Dim::Is(2))?;
+        let v = a.as_array();
+        let out = PyArray2::<f64>::zeros(py, [v.nrows(), 2], false);
+        {
+            let mut w = out.readwrite();
+            let mut o = w.as_array_mut();
+            for i in 0..v.nrows() {
+                let p = self
+                    .inner
+                    .to_pixel(&ImagePoint::new(v[(i, 0)], v[(i, 1)]));
+                o[(i, 0)] = p.u;
+                o[(i, 1)] = p.v;
+            }
+        }
+        Ok(out)
+    }
+
+    /// Pixels (N, 2) to normalized coordinates (N, 2).
+    fn to_normalized<'py>(
+        &self,
+        py: Python<'py>,
+        uv: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let a = f64_2d(uv, "uv", Dim::Any("N"), Dim::Is(2))?;
+        let v = a.as_array();
+        let out = PyArray2::<f64>::zeros(py, [v.nrows(), 2], false);
+        {
+            let mut w = out.readwrite();
+            let mut o = w.as_array_mut();
+            for i in 0..v.nrows() {
+                let s = self
+                    .inner
+                    .to_normalized(&Pixel::new(v[(i, 0)], v[(i, 1)]));
+                o[(i, 0)] = s.x;
+                o[(i, 1)] = s.y;
+            }
+        }
+        Ok(out)
+    }
+
+    fn __repr__(&self) -> String {
+        let c = &self.inner;
+        format!(
+            "Camera(px={}, py={}, u0={}, v0={}, width={}, height={})",
+            c.px, c.py, c.u0, c.v0, c.width, c.height
+        )
+    }
+}
+
+/// Projects target points: `s_i = (X_i/Z_i, Y_i/Z_i)` and `Z_i` of
+/// `cP_i = cMo oP_i`.
+///
+/// Args:
+///     c_m_o: the target pose in the camera, 4 x 4 or 6-vector.
+///     o_points: (N, 3) points in the target frame, metres.
+///
+/// Returns:
+///     (s, z): (N, 2) normalized coordinates and (N,) depths.
+///
+/// Raises:
+///     InvalidValueError: a point at or behind the camera, or non-finite input.
+#[pyfunction]
+pub fn project<'py>(
+    py: Python<'py>,
+    c_m_o: &Bound<'py, PyAny>,
+    o_points: &Bound<'py, PyAny>,
+) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>)> {
+    let m = pose(c_m_o, "c_m_o")?;
+    let pts = crate::predict::points3(o_points, "o_points")?;
+    let n = pts.len();
+    let mut s = vec![ImagePoint::default(); n];
+    let mut z = vec![0.0; n];
+    vs_geom::project_points(&m, &pts, &mut s, &mut z).py_err()?;
+    let s_out = PyArray2::<f64>::zeros(py, [n, 2], false);
+    {
+        let mut w = s_out.readwrite();
+        let mut o = w.as_array_mut();
+        for (i, p) in s.iter().enumerate() {
+            o[(i, 0)] = p.x;
+            o[(i, 1)] = p.y;
+        }
+    }
+    Ok((s_out, PyArray1::from_vec(py, z)))
+}
+
+/// The SE(3) exponential: the displacement `exp(dt v^)` (4 x 4) of a constant
+/// twist `v = (vx, vy, vz, wx, wy, wz)` held for `dt` seconds, expressed in the
+/// moving frame: `aMb(t + dt) = aMb(t) exp(dt v^)`.
+#[pyfunction]
+#[pyo3(signature = (v, dt=1.0))]
+pub fn twist_exp<'py>(
+    py: Python<'py>,
+    v: &Bound<'py, PyAny>,
+    dt: f64,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let t = twist(v, "v")?;
+    if !dt.is_finite() {
+        return Err(value_error(format!("dt = {dt}: must be finite")));
+    }
+    Ok(pose_out(py, &t.exp(dt)))
+}
+
+/// The SE(3) logarithm: the twist `v` (6,) with `exp(v^) = aMb` (the inverse
+/// of [`twist_exp`] at `dt = 1`).
+#[pyfunction]
+pub fn twist_log<'py>(
+    py: Python<'py>,
+    a_m_b: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let p = pose(a_m_b, "a_m_b")?;
+    Ok(twist_out(py, &Twist::log(&p)))
+}
+
+/// A pose (4 x 4 or 6-vector) as the 6-vector `(t, theta u)`.
+#[pyfunction]
+pub fn pose_vector<'py>(
+    py: Python<'py>,
+    a_m_b: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let p = pose(a_m_b, "a_m_b")?;
+    Ok(PyArray1::from_slice(py, p.to_vector6().as_slice()))
+}
+
+/// A pose (4 x 4 or 6-vector) as its 4 x 4 homogeneous matrix (checked: a
+/// rotation block that is not orthonormal is refused).
+#[pyfunction]
+pub fn pose_matrix<'py>(
+    py: Python<'py>,
+    a_m_b: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let p = pose(a_m_b, "a_m_b")?;
+    Ok(pose_out(py, &p))
+}

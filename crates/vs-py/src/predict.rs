@@ -1,0 +1,453 @@
+//! vs-predict for Python: the estimator (model and data in one object), its
+//! measurements and the report of a correction.
+
+use crate::arrays::{Dim, bool_1d, f64_2d, pose, pose_out, twist};
+use crate::errors::{IntoPy, value_error};
+use crate::geom::PyCamera;
+use nalgebra::Point3;
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
+use pyo3::prelude::*;
+use vs_geom::{ImagePoint, Pixel, Pose};
+use vs_predict::{
+    Correction, CorrectionReport, Estimator, EstimatorData, FallbackReason, Measurements,
+    PoseCorrectionThresholds, Scheme,
+};
+
+/// (N, 3) float64 target points.
+pub fn points3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<Point3<f64>>> {
+    let a = f64_2d(obj, name, Dim::Any("N"), Dim::Is(3))?;
+    let v = a.as_array();
+    Ok((0..v.nrows())
+        .map(|i| Point3::new(v[(i, 0)], v[(i, 1)], v[(i, 2)]))
+        .collect())
+}
+
+/// Writes (N, 2) coordinates and an optional (N,) visibility mask into `meas`
+/// (pixels converted with `camera` when it is given).
+fn fill_measurements(
+    meas: &mut Measurements,
+    s: &Bound<'_, PyAny>,
+    visible: Option<&Bound<'_, PyAny>>,
+    camera: Option<&PyCamera>,
+) -> PyResult<()> {
+    let n = meas.len();
+    let name = if camera.is_some() { "uv" } else { "s" };
+    let a = f64_2d(s, name, Dim::Is(n), Dim::Is(2))?;
+    let v = a.as_array();
+    let mask = visible
+        .map(|m| bool_1d(m, "visible", Dim::Is(n)))
+        .transpose()?;
+    let mask = mask.as_ref().map(|m| m.as_array());
+    for i in 0..n {
+        let shown = mask.as_ref().is_none_or(|m| m[i]);
+        if !shown {
+            meas.hide(i);
+            continue;
+        }
+        let (a0, a1) = (v[(i, 0)], v[(i, 1)]);
+        if !(a0.is_finite() && a1.is_finite()) {
+            return Err(value_error(format!(
+                "{name}[{i}] = ({a0}, {a1}): a visible feature must be finite"
+            )));
+        }
+        let p = match camera {
+            Some(c) => c.inner.to_normalized(&Pixel::new(a0, a1)),
+            None => ImagePoint::new(a0, a1),
+        };
+        meas.set(i, p);
+    }
+    Ok(())
+}
+
+/// One frame's measurements of the N features, with their visibility.
+///
+/// Args:
+///     n: number of features (all hidden at first).
+#[pyclass(module = "vservo", name = "Measurements")]
+#[derive(Clone, Debug)]
+pub struct PyMeasurements {
+    pub(crate) inner: Measurements,
+}
+
+#[pymethods]
+impl PyMeasurements {
+    #[new]
+    fn new(n: usize) -> PyResult<Self> {
+        if n == 0 {
+            return Err(value_error("n = 0: at least one feature"));
+        }
+        Ok(Self {
+            inner: Measurements::new(n),
+        })
+    }
+
+    /// Sets the features from normalized coordinates `s` (N, 2); `visible`
+    /// (N,) bool hides the features where it is False (default: all visible).
+    #[pyo3(signature = (s, visible=None))]
+    fn set(&mut self, s: &Bound<'_, PyAny>, visible: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+        fill_measurements(&mut self.inner, s, visible, None)
+    }
+
+    /// Sets the features from pixel coordinates `uv` (N, 2) converted with
+    /// `camera`; `visible` as in `set`.
+    #[pyo3(signature = (uv, camera, visible=None))]
+    fn set_pixels(
+        &mut self,
+        uv: &Bound<'_, PyAny>,
+        camera: &PyCamera,
+        visible: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<()> {
+        fill_measurements(&mut self.inner, uv, visible, Some(camera))
+    }
+
+    /// Hides feature `i`.
+    fn hide(&mut self, i: usize) -> PyResult<()> {
+        if i >= self.inner.len() {
+            return Err(value_error(format!(
+                "feature index {i} out of range (N = {})",
+                self.inner.len()
+            )));
+        }
+        self.inner.hide(i);
+        Ok(())
+    }
+
+    /// Hides every feature.
+    fn hide_all(&mut self) {
+        self.inner.hide_all();
+    }
+
+    /// Number of visible features.
+    #[getter]
+    fn n_visible(&self) -> usize {
+        self.inner.n_visible()
+    }
+
+    /// (N, 2) normalized coordinates (meaningful where visible).
+    #[getter]
+    fn s<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let n = self.inner.len();
+        let out = PyArray2::<f64>::zeros(py, [n, 2], false);
+        {
+            let mut w = out.readwrite();
+            let mut o = w.as_array_mut();
+            for i in 0..n {
+                o[(i, 0)] = self.inner.x()[i];
+                o[(i, 1)] = self.inner.y()[i];
+            }
+        }
+        out
+    }
+
+    /// (N,) visibility flags.
+    #[getter]
+    fn visible<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
+        PyArray1::from_slice(py, self.inner.visible())
+    }
+
+    fn __len__(&self) -> usize {
+        self.inner.len()
+    }
+}
+
+/// What one `Estimator.correct` did.
+#[pyclass(module = "vservo", frozen, name = "CorrectionReport")]
+#[derive(Clone, Copy, Debug)]
+pub struct PyCorrectionReport {
+    inner: CorrectionReport,
+}
+
+#[pymethods]
+impl PyCorrectionReport {
+    /// Features measured this frame (M).
+    #[getter]
+    fn measured(&self) -> usize {
+        self.inner.measured
+    }
+    /// Whether (10)(11) corrected the pose model this frame.
+    #[getter]
+    fn pose_corrected(&self) -> bool {
+        self.inner.pose_corrected
+    }
+    /// Why the pose was not corrected (a sentence), or None.
+    #[getter]
+    fn fallback(&self) -> Option<String> {
+        self.inner.fallback.map(|f| f.to_string())
+    }
+    /// The kind of fallback: "too_few_points", "ill_conditioned",
+    /// "step_behind_camera", or None.
+    #[getter]
+    fn fallback_kind(&self) -> Option<&'static str> {
+        self.inner.fallback.map(|f| match f {
+            FallbackReason::TooFewPoints { .. } => "too_few_points",
+            FallbackReason::IllConditioned { .. } => "ill_conditioned",
+            FallbackReason::StepBehindCamera { .. } => "step_behind_camera",
+        })
+    }
+    /// Gauss-Newton updates applied.
+    #[getter]
+    fn iterations(&self) -> usize {
+        self.inner.iterations
+    }
+    /// RMS of `s - f_s(x_m)` over the measured coordinates after correction.
+    #[getter]
+    fn residual(&self) -> f64 {
+        self.inner.residual
+    }
+    /// RMS of `s - s_m` over the measured coordinates before correction.
+    #[getter]
+    fn innovation(&self) -> f64 {
+        self.inner.innovation
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "CorrectionReport(measured={}, pose_corrected={}, iterations={}, residual={:e}, innovation={:e})",
+            self.inner.measured,
+            self.inner.pose_corrected,
+            self.inner.iterations,
+            self.inner.residual,
+            self.inner.innovation
+        )
+    }
+}
+
+/// The scheme of a name used in scenario files and summaries
+/// (`"pose_pred_pose_corr"`, ...), with the Gauss-Newton iterations and
+/// tolerance of a pose correction.
+fn scheme_of(name: &str, iterations: Option<usize>, tolerance: Option<f64>) -> PyResult<Scheme> {
+    let mut scheme: Scheme = name.parse().py_err()?;
+    if iterations.is_some() || tolerance.is_some() {
+        match scheme.correction {
+            Correction::ImagePose { .. } => {
+                scheme.correction = Correction::ImagePose {
+                    iterations: iterations.unwrap_or(1),
+                    tolerance: tolerance.unwrap_or(0.0),
+                };
+            }
+            Correction::Image => {
+                return Err(value_error(format!(
+                    "scheme {name:?}: iterations and tolerance belong to a pose correction (*_pose_corr)"
+                )));
+            }
+        }
+    }
+    Ok(scheme)
+}
+
+/// The feature estimator: prediction while features are missing, correction
+/// when they are measured (the model and its data, sized once).
+///
+/// Args:
+///     o_points: (N, 3) target points in the object frame, metres.
+///     scheme: one of "image_pred_image_corr", "image_pred_pose_corr",
+///         "pose_pred_image_corr", "pose_pred_pose_corr" (the paper's four),
+///         "pose_euler_pred_image_corr", "pose_euler_pred_pose_corr".
+///     c_m_o_model: the initial model x_m(t0) of the target pose in the
+///         camera, 4 x 4 or 6-vector.
+///     iterations, tolerance: Gauss-Newton updates per correction (10) and
+///         their stop tolerance, for the *_pose_corr schemes.
+///     min_points, min_pivot_ratio: when the measured subset may correct the
+///         pose (default 3 points, pivot ratio 1e-8).
+#[pyclass(module = "vservo", name = "Estimator")]
+#[derive(Clone, Debug)]
+pub struct PyEstimator {
+    pub(crate) est: Estimator,
+    pub(crate) data: EstimatorData,
+    scratch: Measurements,
+}
+
+impl PyEstimator {
+    /// `predict` with an already-parsed motion.
+    fn predict_motion(&mut self, motion: Motion) -> PyResult<()> {
+        match motion {
+            Motion::Twist(c_v, tau) => self.est.predict(&mut self.data, &c_v, tau).py_err(),
+            Motion::Displacement(c0_m_c1) => {
+                // the constant twist over one unit of time whose exponential is
+                // the displacement: exp(1 * log(c0Mc1)^) = c0Mc1
+                let c_v = vs_geom::Twist::log(&c0_m_c1);
+                self.est.predict(&mut self.data, &c_v, 1.0).py_err()
+            }
+        }
+    }
+}
+
+/// The camera motion over a prediction.
+enum Motion {
+    Twist(vs_geom::Twist, f64),
+    Displacement(Pose),
+}
+
+#[pymethods]
+impl PyEstimator {
+    #[new]
+    #[pyo3(signature = (o_points, scheme="pose_pred_pose_corr", c_m_o_model=None, *, iterations=None, tolerance=None, min_points=3, min_pivot_ratio=vs_geom::FAST_PATH_MIN_PIVOT_RATIO))]
+    fn new(
+        o_points: &Bound<'_, PyAny>,
+        scheme: &str,
+        c_m_o_model: Option<&Bound<'_, PyAny>>,
+        iterations: Option<usize>,
+        tolerance: Option<f64>,
+        min_points: usize,
+        min_pivot_ratio: f64,
+    ) -> PyResult<Self> {
+        let pts = points3(o_points, "o_points")?;
+        let scheme = scheme_of(scheme, iterations, tolerance)?;
+        let est = Estimator::new(pts, scheme)
+            .and_then(|e| {
+                e.with_thresholds(PoseCorrectionThresholds {
+                    min_points,
+                    min_pivot_ratio,
+                })
+            })
+            .py_err()?;
+        let model = match c_m_o_model {
+            Some(m) => pose(m, "c_m_o_model")?,
+            None => {
+                return Err(value_error(
+                    "c_m_o_model: the initial model of the target pose is required (4 x 4 or 6-vector)",
+                ));
+            }
+        };
+        let data = EstimatorData::new(&est, &model).py_err()?;
+        let n = est.n_features();
+        Ok(Self {
+            est,
+            data,
+            scratch: Measurements::new(n),
+        })
+    }
+
+    /// Starts again from the model `c_m_o_model` (4 x 4 or 6-vector).
+    fn reset(&mut self, c_m_o_model: &Bound<'_, PyAny>) -> PyResult<()> {
+        let m = pose(c_m_o_model, "c_m_o_model")?;
+        self.data.reset(&self.est, &m).py_err()
+    }
+
+    /// Corrects the models with this frame's measurements: (9), or (10)(11)
+    /// for the *_pose_corr schemes.
+    ///
+    /// Args:
+    ///     measurements: a `Measurements`, or an (N, 2) float64 array of
+    ///         normalized coordinates (pixels when `camera` is given).
+    ///     visible: (N,) bool mask for an array (default all visible).
+    ///     camera: the intrinsics converting pixel measurements.
+    ///
+    /// Returns:
+    ///     CorrectionReport.
+    #[pyo3(signature = (measurements, visible=None, camera=None))]
+    fn correct(
+        &mut self,
+        measurements: &Bound<'_, PyAny>,
+        visible: Option<&Bound<'_, PyAny>>,
+        camera: Option<PyRef<'_, PyCamera>>,
+    ) -> PyResult<PyCorrectionReport> {
+        let report = if let Ok(m) = measurements.cast::<PyMeasurements>() {
+            if visible.is_some() || camera.is_some() {
+                return Err(value_error(
+                    "visible and camera apply to an array of measurements, not to a Measurements",
+                ));
+            }
+            let m = m.borrow();
+            self.est.correct(&mut self.data, &m.inner).py_err()?
+        } else {
+            fill_measurements(&mut self.scratch, measurements, visible, camera.as_deref())?;
+            self.est.correct(&mut self.data, &self.scratch).py_err()?
+        };
+        Ok(PyCorrectionReport { inner: report })
+    }
+
+    /// The features the control law uses: the measurement where measured this
+    /// frame, the prediction elsewhere.
+    ///
+    /// Returns:
+    ///     (s, z, measured): (N, 2) normalized coordinates, (N,) depths Z_m,
+    ///     (N,) bool flags.
+    fn estimate<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> (
+        Bound<'py, PyArray2<f64>>,
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray1<bool>>,
+    ) {
+        let f = self.data.point_features();
+        let n = f.len();
+        let s = PyArray2::<f64>::zeros(py, [n, 2], false);
+        {
+            let mut w = s.readwrite();
+            let mut o = w.as_array_mut();
+            for i in 0..n {
+                o[(i, 0)] = f.x()[i];
+                o[(i, 1)] = f.y()[i];
+            }
+        }
+        (
+            s,
+            PyArray1::from_slice(py, f.z()),
+            PyArray1::from_slice(py, f.measured()),
+        )
+    }
+
+    /// Predicts the features at the next frame from the camera motion over
+    /// the frame: the twist `c_v` (camera frame, (6,)) held for `tau` seconds,
+    /// or the displacement `c0Mc1` (4 x 4, e.g. from the encoders:
+    /// `bMc(q0)^-1 bMc(q1)`); (4)(5) or (8) by scheme.
+    #[pyo3(signature = (c_v=None, tau=None, *, displacement=None))]
+    fn predict(
+        &mut self,
+        c_v: Option<&Bound<'_, PyAny>>,
+        tau: Option<f64>,
+        displacement: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<()> {
+        let motion = match (c_v, tau, displacement) {
+            (Some(v), Some(tau), None) => Motion::Twist(twist(v, "c_v")?, tau),
+            (None, None, Some(d)) => Motion::Displacement(pose(d, "displacement")?),
+            _ => {
+                return Err(value_error(
+                    "predict: give either c_v and tau, or displacement (and nothing else)",
+                ));
+            }
+        };
+        self.predict_motion(motion)
+    }
+
+    /// The pose model cMo_m (4 x 4) for schemes that keep one, else None.
+    #[getter]
+    fn c_m_o_model<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray2<f64>>> {
+        self.data.c_m_o_model().map(|p| pose_out(py, &p))
+    }
+
+    /// Number of features flagged measured.
+    #[getter]
+    fn n_measured(&self) -> usize {
+        self.data.n_measured()
+    }
+
+    /// Number of features N.
+    #[getter]
+    fn n_features(&self) -> usize {
+        self.est.n_features()
+    }
+
+    /// The scheme's name.
+    #[getter]
+    fn scheme(&self) -> &'static str {
+        self.est.scheme().name()
+    }
+
+    /// The report of the last correction, or None.
+    #[getter]
+    fn last_correction(&self) -> Option<PyCorrectionReport> {
+        self.data
+            .last_correction()
+            .map(|r| PyCorrectionReport { inner: *r })
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Estimator(n_features={}, scheme={:?})",
+            self.est.n_features(),
+            self.est.scheme().name()
+        )
+    }
+}

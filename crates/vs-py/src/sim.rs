@@ -1,0 +1,196 @@
+//! vs-sim for Python: a scenario file run to its log (numpy arrays) and
+//! summary (a dict), and comparison campaigns. Both release the GIL while
+//! they run.
+
+use crate::errors::{require_file, sim_to_py, value_error};
+use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use std::path::{Path, PathBuf};
+use vs_sim::campaign::{Campaign, CampaignMeta, RunOptions, write_outputs};
+use vs_sim::{RunLog, Scenario, Simulation};
+
+/// A JSON text as Python objects (`json.loads`).
+fn json_to_py<'py>(py: Python<'py>, text: &str) -> PyResult<Bound<'py, PyAny>> {
+    py.import("json")?.call_method1("loads", (text,))
+}
+
+fn to_json<T: serde::Serialize>(value: &T) -> PyResult<String> {
+    serde_json::to_string(value).map_err(|e| value_error(format!("JSON encoding: {e}")))
+}
+
+/// The log's frames as arrays (F frames, N features).
+fn log_dict<'py>(py: Python<'py>, log: &RunLog) -> PyResult<Bound<'py, PyDict>> {
+    let f = log.frames.len();
+    let n = log.n_features();
+    let d = PyDict::new(py);
+    let col = |get: &dyn Fn(usize) -> f64| -> Vec<f64> { (0..f).map(get).collect() };
+    d.set_item(
+        "k",
+        PyArray1::from_vec(py, log.frames.iter().map(|r| r.k as i64).collect()),
+    )?;
+    d.set_item("t", PyArray1::from_vec(py, col(&|i| log.frames[i].t)))?;
+    let s = PyArray3::<f64>::zeros(py, [f, n, 2], false);
+    let s_true = PyArray3::<f64>::zeros(py, [f, n, 2], false);
+    let z_true = PyArray2::<f64>::zeros(py, [f, n], false);
+    let z_model = PyArray2::<f64>::zeros(py, [f, n], false);
+    let measured = PyArray2::<bool>::zeros(py, [f, n], false);
+    let c_v = PyArray2::<f64>::zeros(py, [f, 6], false);
+    let c_m_o = PyArray2::<f64>::zeros(py, [f, 6], false);
+    {
+        let (mut w_s, mut w_st) = (s.readwrite(), s_true.readwrite());
+        let (mut w_zt, mut w_zm) = (z_true.readwrite(), z_model.readwrite());
+        let mut w_m = measured.readwrite();
+        let (mut w_v, mut w_p) = (c_v.readwrite(), c_m_o.readwrite());
+        let (mut a_s, mut a_st) = (w_s.as_array_mut(), w_st.as_array_mut());
+        let (mut a_zt, mut a_zm) = (w_zt.as_array_mut(), w_zm.as_array_mut());
+        let mut a_m = w_m.as_array_mut();
+        let (mut a_v, mut a_p) = (w_v.as_array_mut(), w_p.as_array_mut());
+        for (k, r) in log.frames.iter().enumerate() {
+            for i in 0..n.min(r.s.len()) {
+                a_s[[k, i, 0]] = r.s[i].x;
+                a_s[[k, i, 1]] = r.s[i].y;
+                a_st[[k, i, 0]] = r.s_true[i].x;
+                a_st[[k, i, 1]] = r.s_true[i].y;
+                a_zt[[k, i]] = r.z_true[i];
+                a_zm[[k, i]] = r.z_model[i];
+                a_m[[k, i]] = r.measured[i];
+            }
+            let v = r.c_v.to_vector6();
+            for j in 0..6 {
+                a_v[[k, j]] = v[j];
+                a_p[[k, j]] = r.c_m_o[j];
+            }
+        }
+    }
+    d.set_item("s", s)?;
+    d.set_item("measured", measured)?;
+    d.set_item("s_true", s_true)?;
+    d.set_item("z_true", z_true)?;
+    d.set_item("z_model", z_model)?;
+    d.set_item("c_v", c_v)?;
+    d.set_item("c_m_o", c_m_o)?;
+    d.set_item("err_norm", PyArray1::from_vec(py, col(&|i| log.frames[i].err_norm)))?;
+    d.set_item(
+        "task",
+        PyArray1::from_vec(py, log.frames.iter().map(|r| r.task as i64).collect()),
+    )?;
+    d.set_item(
+        "pose_corrected",
+        PyArray1::from_vec(py, log.frames.iter().map(|r| r.pose_corrected).collect()),
+    )?;
+    let stars = PyArray3::<f64>::zeros(py, [log.s_star.len(), n, 2], false);
+    {
+        let mut w = stars.readwrite();
+        let mut a = w.as_array_mut();
+        for (t, task) in log.s_star.iter().enumerate() {
+            for (i, p) in task.iter().enumerate().take(n) {
+                a[[t, i, 0]] = p.x;
+                a[[t, i, 1]] = p.y;
+            }
+        }
+    }
+    d.set_item("s_star", stars)?;
+    d.set_item("period", log.period)?;
+    let cam = &log.camera;
+    d.set_item(
+        "camera",
+        (cam.px, cam.py, cam.u0, cam.v0, cam.width, cam.height),
+    )?;
+    d.set_item("name", &log.name)?;
+    Ok(d)
+}
+
+/// Runs a scenario file (TOML, docs/scenarios.md) to its stop rule.
+///
+/// Args:
+///     path: the scenario file.
+///
+/// Returns:
+///     (log, summary): the per-frame log as a dict of numpy arrays (`k`, `t`
+///     (F,); `s`, `s_true` (F, N, 2); `measured`, `z_true`, `z_model` (F, N);
+///     `c_v`, `c_m_o` (F, 6); `err_norm`, `task`, `pose_corrected` (F,);
+///     `s_star` (tasks, N, 2); `period`, `camera`, `name`), and the summary
+///     as in `summary.json`.
+///
+/// Raises:
+///     NotFoundError: no such file. InvalidValueError: the scenario is
+///     invalid or the run failed.
+#[pyfunction]
+pub fn run_scenario<'py>(
+    py: Python<'py>,
+    path: PathBuf,
+) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyAny>)> {
+    require_file(&path, "scenario file")?;
+    let out = py
+        .detach(|| -> Result<_, vs_sim::SimError> {
+            let (scn, p) = Scenario::from_file(&path)?;
+            Simulation::new(&scn, &p)?.run(true)
+        })
+        .map_err(sim_to_py)?;
+    let log = log_dict(py, &out.log)?;
+    let summary = json_to_py(py, &to_json(&out.summary)?)?;
+    Ok((log, summary))
+}
+
+/// Validates a scenario file without running it.
+///
+/// Raises:
+///     NotFoundError, InvalidValueError.
+#[pyfunction]
+pub fn check_scenario(path: PathBuf) -> PyResult<()> {
+    require_file(&path, "scenario file")?;
+    let (scn, p) = Scenario::from_file(&path).map_err(sim_to_py)?;
+    Simulation::new(&scn, &p).map_err(sim_to_py)?;
+    Ok(())
+}
+
+/// Runs a comparison campaign (docs/campaign.md): every strategy over the
+/// campaign's randomized episodes, in parallel.
+///
+/// Args:
+///     path: the campaign file.
+///     threads: worker threads (default: one per core).
+///     out: when given, the outputs (rows, aggregate, table) are written
+///         there as `vs-sim campaign --out` does.
+///     plots: with `out`, draw the campaign's plots too.
+///
+/// Returns:
+///     dict: `rows` (a list of dicts, one per episode and strategy),
+///     `aggregate` (the aggregate as in aggregate.json) and `table` (the
+///     comparison table, markdown).
+#[pyfunction]
+#[pyo3(signature = (path, *, threads=None, out=None, plots=false))]
+pub fn run_campaign<'py>(
+    py: Python<'py>,
+    path: PathBuf,
+    threads: Option<usize>,
+    out: Option<PathBuf>,
+    plots: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    require_file(&path, "campaign file")?;
+    if threads == Some(0) {
+        return Err(value_error("threads = 0: at least one worker"));
+    }
+    let (rows, agg) = py
+        .detach(|| -> Result<_, vs_sim::SimError> {
+            let campaign = Campaign::from_file(&path)?;
+            let options = RunOptions {
+                threads,
+                ..RunOptions::default()
+            };
+            let rows = campaign.run(&options)?;
+            let meta = CampaignMeta::of(&campaign, options.shard);
+            let agg = match out.as_deref() {
+                Some(dir) => write_outputs(Path::new(dir), &meta, &rows, plots)?,
+                None => meta.aggregate(&rows),
+            };
+            Ok((rows, agg))
+        })
+        .map_err(sim_to_py)?;
+    let d = PyDict::new(py);
+    d.set_item("rows", json_to_py(py, &to_json(&rows)?)?)?;
+    d.set_item("aggregate", json_to_py(py, &to_json(&agg)?)?)?;
+    d.set_item("table", agg.to_markdown())?;
+    Ok(d)
+}
