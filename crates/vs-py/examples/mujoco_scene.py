@@ -205,7 +205,7 @@ def build_mjcf(config: SceneConfig) -> str:
     cx, cy = b_m_o[0, 3], b_m_o[1, 3]
     ET.SubElement(
         world, "geom", name="table", type="box", material="table",
-        pos=_fmt([cx, cy, table_z - 0.02]), size="0.5 0.5 0.02",
+        pos=_fmt([cx, cy, table_z - 0.02]), size="3 3 0.02",
     )
     target = ET.SubElement(world, "body", name="target", pos=_fmt(b_m_o[:3, 3]), quat=_fmt(matrix_quat(b_m_o[:3, :3])))
     for i, p in enumerate(O_POINTS):
@@ -241,7 +241,7 @@ def build_mjcf(config: SceneConfig) -> str:
         # a capsule from the parent's origin to this joint's origin
         if np.linalg.norm(j.xyz) > 1e-3:
             ET.SubElement(
-                bodies[j.parent], "geom", type="capsule", material="arm", size="0.035",
+                bodies[j.parent], "geom", type="capsule", material="arm", size="0.035", group="1",
                 fromto=_fmt(np.concatenate([np.zeros(3), j.xyz])),
             )
     tcp = bodies[TIP_LINK]
@@ -259,11 +259,20 @@ def build_mjcf(config: SceneConfig) -> str:
 
 
 def _inertial(body: ET.Element, inertial: dict | None) -> None:
+    """The link's inertial: the URDF's tensor, turned by its rpy into the body axes
+    (MJCF's fullinertia is given in the body frame, without a rotation)."""
     if inertial is None:
         return
+    ixx, iyy, izz, ixy, ixz, iyz = inertial["inertia"]
+    tensor = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+    r = rpy_matrix(*inertial["rpy"])
+    t = r @ tensor @ r.T
+    if inertial["mass"] <= 0.0 or np.linalg.eigvalsh(t).min() <= 0.0:
+        # a massless frame (a fixed joint's link): no inertial, MuJoCo merges nothing
+        return
     ET.SubElement(
-        body, "inertial", pos=_fmt(inertial["xyz"]), quat=_fmt(matrix_quat(rpy_matrix(*inertial["rpy"]))),
-        mass=repr(max(inertial["mass"], 1e-3)), fullinertia=_fmt(inertial["inertia"]),
+        body, "inertial", pos=_fmt(inertial["xyz"]), mass=repr(inertial["mass"]),
+        fullinertia=_fmt([t[0, 0], t[1, 1], t[2, 2], t[0, 1], t[0, 2], t[1, 2]]),
     )
 
 
@@ -287,6 +296,10 @@ class Scene:
         self.plate_mocap = self.model.body_mocapid[self.model.body("plate").id]
         self.b_m_o = target_pose(self.config)
         self._renderer = None
+        # the hand camera does not draw the arm's own capsules (geom group 1): they
+        # stand in for the meshes and would be seen where the real links are not
+        self.scene_option = mujoco.MjvOption()
+        self.scene_option.geomgroup[1] = 0
 
     @property
     def renderer(self):
@@ -358,5 +371,5 @@ class Scene:
     def render(self) -> np.ndarray:
         """The hand camera's image, (H, W, 3) uint8 RGB (row 0 at the top)."""
         self.mj.mj_forward(self.model, self.data)
-        self.renderer.update_scene(self.data, camera=self.cam_id)
+        self.renderer.update_scene(self.data, camera=self.cam_id, scene_option=self.scene_option)
         return self.renderer.render()

@@ -37,7 +37,7 @@ import vservo  # noqa: E402
 from mujoco_scene import O_POINTS, Scene, SceneConfig  # noqa: E402
 
 #: the initial configuration: the target seen off-centre, rotated and farther
-Q0_OFFSET = np.array([0.12, -0.18, -0.10, -0.20, 0.08, -0.08, 0.35])
+Q0_OFFSET = np.array([0.10, -0.12, -0.08, -0.15, 0.06, -0.05, 0.30])
 #: the initial model error of the target pose (t in m, theta u in rad)
 MODEL_ERROR = np.array([0.03, -0.02, 0.10, 0.0, 0.0, 0.15])
 

@@ -17,6 +17,16 @@ use pyo3::prelude::*;
 use pyo3::types::{PyList, PyTuple};
 use vs_geom::{Pose, Twist};
 
+/// `(s, z)`: (N, 2) normalized coordinates and (N,) depths.
+pub type Projected<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>);
+
+/// `(s, z, measured)`: (N, 2) coordinates, (N,) depths, (N,) flags.
+pub type Features<'py> = (
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<bool>>,
+);
+
 /// A dimension of an expected shape: fixed, or any length.
 #[derive(Clone, Copy, Debug)]
 pub enum Dim {
@@ -55,11 +65,7 @@ fn show_shape(dims: &[Dim]) -> String {
 /// What `obj` is, for a message: `"int64 array of shape (4, 2)"`, `"str"`.
 pub fn describe(obj: &Bound<'_, PyAny>) -> String {
     if let Ok(a) = obj.cast::<PyUntypedArray>() {
-        let shape = a
-            .shape()
-            .iter()
-            .map(|d| d.to_string())
-            .collect::<Vec<_>>();
+        let shape = a.shape().iter().map(|d| d.to_string()).collect::<Vec<_>>();
         let shape = if shape.len() == 1 {
             format!("({},)", shape[0])
         } else {
@@ -222,8 +228,7 @@ pub fn pose(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Pose> {
         Err(_) => obj.len().is_ok_and(|n| n == 6),
     };
     if is_6 {
-        let v: [f64; 6] = f64_fixed(obj, name)
-            .map_err(|_| pose_shape_error(name, obj))?;
+        let v: [f64; 6] = f64_fixed(obj, name).map_err(|_| pose_shape_error(name, obj))?;
         return Pose::from_vector6(&v).py_err();
     }
     let a = f64_2d(obj, name, Dim::Is(4), Dim::Is(4)).map_err(|_| pose_shape_error(name, obj))?;

@@ -15,7 +15,7 @@ use vs_geom::{CameraIntrinsics, ImagePoint, Pixel, Twist};
 ///     u0, v0: principal point (pixels).
 ///     width, height: image size (pixels, > 0).
 #[pyclass(module = "vservo", frozen, name = "Camera")]
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct PyCamera {
     pub(crate) inner: CameraIntrinsics,
 }
@@ -74,9 +74,7 @@ impl PyCamera {
             let mut w = out.readwrite();
             let mut o = w.as_array_mut();
             for i in 0..v.nrows() {
-                let p = self
-                    .inner
-                    .to_pixel(&ImagePoint::new(v[(i, 0)], v[(i, 1)]));
+                let p = self.inner.to_pixel(&ImagePoint::new(v[(i, 0)], v[(i, 1)]));
                 o[(i, 0)] = p.u;
                 o[(i, 1)] = p.v;
             }
@@ -97,9 +95,7 @@ impl PyCamera {
             let mut w = out.readwrite();
             let mut o = w.as_array_mut();
             for i in 0..v.nrows() {
-                let s = self
-                    .inner
-                    .to_normalized(&Pixel::new(v[(i, 0)], v[(i, 1)]));
+                let s = self.inner.to_normalized(&Pixel::new(v[(i, 0)], v[(i, 1)]));
                 o[(i, 0)] = s.x;
                 o[(i, 1)] = s.y;
             }
@@ -133,7 +129,7 @@ pub fn project<'py>(
     py: Python<'py>,
     c_m_o: &Bound<'py, PyAny>,
     o_points: &Bound<'py, PyAny>,
-) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>)> {
+) -> PyResult<crate::arrays::Projected<'py>> {
     let m = pose(c_m_o, "c_m_o")?;
     let pts = crate::predict::points3(o_points, "o_points")?;
     let n = pts.len();

@@ -362,14 +362,7 @@ impl PyEstimator {
     /// Returns:
     ///     (s, z, measured): (N, 2) normalized coordinates, (N,) depths Z_m,
     ///     (N,) bool flags.
-    fn estimate<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> (
-        Bound<'py, PyArray2<f64>>,
-        Bound<'py, PyArray1<f64>>,
-        Bound<'py, PyArray1<bool>>,
-    ) {
+    fn estimate<'py>(&self, py: Python<'py>) -> crate::arrays::Features<'py> {
         let f = self.data.point_features();
         let n = f.len();
         let s = PyArray2::<f64>::zeros(py, [n, 2], false);

@@ -70,7 +70,10 @@ fn log_dict<'py>(py: Python<'py>, log: &RunLog) -> PyResult<Bound<'py, PyDict>> 
     d.set_item("z_model", z_model)?;
     d.set_item("c_v", c_v)?;
     d.set_item("c_m_o", c_m_o)?;
-    d.set_item("err_norm", PyArray1::from_vec(py, col(&|i| log.frames[i].err_norm)))?;
+    d.set_item(
+        "err_norm",
+        PyArray1::from_vec(py, col(&|i| log.frames[i].err_norm)),
+    )?;
     d.set_item(
         "task",
         PyArray1::from_vec(py, log.frames.iter().map(|r| r.task as i64).collect()),

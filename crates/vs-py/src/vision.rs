@@ -264,4 +264,3 @@ impl PyTracker {
         self.inner.reset();
     }
 }
-
