@@ -63,8 +63,13 @@ def test_matches_the_rust_example(example_bin):
     rust = subprocess.run([str(example_bin("eye_in_hand_loop"))], check=True, capture_output=True, text=True)
     rust_lines = [l.strip() for l in rust.stdout.splitlines() if l.strip()]
     py_lines = python_eye_in_hand_loop()
-    # Rust prints the outcome as `Converged`; the bindings name it `converged`
-    rust_lines = [re.sub(r"Converged", "converged", l) for l in rust_lines]
+    # Rust prints the outcome as `Converged` (the bindings: `converged`) and
+    # exponents without padding (`2.186e-1`, Python `2.186e-01`)
+    def normal(line):
+        return re.sub(r"e([+-]?)0*(\d)", r"e\1\2", line.replace("Converged", "converged"))
+
+    rust_lines = [normal(l) for l in rust_lines]
+    py_lines = [normal(l) for l in py_lines]
     # The printed values (4 significant digits) and the frame counts must be the
     # same: a different trajectory changes the frame at which it converges.
     # (The Python loop composes poses with numpy 4 x 4 products where Rust uses
