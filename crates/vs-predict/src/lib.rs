@@ -87,5 +87,7 @@ pub use image::image_step;
 pub use measurements::Measurements;
 pub use pose_model::integrate_pose;
 pub use report::{CorrectionReport, FallbackReason};
-pub use scheme::{Correction, PoseIntegrator, Prediction, Scheme, UnknownScheme};
+pub use scheme::{
+    Correction, MAX_CORRECTION_ITERATIONS, PoseIntegrator, Prediction, Scheme, UnknownScheme,
+};
 pub use target::Target;

@@ -78,6 +78,12 @@ fn default_iterations() -> usize {
     1
 }
 
+/// Most Gauss-Newton iterations per frame of [`Correction::ImagePose`]: each
+/// costs one pass over the measured points, and the iteration converges
+/// quadratically near the solution, so a few are enough; the bound keeps a
+/// frame's time bounded whatever the tolerance.
+pub const MAX_CORRECTION_ITERATIONS: usize = 100;
+
 impl Correction {
     /// The paper's (10)(11): one iteration per frame.
     pub const IMAGE_POSE: Correction = Correction::ImagePose {
@@ -178,8 +184,8 @@ impl Scheme {
         matches!(self.prediction, Prediction::Pose(_)) || self.correction.corrects_pose()
     }
 
-    /// Checks the parameters: at least one iteration, a finite non-negative
-    /// tolerance.
+    /// Checks the parameters: 1 to [`MAX_CORRECTION_ITERATIONS`] iterations, a
+    /// finite non-negative tolerance.
     pub fn validate(&self) -> Result<()> {
         if let Correction::ImagePose {
             iterations,
@@ -190,6 +196,12 @@ impl Scheme {
                 return Err(PredictError::InvalidParameter {
                     what: "correction iterations (must be >= 1)",
                     value: 0.0,
+                });
+            }
+            if iterations > MAX_CORRECTION_ITERATIONS {
+                return Err(PredictError::InvalidParameter {
+                    what: "correction iterations (must be <= 100, MAX_CORRECTION_ITERATIONS)",
+                    value: iterations as f64,
                 });
             }
             if !(tolerance.is_finite() && tolerance >= 0.0) {
@@ -304,7 +316,13 @@ mod tests {
     #[test]
     fn validation() {
         assert!(Scheme::POSE_PRED_POSE_CORR.validate().is_ok());
-        for (iterations, tolerance) in [(0, 0.0), (1, -1.0), (1, f64::NAN)] {
+        for (iterations, tolerance) in [
+            (0, 0.0),
+            (1, -1.0),
+            (1, f64::NAN),
+            (MAX_CORRECTION_ITERATIONS + 1, 0.0),
+            (1_000_000_000, 0.0),
+        ] {
             let s = Scheme {
                 prediction: Prediction::Image,
                 correction: Correction::ImagePose {
