@@ -138,7 +138,7 @@ pub fn try_main() -> Result<Verdict, SimError> {
         Some(Command::Check { files }) => {
             for f in files {
                 let (scn, path) = Scenario::from_file(f)?;
-                Simulation::new(&scn, &path)?;
+                Simulation::new(&scn, &path)?.check_start(&path)?;
                 if !cli.quiet {
                     println!("{}: ok ({})", f.display(), scn.run_name(&path));
                 }
@@ -171,6 +171,7 @@ fn run_files(cli: &Cli, files: &[PathBuf]) -> Result<Verdict, SimError> {
     for f in files {
         let (scn, path) = Scenario::from_file(f)?;
         let sim = Simulation::new(&scn, &path)?;
+        sim.check_start(&path)?;
         if let Some((_, first)) = sims.iter().find(|(s, _)| s.name == sim.name) {
             return Err(SimError::Invalid {
                 path: path.clone(),

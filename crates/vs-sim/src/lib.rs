@@ -43,7 +43,9 @@
 pub mod campaign;
 pub mod cli;
 mod error;
+mod exact;
 pub mod figures;
+pub mod limits;
 pub mod log;
 mod outcome;
 pub mod output;

@@ -158,8 +158,10 @@ pub struct RunSummary {
     pub frames: usize,
     /// Final `||s - s*||` (normalized units) over the features used by the law.
     pub final_error: f64,
-    /// Final `||s_true - s*||` over all features, against the truth.
-    pub final_true_error: f64,
+    /// Final `||s_true - s*||` over all features, against the truth; `None`
+    /// (`null` in `summary.json`) when a true point ended at or behind the
+    /// camera plane, where it has no projection.
+    pub final_true_error: Option<f64>,
     /// Translation distance between the final and the desired camera/target pose, m.
     pub final_pose_error_m: f64,
     /// Rotation angle between the final and the desired pose, rad.

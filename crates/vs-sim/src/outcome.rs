@@ -23,9 +23,9 @@ pub enum RunOutcome {
     /// The estimate converged but the real camera did not: the true error or
     /// the true pose error exceeds its `[stop]` tolerance. Counted as a failure.
     ConvergedOffTarget {
-        /// `||s_true - s*||` over every feature, normalized (NaN: a point is
-        /// behind the camera).
-        true_error: f64,
+        /// `||s_true - s*||` over every feature, normalized (`None`, `null`
+        /// in JSON: a point is behind the camera).
+        true_error: Option<f64>,
         /// Distance between the true and the desired pose, m.
         pose_error_m: f64,
         /// Rotation angle between the true and the desired pose, rad.
@@ -95,10 +95,9 @@ impl RunOutcome {
             } => Some(format!(
                 "the estimate converged, the real camera did not: true feature error {}, \
                  pose error {pose_error_m:.3e} m, {pose_error_rad:.3e} rad",
-                if true_error.is_finite() {
-                    format!("{true_error:.3e}")
-                } else {
-                    "undefined (a point is behind the camera)".to_string()
+                match true_error {
+                    Some(e) => format!("{e:.3e}"),
+                    None => "undefined (a point is behind the camera)".to_string(),
                 }
             )),
             RunOutcome::IterationLimit => {
@@ -140,7 +139,7 @@ mod tests {
         assert_eq!(RunOutcome::Converged.to_string(), "converged");
         assert!(RunOutcome::Converged.is_converged());
         let off = RunOutcome::ConvergedOffTarget {
-            true_error: f64::NAN,
+            true_error: None,
             pose_error_m: 2.3,
             pose_error_rad: 0.5,
         };

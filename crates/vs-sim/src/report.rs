@@ -129,7 +129,7 @@ pub(crate) fn wrap(text: &str, width: usize, indent: usize) -> String {
 /// let run = RunSummary {
 ///     name: "fig3".into(), prediction: "pose_exact".into(), correction: "image_pose".into(),
 ///     rig: "free_flying".into(), converged: false, outcome: RunOutcome::IterationLimit,
-///     frames: 412, final_error: 3.2e-5, final_true_error: 3.2e-5, final_pose_error_m: 1.1e-5,
+///     frames: 412, final_error: 3.2e-5, final_true_error: Some(3.2e-5), final_pose_error_m: 1.1e-5,
 ///     final_pose_error_rad: 2.0e-5, max_prediction_error_px: Some(0.8),
 ///     prediction_rmse_px: Some(0.3), frames_to_converge: None,
 ///     final_depth_error_m: 1e-7, predicted_frames: 120, pose_corrected_frames: 290,
@@ -372,7 +372,7 @@ fn index_html(runs: &[RunPage]) -> String {
         let _ = write!(h, "<td class=\"{class}\">{}</td>", html(r.outcome.label()));
         num(&mut h, r.frames.to_string());
         num(&mut h, sci(r.final_error));
-        num(&mut h, sci(r.final_true_error));
+        num(&mut h, opt_sci(r.final_true_error));
         num(&mut h, sci(r.final_pose_error_m));
         num(&mut h, sci(r.final_pose_error_rad));
         num(&mut h, opt_sci(r.max_prediction_error_px));
@@ -425,7 +425,7 @@ fn run_section(h: &mut String, page: &RunPage) {
             .map_or_else(|| "-".to_string(), |k| k.to_string()),
     );
     field(h, "final error", sci(r.final_error));
-    field(h, "final true error", sci(r.final_true_error));
+    field(h, "final true error", opt_sci(r.final_true_error));
     field(h, "final pose error (m)", sci(r.final_pose_error_m));
     field(h, "final pose error (rad)", sci(r.final_pose_error_rad));
     field(
@@ -485,13 +485,13 @@ mod tests {
             outcome: RunOutcome::Diverged,
             frames: 7,
             final_error: 0.25,
-            final_true_error: f64::NAN,
+            final_true_error: None,
             final_pose_error_m: 1.5e-3,
             final_pose_error_rad: 2.0,
             max_prediction_error_px: pred_err,
             prediction_rmse_px: pred_err.map(|e| e / 2.0),
             frames_to_converge: None,
-            final_depth_error_m: 0.0,
+            final_depth_error_m: f64::NAN,
             predicted_frames: 3,
             pose_corrected_frames: 0,
             tasks_completed: 0,
@@ -523,7 +523,7 @@ mod tests {
     fn table_fits_100_columns_with_outcome_and_messages() {
         let mut long = run(&"a-very-long-run-name-".repeat(4), Some(12.5));
         long.outcome = RunOutcome::ConvergedOffTarget {
-            true_error: 0.4,
+            true_error: Some(0.4),
             pose_error_m: 2.3,
             pose_error_rad: 1.0,
         };

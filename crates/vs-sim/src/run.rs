@@ -92,8 +92,10 @@ impl Simulation {
         let name = scenario.run_name(path);
         let seed = scenario.noise.seed;
         let o_points = scenario.target.o_points();
-        let c_m_o0 = Pose::from_vector6(&scenario.target.c_m_o)?;
-        let c_m_o_model0 = Pose::from_vector6(&scenario.target.model_c_m_o)?;
+        let c_m_o0 = Pose::from_vector6(&scenario.target.c_m_o)
+            .map_err(|e| invalid(path, "target.c_m_o", e))?;
+        let c_m_o_model0 = Pose::from_vector6(&scenario.target.model_c_m_o)
+            .map_err(|e| invalid(path, "target.model_c_m_o", e))?;
         let cam = scenario.camera;
         let cal = &scenario.calibration;
         let cam_model = CameraIntrinsics {
@@ -115,11 +117,14 @@ impl Simulation {
             scenario.visibility.dropout,
             scenario.noise.pixel_sigma,
         );
-        let estimator = Estimator::new(o_points.clone(), scenario.scheme)?;
+        let estimator = Estimator::new(o_points.clone(), scenario.scheme)
+            .map_err(|e| invalid(path, "scheme", e))?;
+
         let mut desired = Vec::with_capacity(scenario.tasks.len());
         let mut tasks = Vec::with_capacity(scenario.tasks.len());
         for (i, t) in scenario.tasks.iter().enumerate() {
-            let d = Pose::from_vector6(&t.desired_c_m_o)?;
+            let d = Pose::from_vector6(&t.desired_c_m_o)
+                .map_err(|e| invalid(path, &format!("task[{i}].desired_c_m_o"), e))?;
             tasks.push(
                 Task::from_pose(&d, &o_points)
                     .map_err(|e| invalid(path, &format!("task[{i}].desired_c_m_o"), e))?,
@@ -152,6 +157,20 @@ impl Simulation {
             world,
             rendered,
         })
+    }
+
+    /// Checks what only the first frame would otherwise find: the estimator
+    /// accepts the initial model (every model point in front of the camera).
+    /// The command line calls it for every file before it writes anything,
+    /// so that `check` refuses what `run` would.
+    ///
+    /// # Errors
+    ///
+    /// [`SimError::Invalid`] naming the file and `target.model_c_m_o`.
+    pub fn check_start(&self, path: &Path) -> Result<(), SimError> {
+        EstimatorData::new(&self.estimator, &self.c_m_o_model0)
+            .map(|_| ())
+            .map_err(|e| invalid(path, "target.model_c_m_o", e))
     }
 
     /// The scenario this simulation was built from.
@@ -305,12 +324,16 @@ impl Simulation {
             .task(task)
             .map(|t| t.s_star.clone())
             .unwrap_or_default();
-        let final_true_error = s_true
-            .iter()
-            .zip(&s_star)
-            .map(|(a, b)| (a.x - b.x).powi(2) + (a.y - b.y).powi(2))
-            .sum::<f64>()
-            .sqrt();
+        // a true point at or behind the camera has no projection (NaN): then
+        // the error against the truth is absent, not NaN
+        let final_true_error = s_true.iter().all(ImagePoint::is_finite).then(|| {
+            s_true
+                .iter()
+                .zip(&s_star)
+                .map(|(a, b)| (a.x - b.x).powi(2) + (a.y - b.y).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        });
         let (vision, sample_image) = match rendered {
             Some(r) => {
                 let (v, img) = r.finish();
@@ -321,7 +344,9 @@ impl Simulation {
         let scheme = self.estimator.scheme();
         let outcome = match ended {
             Ended::Stop(StopOutcome::Converged) => {
-                if self.scenario.stop.on_target(final_true_error, dt, dr) {
+                // no true error (a point behind the camera) is not on target
+                let true_error = final_true_error.unwrap_or(f64::NAN);
+                if self.scenario.stop.on_target(true_error, dt, dr) {
                     RunOutcome::Converged
                 } else {
                     RunOutcome::ConvergedOffTarget {
@@ -483,7 +508,8 @@ fn build_world(scn: &Scenario, path: &Path, c_m_o0: &Pose, seed: u64) -> Result<
                 cal.e_m_c.translation,
                 cal.e_m_c.rotation,
                 seed ^ SEED_CALIBRATION,
-            )?;
+            )
+            .map_err(|e| invalid(path, "calibration.e_m_c", e))?;
             let truth = EyeInHand::new(chain.clone(), e_m_c);
             let model = EyeInHand::new(chain.clone(), e_m_c_model);
             let mut data = RigData::new(&chain);
@@ -519,13 +545,15 @@ fn build_world(scn: &Scenario, path: &Path, c_m_o0: &Pose, seed: u64) -> Result<
                 cal.e_m_o.translation,
                 cal.e_m_o.rotation,
                 seed ^ SEED_CALIBRATION,
-            )?;
+            )
+            .map_err(|e| invalid(path, "calibration.e_m_o", e))?;
             let b_m_c_model = perturb_pose(
                 &b_m_c,
                 cal.b_m_c.translation,
                 cal.b_m_c.rotation,
                 (seed ^ SEED_CALIBRATION).wrapping_add(1),
-            )?;
+            )
+            .map_err(|e| invalid(path, "calibration.b_m_c", e))?;
             let truth = EyeToHand::new(chain.clone(), b_m_c, e_m_o);
             let model = EyeToHand::new(chain, b_m_c_model, e_m_o_model);
             Ok(World::EyeToHand {

@@ -34,7 +34,7 @@ pub struct Scenario {
     #[serde(rename = "task")]
     pub tasks: Vec<TaskSpec>,
     /// The rig.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "rig_spec")]
     pub rig: RigSpec,
     /// Prediction and correction (vs-predict's `Scheme`).
     pub scheme: Scheme,
@@ -157,10 +157,13 @@ impl StopSpec {
 #[serde(deny_unknown_fields)]
 pub struct TargetSpec {
     /// Object points `oP_i`, m (at least 1; 3 or more for the pose correction).
+    #[serde(deserialize_with = "crate::exact::vec_of")]
     pub points: Vec<[f64; 3]>,
     /// True initial pose `x(t0)` = cMo as `(t, theta u)`.
+    #[serde(deserialize_with = "crate::exact::array")]
     pub c_m_o: [f64; 6],
     /// Initial model `x_m(t0)` = cMo_m as `(t, theta u)`.
+    #[serde(deserialize_with = "crate::exact::array")]
     pub model_c_m_o: [f64; 6],
 }
 
@@ -180,6 +183,7 @@ impl TargetSpec {
 #[serde(deny_unknown_fields)]
 pub struct TaskSpec {
     /// Desired cMo as `(t, theta u)`.
+    #[serde(deserialize_with = "crate::exact::array")]
     pub desired_c_m_o: [f64; 6],
 }
 
@@ -204,6 +208,7 @@ pub enum RigSpec {
         /// Initial joint positions.
         q0: Vec<f64>,
         /// Hand-eye calibration eMc as `(t, theta u)`.
+        #[serde(deserialize_with = "crate::exact::array")]
         e_m_c: [f64; 6],
     },
     /// A static camera watching a target carried by the arm.
@@ -218,8 +223,25 @@ pub enum RigSpec {
         q0: Vec<f64>,
         /// Target on the effector, eMo as `(t, theta u)`. The static camera bMc is
         /// placed so that the target is at `target.c_m_o` at `q0`.
+        #[serde(deserialize_with = "crate::exact::array")]
         e_m_o: [f64; 6],
     },
+}
+
+/// Reads `[rig]`, refusing keys that its `kind` does not take: serde accepts
+/// (and ignores) them beside a unit variant such as `free_flying`.
+fn rig_spec<'de, D: serde::Deserializer<'de>>(d: D) -> Result<RigSpec, D::Error> {
+    use serde::de::Error as _;
+    let table = toml::Table::deserialize(d)?;
+    if table.get("kind").and_then(toml::Value::as_str) == Some("free_flying") {
+        if let Some(extra) = table.keys().find(|k| k.as_str() != "kind") {
+            return Err(D::Error::custom(format!(
+                "`kind = \"free_flying\"` takes no other key, found `{extra}` (an arm needs \
+                 `kind = \"eye_in_hand\"` or `\"eye_to_hand\"`)"
+            )));
+        }
+    }
+    RigSpec::deserialize(toml::Value::Table(table)).map_err(D::Error::custom)
 }
 
 impl RigSpec {
@@ -243,6 +265,7 @@ pub struct VisibilitySpec {
     /// The same, as half-sizes `[hx, hy]` in normalized coordinates around the
     /// principal point (exclusive with `window`).
     #[serde(default)]
+    #[serde(deserialize_with = "crate::exact::opt_array")]
     pub window_normalized: Option<[f64; 2]>,
     /// Image-space occluders over time intervals (`[[visibility.occluder]]`).
     #[serde(default, rename = "occluder")]
@@ -292,10 +315,13 @@ pub struct SheetSpec {
     #[serde(default)]
     pub frame: SheetFrame,
     /// Centre, m.
+    #[serde(deserialize_with = "crate::exact::array")]
     pub centre: [f64; 3],
     /// First half-extent vector, m.
+    #[serde(deserialize_with = "crate::exact::array")]
     pub half_u: [f64; 3],
     /// Second half-extent vector, m.
+    #[serde(deserialize_with = "crate::exact::array")]
     pub half_v: [f64; 3],
     /// Start time, s. Default 0.
     #[serde(default)]
@@ -393,6 +419,7 @@ pub struct MeasurementSpec {
     /// Radius of the target's dots, m. Default 0.005.
     pub dot_radius: f64,
     /// Normal of the dots' disks in the object frame. Default `[0, 0, 1]`.
+    #[serde(deserialize_with = "crate::exact::array")]
     pub dot_normal: [f64; 3],
     /// `predicted` (default) or `last_seen`; the other one runs beside it on
     /// the same detections and is reported as `vision.shadow`.
@@ -405,8 +432,10 @@ pub struct MeasurementSpec {
     pub image_noise_sigma: f64,
     /// Clutter dots on the target, object frame, m (look like the target's
     /// dots, are none of them).
+    #[serde(deserialize_with = "crate::exact::vec_of")]
     pub clutter: Vec<[f64; 3]>,
     /// Clutter blobs in the image, `[u, v, radius]` px.
+    #[serde(deserialize_with = "crate::exact::vec_of")]
     pub clutter_px: Vec<[f64; 3]>,
     /// Write `sample.png` (the frame with detections and predictions) into
     /// the run's output folder.
@@ -437,7 +466,7 @@ impl Default for MeasurementSpec {
 impl Scenario {
     /// Reads and validates a scenario file.
     pub fn from_file(path: &Path) -> Result<(Scenario, PathBuf), SimError> {
-        let text = std::fs::read_to_string(path).map_err(|e| SimError::io(path, e))?;
+        let text = crate::limits::read_text(path)?;
         let scn = Self::from_str_at(&text, path)?;
         Ok((scn, path.to_path_buf()))
     }
@@ -473,6 +502,7 @@ impl Scenario {
     }
 
     fn validate(&self, path: &Path) -> Result<(), SimError> {
+        use crate::limits::*;
         let bad = |key: &str, reason: String| SimError::Invalid {
             path: path.to_path_buf(),
             key: key.to_string(),
@@ -486,99 +516,353 @@ impl Scenario {
             };
             return Err(bad(key, reason));
         }
-        if !(self.period.is_finite() && self.period > 0.0) {
+        if !(self.period.is_finite() && self.period > 0.0 && self.period <= MAX_PERIOD_S) {
             return Err(bad(
                 "period",
-                format!("{} (must be finite and > 0)", self.period),
+                format!(
+                    "{} (must be finite, > 0 and <= {MAX_PERIOD_S} s)",
+                    self.period
+                ),
             ));
         }
         self.camera
             .validate()
             .map_err(|e| bad("camera", e.to_string()))?;
-        if self.target.points.is_empty() {
-            return Err(bad("target.points", "no point".to_string()));
+        let c = &self.camera;
+        for (key, v, max) in [
+            ("camera.px", c.px, MAX_FOCAL_PX),
+            ("camera.py", c.py, MAX_FOCAL_PX),
+            ("camera.u0", c.u0.abs(), MAX_PIXELS),
+            ("camera.v0", c.v0.abs(), MAX_PIXELS),
+        ] {
+            check_max(&bad, key, v, max, "px")?;
         }
-        for (i, p) in self.target.points.iter().enumerate() {
-            if p.iter().any(|v| !v.is_finite()) {
+        for (key, v) in [("camera.width", c.width), ("camera.height", c.height)] {
+            if v > MAX_IMAGE_SIDE {
+                return Err(bad(key, format!("{v} px (at most {MAX_IMAGE_SIDE})")));
+            }
+        }
+        if self.measurement.mode == MeasurementMode::Rendered {
+            let pixels = u64::from(c.width) * u64::from(c.height);
+            if pixels > MAX_RENDERED_PIXELS {
                 return Err(bad(
-                    &format!("target.points[{i}]"),
-                    format!("{p:?} is not finite"),
+                    "camera.width",
+                    format!(
+                        "{} x {} = {pixels} px rendered per frame (at most {MAX_RENDERED_PIXELS} with \
+                         measurement.mode = \"rendered\")",
+                        c.width, c.height
+                    ),
                 ));
             }
         }
-        vs_geom::Pose::from_vector6(&self.target.c_m_o)
-            .map_err(|e| bad("target.c_m_o", e.to_string()))?;
-        vs_geom::Pose::from_vector6(&self.target.model_c_m_o)
-            .map_err(|e| bad("target.model_c_m_o", e.to_string()))?;
+        if self.target.points.is_empty() {
+            return Err(bad("target.points", "no point".to_string()));
+        }
+        check_count(&bad, "target.points", self.target.points.len(), MAX_POINTS)?;
+        for (i, p) in self.target.points.iter().enumerate() {
+            check_vec3(&bad, &format!("target.points[{i}]"), p, MAX_DISTANCE_M)?;
+        }
+        check_pose(&bad, "target.c_m_o", &self.target.c_m_o)?;
+        check_pose(&bad, "target.model_c_m_o", &self.target.model_c_m_o)?;
         if self.tasks.is_empty() {
             return Err(bad("task", "at least one [[task]] is needed".to_string()));
         }
+        check_count(&bad, "task", self.tasks.len(), MAX_ITEMS)?;
         for (i, t) in self.tasks.iter().enumerate() {
-            vs_geom::Pose::from_vector6(&t.desired_c_m_o)
-                .map_err(|e| bad(&format!("task[{i}].desired_c_m_o"), e.to_string()))?;
+            check_pose(&bad, &format!("task[{i}].desired_c_m_o"), &t.desired_c_m_o)?;
         }
-        if self.visibility.window.is_some() && self.visibility.window_normalized.is_some() {
+        match &self.rig {
+            RigSpec::FreeFlying => {}
+            RigSpec::EyeInHand { q0, e_m_c, .. } => {
+                check_pose(&bad, "rig.e_m_c", e_m_c)?;
+                check_joints(&bad, q0)?;
+            }
+            RigSpec::EyeToHand { q0, e_m_o, .. } => {
+                check_pose(&bad, "rig.e_m_o", e_m_o)?;
+                check_joints(&bad, q0)?;
+            }
+        }
+        self.validate_visibility(path)?;
+        check_max(
+            &bad,
+            "noise.pixel_sigma",
+            self.noise.pixel_sigma,
+            MAX_PIXELS,
+            "px",
+        )?;
+        check_max(
+            &bad,
+            "noise.velocity_sigma",
+            self.noise.velocity_sigma,
+            MAX_VELOCITY_SIGMA,
+            "m/s, rad/s",
+        )?;
+        for (key, e) in [
+            ("calibration.e_m_c", self.calibration.e_m_c),
+            ("calibration.e_m_o", self.calibration.e_m_o),
+            ("calibration.b_m_c", self.calibration.b_m_c),
+        ] {
+            check_max(
+                &bad,
+                &format!("{key}.translation"),
+                e.translation,
+                MAX_DISTANCE_M,
+                "m",
+            )?;
+            check_max(
+                &bad,
+                &format!("{key}.rotation"),
+                e.rotation,
+                MAX_ANGLE_RAD,
+                "rad",
+            )?;
+        }
+        self.measurement.validate(path)?;
+        self.stop.validate(path)?;
+        check_count(
+            &bad,
+            "measurement.clutter",
+            self.measurement.clutter.len(),
+            MAX_POINTS,
+        )?;
+        check_count(
+            &bad,
+            "measurement.clutter_px",
+            self.measurement.clutter_px.len(),
+            MAX_POINTS,
+        )?;
+        for (i, p) in self.measurement.clutter.iter().enumerate() {
+            check_vec3(
+                &bad,
+                &format!("measurement.clutter[{i}]"),
+                p,
+                MAX_DISTANCE_M,
+            )?;
+        }
+        for (i, p) in self.measurement.clutter_px.iter().enumerate() {
+            check_vec3(&bad, &format!("measurement.clutter_px[{i}]"), p, MAX_PIXELS)?;
+        }
+        let f = self.calibration.focal_relative;
+        if !(f.is_finite() && f > -0.5 && f <= MAX_FOCAL_RELATIVE) {
+            return Err(bad(
+                "calibration.focal_relative",
+                format!("{f} (must be finite, > -0.5 and <= {MAX_FOCAL_RELATIVE})"),
+            ));
+        }
+        let pp = self.calibration.principal_point_px;
+        if !(pp.is_finite() && pp.abs() <= MAX_PIXELS) {
+            return Err(bad(
+                "calibration.principal_point_px",
+                format!("{pp} (must be finite, |value| <= {MAX_PIXELS} px)"),
+            ));
+        }
+        if self.stop.max_iterations > MAX_FRAMES {
+            return Err(bad(
+                "stop.max_iterations",
+                format!("{} frames (at most {MAX_FRAMES})", self.stop.max_iterations),
+            ));
+        }
+        self.scheme
+            .validate()
+            .map_err(|e| bad("scheme.correction", e.to_string()))?;
+        Ok(())
+    }
+
+    /// The window, occluders, sheets and drop-out rate.
+    fn validate_visibility(&self, path: &Path) -> Result<(), SimError> {
+        use crate::limits::*;
+        let bad = |key: &str, reason: String| SimError::Invalid {
+            path: path.to_path_buf(),
+            key: key.to_string(),
+            reason,
+        };
+        let v = &self.visibility;
+        if v.window.is_some() && v.window_normalized.is_some() {
             return Err(bad(
                 "visibility.window_normalized",
                 "give either `window` or `window_normalized`, not both".to_string(),
             ));
         }
-        self.window()
-            .map_err(|e| bad("visibility.window", e.to_string()))?;
-        for (i, o) in self.visibility.occluders.iter().enumerate() {
-            o.rect
-                .validate()
-                .map_err(|e| bad(&format!("visibility.occluder[{i}].rect"), e.to_string()))?;
-        }
-        if !(0.0..=1.0).contains(&self.visibility.dropout) {
-            return Err(bad(
-                "visibility.dropout",
-                format!("{} (must be in [0, 1])", self.visibility.dropout),
-            ));
-        }
-        for (key, v) in [
-            ("noise.pixel_sigma", self.noise.pixel_sigma),
-            ("noise.velocity_sigma", self.noise.velocity_sigma),
-            (
-                "calibration.e_m_c.translation",
-                self.calibration.e_m_c.translation,
-            ),
-            (
-                "calibration.e_m_c.rotation",
-                self.calibration.e_m_c.rotation,
-            ),
-            (
-                "calibration.e_m_o.translation",
-                self.calibration.e_m_o.translation,
-            ),
-            (
-                "calibration.e_m_o.rotation",
-                self.calibration.e_m_o.rotation,
-            ),
-            (
-                "calibration.b_m_c.translation",
-                self.calibration.b_m_c.translation,
-            ),
-            (
-                "calibration.b_m_c.rotation",
-                self.calibration.b_m_c.rotation,
-            ),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(bad(key, format!("{v} (must be finite and >= 0)")));
+        if let Some([hx, hy]) = v.window_normalized {
+            for (i, h) in [hx, hy].into_iter().enumerate() {
+                if !(h.is_finite() && h > 0.0 && h <= 1e3) {
+                    return Err(bad(
+                        &format!("visibility.window_normalized[{i}]"),
+                        format!("{h} (a half-size: finite, > 0 and <= 1000)"),
+                    ));
+                }
             }
         }
-        self.measurement.validate(path)?;
-        self.stop.validate(path)?;
-        if !(self.calibration.focal_relative.is_finite()
-            && self.calibration.focal_relative > -0.5
-            && self.calibration.principal_point_px.is_finite())
+        if let Some(w) = self
+            .window()
+            .map_err(|e| bad("visibility.window", e.to_string()))?
         {
+            let key = if v.window.is_some() {
+                "visibility.window"
+            } else {
+                "visibility.window_normalized"
+            };
+            check_rect(&bad, key, &w)?;
+            // the window must keep some of the image: an empty intersection
+            // hides every feature in every frame
+            let c = &self.camera;
+            let (w_img, h_img) = (f64::from(c.width), f64::from(c.height));
+            if !(w.u_max > 0.0 && w.u_min < w_img && w.v_max > 0.0 && w.v_min < h_img) {
+                return Err(bad(
+                    key,
+                    format!(
+                        "[{}, {}] x [{}, {}] px does not overlap the {} x {} image",
+                        w.u_min, w.u_max, w.v_min, w.v_max, c.width, c.height
+                    ),
+                ));
+            }
+        }
+        check_count(&bad, "visibility.occluder", v.occluders.len(), MAX_ITEMS)?;
+        for (i, o) in v.occluders.iter().enumerate() {
+            check_rect(&bad, &format!("visibility.occluder[{i}].rect"), &o.rect)?;
+            check_times(
+                &bad,
+                &format!("visibility.occluder[{i}]"),
+                o.t_start,
+                o.t_end,
+            )?;
+        }
+        check_count(&bad, "visibility.sheet", v.sheets.len(), MAX_ITEMS)?;
+        for (i, sh) in v.sheets.iter().enumerate() {
+            let key = format!("visibility.sheet[{i}]");
+            check_vec3(&bad, &format!("{key}.centre"), &sh.centre, MAX_DISTANCE_M)?;
+            check_vec3(&bad, &format!("{key}.half_u"), &sh.half_u, MAX_DISTANCE_M)?;
+            check_vec3(&bad, &format!("{key}.half_v"), &sh.half_v, MAX_DISTANCE_M)?;
+            let u = nalgebra::Vector3::from(sh.half_u);
+            let w = nalgebra::Vector3::from(sh.half_v);
+            // below 1 micrometre a half extent is a degenerate sheet; the
+            // sine of the angle between them below 1e-6 a degenerate one too
+            // (the hit test divides by |u x v|)
+            for (name, h) in [("half_u", u), ("half_v", w)] {
+                if !(h.norm() >= 1e-6) {
+                    return Err(bad(
+                        &format!("{key}.{name}"),
+                        format!("{h:?} has length {} m (must be >= 1e-6)", h.norm()),
+                    ));
+                }
+            }
+            if !(u.cross(&w).norm() >= 1e-6 * u.norm() * w.norm()) {
+                return Err(bad(
+                    &format!("{key}.half_v"),
+                    "is parallel to half_u (the sheet has no area)".to_string(),
+                ));
+            }
+            check_times(&bad, &key, sh.t_start, sh.t_end)?;
+        }
+        if !(0.0..=1.0).contains(&v.dropout) {
             return Err(bad(
-                "calibration.focal_relative",
-                "must be finite and > -0.5 (principal_point_px finite)".to_string(),
+                "visibility.dropout",
+                format!("{} (must be in [0, 1])", v.dropout),
             ));
         }
         Ok(())
     }
+}
+
+type Bad<'a> = dyn Fn(&str, String) -> SimError + 'a;
+
+/// `0 <= v <= max` and finite.
+fn check_max(bad: &Bad<'_>, key: &str, v: f64, max: f64, unit: &str) -> Result<(), SimError> {
+    if v.is_finite() && (0.0..=max).contains(&v) {
+        Ok(())
+    } else {
+        Err(bad(
+            key,
+            format!("{v} (must be finite, >= 0 and <= {max} {unit})"),
+        ))
+    }
+}
+
+fn check_count(bad: &Bad<'_>, key: &str, n: usize, max: usize) -> Result<(), SimError> {
+    if n <= max {
+        Ok(())
+    } else {
+        Err(bad(key, format!("{n} entries (at most {max})")))
+    }
+}
+
+/// Finite components of magnitude at most `max`.
+fn check_vec3(bad: &Bad<'_>, key: &str, p: &[f64; 3], max: f64) -> Result<(), SimError> {
+    if p.iter().all(|v| v.is_finite() && v.abs() <= max) {
+        Ok(())
+    } else {
+        Err(bad(
+            key,
+            format!("{p:?} (components must be finite, |value| <= {max})"),
+        ))
+    }
+}
+
+/// A pose `(t, theta u)`: finite, `|t_i| <= MAX_DISTANCE_M`, `|theta u| <=
+/// MAX_ANGLE_RAD` (the norm, not only the components: theta u = (1e300, 0, 0)
+/// has finite components and no rotation matrix).
+fn check_pose(bad: &Bad<'_>, key: &str, x: &[f64; 6]) -> Result<(), SimError> {
+    use crate::limits::{MAX_ANGLE_RAD, MAX_DISTANCE_M};
+    if let Some(i) = (0..6).find(|&i| !x[i].is_finite()) {
+        return Err(bad(
+            &format!("{key}[{i}]"),
+            format!("{} is not finite", x[i]),
+        ));
+    }
+    if let Some(i) = (0..3).find(|&i| x[i].abs() > MAX_DISTANCE_M) {
+        return Err(bad(
+            &format!("{key}[{i}]"),
+            format!("{} m (|translation| at most {MAX_DISTANCE_M} m)", x[i]),
+        ));
+    }
+    let angle = x[3].hypot(x[4]).hypot(x[5]);
+    if !(angle <= MAX_ANGLE_RAD) {
+        return Err(bad(
+            key,
+            format!("|theta u| = {angle} rad (at most 2 pi = {MAX_ANGLE_RAD})"),
+        ));
+    }
+    vs_geom::Pose::from_vector6(x).map_err(|e| bad(key, e.to_string()))?;
+    Ok(())
+}
+
+fn check_joints(bad: &Bad<'_>, q0: &[f64]) -> Result<(), SimError> {
+    check_count(bad, "rig.q0", q0.len(), crate::limits::MAX_ITEMS)?;
+    if let Some(i) = q0.iter().position(|q| !(q.is_finite() && q.abs() <= 1e3)) {
+        return Err(bad(
+            &format!("rig.q0[{i}]"),
+            format!("{} (must be finite, |q| <= 1000)", q0[i]),
+        ));
+    }
+    Ok(())
+}
+
+/// A rectangle of pixels: finite, `min < max`, inside `+-MAX_PIXELS`.
+fn check_rect(bad: &Bad<'_>, key: &str, w: &ImageWindow) -> Result<(), SimError> {
+    use crate::limits::MAX_PIXELS;
+    w.validate().map_err(|e| bad(key, e.to_string()))?;
+    if [w.u_min, w.u_max, w.v_min, w.v_max]
+        .iter()
+        .any(|v| v.abs() > MAX_PIXELS)
+    {
+        return Err(bad(key, format!("a corner is beyond {MAX_PIXELS} px")));
+    }
+    Ok(())
+}
+
+/// `t_start` finite and >= 0, `t_end` > `t_start` (infinite: never ends).
+fn check_times(bad: &Bad<'_>, key: &str, t_start: f64, t_end: f64) -> Result<(), SimError> {
+    if !(t_start.is_finite() && t_start >= 0.0) {
+        return Err(bad(
+            &format!("{key}.t_start"),
+            format!("{t_start} (must be finite and >= 0)"),
+        ));
+    }
+    if !(t_end > t_start) {
+        return Err(bad(
+            &format!("{key}.t_end"),
+            format!("{t_end} (must be > t_start = {t_start}, or absent: never)"),
+        ));
+    }
+    Ok(())
 }

@@ -495,7 +495,7 @@ fn summary(name: &str, predicted: bool) -> RunSummary {
         },
         frames: 120,
         final_error: 1.25e-5,
-        final_true_error: 1.5e-5,
+        final_true_error: Some(1.5e-5),
         final_pose_error_m: 2.5e-4,
         final_pose_error_rad: 3.5e-4,
         max_prediction_error_px: predicted.then_some(4.5),

@@ -192,7 +192,7 @@ fn strategy_stats(name: &str, rows: &[&EpisodeRow]) -> StrategyStats {
         strategy: name.to_string(),
         success: Rate::of(rows.iter().copied()),
         converged: rows.iter().filter(|r| r.converged).count(),
-        final_true_error: pick(|r| r.final_true_error),
+        final_true_error: Spread::of(rows.iter().filter_map(|r| r.final_true_error).collect()),
         final_pose_error_m: pick(|r| r.final_pose_error_m),
         final_pose_error_rad: pick(|r| r.final_pose_error_rad),
         outage_rmse_px: Spread::of(rows.iter().filter_map(|r| r.outage_rmse_px).collect()),

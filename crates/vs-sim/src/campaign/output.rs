@@ -155,7 +155,7 @@ fn input_files(input: &Path) -> (PathBuf, PathBuf) {
 }
 
 fn read_meta(path: &Path) -> Result<CampaignMeta, SimError> {
-    let text = std::fs::read_to_string(path).map_err(|e| SimError::io(path, e))?;
+    let text = crate::limits::read_text(path)?;
     serde_json::from_str(&text).map_err(|e| SimError::Parse {
         path: path.to_path_buf(),
         message: e.to_string(),

@@ -74,8 +74,9 @@ pub struct EpisodeRow {
     pub frames_to_converge: Option<usize>,
     /// Final `||s - s*||` as used by the law, normalized.
     pub final_error: f64,
-    /// Final `||s_true - s*||` against the truth, normalized.
-    pub final_true_error: f64,
+    /// Final `||s_true - s*||` against the truth, normalized (empty when a
+    /// true point ended behind the camera).
+    pub final_true_error: Option<f64>,
     /// Final camera pose error, m.
     pub final_pose_error_m: f64,
     /// Final camera pose error, rad.

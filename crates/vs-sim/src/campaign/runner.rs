@@ -216,7 +216,7 @@ fn failed_summary(sim: &Simulation, e: &SimError) -> RunSummary {
         },
         frames: 0,
         final_error: f64::NAN,
-        final_true_error: f64::NAN,
+        final_true_error: None,
         final_pose_error_m: f64::NAN,
         final_pose_error_rad: f64::NAN,
         max_prediction_error_px: None,

@@ -131,8 +131,10 @@ impl Default for SuccessSpec {
 #[serde(deny_unknown_fields, default)]
 pub struct PoseRangeSpec {
     /// Lower bounds; default: the base's `target.c_m_o`.
+    #[serde(deserialize_with = "crate::exact::opt_array")]
     pub c_m_o_min: Option<[f64; 6]>,
     /// Upper bounds; default: the base's `target.c_m_o`.
+    #[serde(deserialize_with = "crate::exact::opt_array")]
     pub c_m_o_max: Option<[f64; 6]>,
 }
 
@@ -144,8 +146,10 @@ pub struct PoseRangeSpec {
 #[serde(deny_unknown_fields, default)]
 pub struct ModelErrorSpec {
     /// Translation error, m. Default `[0, 0]`.
+    #[serde(deserialize_with = "crate::exact::array")]
     pub translation: Range,
     /// Rotation error, rad. Default `[0, 0]`.
+    #[serde(deserialize_with = "crate::exact::array")]
     pub rotation: Range,
 }
 
@@ -168,6 +172,7 @@ pub struct WindowSpec {
     /// Probability that an episode has a reduced window, in `[0, 1]`. Default 0.
     pub probability: f64,
     /// Half-size range, normalized (> 0). Default `[0.12, 0.12]` (the paper's).
+    #[serde(deserialize_with = "crate::exact::array")]
     pub half: Range,
 }
 
@@ -200,8 +205,10 @@ pub struct OcclusionSpec {
     /// Probability that an episode has an occluder, in `[0, 1]`. Default 0.
     pub probability: f64,
     /// Start time range, s (>= 0). Default `[1, 1]`.
+    #[serde(deserialize_with = "crate::exact::array")]
     pub start: Range,
     /// Duration range, s (>= 0). Default `[0, 0]`.
+    #[serde(deserialize_with = "crate::exact::array")]
     pub duration: Range,
     /// What it covers. Default `full`.
     pub coverage: Coverage,
@@ -223,13 +230,17 @@ impl Default for OcclusionSpec {
 #[serde(deny_unknown_fields, default)]
 pub struct NoiseRangeSpec {
     /// Pixel noise standard deviation, px (>= 0). Default `[0, 0]`.
+    #[serde(deserialize_with = "crate::exact::array")]
     pub pixel_sigma: Range,
     /// Velocity noise standard deviation per component, m/s and rad/s (>= 0).
     /// Default `[0, 0]`.
+    #[serde(deserialize_with = "crate::exact::array")]
     pub velocity_sigma: Range,
     /// Relative error of the estimator's focal ratios (> -0.5). Default `[0, 0]`.
+    #[serde(deserialize_with = "crate::exact::array")]
     pub focal_relative: Range,
     /// Error of the estimator's principal point, px. Default `[0, 0]`.
+    #[serde(deserialize_with = "crate::exact::array")]
     pub principal_point_px: Range,
 }
 
@@ -285,7 +296,7 @@ impl CampaignSpec {
     /// Reads and validates a campaign file; returns it with its base scenario
     /// (read and validated too) and the base's path.
     pub fn from_file(path: &Path) -> Result<(CampaignSpec, Scenario, PathBuf), SimError> {
-        let text = std::fs::read_to_string(path).map_err(|e| SimError::io(path, e))?;
+        let text = crate::limits::read_text(path)?;
         let spec = Self::from_str_at(&text, path)?;
         let base_path = spec.base_path(path);
         let (base, base_path) = Scenario::from_file(&base_path)?;
@@ -346,8 +357,14 @@ impl CampaignSpec {
             };
             return Err(bad(key, reason));
         }
-        if self.episodes == 0 {
-            return Err(bad("episodes", "0 (must be >= 1)".to_string()));
+        use crate::limits::{
+            MAX_CORRECTION_ITERATIONS, MAX_DURATION_BINS, MAX_EPISODES, MAX_FRAMES,
+        };
+        if !(1..=MAX_EPISODES).contains(&self.episodes) {
+            return Err(bad(
+                "episodes",
+                format!("{} (must be >= 1 and <= {MAX_EPISODES})", self.episodes),
+            ));
         }
         if self.strategies.is_empty() {
             return Err(bad("strategies", "no strategy".to_string()));
@@ -369,16 +386,25 @@ impl CampaignSpec {
                 ));
             }
         }
-        if self.max_frames == 0 {
-            return Err(bad("max_frames", "0 (must be >= 1)".to_string()));
+        if !(1..=MAX_FRAMES).contains(&self.max_frames) {
+            return Err(bad(
+                "max_frames",
+                format!("{} (must be >= 1 and <= {MAX_FRAMES})", self.max_frames),
+            ));
         }
         if let Some(eps) = self.eps {
             if !(eps.is_finite() && eps > 0.0) {
                 return Err(bad("eps", format!("{eps} (must be finite and > 0)")));
             }
         }
-        if self.vvs.iterations == 0 {
-            return Err(bad("vvs.iterations", "0 (must be >= 1)".to_string()));
+        if !(1..=MAX_CORRECTION_ITERATIONS).contains(&self.vvs.iterations) {
+            return Err(bad(
+                "vvs.iterations",
+                format!(
+                    "{} (must be >= 1 and <= {MAX_CORRECTION_ITERATIONS})",
+                    self.vvs.iterations
+                ),
+            ));
         }
         if !(self.vvs.tolerance.is_finite() && self.vvs.tolerance >= 0.0) {
             return Err(bad(
@@ -428,6 +454,43 @@ impl CampaignSpec {
         ] {
             check_range(&bad, key, r, min)?;
         }
+        {
+            use crate::limits::{
+                MAX_ANGLE_RAD, MAX_DISTANCE_M, MAX_FOCAL_RELATIVE, MAX_PIXELS, MAX_VELOCITY_SIGMA,
+            };
+            // the scenario's bounds (`docs/limits.md`) on what each range draws
+            for (key, r, max) in [
+                ("model.translation", self.model.translation, MAX_DISTANCE_M),
+                ("model.rotation", self.model.rotation, MAX_ANGLE_RAD),
+                ("window.half", self.window.half, 1e3),
+                ("noise.pixel_sigma", self.noise.pixel_sigma, MAX_PIXELS),
+                (
+                    "noise.velocity_sigma",
+                    self.noise.velocity_sigma,
+                    MAX_VELOCITY_SIGMA,
+                ),
+                (
+                    "noise.focal_relative",
+                    self.noise.focal_relative,
+                    MAX_FOCAL_RELATIVE,
+                ),
+                (
+                    "noise.principal_point_px",
+                    [
+                        self.noise.principal_point_px[0].abs(),
+                        self.noise.principal_point_px[1].abs(),
+                    ],
+                    MAX_PIXELS,
+                ),
+            ] {
+                if r[1] > max || r[0] > max {
+                    return Err(bad(
+                        key,
+                        format!("[{}, {}] (values at most {max})", r[0], r[1]),
+                    ));
+                }
+            }
+        }
         for (key, p) in [
             ("window.probability", self.window.probability),
             ("occlusion.probability", self.occlusion.probability),
@@ -436,8 +499,14 @@ impl CampaignSpec {
                 return Err(bad(key, format!("{p} (must be in [0, 1])")));
             }
         }
-        if self.duration_bins == 0 {
-            return Err(bad("duration_bins", "0 (must be >= 1)".to_string()));
+        if !(1..=MAX_DURATION_BINS).contains(&self.duration_bins) {
+            return Err(bad(
+                "duration_bins",
+                format!(
+                    "{} (must be >= 1 and <= {MAX_DURATION_BINS})",
+                    self.duration_bins
+                ),
+            ));
         }
         for (i, c) in self.comparisons.iter().enumerate() {
             for (field, name) in [("better", &c.better), ("than", &c.than)] {
@@ -462,6 +531,36 @@ impl CampaignSpec {
     /// base's pose) must be complete.
     pub fn validate_with_base(&self, base: &Scenario, path: &Path) -> Result<(), SimError> {
         let (lo, hi) = self.pose_bounds(base);
+        let bad = |key: String, reason: String| SimError::Invalid {
+            path: path.to_path_buf(),
+            key,
+            reason,
+        };
+        use crate::limits::{MAX_ANGLE_RAD, MAX_DISTANCE_M};
+        for i in 0..3 {
+            if lo[i].abs().max(hi[i].abs()) > MAX_DISTANCE_M {
+                return Err(bad(
+                    format!("pose.c_m_o_max[{i}]"),
+                    format!(
+                        "[{}, {}] m (|translation| at most {MAX_DISTANCE_M} m)",
+                        lo[i], hi[i]
+                    ),
+                ));
+            }
+        }
+        // the largest |theta u| in the box: each component at its largest magnitude
+        let corner: f64 = (3..6)
+            .map(|i| lo[i].abs().max(hi[i].abs()).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        if !(corner <= MAX_ANGLE_RAD) {
+            return Err(bad(
+                "pose.c_m_o_max".to_string(),
+                format!(
+                    "the box reaches |theta u| = {corner} rad (at most 2 pi = {MAX_ANGLE_RAD})"
+                ),
+            ));
+        }
         for i in 0..6 {
             if !(lo[i] <= hi[i]) {
                 return Err(SimError::Invalid {
@@ -500,6 +599,12 @@ fn check_range(
         if lo < m {
             return Err(bad(key, format!("[{lo}, {hi}] (must be >= {m})")));
         }
+    }
+    // every drawn value enters a scenario, whose own bounds are at most
+    // 1e5 (pixels); 1e6 keeps the draws finite and lets the scenario's
+    // check name the exact bound of the key
+    if lo.abs().max(hi.abs()) > 1e6 {
+        return Err(bad(key, format!("[{lo}, {hi}] (|value| must be <= 1e6)")));
     }
     Ok(())
 }

@@ -1,0 +1,91 @@
+//! The bounds on every input that sizes an allocation, a loop or a number
+//! written to the outputs (`docs/limits.md`). A value above its bound is
+//! refused before anything runs, with an error naming the file, the key, the
+//! value and the bound.
+//!
+//! The magnitudes keep every product the simulation forms (pixel = u0 + px x,
+//! twists, integrated poses, noise draws) far from overflow: with every bound
+//! below 1e7 and the few products of them the loop forms, no intermediate
+//! exceeds about 1e30, and no output can be `inf` or `NaN` from the input alone.
+
+/// Largest scenario or campaign file, bytes.
+pub const MAX_FILE_BYTES: u64 = 1 << 20;
+
+/// Most frames of a run (`stop.max_iterations`, campaign `max_frames`). The
+/// log is streamed to disk, so memory does not grow with it; the bound keeps a
+/// run's time and its `log.csv` (about 300 bytes per frame for 4 points)
+/// finite.
+pub const MAX_FRAMES: usize = 1_000_000;
+
+/// Most target points (and clutter dots): sizes every per-frame buffer.
+pub const MAX_POINTS: usize = 256;
+
+/// Most tasks, occluders or sheets of a scenario.
+pub const MAX_ITEMS: usize = 256;
+
+/// Largest translation component of any pose or point, and largest
+/// calibration translation error, m.
+pub const MAX_DISTANCE_M: f64 = 1.0e3;
+
+/// Largest `|theta u|` of any pose, rad (a rotation angle is at most pi; up to
+/// 2 pi is accepted for angles written past pi).
+pub const MAX_ANGLE_RAD: f64 = 2.0 * std::f64::consts::PI;
+
+/// Longest frame period, s.
+pub const MAX_PERIOD_S: f64 = 10.0;
+
+/// Largest pixel noise, principal-point error or pixel coordinate of a
+/// window, occluder or clutter blob, px.
+pub const MAX_PIXELS: f64 = 1.0e5;
+
+/// Largest focal length px, py, px.
+pub const MAX_FOCAL_PX: f64 = 1.0e6;
+
+/// Largest image side (`camera.width`, `camera.height`), px.
+pub const MAX_IMAGE_SIDE: u32 = 65_536;
+
+/// Most pixels of a rendered image (`measurement.mode = "rendered"`): 4096 x
+/// 4096.
+pub const MAX_RENDERED_PIXELS: u64 = 4096 * 4096;
+
+/// Largest velocity noise, m/s and rad/s.
+pub const MAX_VELOCITY_SIGMA: f64 = 10.0;
+
+/// Largest relative focal error of the estimator's intrinsics.
+pub const MAX_FOCAL_RELATIVE: f64 = 10.0;
+
+/// Most Gauss-Newton (VVS) iterations per frame of the pose correction.
+pub const MAX_CORRECTION_ITERATIONS: usize = vs_predict::MAX_CORRECTION_ITERATIONS;
+
+/// Most episodes of a campaign (the rows are kept in memory for the
+/// aggregate: at most this times the number of strategies).
+pub const MAX_EPISODES: usize = 100_000;
+
+/// Most occlusion-duration bins of a campaign.
+pub const MAX_DURATION_BINS: usize = 1000;
+
+/// Most worker threads (`--threads`).
+pub const MAX_THREADS: usize = 256;
+
+/// Most frames of a run kept in memory for its figures: beyond it, every
+/// second kept frame is dropped and the stride doubles (the log keeps every
+/// frame).
+pub const MAX_FIGURE_FRAMES: usize = 8192;
+
+/// Reads a text file of at most [`MAX_FILE_BYTES`].
+pub(crate) fn read_text(path: &std::path::Path) -> Result<String, crate::SimError> {
+    use std::io::Read as _;
+    let file = std::fs::File::open(path).map_err(|e| crate::SimError::io(path, e))?;
+    let mut text = String::new();
+    file.take(MAX_FILE_BYTES + 1)
+        .read_to_string(&mut text)
+        .map_err(|e| crate::SimError::io(path, e))?;
+    if text.len() as u64 > MAX_FILE_BYTES {
+        return Err(crate::SimError::Invalid {
+            path: path.to_path_buf(),
+            key: "(file)".to_string(),
+            reason: format!("larger than {MAX_FILE_BYTES} bytes"),
+        });
+    }
+    Ok(text)
+}
