@@ -1,0 +1,96 @@
+//! Criterion benches of one frame of the predictive controller,
+//! `mpc/solve/<Np>` for Np = 5, 10, 20 (defaults otherwise: Nc = 2, three
+//! SQP iterations at most), beside the law (14) it replaces,
+//! `mpc/ibvs_law/4`, on the paper's target and window (B, +-0.12).
+//!
+//! Each `solve` iteration is the next frame of a closed loop from the
+//! paper's x(t0) (warm-started from the previous frame's solution, as in a
+//! control loop), cycling through the first 40 frames of the transient (the
+//! expensive part: constraints active, several SQP iterations), restarted
+//! from rest at each cycle. The states are computed outside the timed
+//! closure.
+#![allow(clippy::expect_used)]
+
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use nalgebra::Point3;
+use std::hint::black_box;
+use vs_control::{Ibvs, IbvsConfig, IbvsData, Switching, Task};
+use vs_geom::{CameraIntrinsics, ImagePoint, ImageWindow, Pose, project_points};
+use vs_mpc::{JointLimits, Mpc, MpcConfig, MpcData, MpcInput};
+
+const FRAMES: usize = 40;
+
+fn bench(c: &mut Criterion) {
+    let o = vec![
+        Point3::new(-0.05, -0.05, 0.0),
+        Point3::new(0.05, -0.05, 0.0),
+        Point3::new(0.05, 0.05, 0.0),
+        Point3::new(-0.05, 0.05, 0.0),
+    ];
+    let cam = CameraIntrinsics::default();
+    let window = ImageWindow::centered_normalized(&cam, 0.12, 0.12).expect("window");
+    let desired = Pose::from_vector6(&[0.0, 0.0, 0.5, 0.0, 0.0, 0.0]).expect("pose");
+    let (mut s_star, mut z_star) = ([ImagePoint::default(); 4], [0.0; 4]);
+    project_points(&desired, &o, &mut s_star, &mut z_star).expect("in front");
+    let x0 = Pose::from_vector6(&[-0.072, -0.035, 1.21, -0.35, 0.34, 0.05]).expect("pose");
+    let mut group = c.benchmark_group("mpc");
+    for np in [5usize, 10, 20] {
+        let config = MpcConfig {
+            np,
+            ..Default::default()
+        };
+        let mpc =
+            Mpc::new(config, o.clone(), cam, window, 0.04, JointLimits::default()).expect("model");
+        let mut data = MpcData::new(&mpc).expect("data");
+        // the closed loop's states
+        let mut states = Vec::with_capacity(FRAMES);
+        let mut c_m_o = x0;
+        for _ in 0..FRAMES {
+            states.push(c_m_o);
+            let input = MpcInput {
+                c_m_o,
+                s_star: &s_star,
+                s_current: None,
+                joints: None,
+            };
+            let sol = mpc.solve(&mut data, &input).expect("solves");
+            c_m_o = sol.c_v.exp(0.04).inverse() * c_m_o;
+        }
+        let mut k = 0usize;
+        group.bench_with_input(BenchmarkId::new("solve", np), &np, |b, _| {
+            b.iter(|| {
+                if k == 0 {
+                    data.reset();
+                }
+                let input = MpcInput {
+                    c_m_o: states[k],
+                    s_star: &s_star,
+                    s_current: None,
+                    joints: None,
+                };
+                let sol = mpc.solve(&mut data, black_box(&input));
+                k = (k + 1) % FRAMES;
+                black_box(sol.expect("solves"))
+            })
+        });
+    }
+    // the law (14) at the same place: DESIRED, four points, one frame
+    let task = Task::from_pose(&desired, &o).expect("task");
+    let ibvs = Ibvs::new(IbvsConfig::default(), vec![task], Switching::default()).expect("law");
+    let mut idata = IbvsData::new(&ibvs);
+    let (mut s, mut z) = ([ImagePoint::default(); 4], [0.0; 4]);
+    project_points(&x0, &o, &mut s, &mut z).expect("in front");
+    group.bench_function(BenchmarkId::new("ibvs_law", 4), |b| {
+        b.iter(|| {
+            idata.reset();
+            black_box(
+                ibvs.velocity(&mut idata, black_box(&s), &z, &[true; 4], 0.0)
+                    .expect("law"),
+            )
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

@@ -1,0 +1,270 @@
+//! The parameters of the predictive controller ([`MpcConfig`]) and of the
+//! arm's joints ([`JointLimits`]).
+
+use crate::error::{MpcError, Result};
+use serde::{Deserialize, Serialize};
+
+/// The parameters of an [`crate::Mpc`]. Plain data: build it with
+/// `MpcConfig { np: 20, ..Default::default() }` or read it with serde (unknown
+/// keys are refused, missing keys take their default).
+///
+/// The defaults follow Allibert, Courtial and Chaumette, "Predictive control
+/// for constrained image-based visual servoing", IEEE T-RO 2010: a prediction
+/// horizon of 10 frames and a control horizon of 2 twists.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MpcConfig {
+    /// Prediction horizon `Np`, frames (1 to 100). Default 10.
+    pub np: usize,
+    /// Control horizon `Nc`, twists (1 to `np`): twist `j < Nc` is applied at
+    /// step `j`, the last one is held to the end of the horizon. Default 2.
+    pub nc: usize,
+    /// Weight of the squared feature errors at each step `1..Np-1`
+    /// (finite, >= 0). Default 1.
+    pub feature_weight: f64,
+    /// Weight of the squared feature errors at the last step `Np`
+    /// (finite, >= 0; the terminal weight). Default 10.
+    pub terminal_weight: f64,
+    /// Weight of the squared linear velocity of each twist, (s/m)^2
+    /// (finite, >= 0). Default 1e-5: small, because the feature errors hardly tell a
+    /// translation along x (y) from a rotation about y (x) for a small
+    /// target (their difference moves the features by ~x^2), and a larger
+    /// effort weight on that weak direction slows the end of the servo to a
+    /// crawl (1e-3: 0.1 rad left after 40 frames of the paper's B; 1e-5:
+    /// 1e-9 m).
+    pub effort_v: f64,
+    /// Weight of the squared angular velocity of each twist, (s/rad)^2
+    /// (finite, >= 0). Default 1e-5 (see `effort_v`).
+    pub effort_w: f64,
+    /// Bound on each linear velocity component, m/s (finite, > 0). Default 0.5.
+    pub v_max: f64,
+    /// Bound on each angular velocity component, rad/s (finite, > 0).
+    /// Default 1.
+    pub w_max: f64,
+    /// Margin kept between every predicted feature and the window's border,
+    /// pixels (finite, >= 0, less than half the window). Default 10.
+    pub margin_px: f64,
+    /// When `Some(lambda)`, the features track the reference trajectory
+    /// `r_k = s* + exp(-lambda k tau) (s - s*)` (from the current features `s`)
+    /// instead of `s*` itself: the convergence rate of the law (14) with the
+    /// constraints of the horizon. 1/s, finite and > 0. Default `None`.
+    pub reference_gain: Option<f64>,
+    /// At most this many SQP iterations per frame (1 to 50). Default 3.
+    pub sqp_iterations: usize,
+    /// The SQP stops when a full step changes no twist component by more than
+    /// this, m/s or rad/s (finite, > 0). Default 1e-5.
+    pub step_tolerance: f64,
+    /// At most this many interior-point iterations per QP (1 to 500).
+    /// Default 50.
+    pub qp_iterations: u32,
+}
+
+impl Default for MpcConfig {
+    fn default() -> Self {
+        Self {
+            np: 10,
+            nc: 2,
+            feature_weight: 1.0,
+            terminal_weight: 10.0,
+            effort_v: 1e-5,
+            effort_w: 1e-5,
+            v_max: 0.5,
+            w_max: 1.0,
+            margin_px: 10.0,
+            reference_gain: None,
+            sqp_iterations: 3,
+            step_tolerance: 1e-5,
+            qp_iterations: 50,
+        }
+    }
+}
+
+fn bad(what: &'static str, value: f64, reason: &'static str) -> MpcError {
+    MpcError::InvalidParameter {
+        what,
+        value,
+        reason,
+    }
+}
+
+impl MpcConfig {
+    /// Checks every field against the domain given in its docs (the margin
+    /// against the window in [`crate::Mpc::new`]).
+    pub fn validate(&self) -> Result<()> {
+        if !(1..=100).contains(&self.np) {
+            return Err(bad("np", self.np as f64, "must be in 1..=100"));
+        }
+        if !(1..=self.np).contains(&self.nc) {
+            return Err(bad("nc", self.nc as f64, "must be in 1..=np"));
+        }
+        for (what, value) in [
+            ("feature_weight", self.feature_weight),
+            ("terminal_weight", self.terminal_weight),
+            ("effort_v", self.effort_v),
+            ("effort_w", self.effort_w),
+            ("margin_px", self.margin_px),
+        ] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(bad(what, value, "must be finite and >= 0"));
+            }
+        }
+        for (what, value) in [
+            ("v_max", self.v_max),
+            ("w_max", self.w_max),
+            ("step_tolerance", self.step_tolerance),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(bad(what, value, "must be finite and > 0"));
+            }
+        }
+        if let Some(l) = self.reference_gain {
+            if !(l.is_finite() && l > 0.0) {
+                return Err(bad("reference_gain", l, "must be finite and > 0"));
+            }
+        }
+        if !(1..=50).contains(&self.sqp_iterations) {
+            return Err(bad(
+                "sqp_iterations",
+                self.sqp_iterations as f64,
+                "must be in 1..=50",
+            ));
+        }
+        if !(1..=500).contains(&self.qp_iterations) {
+            return Err(bad(
+                "qp_iterations",
+                f64::from(self.qp_iterations),
+                "must be in 1..=500",
+            ));
+        }
+        if self.feature_weight + self.terminal_weight <= 0.0 {
+            return Err(bad(
+                "feature_weight + terminal_weight",
+                self.feature_weight + self.terminal_weight,
+                "the features must weigh in the cost",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The limits of an arm's joints, for the joint constraints of the horizon.
+///
+/// Per frame the caller gives the joint positions `q` and the matrix that
+/// maps the camera twist to joint velocities, `q_dot = M c_v` (eye-in-hand:
+/// `M = eJe^+ eVc`; eye-to-hand, where the MPC's camera twist is the
+/// relative motion `c_v = -cVe e_v`: `M = -eJe^+ eVc`), see
+/// [`crate::JointState`]. `M` is held over the horizon (the joints are
+/// predicted as `q_k = q + tau M sum_{m<k} c_v(m)`). A non-finite position
+/// limit (a continuous joint) gives no constraint.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct JointLimits {
+    /// Lower position limits, rad (or m); `-inf` for none.
+    pub q_min: Vec<f64>,
+    /// Upper position limits; `+inf` for none.
+    pub q_max: Vec<f64>,
+    /// Velocity limits, rad/s (or m/s), finite and > 0.
+    pub q_dot_max: Vec<f64>,
+}
+
+impl JointLimits {
+    /// The number of joints.
+    pub fn len(&self) -> usize {
+        self.q_dot_max.len()
+    }
+
+    /// True for no joint (a free-flying camera).
+    pub fn is_empty(&self) -> bool {
+        self.q_dot_max.is_empty()
+    }
+
+    /// Checks the sizes and the domains: three vectors of one length,
+    /// `q_min < q_max` where both are finite, no NaN, velocity limits finite
+    /// and > 0.
+    pub fn validate(&self) -> Result<()> {
+        let n = self.q_dot_max.len();
+        for (what, got) in [("q_min", self.q_min.len()), ("q_max", self.q_max.len())] {
+            if got != n {
+                return Err(MpcError::DimensionMismatch {
+                    what,
+                    expected: n,
+                    got,
+                });
+            }
+        }
+        for l in 0..n {
+            let (lo, hi, vd) = (self.q_min[l], self.q_max[l], self.q_dot_max[l]);
+            if lo.is_nan() || hi.is_nan() || !(lo < hi) {
+                return Err(bad("q_min (must be < q_max, not NaN)", lo, "joint limits"));
+            }
+            if !(vd.is_finite() && vd > 0.0) {
+                return Err(bad("q_dot_max", vd, "must be finite and > 0"));
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_bad_values_are_named() {
+        MpcConfig::default().validate().expect("valid");
+        let e = MpcConfig {
+            nc: 11,
+            ..Default::default()
+        }
+        .validate()
+        .unwrap_err();
+        assert!(matches!(e, MpcError::InvalidParameter { what: "nc", .. }));
+        let e = MpcConfig {
+            v_max: f64::NAN,
+            ..Default::default()
+        }
+        .validate()
+        .unwrap_err();
+        assert!(matches!(
+            e,
+            MpcError::InvalidParameter { what: "v_max", .. }
+        ));
+        let e = MpcConfig {
+            reference_gain: Some(-1.0),
+            ..Default::default()
+        }
+        .validate()
+        .unwrap_err();
+        assert!(e.to_string().contains("reference_gain"));
+    }
+
+    #[test]
+    fn serde_refuses_unknown_keys() {
+        let c: MpcConfig = toml::from_str("np = 20\nnc = 3").expect("parses");
+        assert_eq!((c.np, c.nc, c.margin_px), (20, 3, 10.0));
+        assert!(toml::from_str::<MpcConfig>("horizon = 3").is_err());
+    }
+
+    #[test]
+    fn joint_limits_are_checked() {
+        let ok = JointLimits {
+            q_min: vec![-1.0, f64::NEG_INFINITY],
+            q_max: vec![1.0, f64::INFINITY],
+            q_dot_max: vec![1.0, 2.0],
+        };
+        ok.validate().expect("valid");
+        let short = JointLimits {
+            q_min: vec![-1.0],
+            ..ok.clone()
+        };
+        assert!(matches!(
+            short.validate(),
+            Err(MpcError::DimensionMismatch { what: "q_min", .. })
+        ));
+        let crossed = JointLimits {
+            q_min: vec![1.0, 0.0],
+            q_max: vec![-1.0, 1.0],
+            ..ok
+        };
+        assert!(crossed.validate().is_err());
+    }
+}

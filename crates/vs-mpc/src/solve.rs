@@ -1,0 +1,581 @@
+//! One frame of the predictive controller: sequential quadratic programming
+//! on the horizon's prediction, each QP solved by clarabel.
+//!
+//! With `U` the stacked twists (`6 Nc`), `s_k(U)` the predicted features
+//! ([`crate::horizon`]) offset by `d`, `r_k` the tracked reference (`s*`, or
+//! the exponential reference trajectory) and `w_k` the step weights
+//! (`feature_weight`, `terminal_weight` at `k = Np`):
+//!
+//! `J(U) = sum_{k=1..Np} w_k |s_k(U) + d - r_k|^2 + sum_j (r_v |v_j|^2 + r_w |w_j|^2)`,
+//!
+//! subject to the rows listed in [`crate::Mpc`]. Each SQP iteration
+//! linearises `s_k(U + delta) = s_k(U) + G_k delta` (the analytic Jacobian)
+//! and solves the QP in `x = U + delta`:
+//!
+//! `P = 2 (sum_k w_k G_k^T G_k + R)`, `q = 2 sum_k w_k G_k^T (e_k - G_k U)`,
+//! `e_k = s_k(U) + d - r_k`,
+//!
+//! visibility rows `G_k x <= x_max - (s_k + d - G_k U)` (and the three
+//! others), the velocity and joint rows being linear in `x` already. The step
+//! `x - U` is accepted with a backtracking on the exact L1 merit function
+//! `J(U) + mu sum max(0, violation)` (`mu` above the largest QP multiplier),
+//! halving the step up to three times. The first iterate is the previous
+//! frame's solution shifted by one step (`U_j <- U_{j+1}`, the last held),
+//! clipped to the velocity bounds.
+
+use crate::data::{MpcData, MpcInput, MpcOutcome, MpcOutput, MpcSolution};
+use crate::error::{MpcError, Result, check_finite};
+use crate::horizon::{Horizon, twist_of};
+use crate::mpc::Mpc;
+use crate::qp::QpOutcome;
+use vs_geom::Twist;
+
+/// Backtracking factors tried on an SQP step.
+const STEP_FRACTIONS: [f64; 4] = [1.0, 0.5, 0.25, 0.125];
+
+/// A trial iterate may not raise the largest violation above the current
+/// one or this (pixels for the features, the rows' units for the linear
+/// rows), whichever is larger: an iterate that starts feasible stays
+/// feasible to this tolerance (a feasible SQP), so that the plan returned
+/// after a few iterations keeps the features in the window even when the
+/// SQP has not converged.
+const VIOLATION_TOLERANCE: f64 = 0.1;
+
+/// The cost, L1 violation and largest violation of one iterate.
+#[derive(Clone, Copy, Debug)]
+struct Evaluation {
+    cost: f64,
+    viol: f64,
+    worst: f64,
+}
+
+impl Mpc {
+    fn step_weight(&self, k: usize) -> f64 {
+        if k == self.config.np {
+            self.config.terminal_weight
+        } else {
+            self.config.feature_weight
+        }
+    }
+
+    fn check_input(&self, data: &mut MpcData, input: &MpcInput<'_>) -> Result<()> {
+        let n = self.o_points.len();
+        if !input.c_m_o.is_finite() {
+            return Err(MpcError::NonFinite {
+                what: "pose model cMo_m",
+                index: 0,
+                value: f64::NAN,
+            });
+        }
+        if input.s_star.len() != n {
+            return Err(MpcError::DimensionMismatch {
+                what: "desired features",
+                expected: n,
+                got: input.s_star.len(),
+            });
+        }
+        for (i, s) in input.s_star.iter().enumerate() {
+            check_finite("desired features", &[s.x, s.y]).map_err(|_| MpcError::NonFinite {
+                what: "desired features",
+                index: i,
+                value: if s.x.is_finite() { s.y } else { s.x },
+            })?;
+        }
+        if let Some(cur) = input.s_current {
+            if cur.len() != n {
+                return Err(MpcError::DimensionMismatch {
+                    what: "current features",
+                    expected: n,
+                    got: cur.len(),
+                });
+            }
+            for (i, s) in cur.iter().enumerate() {
+                if !s.is_finite() {
+                    return Err(MpcError::NonFinite {
+                        what: "current features",
+                        index: i,
+                        value: if s.x.is_finite() { s.y } else { s.x },
+                    });
+                }
+            }
+        }
+        let nq = self.joints.len();
+        if nq > 0 {
+            let j = input.joints.ok_or(MpcError::DimensionMismatch {
+                what: "joint state (the model has joints)",
+                expected: nq,
+                got: 0,
+            })?;
+            if j.q.len() != nq {
+                return Err(MpcError::DimensionMismatch {
+                    what: "joint positions",
+                    expected: nq,
+                    got: j.q.len(),
+                });
+            }
+            let m = j.q_dot_from_c_v;
+            if m.nrows() != nq || m.ncols() != 6 {
+                return Err(MpcError::DimensionMismatch {
+                    what: "joint map M (nq x 6), rows x cols as rows * 6 + cols",
+                    expected: nq * 6 + 6,
+                    got: m.nrows() * 6 + m.ncols(),
+                });
+            }
+            check_finite("joint positions", j.q)?;
+            check_finite("joint map M", m.as_slice())?;
+            data.q.copy_from_slice(j.q);
+            data.m.copy_from(m);
+        }
+        Ok(())
+    }
+
+    /// The cost `J`, the L1 violation (normalized units for the features,
+    /// the rows' own units for the linear rows) and the largest violation
+    /// (pixels for the features, the rows' units otherwise) of a prediction
+    /// at `u`.
+    fn evaluate(&self, data: &MpcData, h: &Horizon, u: &[f64]) -> Evaluation {
+        let n = self.o_points.len();
+        let [x_lo, x_hi, y_lo, y_hi] = self.bounds;
+        let (px, py) = (self.camera.px, self.camera.py);
+        let mut cost = 0.0;
+        let mut viol = 0.0;
+        let mut worst: f64 = 0.0;
+        for k in 1..=self.config.np {
+            let w = self.step_weight(k);
+            for i in 0..n {
+                let p = h.point(k, i);
+                let x = p.x + data.offset[2 * i];
+                let y = p.y + data.offset[2 * i + 1];
+                let row = 2 * ((k - 1) * n + i);
+                let ex = x - data.reference[row];
+                let ey = y - data.reference[row + 1];
+                cost += w * (ex * ex + ey * ey);
+                let (vx, vy) = (
+                    (x - x_hi).max(x_lo - x).max(0.0),
+                    (y - y_hi).max(y_lo - y).max(0.0),
+                );
+                viol += vx + vy;
+                worst = worst.max(px * vx).max(py * vy);
+            }
+        }
+        for j in 0..self.config.nc {
+            let t = twist_of(u, j);
+            cost += self.config.effort_v * t.v.norm_squared()
+                + self.config.effort_w * t.w.norm_squared();
+        }
+        // the linear rows (velocity, joints), constant over the frame
+        let qp = &data.qp;
+        for r in self.n_visibility_rows()..qp.m {
+            let mut ax = 0.0;
+            for c in 0..qp.n {
+                ax += qp.a[(r, c)] * u[c];
+            }
+            let v = (ax - qp.b[r]).max(0.0);
+            viol += v;
+            worst = worst.max(v);
+        }
+        Evaluation { cost, viol, worst }
+    }
+
+    /// Fills the rows that do not depend on the linearisation (velocity and
+    /// joint rows), once per frame.
+    fn fill_linear_rows(&self, data: &mut MpcData) {
+        let (nc, nq, tau) = (self.config.nc, self.joints.len(), self.tau);
+        let qp = &mut data.qp;
+        let mut row = self.n_visibility_rows();
+        for c in 0..6 * nc {
+            let max = if c % 6 < 3 {
+                self.config.v_max
+            } else {
+                self.config.w_max
+            };
+            for side in [1.0, -1.0] {
+                for cc in 0..6 * nc {
+                    qp.a[(row, cc)] = 0.0;
+                }
+                qp.a[(row, c)] = side;
+                qp.b[row] = max;
+                row += 1;
+            }
+        }
+        for j in 0..nc {
+            for l in 0..nq {
+                for side in [1.0, -1.0] {
+                    for cc in 0..6 * nc {
+                        qp.a[(row, cc)] = 0.0;
+                    }
+                    for c in 0..6 {
+                        qp.a[(row, 6 * j + c)] = side * data.m[(l, c)];
+                    }
+                    qp.b[row] = self.joints.q_dot_max[l];
+                    row += 1;
+                }
+            }
+        }
+        for jr in &self.joint_rows {
+            let l = jr.joint;
+            for j in 0..nc {
+                let count = self.steps_applying(jr.step, j) as f64;
+                for c in 0..6 {
+                    qp.a[(row, 6 * j + c)] = jr.side * tau * count * data.m[(l, c)];
+                }
+            }
+            let bound = if jr.side > 0.0 {
+                self.joints.q_max[l]
+            } else {
+                self.joints.q_min[l]
+            };
+            // side (q + tau M sum u) <= side bound
+            qp.b[row] = jr.side * (bound - data.q[l]);
+            row += 1;
+        }
+    }
+
+    /// Fills `P`, `q` and the visibility rows from the prediction at
+    /// `data.u` and its Jacobian.
+    fn fill_linearisation(&self, data: &mut MpcData) {
+        let n = self.o_points.len();
+        let nx = 6 * self.config.nc;
+        let [x_lo, x_hi, y_lo, y_hi] = self.bounds;
+        let h = &data.horizon;
+        // e_w = sqrt(w) (e - G U), g_w = sqrt(w) G
+        for k in 1..=self.config.np {
+            let sw = self.step_weight(k).sqrt();
+            for i in 0..n {
+                let row = 2 * ((k - 1) * n + i);
+                let p = h.point(k, i);
+                let s = [p.x + data.offset[2 * i], p.y + data.offset[2 * i + 1]];
+                for a in 0..2 {
+                    let mut gu = 0.0;
+                    for c in 0..nx {
+                        let g = h.g[(row + a, c)];
+                        gu += g * data.u[c];
+                        data.g_w[(row + a, c)] = sw * g;
+                    }
+                    // the linearisation's constant at x = 0
+                    let c0 = s[a] - gu;
+                    data.e_w[row + a] = sw * (c0 - data.reference[row + a]);
+                    let (lo, hi) = if a == 0 { (x_lo, x_hi) } else { (y_lo, y_hi) };
+                    let vr = 4 * ((k - 1) * n + i) + 2 * a;
+                    for c in 0..nx {
+                        let g = h.g[(row + a, c)];
+                        data.qp.a[(vr, c)] = g;
+                        data.qp.a[(vr + 1, c)] = -g;
+                    }
+                    data.qp.b[vr] = hi - c0;
+                    data.qp.b[vr + 1] = c0 - lo;
+                }
+            }
+        }
+        data.qp.p.gemm_tr(2.0, &data.g_w, &data.g_w, 0.0);
+        for c in 0..nx {
+            let r = if c % 6 < 3 {
+                self.config.effort_v
+            } else {
+                self.config.effort_w
+            };
+            data.qp.p[(c, c)] += 2.0 * r;
+        }
+        data.q_vec.gemv_tr(2.0, &data.g_w, &data.e_w, 0.0);
+        data.qp.q.copy_from_slice(data.q_vec.as_slice());
+    }
+
+    fn clip_to_bounds(&self, u: &mut [f64]) {
+        for (c, v) in u.iter_mut().enumerate() {
+            let max = if c % 6 < 3 {
+                self.config.v_max
+            } else {
+                self.config.w_max
+            };
+            *v = v.clamp(-max, max);
+        }
+    }
+
+    /// One frame of the predictive controller (module docs of `solve`): the
+    /// twists over the control horizon that minimise the predicted feature
+    /// errors under the visibility, velocity and joint constraints; returns
+    /// the twist to apply now. The plan is then in `data`
+    /// ([`MpcData::predicted_feature`], [`MpcData::planned_twist`]) and the
+    /// next frame warm-starts from it.
+    ///
+    /// Errors: inputs of the wrong size or not finite; a model point at or
+    /// behind the camera over the horizon even for zero twists
+    /// ([`MpcError::PointBehindCamera`]); an infeasible first QP
+    /// ([`MpcError::Infeasible`]); a solver failure at the first QP
+    /// ([`MpcError::SolverFailed`]). A later QP that fails ends the SQP at
+    /// the last accepted iterate. On error the warm start is kept.
+    pub fn solve(&self, data: &mut MpcData, input: &MpcInput<'_>) -> Result<MpcSolution> {
+        self.check_input(data, input)?;
+        let n = self.o_points.len();
+        let (np, nc) = (self.config.np, self.config.nc);
+        // the first iterate: the shifted warm start, clipped to the bounds
+        data.u.copy_from_slice(&data.warm);
+        self.clip_to_bounds(&mut data.u);
+        let first =
+            match data
+                .horizon
+                .predict(&input.c_m_o, &self.o_points, &data.u, self.tau, true)
+            {
+                Ok(()) => Ok(()),
+                Err(_) => {
+                    // the warm start drives a point through the camera plane:
+                    // start from rest instead
+                    data.u.fill(0.0);
+                    data.horizon
+                        .predict(&input.c_m_o, &self.o_points, &data.u, self.tau, true)
+                }
+            };
+        first?;
+        // the output offset and the reference
+        for i in 0..n {
+            let (dx, dy) = match input.s_current {
+                Some(cur) => {
+                    let p = data.horizon.point(0, i);
+                    (cur[i].x - p.x, cur[i].y - p.y)
+                }
+                None => (0.0, 0.0),
+            };
+            data.offset[2 * i] = dx;
+            data.offset[2 * i + 1] = dy;
+        }
+        for k in 1..=np {
+            let decay = match self.config.reference_gain {
+                Some(l) => (-l * k as f64 * self.tau).exp(),
+                None => 0.0,
+            };
+            for i in 0..n {
+                let row = 2 * ((k - 1) * n + i);
+                let star = input.s_star[i];
+                let now = data.horizon.point(0, i);
+                let now = [now.x + data.offset[2 * i], now.y + data.offset[2 * i + 1]];
+                data.reference[row] = star.x + decay * (now[0] - star.x);
+                data.reference[row + 1] = star.y + decay * (now[1] - star.y);
+            }
+        }
+        self.fill_linear_rows(data);
+        let mut current = self.evaluate(data, &data.horizon, &data.u);
+        let mut mu: f64 = 0.0;
+        let mut qp_iterations = 0;
+        let mut sqp_iterations = 0;
+        let mut converged = false;
+        for it in 0..self.config.sqp_iterations {
+            self.fill_linearisation(data);
+            let outcome = data.qp.solve()?;
+            qp_iterations += data.qp.iterations;
+            sqp_iterations += 1;
+            match outcome {
+                QpOutcome::Solved => {}
+                QpOutcome::Infeasible(status) if it == 0 => {
+                    return Err(MpcError::Infeasible { status });
+                }
+                QpOutcome::Failed(status) if it == 0 => {
+                    return Err(MpcError::SolverFailed {
+                        status,
+                        iteration: it,
+                    });
+                }
+                _ => break,
+            }
+            // the exact-penalty weight: above every multiplier
+            let z_max = data.qp.z.iter().fold(0.0f64, |a, &b| a.max(b));
+            mu = mu.max(2.0 * z_max + 1e-6);
+            let merit = current.cost + mu * current.viol;
+            let worst_allowed = current.worst.max(VIOLATION_TOLERANCE);
+            let mut accepted = None;
+            for &alpha in &STEP_FRACTIONS {
+                for c in 0..data.u.len() {
+                    data.u_try[c] = data.u[c] + alpha * (data.qp.x[c] - data.u[c]);
+                }
+                if data
+                    .horizon_try
+                    .predict(&input.c_m_o, &self.o_points, &data.u_try, self.tau, true)
+                    .is_err()
+                {
+                    continue;
+                }
+                let t = self.evaluate(data, &data.horizon_try, &data.u_try);
+                // any decrease of the merit (rounding slack 1e-12 relative)
+                // that does not worsen the feasibility
+                if t.cost + mu * t.viol <= merit + 1e-12 * merit.abs() && t.worst <= worst_allowed {
+                    accepted = Some((alpha, t));
+                    break;
+                }
+            }
+            let Some((alpha, t)) = accepted else {
+                break;
+            };
+            let step = data
+                .u
+                .iter()
+                .zip(&data.u_try)
+                .fold(0.0f64, |a, (u, t)| a.max((u - t).abs()));
+            core::mem::swap(&mut data.u, &mut data.u_try);
+            core::mem::swap(&mut data.horizon, &mut data.horizon_try);
+            current = t;
+            if alpha == 1.0 && step < self.config.step_tolerance {
+                converged = true;
+                break;
+            }
+        }
+        // the warm start of the next frame: shifted by one step
+        for j in 0..nc {
+            let src = (j + 1).min(nc - 1);
+            for c in 0..6 {
+                data.warm[6 * j + c] = data.u[6 * src + c];
+            }
+        }
+        let c_v = twist_of(&data.u, 0);
+        if c_v.check_finite().is_err() {
+            return Err(MpcError::SolverFailed {
+                status: "non-finite twist",
+                iteration: sqp_iterations,
+            });
+        }
+        Ok(MpcSolution {
+            c_v,
+            sqp_iterations,
+            qp_iterations,
+            cost: current.cost,
+            max_violation_px: self.max_violation_px(data),
+            converged,
+        })
+    }
+
+    /// The largest excursion, in pixels, of a predicted feature (with the
+    /// offset) beyond the margin-narrowed window, over steps `1..=Np`.
+    pub(crate) fn max_violation_px(&self, data: &MpcData) -> f64 {
+        let [x_lo, x_hi, y_lo, y_hi] = self.bounds;
+        let mut worst: f64 = 0.0;
+        for k in 1..=self.config.np {
+            for i in 0..self.o_points.len() {
+                let p = data.horizon.point(k, i);
+                let x = p.x + data.offset[2 * i];
+                let y = p.y + data.offset[2 * i + 1];
+                worst = worst
+                    .max(self.camera.px * (x - x_hi))
+                    .max(self.camera.px * (x_lo - x))
+                    .max(self.camera.py * (y - y_hi))
+                    .max(self.camera.py * (y_lo - y));
+            }
+        }
+        worst
+    }
+
+    /// [`Mpc::solve`] with the documented safe fallback: when the solve
+    /// fails for any reason, the caller's `fallback` twist (the IBVS law (14)
+    /// with prediction, typically) is applied instead, saturated to the
+    /// velocity bounds by one factor (its direction kept), or the zero twist
+    /// if it is not finite; the warm start becomes that twist held. Never
+    /// panics, never returns a NaN twist.
+    pub fn control(&self, data: &mut MpcData, input: &MpcInput<'_>, fallback: &Twist) -> MpcOutput {
+        match self.solve(data, input) {
+            Ok(sol) => MpcOutput {
+                c_v: sol.c_v,
+                outcome: MpcOutcome::Solved(sol),
+            },
+            Err(e) => {
+                let c_v = if fallback.check_finite().is_ok() {
+                    fallback.saturated(self.config.v_max, self.config.w_max).0
+                } else {
+                    Twist::zero()
+                };
+                data.warm_start_with(&c_v);
+                MpcOutput {
+                    c_v,
+                    outcome: MpcOutcome::Fallback(e),
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::{JointLimits, MpcConfig};
+    use crate::data::{JointState, MpcData, MpcInput};
+    use nalgebra::{DMatrix, Point3};
+    use proptest::prelude::*;
+    use vs_geom::{CameraIntrinsics, ImagePoint, ImageWindow, Pose, project_points};
+
+    /// The KKT residuals of the last QP held in `data`: stationarity
+    /// `|P x + q + A^T z|_inf`, primal feasibility `max (A x - b)`, dual
+    /// feasibility `-min z`, complementarity `max |z_i (b - A x)_i|`.
+    fn kkt(data: &MpcData) -> [f64; 4] {
+        let qp = &data.qp;
+        let x = nalgebra::DVector::from_column_slice(&qp.x);
+        let z = nalgebra::DVector::from_column_slice(&qp.z);
+        let q = nalgebra::DVector::from_column_slice(&qp.q);
+        let b = nalgebra::DVector::from_column_slice(&qp.b);
+        let stat = (&qp.p * &x + q + qp.a.transpose() * &z).amax();
+        let slack = b - &qp.a * &x;
+        let primal = slack.iter().fold(0.0f64, |a, &s| a.max(-s));
+        let dual = z.iter().fold(0.0f64, |a, &v| a.max(-v));
+        let comp = slack
+            .iter()
+            .zip(z.iter())
+            .fold(0.0f64, |a, (s, v)| a.max((s * v).abs()));
+        [stat, primal, dual, comp]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(40))]
+
+        /// On random problems (poses, desired poses, horizons, with and
+        /// without joints) the QP's solution satisfies the KKT conditions:
+        /// clarabel stops when its relative gap and residuals are below 1e-8
+        /// of the data's norms (entries of order 1 to 10 here, a few hundred
+        /// rows), so stationarity and complementarity within 1e-6 and
+        /// feasibility within 1e-7 hold with margin.
+        #[test]
+        fn kkt_residuals_are_small(x in prop::array::uniform6(-1.0..1.0f64),
+                                   d in prop::array::uniform6(-1.0..1.0f64),
+                                   np in 1usize..15, nc in 1usize..4, arm in any::<bool>(),
+                                   m_entries in prop::collection::vec(-1.0..1.0f64, 36)) {
+            let nc = nc.min(np);
+            let o = vec![
+                Point3::new(-0.05, -0.05, 0.0), Point3::new(0.05, -0.05, 0.0),
+                Point3::new(0.05, 0.05, 0.0), Point3::new(-0.05, 0.05, 0.0),
+            ];
+            let cam = CameraIntrinsics::default();
+            let window = ImageWindow::centered_normalized(&cam, 0.2, 0.2).expect("window");
+            let limits = if arm {
+                JointLimits { q_min: vec![-0.5; 6], q_max: vec![0.5; 6], q_dot_max: vec![0.8; 6] }
+            } else {
+                JointLimits::default()
+            };
+            let config = MpcConfig { np, nc, sqp_iterations: 1, ..Default::default() };
+            let mpc = Mpc::new(config, o.clone(), cam, window, 0.04, limits).expect("model");
+            let mut data = MpcData::new(&mpc).expect("data");
+            let c_m_o = Pose::from_vector6(&[0.1 * x[0], 0.1 * x[1], 0.9 + 0.3 * x[2], 0.3 * x[3], 0.3 * x[4], 0.5 * x[5]]).expect("pose");
+            let desired = Pose::from_vector6(&[0.03 * d[0], 0.03 * d[1], 0.5 + 0.1 * d[2], 0.1 * d[3], 0.1 * d[4], 0.5 * d[5]]).expect("pose");
+            let (mut s_star, mut z) = ([ImagePoint::default(); 4], [0.0; 4]);
+            project_points(&desired, &o, &mut s_star, &mut z).expect("in front");
+            let m = DMatrix::from_column_slice(6, 6, &m_entries);
+            let q = [0.1 * x[0], -0.2 * x[1], 0.0, 0.3 * d[0], 0.0, 0.1];
+            let joints = arm.then_some(JointState { q: &q, q_dot_from_c_v: &m });
+            let input = MpcInput { c_m_o, s_star: &s_star, s_current: None, joints };
+            match mpc.solve(&mut data, &input) {
+                Ok(_) => {
+                    let [stat, primal, dual, comp] = kkt(&data);
+                    prop_assert!(stat < 1e-6, "stationarity {stat}");
+                    prop_assert!(primal < 1e-7, "primal {primal}");
+                    prop_assert!(dual < 1e-7, "dual {dual}");
+                    prop_assert!(comp < 1e-6, "complementarity {comp}");
+                }
+                // a start with a feature outside the window: infeasible, said so
+                Err(MpcError::Infeasible { .. }) => {
+                    let [x_lo, x_hi, y_lo, y_hi] = mpc.bounds;
+                    let outside = (0..4).any(|i| {
+                        let p = data.horizon.point(0, i);
+                        p.x < x_lo || p.x > x_hi || p.y < y_lo || p.y > y_hi
+                    });
+                    // with every feature inside, u = 0 is feasible (joints start within
+                    // their limits)
+                    prop_assert!(outside, "infeasible with every feature inside");
+                }
+                Err(e) => prop_assert!(false, "{e}"),
+            }
+        }
+    }
+}

@@ -1,0 +1,357 @@
+//! The predictive controller on the paper's target: the constraints hold on
+//! the solver's output, closed loops converge inside the window, infeasible
+//! problems give the documented fallback, and the unconstrained one-step
+//! problem is a Gauss-Newton step of the law (14).
+#![allow(clippy::expect_used)]
+
+use nalgebra::{DMatrix, Point3};
+use proptest::prelude::*;
+use vs_control::{Gain, Ibvs, IbvsConfig, IbvsData, InteractionChoice, Switching, Task};
+use vs_geom::{CameraIntrinsics, ImagePoint, ImageWindow, Pose, Twist, project_points};
+use vs_mpc::{JointLimits, JointState, Mpc, MpcConfig, MpcData, MpcError, MpcInput, MpcOutcome};
+
+fn square() -> Vec<Point3<f64>> {
+    vec![
+        Point3::new(-0.05, -0.05, 0.0),
+        Point3::new(0.05, -0.05, 0.0),
+        Point3::new(0.05, 0.05, 0.0),
+        Point3::new(-0.05, 0.05, 0.0),
+    ]
+}
+
+fn project(c_m_o: &Pose, o: &[Point3<f64>]) -> (Vec<ImagePoint>, Vec<f64>) {
+    let mut s = vec![ImagePoint::default(); o.len()];
+    let mut z = vec![0.0; o.len()];
+    project_points(c_m_o, o, &mut s, &mut z).expect("in front");
+    (s, z)
+}
+
+fn pose(x: [f64; 6]) -> Pose {
+    Pose::from_vector6(&x).expect("finite")
+}
+
+const PAPER_X0: [f64; 6] = [-0.072, -0.035, 1.21, -0.35, 0.34, 0.050];
+
+/// The paper's B: window +-0.12 normalized.
+fn paper_b(config: MpcConfig) -> (Mpc, CameraIntrinsics, ImageWindow) {
+    let cam = CameraIntrinsics::default();
+    let window = ImageWindow::centered_normalized(&cam, 0.12, 0.12).expect("window");
+    let mpc = Mpc::new(config, square(), cam, window, 0.04, JointLimits::default()).expect("model");
+    (mpc, cam, window)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    /// On random starts whose features lie in the margin-narrowed window and
+    /// random desired poses, every feature the solution predicts over the
+    /// horizon (the nonlinear prediction at the returned twists, not its
+    /// linearisation) lies in the narrowed window to 0.5 px: the SQP's
+    /// accepted iterate satisfies the linearised rows to the QP's tolerance
+    /// (1e-8), and the linearisation error of a step of at most
+    /// `tau (v_max, w_max)` on features moves them by well under a pixel.
+    /// With the 10 px margin, no feature ever reaches the real window.
+    #[test]
+    fn constraints_hold_on_the_solution(
+        x in prop::array::uniform6(-1.0..1.0f64),
+        d in prop::array::uniform6(-1.0..1.0f64),
+        np in prop::sample::select(vec![5usize, 10, 20]),
+        nc in 1usize..4) {
+        let (mpc, cam, window) = paper_b(MpcConfig { np, nc, ..Default::default() });
+        let o = square();
+        let c_m_o = pose([0.1 * x[0], 0.1 * x[1], 0.9 + 0.3 * x[2], 0.3 * x[3], 0.3 * x[4], 0.5 * x[5]]);
+        let (s, _) = project(&c_m_o, &o);
+        let narrowed = ImageWindow::new(window.u_min + 10.0, window.v_min + 10.0, window.u_max - 10.0, window.v_max - 10.0).expect("window");
+        prop_assume!(s.iter().all(|p| narrowed.contains(&cam, p)));
+        let desired = pose([0.02 * d[0], 0.02 * d[1], 0.5 + 0.05 * d[2], 0.05 * d[3], 0.05 * d[4], 0.3 * d[5]]);
+        let (s_star, _) = project(&desired, &o);
+        let mut data = MpcData::new(&mpc).expect("data");
+        let input = MpcInput { c_m_o, s_star: &s_star, s_current: None, joints: None };
+        let sol = mpc.solve(&mut data, &input).expect("feasible: the start is inside");
+        prop_assert!(sol.max_violation_px < 0.5, "{}", sol.max_violation_px);
+        for k in 0..=np {
+            for i in 0..4 {
+                let p = cam.to_pixel(&data.predicted_feature(k, i).expect("in range"));
+                prop_assert!(window.contains_pixel(&p), "k {k} i {i}: {p:?}");
+            }
+        }
+        let c = sol.c_v.to_vector6();
+        for j in 0..6 {
+            let max = if j < 3 { 0.5 } else { 1.0 };
+            // the QP's feasibility tolerance on a bound of order 1
+            prop_assert!(c[j].abs() <= max + 1e-7);
+        }
+    }
+}
+
+/// A closed loop on the exact model (free-flying camera that moves as
+/// commanded): from the paper's x(t0) the camera reaches the desired pose,
+/// and the features never leave the +-0.12 window.
+#[test]
+fn closed_loop_paper_b_converges_inside_the_window() {
+    let (mpc, cam, window) = paper_b(MpcConfig::default());
+    let o = square();
+    let desired = pose([0.0, 0.0, 0.5, 0.0, 0.0, 0.0]);
+    let (s_star, _) = project(&desired, &o);
+    let mut data = MpcData::new(&mpc).expect("data");
+    let mut c_m_o = pose(PAPER_X0);
+    let mut frames = 0;
+    for k in 0..600 {
+        let (s, _) = project(&c_m_o, &o);
+        assert!(
+            s.iter().all(|p| window.contains(&cam, p)),
+            "frame {k}: {s:?}"
+        );
+        let input = MpcInput {
+            c_m_o,
+            s_star: &s_star,
+            s_current: Some(&s),
+            joints: None,
+        };
+        let sol = mpc.solve(&mut data, &input).expect("solves");
+        c_m_o = sol.c_v.exp(0.04).inverse() * c_m_o;
+        frames = k;
+        let (dt, dr) = c_m_o.distance(&desired);
+        if dt < 1e-4 && dr < 1e-3 {
+            break;
+        }
+    }
+    let (dt, dr) = c_m_o.distance(&desired);
+    println!("converged in {frames} frames: {dt} m, {dr} rad");
+    assert!(dt < 1e-3 && dr < 1e-2, "{dt} {dr} after {frames} frames");
+}
+
+/// A feature already far outside the window cannot be brought back within
+/// one step at the velocity bounds: the first QP is infeasible, `solve`
+/// says so and `control` applies the fallback (saturated to the bounds, its
+/// direction kept), which becomes the warm start.
+#[test]
+fn infeasible_problem_gives_the_fallback() {
+    let (mpc, _, _) = paper_b(MpcConfig {
+        v_max: 0.01,
+        w_max: 0.01,
+        ..Default::default()
+    });
+    let o = square();
+    let (s_star, _) = project(&pose([0.0, 0.0, 0.5, 0.0, 0.0, 0.0]), &o);
+    // the target off to the side: x ~ 0.3, far beyond 0.12
+    let c_m_o = pose([0.35, 0.0, 1.0, 0.0, 0.0, 0.0]);
+    let mut data = MpcData::new(&mpc).expect("data");
+    let input = MpcInput {
+        c_m_o,
+        s_star: &s_star,
+        s_current: None,
+        joints: None,
+    };
+    let e = mpc.solve(&mut data, &input).unwrap_err();
+    assert!(matches!(e, MpcError::Infeasible { .. }), "{e}");
+    let ibvs_twist = Twist::new([0.2, 0.0, 0.1], [0.0, 0.05, 0.0]);
+    let out = mpc.control(&mut data, &input, &ibvs_twist);
+    assert!(matches!(
+        out.outcome,
+        MpcOutcome::Fallback(MpcError::Infeasible { .. })
+    ));
+    // saturated by one factor: 0.01 / 0.2
+    let expected = ibvs_twist.scaled(0.05);
+    assert!((out.c_v.to_vector6() - expected.to_vector6()).norm() < 1e-15);
+    assert_eq!(data.planned_twist(0), Some(Twist::zero()));
+    // a NaN fallback gives the zero twist, not a NaN
+    let out = mpc.control(
+        &mut data,
+        &input,
+        &Twist::new([f64::NAN, 0.0, 0.0], [0.0; 3]),
+    );
+    assert_eq!(out.c_v, Twist::zero());
+}
+
+/// With `Np = Nc = 1`, no effort weight and constraints far away, one SQP
+/// iteration from rest minimises `|s + tau L_s(s, Z) u - s*|^2`: the
+/// Gauss-Newton step `u = -(1/tau) L_s^+ (s - s*)`, the law (14) with
+/// `lambda = 1/tau` and `Lhat = L(s, Z)` (ViSP's CURRENT). Agreement to
+/// 1e-6 relative: the interior point's tolerance is 1e-8 on the
+/// optimality conditions of a problem whose Hessian has singular values
+/// from ~1e-4 to ~1 (relative accuracy ~ tol / sigma_min). The poses are
+/// near the desired one, where the full Gauss-Newton step (`lambda = 1/tau`
+/// reaches `s*` in one frame to first order) decreases the nonlinear cost
+/// and the step acceptance takes it whole.
+#[test]
+fn one_step_unconstrained_is_the_gauss_newton_step_of_the_law() {
+    let tau = 0.04;
+    let cam = CameraIntrinsics::default();
+    let window = ImageWindow::new(-1e5, -1e5, 1e5, 1e5).expect("window");
+    let config = MpcConfig {
+        np: 1,
+        nc: 1,
+        terminal_weight: 1.0,
+        effort_v: 0.0,
+        effort_w: 0.0,
+        v_max: 1e3,
+        w_max: 1e3,
+        margin_px: 0.0,
+        sqp_iterations: 1,
+        ..Default::default()
+    };
+    let o = square();
+    let mpc = Mpc::new(config, o.clone(), cam, window, tau, JointLimits::default()).expect("model");
+    let desired = pose([0.0, 0.0, 0.5, 0.0, 0.0, 0.0]);
+    let task = Task::from_pose(&desired, &o).expect("task");
+    let law = IbvsConfig {
+        gain: Gain::Constant(1.0 / tau),
+        interaction: InteractionChoice::Current,
+        v_max: 0.0,
+        w_max: 0.0,
+        ..Default::default()
+    };
+    let ibvs = Ibvs::new(law, vec![task.clone()], Switching::default()).expect("law");
+    for x in [
+        [0.002, -0.001, 0.51, 0.005, -0.01, 0.02],
+        [-0.001, 0.003, 0.495, -0.01, 0.004, -0.03],
+        [0.0, 0.0, 0.52, 0.0, 0.0, 0.01],
+    ] {
+        let c_m_o = pose(x);
+        let (s, z) = project(&c_m_o, &o);
+        let mut idata = IbvsData::new(&ibvs);
+        let law_v = ibvs
+            .velocity(&mut idata, &s, &z, &[true; 4], 0.0)
+            .expect("law")
+            .twist
+            .to_vector6();
+        let mut data = MpcData::new(&mpc).expect("data");
+        let input = MpcInput {
+            c_m_o,
+            s_star: &task.s_star,
+            s_current: None,
+            joints: None,
+        };
+        let mpc_v = mpc
+            .solve(&mut data, &input)
+            .expect("solves")
+            .c_v
+            .to_vector6();
+        let rel = (mpc_v - law_v).norm() / law_v.norm();
+        assert!(rel < 1e-6, "{x:?}: {rel}\n{mpc_v}\n{law_v}");
+    }
+}
+
+/// The joint rows: a joint 0.01 rad below its upper limit whose velocity the
+/// unconstrained plan would drive upwards stays within the limit over the
+/// horizon (to the QP's tolerance), and its velocity within its bound.
+#[test]
+fn joint_limits_hold_over_the_horizon() {
+    let cam = CameraIntrinsics::default();
+    let window = ImageWindow::centered_normalized(&cam, 0.3, 0.3).expect("window");
+    let limits = JointLimits {
+        q_min: vec![-1.0, -1.0],
+        q_max: vec![0.01, 1.0],
+        q_dot_max: vec![0.2, 0.2],
+    };
+    let tau = 0.04;
+    let config = MpcConfig::default();
+    let mpc = Mpc::new(config, square(), cam, window, tau, limits).expect("model");
+    let o = square();
+    let (s_star, _) = project(&pose([0.0, 0.0, 0.5, 0.0, 0.0, 0.0]), &o);
+    let c_m_o = pose([0.0, 0.0, 0.8, 0.0, 0.0, 0.0]);
+    // joint 0 moves with the camera's forward velocity, joint 1 with its yaw
+    let mut m = DMatrix::zeros(2, 6);
+    m[(0, 2)] = 1.0;
+    m[(1, 5)] = 1.0;
+    let q = [0.0, 0.0];
+    let mut data = MpcData::new(&mpc).expect("data");
+    let joints = Some(JointState {
+        q: &q,
+        q_dot_from_c_v: &m,
+    });
+    let input = MpcInput {
+        c_m_o,
+        s_star: &s_star,
+        s_current: None,
+        joints,
+    };
+    let sol = mpc.solve(&mut data, &input).expect("solves");
+    // without the joint the camera would approach at up to v_max = 0.5 m/s
+    let mut q0 = q[0];
+    for k in 0..config.np {
+        let j = k.min(config.nc - 1);
+        let u = data.planned_twist(j).expect("in horizon");
+        let qd = u.v.z;
+        assert!(qd.abs() <= 0.2 + 1e-7, "step {k}: {qd}");
+        q0 += tau * qd;
+        assert!(q0 <= 0.01 + 1e-7, "step {k}: q0 = {q0}");
+    }
+    assert!(sol.c_v.v.z > 0.0 && sol.c_v.v.z <= 0.2 + 1e-7);
+    // and without the joint state the model with joints refuses to solve
+    let bad = MpcInput {
+        joints: None,
+        ..input
+    };
+    assert!(matches!(
+        mpc.solve(&mut data, &bad),
+        Err(MpcError::DimensionMismatch { .. })
+    ));
+}
+
+#[test]
+fn bad_inputs_are_named_errors() {
+    let (mpc, _, _) = paper_b(MpcConfig::default());
+    let mut data = MpcData::new(&mpc).expect("data");
+    let s3 = [ImagePoint::default(); 3];
+    let input = MpcInput {
+        c_m_o: pose(PAPER_X0),
+        s_star: &s3,
+        s_current: None,
+        joints: None,
+    };
+    assert!(matches!(
+        mpc.solve(&mut data, &input),
+        Err(MpcError::DimensionMismatch {
+            what: "desired features",
+            expected: 4,
+            got: 3
+        })
+    ));
+    let mut s4 = [ImagePoint::default(); 4];
+    s4[2].y = f64::NAN;
+    let input = MpcInput {
+        s_star: &s4,
+        ..input
+    };
+    assert!(matches!(
+        mpc.solve(&mut data, &input),
+        Err(MpcError::NonFinite {
+            what: "desired features",
+            index: 2,
+            ..
+        })
+    ));
+    // a target behind the camera
+    let s4 = [ImagePoint::default(); 4];
+    let input = MpcInput {
+        c_m_o: pose([0.0, 0.0, -1.0, 0.0, 0.0, 0.0]),
+        s_star: &s4,
+        s_current: None,
+        joints: None,
+    };
+    assert!(matches!(
+        mpc.solve(&mut data, &input),
+        Err(MpcError::PointBehindCamera { step: 0, .. })
+    ));
+    // a margin that leaves no window
+    let cam = CameraIntrinsics::default();
+    let window = ImageWindow::centered_normalized(&cam, 0.01, 0.01).expect("window");
+    let e = Mpc::new(
+        MpcConfig::default(),
+        square(),
+        cam,
+        window,
+        0.04,
+        JointLimits::default(),
+    )
+    .unwrap_err();
+    assert!(matches!(
+        e,
+        MpcError::InvalidParameter {
+            what: "margin_px",
+            ..
+        }
+    ));
+}
