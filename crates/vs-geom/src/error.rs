@@ -60,6 +60,23 @@ pub enum GeomError {
     /// The SVD did not converge (faer reported no convergence).
     #[error("the singular value decomposition did not converge")]
     SvdNoConvergence,
+    /// Fewer points than a solver needs.
+    #[error("{what}: {got} points given, at least {required} needed")]
+    TooFewPoints {
+        /// Which solver.
+        what: &'static str,
+        /// The number of points given.
+        got: usize,
+        /// The minimum it needs.
+        required: usize,
+    },
+    /// A point configuration that does not determine the solution (for example
+    /// collinear object points for a pose).
+    #[error("degenerate configuration: {what}")]
+    Degenerate {
+        /// What is degenerate.
+        what: &'static str,
+    },
 }
 
 /// Shorthand for results of this crate.

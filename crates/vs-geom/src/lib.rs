@@ -73,8 +73,10 @@ mod interaction;
 mod ldlt6;
 mod lstsq;
 mod pinv;
+mod pnp;
 mod pose;
 mod projection;
+mod robust;
 pub mod series;
 mod simd;
 mod theta_u;
@@ -94,11 +96,13 @@ pub use lstsq::{
     SolvePath, column_pairs_error_product, interaction_error_sums, residual_sum_sq,
 };
 pub use pinv::{DEFAULT_RCOND, PinvWorkspace, pinv, pinv_8x6};
+pub use pnp::{MAX_PNP_SOLUTIONS, PnpSolution, PnpSolutions, Refined, refine_pose, solve_pnp};
 pub use pose::Pose;
 pub use projection::{
     MIN_DEPTH, project_depths_soa_measured, project_point, project_points, project_points_soa,
     project_points_soa_inv_depth, project_points_soa_measured,
 };
+pub use robust::{DEFAULT_MIN_SCALE, HUBER_C, MAD_TO_SIGMA, MEstimator, RobustWeights, TUKEY_C};
 pub use theta_u::{
     quaternion_from_theta_u, rotation_from_theta_u, theta_u_from_quaternion, theta_u_from_rotation,
 };
