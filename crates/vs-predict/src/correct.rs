@@ -18,13 +18,18 @@
 //! measured features and `Z_m <- f_Z(x_m)`.
 
 use crate::error::{PredictError, Result};
+use crate::estimator::LINE_SEARCH_HALVINGS;
 use crate::estimator::{Estimator, EstimatorData, measured_buffer};
 use crate::measurements::Measurements;
+use crate::recovery::Recovery;
 use crate::report::{CorrectionReport, FallbackReason};
 use crate::scheme::{Correction, Prediction};
 use crate::workspace::MEASURED_SLOT;
 use nalgebra::Vector6;
-use vs_geom::{GeomError, NormalEquations, Pose, Twist, residual_sum_sq};
+use vs_geom::{
+    GeomError, IllConditioned, MEstimator, NormalEquations, Pose, Twist, point_interaction,
+    residual_sum_sq,
+};
 
 impl Estimator {
     /// Correction with this frame's measurements; sets the measured flags.
@@ -87,10 +92,13 @@ impl Estimator {
             iterations: 0,
             residual: innovation,
             innovation,
+            reinitialised: false,
         };
         if let Correction::ImagePose {
             iterations,
             tolerance,
+            recovery,
+            ..
         } = self.scheme().correction
         {
             let required = self.thresholds().min_points;
@@ -100,8 +108,26 @@ impl Estimator {
                     required,
                 });
             } else {
+                if recovery {
+                    // closed form at the start or after refusals; the planar
+                    // alternative weighed against the model
+                    let r = &data.recovery;
+                    let stuck = r.refusals >= self.thresholds().reinit_after_refusals;
+                    if !r.initialised || stuck {
+                        let current = r.initialised.then_some(data.c_m_o_m);
+                        if let Some((pose, _)) = self.closed_form(data, meas, m, current.as_ref()) {
+                            self.adopt(data, pose, None)?;
+                            report.reinitialised = true;
+                        }
+                        data.recovery.initialised = true;
+                        data.recovery.refusals = 0;
+                    } else if self.weigh_alternative(data, meas, m) {
+                        let pose = data.c_m_o_m;
+                        self.adopt(data, pose, None)?;
+                    }
+                }
                 let (outcome, first_sq) =
-                    self.pose_correction(data, meas, m, iterations, tolerance)?;
+                    self.pose_correction(data, meas, m, iterations, tolerance, recovery)?;
                 if gathered.is_none() {
                     if !first_sq.is_finite() {
                         Self::check_measurements(meas)?;
@@ -109,12 +135,16 @@ impl Estimator {
                     report.innovation = rms(first_sq);
                     report.residual = report.innovation;
                 }
+                let mut outcome = outcome.map(|(c_m_o, cur, sq, it)| (c_m_o, cur, rms(sq), it));
+                if recovery {
+                    outcome = self.recover_after(data, meas, m, outcome, &mut report)?;
+                }
                 match outcome {
-                    Ok((c_m_o, cur, sq, it)) => {
+                    Ok((c_m_o, cur, res, it)) => {
                         self.commit_pose(data, meas, c_m_o, cur);
                         report.pose_corrected = true;
                         report.iterations = it;
-                        report.residual = rms(sq);
+                        report.residual = res;
                     }
                     Err(reason) => report.fallback = Some(reason),
                 }
@@ -143,10 +173,12 @@ impl Estimator {
         m: usize,
         iterations: usize,
         tolerance: f64,
+        step_control: bool,
     ) -> Result<(
         core::result::Result<(Pose, usize, f64, usize), FallbackReason>,
         f64,
     )> {
+        let robust = self.robust();
         let mut first_sq = f64::NAN;
         let mut cur = match data.proj_valid {
             Some(k) => k,
@@ -171,7 +203,17 @@ impl Estimator {
             // normal equations when an update is to be taken
             let mut solved = None;
             let ratio = self.thresholds().min_pivot_ratio;
-            let sq = if solve {
+            let sq = if let Some(est) = robust {
+                // iteratively reweighted: the weights at this iterate, fixed
+                // for its step and line search
+                let (wsq, step) =
+                    weighted_step(&mut data.recovery, est, x, y, iz, mx, my, solve, ratio)
+                        .map_err(|e| {
+                            PredictError::geom("pose correction (10): robust weights", e)
+                        })?;
+                solved = step;
+                Ok(wsq)
+            } else if solve {
                 NormalEquations::solve_measured_points_inv_depth(x, y, iz, mx, my, ratio).map(
                     |step| {
                         solved = Some(step.solution);
@@ -205,34 +247,84 @@ impl Estimator {
                     return Ok((first_or_done(it, pose, cur, sq, reason), first_sq));
                 }
             };
-            // cMo_m <- exp(-delta^) cMo_m
-            let next = Twist::from_vector6(&delta).exp(-1.0) * pose;
             let next_buf = 1 - cur;
             // with every row visible and no update to follow, the residual
             // at the new pose comes out of the projection itself, and only the
             // depths are stored (the features are the measurements; nothing
             // is cached for a next correction, a prediction projects anew)
-            let last_all_visible = m == meas.len() && it + 1 >= iterations;
-            let projected = if last_all_visible {
-                self.target()
-                    .project_depths_measured(&next, &mut data.proj[next_buf], meas.x(), meas.y())
-                    .map(|sq| fused_sq = Some(sq))
-            } else {
-                self.target().project_soa(&next, &mut data.proj[next_buf])
-            };
-            data.depths_only = last_all_visible && projected.is_ok();
-            if let Err(e) = projected {
-                let reason = match e {
-                    GeomError::PointBehindCamera { index, z, .. } => {
-                        FallbackReason::StepBehindCamera { index, z }
-                    }
-                    _ => FallbackReason::IllConditioned {
-                        pivot_ratio: 0.0,
-                        pivot_index: 0,
-                    },
+            let last_all_visible = m == meas.len() && it + 1 >= iterations && robust.is_none();
+            // step control: the full step when it lowers the residual (on the
+            // fast path the fused projection gives that residual: one
+            // comparison), else the step halved until it does
+            let mut alpha = 1.0;
+            let mut halvings = 0;
+            let next = loop {
+                // cMo_m <- exp(-alpha delta^) cMo_m
+                let next = Twist::from_vector6(&delta).exp(-alpha) * pose;
+                let projected = if last_all_visible {
+                    self.target()
+                        .project_depths_measured(
+                            &next,
+                            &mut data.proj[next_buf],
+                            meas.x(),
+                            meas.y(),
+                        )
+                        .map(|sq| fused_sq = Some(sq))
+                } else {
+                    self.target().project_soa(&next, &mut data.proj[next_buf])
                 };
-                return Ok((first_or_done(it, pose, cur, sq, reason), first_sq));
-            }
+                data.depths_only = last_all_visible && projected.is_ok();
+                let refusal = match projected {
+                    Err(e) => Some(match e {
+                        GeomError::PointBehindCamera { index, z, .. } => {
+                            FallbackReason::StepBehindCamera { index, z }
+                        }
+                        _ => FallbackReason::IllConditioned {
+                            pivot_ratio: 0.0,
+                            pivot_index: 0,
+                        },
+                    }),
+                    Ok(()) if step_control => {
+                        let next_sq = match fused_sq {
+                            Some(sq) => sq,
+                            None => {
+                                let [x, y, _, mx, my] =
+                                    data.rows.packed(&data.proj[next_buf], meas, m);
+                                let w = robust.map(|_| &data.recovery.w[..m]);
+                                let sq = weighted_sum_sq(x, y, mx, my, w);
+                                if robust.is_none() {
+                                    fused_sq = Some(sq);
+                                }
+                                sq
+                            }
+                        };
+                        (!(next_sq <= sq)).then_some(FallbackReason::NoDescent {
+                            residual: (sq / (2 * m) as f64).sqrt(),
+                        })
+                    }
+                    Ok(()) => None,
+                };
+                match refusal {
+                    None => break next,
+                    Some(FallbackReason::NoDescent { residual })
+                        if residual < 1e-12 || delta.norm() < 1e-12 =>
+                    {
+                        // at the minimum to rounding: nothing to lower, the
+                        // model stands (converged, not refused)
+                        data.depths_only = false;
+                        return Ok((Ok((pose, cur, sq, it)), first_sq));
+                    }
+                    Some(reason) if !step_control || halvings >= LINE_SEARCH_HALVINGS => {
+                        data.depths_only = false;
+                        return Ok((first_or_done(it, pose, cur, sq, reason), first_sq));
+                    }
+                    Some(_) => {
+                        fused_sq = None;
+                        alpha *= 0.5;
+                        halvings += 1;
+                    }
+                }
+            };
             if it == 0 {
                 // a further update would overwrite the cached projection of
                 // cMo_m; from here on the correction ends in a commit
@@ -353,4 +445,56 @@ fn first_or_done(
     } else {
         Ok((pose, cur, sq, it))
     }
+}
+
+/// `sum_k w_k |s_k - (x_k, y_k)|^2` (all weights 1 when `w` is `None`).
+fn weighted_sum_sq(x: &[f64], y: &[f64], mx: &[f64], my: &[f64], w: Option<&[f64]>) -> f64 {
+    let mut sq = 0.0;
+    for k in 0..x.len() {
+        let (ex, ey) = (mx[k] - x[k], my[k] - y[k]);
+        sq += w.map_or(1.0, |w| w[k]) * (ex * ex + ey * ey);
+    }
+    sq
+}
+
+/// One iterate of iteratively reweighted least squares over the `m` rows:
+/// the M-estimator weights of the point residual norms `|s_k - f_s(x_m)_k|`
+/// (into `rec.w`), the weighted sum of squares, and, when `solve`, the
+/// solution of the weighted normal equations `L^T W L delta = L^T W e`.
+#[allow(clippy::too_many_arguments, clippy::type_complexity)]
+fn weighted_step(
+    rec: &mut Recovery,
+    est: MEstimator,
+    x: &[f64],
+    y: &[f64],
+    iz: &[f64],
+    mx: &[f64],
+    my: &[f64],
+    solve: bool,
+    min_pivot_ratio: f64,
+) -> vs_geom::Result<(
+    f64,
+    Option<core::result::Result<Vector6<f64>, IllConditioned>>,
+)> {
+    let m = x.len();
+    for k in 0..m {
+        let (ex, ey) = (mx[k] - x[k], my[k] - y[k]);
+        rec.res[k] = (ex * ex + ey * ey).sqrt();
+    }
+    rec.weights.weights(est, &rec.res[..m], &mut rec.w[..m])?;
+    let wsq = weighted_sum_sq(x, y, mx, my, Some(&rec.w[..m]));
+    if !solve {
+        return Ok((wsq, None));
+    }
+    let mut ne = NormalEquations::new();
+    for k in 0..m {
+        let sw = rec.w[k].sqrt();
+        if !(sw > 0.0) {
+            continue;
+        }
+        let l = point_interaction(&vs_geom::ImagePoint::new(x[k], y[k]), 1.0 / iz[k]);
+        ne.add_row(&(l.row(0) * sw), (mx[k] - x[k]) * sw);
+        ne.add_row(&(l.row(1) * sw), (my[k] - y[k]) * sw);
+    }
+    Ok((wsq, Some(ne.try_solve(min_pivot_ratio))))
 }

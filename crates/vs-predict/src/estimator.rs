@@ -3,6 +3,7 @@
 
 use crate::error::{PredictError, Result};
 use crate::estimate::FeatureEstimate;
+use crate::recovery::Recovery;
 use crate::report::CorrectionReport;
 use crate::scheme::Scheme;
 use crate::target::Target;
@@ -25,12 +26,35 @@ use vs_geom::{FAST_PATH_MIN_PIVOT_RATIO, ImagePoint, PointFeatures, Pose};
 /// Three or more points that are coincident or collinear in the image, or a
 /// set on the critical cylinder of P3P, make `L` rank deficient and fail (2).
 /// A frame that fails falls back to (9) and its [`CorrectionReport`] says why.
+///
+/// With `recovery` ([`crate::Correction::ImagePose`]) the pose model is solved
+/// in closed form ([`vs_geom::solve_pnp`]) from the M measured points, when
+/// `M >= min_points`:
+///
+/// - at the first such frame after [`EstimatorData::new`] or
+///   [`EstimatorData::reset`];
+/// - after `reinit_after_refusals` frames in a row whose update was refused;
+/// - when the RMS residual after the update exceeds `reinit_residual` (the
+///   model does not explain the image: it converged to a wrong minimum or has
+///   not converged yet); the closed-form pose replaces the model only when its
+///   residual is lower.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PoseCorrectionThresholds {
     /// Minimum number of measured features (>= 3). Default 3.
     pub min_points: usize,
     /// Minimum pivot ratio of the normal equations, in (0, 1). Default 1e-8.
     pub min_pivot_ratio: f64,
+    /// With `recovery`: refused frames in a row before a closed-form
+    /// re-initialisation (>= 1). Default 3.
+    pub reinit_after_refusals: usize,
+    /// With `recovery`: the RMS reprojection residual (normalized units, > 0)
+    /// above which the model is taken as inconsistent with the image. Default
+    /// 2e-3, about 1.6 px at a focal length of 800 px: some ten times the
+    /// residual that 0.1 px of noise and 1 % of focal error leave.
+    pub reinit_residual: f64,
+    /// With robust weights: the floor of the scale, normalized units (> 0).
+    /// Default [`vs_geom::DEFAULT_MIN_SCALE`] (ViSP's 0.0017).
+    pub robust_min_scale: f64,
 }
 
 impl Default for PoseCorrectionThresholds {
@@ -38,9 +62,17 @@ impl Default for PoseCorrectionThresholds {
         Self {
             min_points: 3,
             min_pivot_ratio: FAST_PATH_MIN_PIVOT_RATIO,
+            reinit_after_refusals: 3,
+            reinit_residual: 2e-3,
+            robust_min_scale: vs_geom::DEFAULT_MIN_SCALE,
         }
     }
 }
+
+/// With step control, the most halvings of a Gauss-Newton step before the
+/// update is refused ([`crate::FallbackReason::NoDescent`]): the last step
+/// tried is `2^-10` of the full one.
+pub const LINE_SEARCH_HALVINGS: usize = 10;
 
 impl PoseCorrectionThresholds {
     /// Checks `min_points >= 3` and `0 < min_pivot_ratio < 1`.
@@ -56,6 +88,26 @@ impl PoseCorrectionThresholds {
                 what: "min_pivot_ratio (must be in (0, 1))",
                 value: self.min_pivot_ratio,
             });
+        }
+        if self.reinit_after_refusals == 0 {
+            return Err(PredictError::InvalidParameter {
+                what: "reinit_after_refusals (must be >= 1)",
+                value: 0.0,
+            });
+        }
+        for (what, v) in [
+            (
+                "reinit_residual (must be finite and > 0)",
+                self.reinit_residual,
+            ),
+            (
+                "robust_min_scale (must be finite and > 0)",
+                self.robust_min_scale,
+            ),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(PredictError::InvalidParameter { what, value: v });
+            }
         }
         Ok(())
     }
@@ -176,6 +228,9 @@ pub struct EstimatorData {
     pub(crate) c_m_o_m: Pose,
     pub(crate) has_pose: bool,
     pub(crate) last: Option<CorrectionReport>,
+    /// The state and scratch of step control, closed-form re-initialisation
+    /// and robust weights (see `recovery.rs`).
+    pub(crate) recovery: Recovery,
 }
 
 impl PartialEq for EstimatorData {
@@ -206,6 +261,7 @@ impl EstimatorData {
             c_m_o_m: Pose::identity(),
             has_pose: est.scheme().keeps_pose(),
             last: None,
+            recovery: Recovery::new(n, est.thresholds().robust_min_scale),
         };
         data.reset(est, c_m_o_model)?;
         Ok(data)
@@ -242,6 +298,7 @@ impl EstimatorData {
         self.show_projection(k);
         self.c_m_o_m = *c_m_o_model;
         self.last = None;
+        self.recovery.restart();
         Ok(())
     }
 

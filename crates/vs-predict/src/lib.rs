@@ -75,6 +75,7 @@ mod image;
 mod measurements;
 mod pose_model;
 mod predict;
+mod recovery;
 mod report;
 mod scheme;
 mod target;
@@ -82,7 +83,7 @@ mod workspace;
 
 pub use error::{PredictError, Result};
 pub use estimate::FeatureEstimate;
-pub use estimator::{Estimator, EstimatorData, PoseCorrectionThresholds};
+pub use estimator::{Estimator, EstimatorData, LINE_SEARCH_HALVINGS, PoseCorrectionThresholds};
 pub use image::image_step;
 pub use measurements::Measurements;
 pub use pose_model::integrate_pose;

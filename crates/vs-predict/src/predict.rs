@@ -108,6 +108,16 @@ impl Estimator {
                 data.show_projection(k);
             }
         }
+        if let Some(alt) = data.recovery.alt {
+            // the other side of the planar ambiguity moves with the camera too
+            // (dropped if the motion puts a point behind it)
+            let next = integrate_pose(&alt, c_v, tau, PoseIntegrator::Exact).ok();
+            data.recovery.alt = next.filter(|p| {
+                self.o_points()
+                    .iter()
+                    .all(|o_p| p.transform_point(o_p).z > MIN_DEPTH)
+            });
+        }
         Ok(())
     }
 }

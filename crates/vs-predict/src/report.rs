@@ -30,6 +30,15 @@ pub enum FallbackReason {
         /// Its depth after the refused update, metres.
         z: f64,
     },
+    /// With step control (`recovery`), no step along the Gauss-Newton
+    /// direction (the full one, then halved up to
+    /// [`crate::LINE_SEARCH_HALVINGS`] times) lowered the
+    /// reprojection error `residual` (RMS, normalized units); the update was
+    /// not applied.
+    NoDescent {
+        /// The RMS residual at the pose model, which no step lowered.
+        residual: f64,
+    },
 }
 
 impl core::fmt::Display for FallbackReason {
@@ -49,6 +58,10 @@ impl core::fmt::Display for FallbackReason {
             Self::StepBehindCamera { index, z } => write!(
                 f,
                 "pose not corrected: the update would put point {index} at depth {z} m"
+            ),
+            Self::NoDescent { residual } => write!(
+                f,
+                "pose not corrected: no step lowered the residual {residual:e}"
             ),
         }
     }
@@ -74,4 +87,7 @@ pub struct CorrectionReport {
     /// RMS over the 2M measured coordinates of `s - s_m` before the correction:
     /// the prediction error at the measured features. 0 when M = 0.
     pub innovation: f64,
+    /// Whether the pose model was solved anew in closed form this frame (only
+    /// with `recovery`; see [`crate::Correction::ImagePose`]).
+    pub reinitialised: bool,
 }

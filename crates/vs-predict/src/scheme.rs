@@ -16,6 +16,8 @@
 //! # prediction = { pose = "euler" }     # eq (8), the paper's first-order update
 //! correction = { image_pose = { iterations = 1, tolerance = 0.0 } }   # eqs (10)(11)
 //! # correction = { image_pose = {} }    # the same: iterations = 1, tolerance = 0 by default
+//! # correction = { image_pose = { recovery = true, robust = "tukey" } }
+//! #   step control, closed-form (re)initialisation, Tukey weights
 //! ```
 //!
 //! In JSON: `{"prediction": "image", "correction": {"image_pose": {"iterations": 1,
@@ -25,6 +27,7 @@
 
 use crate::error::{PredictError, Result};
 use serde::{Deserialize, Serialize};
+use vs_geom::MEstimator;
 
 /// How the model is propagated between frames, from the camera twist.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -71,6 +74,22 @@ pub enum Correction {
         /// Default 0 (never stop early).
         #[serde(default)]
         tolerance: f64,
+        /// M-estimator weights on the measured points (scale from their median
+        /// absolute deviation, as ViSP's `vpRobust`), so that a wrong
+        /// association or a gross outlier does not drag the pose model:
+        /// `robust = "tukey"` or `"huber"`. Default none (least squares).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        robust: Option<MEstimator>,
+        /// A correction that cannot get lost: each update is accepted only when
+        /// it lowers the reprojection error of the visible points (a
+        /// backtracking line search along the Gauss-Newton step), and the pose
+        /// model is solved in closed form ([`vs_geom::solve_pnp`]) at the first
+        /// frame with enough points, after updates were refused some frames in
+        /// a row, or when the residual says the model is inconsistent (see
+        /// [`crate::PoseCorrectionThresholds`]). Default false: the paper's
+        /// plain step.
+        #[serde(default, skip_serializing_if = "core::ops::Not::not")]
+        recovery: bool,
     },
 }
 
@@ -89,6 +108,17 @@ impl Correction {
     pub const IMAGE_POSE: Correction = Correction::ImagePose {
         iterations: 1,
         tolerance: 0.0,
+        robust: None,
+        recovery: false,
+    };
+
+    /// (10)(11) with one iteration per frame, step control and closed-form
+    /// (re)initialisation (`recovery`), least squares.
+    pub const IMAGE_POSE_RECOVERY: Correction = Correction::ImagePose {
+        iterations: 1,
+        tolerance: 0.0,
+        robust: None,
+        recovery: true,
     };
 
     /// Whether the correction updates a pose model.
@@ -190,6 +220,7 @@ impl Scheme {
         if let Correction::ImagePose {
             iterations,
             tolerance,
+            ..
         } = self.correction
         {
             if iterations == 0 {
@@ -284,8 +315,29 @@ mod tests {
             f.b.correction,
             Correction::ImagePose {
                 iterations: 3,
-                tolerance: 1e-9
+                tolerance: 1e-9,
+                robust: None,
+                recovery: false,
             }
+        );
+        let r: Correction = toml::from_str::<std::collections::BTreeMap<String, Correction>>(
+            "c = { image_pose = { robust = \"tukey\", recovery = true } }",
+        )
+        .expect("valid")["c"];
+        assert_eq!(
+            r,
+            Correction::ImagePose {
+                iterations: 1,
+                tolerance: 0.0,
+                robust: Some(MEstimator::Tukey),
+                recovery: true,
+            }
+        );
+        assert!(
+            toml::from_str::<std::collections::BTreeMap<String, Correction>>(
+                "c = { image_pose = { robust = \"cauchy\" } }"
+            )
+            .is_err()
         );
         assert_eq!(f.c.prediction, Prediction::Pose(PoseIntegrator::Euler));
         assert_eq!(f.c.correction, Correction::IMAGE_POSE);
@@ -328,6 +380,8 @@ mod tests {
                 correction: Correction::ImagePose {
                     iterations,
                     tolerance,
+                    robust: None,
+                    recovery: false,
                 },
             };
             assert!(matches!(

@@ -42,8 +42,30 @@ fn per_frame_steps_do_not_allocate() {
         correction: Correction::ImagePose {
             iterations: 5,
             tolerance: 1e-12,
+            robust: None,
+            recovery: false,
         },
     });
+    // step control, closed-form (re)initialisation and robust weights: the
+    // wrong model makes the first frames solve the pose in closed form
+    for (prediction, robust) in [
+        (Prediction::Pose(PoseIntegrator::Exact), None),
+        (
+            Prediction::Pose(PoseIntegrator::Exact),
+            Some(vs_geom::MEstimator::Tukey),
+        ),
+        (Prediction::Image, Some(vs_geom::MEstimator::Huber)),
+    ] {
+        schemes.push(Scheme {
+            prediction,
+            correction: Correction::ImagePose {
+                iterations: 2,
+                tolerance: 0.0,
+                robust,
+                recovery: true,
+            },
+        });
+    }
     for scheme in schemes {
         let est = Estimator::new(pts.clone(), scheme).unwrap();
         let mut data = EstimatorData::new(&est, &model).unwrap();

@@ -234,6 +234,8 @@ fn iterated_11_converges_in_one_frame() {
         correction: Correction::ImagePose {
             iterations: 50,
             tolerance: 1e-13,
+            robust: None,
+            recovery: false,
         },
     };
     let est = Estimator::new(pts, scheme).unwrap();
