@@ -7,6 +7,9 @@
 //!
 //! - `frame_step/<scheme>/<N>`: the paper's four schemes, N = 4 ... 1024, every
 //!   feature measured;
+//! - `frame_step/pose_pred_recovery_corr/<N>`: pose prediction with (10)(11)
+//!   under step control and closed-form (re)initialisation, every feature
+//!   measured;
 //! - `frame_step_partial/<scheme>/4`: the same with feature 3 hidden (the pose
 //!   correction selects the 3 measured rows and runs its rank test; the hidden
 //!   feature is predicted and the law uses it, the paper's PREDICT policy).
@@ -27,7 +30,7 @@ use nalgebra::Point3;
 use std::hint::black_box;
 use vs_control::{Ibvs, IbvsConfig, IbvsData, Switching, Task};
 use vs_geom::{ImagePoint, Pose, project_points};
-use vs_predict::{Estimator, EstimatorData, Measurements, Scheme};
+use vs_predict::{Correction, Estimator, EstimatorData, Measurements, Scheme};
 
 const SIZES: [usize; 5] = [4, 16, 64, 256, 1024];
 /// Frame period: short, so that the alternating twist keeps the models near
@@ -126,6 +129,21 @@ fn bench(c: &mut Criterion) {
                 b.iter(|| frame_step(&mut f))
             });
         }
+    }
+    // (10)(11) with step control and closed-form (re)initialisation: on this
+    // fast path (the model close, every feature measured) one full step is
+    // accepted per frame
+    for n in SIZES {
+        let scheme = Scheme {
+            correction: Correction::IMAGE_POSE_RECOVERY,
+            ..Scheme::POSE_PRED_POSE_CORR
+        };
+        let mut f = fixture(scheme, n, &[]);
+        g.bench_with_input(
+            BenchmarkId::new("pose_pred_recovery_corr", n),
+            &n,
+            |b, _| b.iter(|| frame_step(&mut f)),
+        );
     }
     g.finish();
     let mut g = c.benchmark_group("frame_step_partial");

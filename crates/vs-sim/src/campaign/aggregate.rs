@@ -100,6 +100,27 @@ pub struct StrategyStats {
     pub success_below_3: Rate,
     /// Success over the runs that always had 3 or more measured points.
     pub success_at_least_3: Rate,
+    /// Success split by the points inside the window at t0: 4 or more, 3,
+    /// fewer than 3 ([`EpisodeRow::visible_t0`]).
+    #[serde(default)]
+    pub success_by_visible_t0: [Rate; 3],
+}
+
+/// The class of [`EpisodeRow::visible_t0`] in
+/// [`StrategyStats::success_by_visible_t0`]: 0 for 4 or more points, 1 for 3,
+/// 2 for fewer.
+pub fn visible_t0_class(r: &EpisodeRow) -> usize {
+    match r.visible_t0 {
+        4.. => 0,
+        3 => 1,
+        _ => 2,
+    }
+}
+
+impl Default for Rate {
+    fn default() -> Self {
+        Self::new(0, 0)
+    }
 }
 
 /// The success rates of one occlusion-duration bin.
@@ -203,6 +224,9 @@ fn strategy_stats(name: &str, rows: &[&EpisodeRow]) -> StrategyStats {
         ),
         success_below_3: Rate::of(rows.iter().copied().filter(|r| below_3(r))),
         success_at_least_3: Rate::of(rows.iter().copied().filter(|r| !below_3(r))),
+        success_by_visible_t0: core::array::from_fn(|c| {
+            Rate::of(rows.iter().copied().filter(|r| visible_t0_class(r) == c))
+        }),
     }
 }
 
@@ -394,6 +418,23 @@ impl Aggregate {
                 st.success_below_3.n,
                 pct(&st.success_below_3),
                 pct(&st.success_at_least_3),
+            ));
+        }
+        s.push_str("\n### Success rate by the points inside the window at t0\n\nWith fewer than 3 points at the start the pose is not observable until more come into view.\n\n| strategy | 4 or more | 3 | fewer than 3 |\n|---|---|---|---|\n");
+        for st in &self.strategies {
+            let [a, b, c] = &st.success_by_visible_t0;
+            s.push_str(&format!(
+                "| {} | {} of {}: {} | {} of {}: {} | {} of {}: {} |\n",
+                st.strategy,
+                a.successes,
+                a.n,
+                pct(a),
+                b.successes,
+                b.n,
+                pct(b),
+                c.successes,
+                c.n,
+                pct(c),
             ));
         }
         s.push_str("\n### Success rate by occlusion duration\n\n| occlusion (s) | episodes |");

@@ -100,6 +100,9 @@ pub struct EpisodeRow {
     pub longest_below_3: usize,
     /// Fewest measured points in a frame.
     pub min_measured: usize,
+    /// Points measured at t0 (inside the window: no occluder is up yet).
+    #[serde(default)]
+    pub visible_t0: usize,
 }
 
 /// What the per-frame log adds to the summary: the frames with fewer than 3
@@ -114,6 +117,8 @@ pub struct OutageStats {
     pub min_measured: usize,
     /// Prediction RMSE over the predicted features of those frames, px.
     pub outage_rmse_px: Option<f64>,
+    /// Points measured in the first frame.
+    pub measured_t0: usize,
 }
 
 impl OutageStats {
@@ -149,6 +154,10 @@ impl OutageStats {
         if log.frames.is_empty() {
             st.min_measured = 0;
         }
+        st.measured_t0 = log
+            .frames
+            .first()
+            .map_or(0, |f| f.measured.iter().filter(|b| **b).count());
         st.outage_rmse_px = (count > 0).then(|| (sum_sq / count as f64).sqrt());
         st
     }
@@ -227,6 +236,7 @@ impl EpisodeRow {
             frames_below_3: outage.frames_below_3,
             longest_below_3: outage.longest_below_3,
             min_measured: outage.min_measured,
+            visible_t0: outage.measured_t0,
         }
     }
 }

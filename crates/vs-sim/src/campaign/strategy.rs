@@ -21,6 +21,10 @@ pub enum Strategy {
     /// Prediction of the pose (8), correction (10)(11) iterated as virtual
     /// visual servoing ([`VvsSpec`]).
     PosePredVvsCorr,
+    /// Prediction of the pose (8), correction (10)(11) with one step per frame
+    /// under step control and closed-form (re)initialisation
+    /// ([`Correction::IMAGE_POSE_RECOVERY`]).
+    PosePredRecoveryCorr,
     /// The law drops the unmeasured features' rows (vs-control's
     /// [`MissingPolicy::Drop`]); it stops with fewer than 3 measured points.
     Drop,
@@ -31,23 +35,25 @@ pub enum Strategy {
 
 impl Strategy {
     /// Every strategy, in the default table order.
-    pub const ALL: [Strategy; 7] = [
+    pub const ALL: [Strategy; 8] = [
         Strategy::ImagePredImageCorr,
         Strategy::ImagePredPoseCorr,
         Strategy::PosePredImageCorr,
         Strategy::PosePredPoseCorr,
         Strategy::PosePredVvsCorr,
+        Strategy::PosePredRecoveryCorr,
         Strategy::Drop,
         Strategy::Weight,
     ];
 
     /// The names of [`Self::ALL`], as written in campaign files and CSV rows.
-    pub const NAMES: [&'static str; 7] = [
+    pub const NAMES: [&'static str; 8] = [
         "image_pred_image_corr",
         "image_pred_pose_corr",
         "pose_pred_image_corr",
         "pose_pred_pose_corr",
         "pose_pred_vvs_corr",
+        "pose_pred_recovery_corr",
         "drop",
         "weight",
     ];
@@ -82,7 +88,13 @@ impl Strategy {
                 correction: Correction::ImagePose {
                     iterations: vvs.iterations,
                     tolerance: vvs.tolerance,
+                    robust: None,
+                    recovery: false,
                 },
+            },
+            Strategy::PosePredRecoveryCorr => Scheme {
+                prediction: Prediction::Pose(PoseIntegrator::Exact),
+                correction: Correction::IMAGE_POSE_RECOVERY,
             },
         }
     }
@@ -119,7 +131,9 @@ mod tests {
             Strategy::PosePredVvsCorr.scheme(&vvs).correction,
             Correction::ImagePose {
                 iterations: 5,
-                tolerance: 1e-12
+                tolerance: 1e-12,
+                robust: None,
+                recovery: false,
             }
         );
         assert_eq!(
