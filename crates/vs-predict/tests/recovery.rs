@@ -97,7 +97,8 @@ fn static_1000_poses_from_the_paper_model() {
     }
     println!("static cases converged: plain (11) {plain_ok} / 1000, with recovery {rec_ok} / 1000");
     assert!(plain_ok < 1000, "the plain step is expected to lose some");
-    // the case of the issue: plain (11) diverges, recovery does not
+    // the case where plain (11) diverges (1.0471 m is a depth, not pi / 3)
+    #[allow(clippy::approx_constant)]
     let bad = Pose::from_vector6(&[0.015, -0.0334, 1.0471, -0.4665, 0.3105, -0.0786]).unwrap();
     assert!(static_run(&plain, &bad, &x_wrong()).0.is_none());
     assert!(static_run(&rec, &bad, &x_wrong()).0.is_some());
