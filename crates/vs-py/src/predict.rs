@@ -175,13 +175,14 @@ impl PyCorrectionReport {
         self.inner.fallback.map(|f| f.to_string())
     }
     /// The kind of fallback: "too_few_points", "ill_conditioned",
-    /// "step_behind_camera", or None.
+    /// "step_behind_camera", "no_descent", or None.
     #[getter]
     fn fallback_kind(&self) -> Option<&'static str> {
         self.inner.fallback.map(|f| match f {
             FallbackReason::TooFewPoints { .. } => "too_few_points",
             FallbackReason::IllConditioned { .. } => "ill_conditioned",
             FallbackReason::StepBehindCamera { .. } => "step_behind_camera",
+            FallbackReason::NoDescent { .. } => "no_descent",
         })
     }
     /// Gauss-Newton updates applied.
@@ -218,10 +219,14 @@ fn scheme_of(name: &str, iterations: Option<usize>, tolerance: Option<f64>) -> P
     let mut scheme: Scheme = name.parse().py_err()?;
     if iterations.is_some() || tolerance.is_some() {
         match scheme.correction {
-            Correction::ImagePose { .. } => {
+            Correction::ImagePose {
+                robust, recovery, ..
+            } => {
                 scheme.correction = Correction::ImagePose {
                     iterations: iterations.unwrap_or(1),
                     tolerance: tolerance.unwrap_or(0.0),
+                    robust,
+                    recovery,
                 };
             }
             Correction::Image => {
@@ -297,6 +302,7 @@ impl PyEstimator {
                 e.with_thresholds(PoseCorrectionThresholds {
                     min_points,
                     min_pivot_ratio,
+                    ..PoseCorrectionThresholds::default()
                 })
             })
             .py_err()?;
