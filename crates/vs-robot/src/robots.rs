@@ -1,6 +1,8 @@
 //! The robot models bundled with the crate (`robots/`, copied byte for byte
 //! from their upstream repositories with their licences; see
-//! `robots/SOURCES.md`).
+//! `robots/SOURCES.md`). The URDF texts are compiled into the crate
+//! ([`BundledRobot::urdf`]): a program built from it loads them wherever it is
+//! installed, without the source tree.
 
 use crate::chain::Chain;
 use crate::error::Result;
@@ -44,9 +46,52 @@ impl BundledRobot {
         }
     }
 
-    /// The URDF's path.
+    /// The URDF's path in the source tree (the file [`Self::urdf`] was
+    /// compiled from; it may not exist where a program built from it runs).
     pub fn path(self) -> PathBuf {
         robots_dir().join(self.file_name())
+    }
+
+    /// The URDF's text, compiled into the crate from [`Self::path`].
+    pub fn urdf(self) -> &'static str {
+        match self {
+            BundledRobot::Ur5 => include_str!("../robots/ur5_robot.urdf"),
+            BundledRobot::Panda => include_str!("../robots/panda.urdf"),
+            BundledRobot::Iiwa14 => include_str!("../robots/iiwa14_no_collision.urdf"),
+            BundledRobot::Jaco2 => include_str!("../robots/kinova.urdf"),
+        }
+    }
+
+    /// The short name scenario files use: `ur5`, `panda`, `iiwa14`, `jaco2`.
+    pub fn name(self) -> &'static str {
+        match self {
+            BundledRobot::Ur5 => "ur5",
+            BundledRobot::Panda => "panda",
+            BundledRobot::Iiwa14 => "iiwa14",
+            BundledRobot::Jaco2 => "jaco2",
+        }
+    }
+
+    /// The robot of a short name ([`Self::name`]).
+    ///
+    /// ```
+    /// use vs_robot::BundledRobot;
+    /// assert_eq!(BundledRobot::from_name("ur5"), Some(BundledRobot::Ur5));
+    /// assert_eq!(BundledRobot::from_name("ur6"), None);
+    /// ```
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|r| r.name() == name)
+    }
+
+    /// Loads the chain from `base_link` to `tip_link` of the compiled-in URDF
+    /// (errors name it as `bundled <file name>`).
+    pub fn chain_between(self, base_link: &str, tip_link: &str) -> Result<Chain> {
+        crate::urdf::from_xml(
+            self.urdf(),
+            &format!("bundled {}", self.file_name()),
+            base_link,
+            tip_link,
+        )
     }
 
     /// The suggested base link.
@@ -69,8 +114,9 @@ impl BundledRobot {
         }
     }
 
-    /// Loads the chain from the suggested base to the suggested tip.
+    /// Loads the chain from the suggested base to the suggested tip (from the
+    /// compiled-in URDF).
     pub fn chain(self) -> Result<Chain> {
-        Chain::from_urdf_file(self.path(), self.base_link(), self.tip_link())
+        self.chain_between(self.base_link(), self.tip_link())
     }
 }

@@ -89,7 +89,12 @@ impl Chain {
     }
 }
 
-fn from_xml(xml: &str, source_name: &str, base_link: &str, tip_link: &str) -> Result<Chain> {
+pub(crate) fn from_xml(
+    xml: &str,
+    source_name: &str,
+    base_link: &str,
+    tip_link: &str,
+) -> Result<Chain> {
     let robot = urdf_rs::read_from_string(xml).map_err(|e| RobotError::Parse {
         source_name: source_name.to_owned(),
         reason: e.to_string(),

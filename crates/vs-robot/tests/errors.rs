@@ -270,3 +270,19 @@ fn robots_dir_holds_the_bundled_files_and_licences() {
         assert!(robots_dir().join("licenses").join(l).is_file(), "{l}");
     }
 }
+
+#[test]
+fn compiled_in_urdfs_are_the_files() {
+    for robot in BundledRobot::ALL {
+        let file = std::fs::read_to_string(robot.path()).unwrap();
+        assert_eq!(robot.urdf(), file, "{robot:?}");
+        assert_eq!(BundledRobot::from_name(robot.name()), Some(robot));
+        let from_file =
+            Chain::from_urdf_file(robot.path(), robot.base_link(), robot.tip_link()).unwrap();
+        assert_eq!(robot.chain().unwrap().dof(), from_file.dof());
+    }
+    let e = BundledRobot::Ur5
+        .chain_between("base_link", "tool9")
+        .unwrap_err();
+    assert!(e.to_string().contains("bundled ur5_robot.urdf"), "{e}");
+}

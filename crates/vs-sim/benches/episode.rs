@@ -6,7 +6,7 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
-use vs_sim::suite::bundled_path;
+use vs_sim::bundled::source_path as bundled_path;
 use vs_sim::{Scenario, Simulation};
 
 fn thousand_frames(name: &str) -> (Scenario, std::path::PathBuf) {

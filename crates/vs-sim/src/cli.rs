@@ -1,68 +1,122 @@
 //! The `vs-sim` command line (clap).
 
+use crate::bundled::{CAMPAIGNS, SCENARIOS, resolve_scenario};
 use crate::error::SimError;
 use crate::log::RunSummary;
 use crate::output::{write_run, write_suite};
 use crate::run::Simulation;
-use crate::scenario::Scenario;
-use crate::suite::{BUNDLED, bundled_path};
-use clap::{Parser, Subcommand};
+use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::path::{Path, PathBuf};
 
 /// Visual servoing with missing features: the paper's experiments and your own
 /// scenarios.
+///
+/// Without a command, the bundled paper suite runs (`vs-sim list` shows it).
+/// Scenarios and campaigns are given as files or by the name of a bundled one.
 #[derive(Debug, Parser)]
-#[command(name = "vs-sim", version, about, long_about = None, after_help = EXIT_CODES)]
+#[command(
+    name = "vs-sim",
+    version,
+    about,
+    after_help = EXIT_CODES,
+    args_conflicts_with_subcommands = true
+)]
 pub struct Cli {
-    /// Output directory.
-    #[arg(long, global = true, default_value = "vs-sim-out")]
-    pub out: PathBuf,
-    /// No progress bar, no table.
-    #[arg(long, short, global = true)]
-    pub quiet: bool,
-    /// Skip the figures (CSV and JSON only).
-    #[arg(long, global = true)]
-    pub no_figures: bool,
-    /// What to do; without a command, the bundled paper suite runs.
+    /// Where and how the suite writes (without a command).
+    #[command(flatten)]
+    pub output: RunOutputArgs,
+    /// What to do.
     #[command(subcommand)]
     pub command: Option<Command>,
+}
+
+/// The outputs of `run` and of the suite.
+#[derive(Debug, Args)]
+pub struct RunOutputArgs {
+    /// Output directory.
+    #[arg(long, default_value = "vs-sim-out")]
+    pub out: PathBuf,
+    /// Skip the figures (CSV and JSON only).
+    #[arg(long)]
+    pub no_figures: bool,
+    /// No progress bar, no table.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// The outputs of `campaign` and `merge`.
+#[derive(Debug, Args)]
+pub struct CampaignOutputArgs {
+    /// Output directory [default: vs-sim-out/campaign-<name>, with
+    /// -shard-<i>-of-<n> for a slice].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Skip the plots (CSV, JSON and the table only).
+    #[arg(long)]
+    pub no_figures: bool,
+    /// No progress bar, no table.
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 /// Subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Run scenario files.
+    /// Run scenarios: files, or names of bundled scenarios.
     Run {
-        /// Scenario files (TOML).
-        #[arg(required = true)]
-        files: Vec<PathBuf>,
+        /// Scenario files (TOML) or bundled names (`vs-sim list`).
+        #[arg(required = true, value_name = "FILE|NAME")]
+        scenarios: Vec<PathBuf>,
+        /// Outputs.
+        #[command(flatten)]
+        output: RunOutputArgs,
     },
-    /// List the bundled scenarios.
+    /// List the bundled scenarios and campaigns, with where each comes from.
     List,
-    /// Validate scenario files without running them.
-    Check {
-        /// Scenario files (TOML).
-        #[arg(required = true)]
-        files: Vec<PathBuf>,
+    /// Print a bundled scenario or campaign, to start one's own from.
+    Show {
+        /// The bundled name (`vs-sim list`).
+        name: String,
     },
-    /// Run a comparison campaign (docs/campaign.md); outputs in `--out`
-    /// (default vs-sim-out/campaign-<name>).
+    /// Validate scenarios without running them (files or bundled names).
+    Check {
+        /// Scenario files (TOML) or bundled names.
+        #[arg(required = true, value_name = "FILE|NAME")]
+        scenarios: Vec<PathBuf>,
+        /// Print nothing but errors.
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// Run a comparison campaign (docs/campaign.md): a file or a bundled name.
     Campaign {
-        /// Campaign file (TOML).
-        file: PathBuf,
+        /// Campaign file (TOML) or bundled name (`vs-sim list`).
+        #[arg(value_name = "FILE|NAME")]
+        campaign: PathBuf,
+        /// Number of episodes, replacing the file's `episodes`.
+        #[arg(long)]
+        episodes: Option<usize>,
+        /// Campaign seed, replacing the file's `seed`.
+        #[arg(long)]
+        seed: Option<u64>,
         /// Run one slice `i/n` (1-based) of the episodes, for a job scheduler.
         #[arg(long)]
         shard: Option<String>,
         /// Worker threads (default: one per core).
         #[arg(long)]
         threads: Option<usize>,
+        /// Outputs.
+        #[command(flatten)]
+        output: CampaignOutputArgs,
     },
     /// Combine campaign shards (their directories or episodes.csv files).
     Merge {
         /// Shard directories or their episodes.csv.
         #[arg(required = true)]
         files: Vec<PathBuf>,
+        /// Outputs.
+        #[command(flatten)]
+        output: CampaignOutputArgs,
     },
 }
 
@@ -91,55 +145,93 @@ impl Verdict {
     }
 }
 
+/// The subcommands' names, for suggestions.
+const COMMANDS: [&str; 6] = ["run", "list", "show", "check", "campaign", "merge"];
+
+/// Parses the arguments: clap's errors, with a suggestion added for a
+/// mistyped subcommand that clap's own similarity test misses (`rnu` for
+/// `run`: a swap of two letters); `--help` and `--version` print and exit 0,
+/// errors exit 2.
+pub fn parse() -> Cli {
+    use clap::error::{ContextKind, ContextValue, ErrorKind};
+    match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(mut e) => {
+            if e.kind() == ErrorKind::InvalidSubcommand
+                && e.get(ContextKind::SuggestedSubcommand).is_none()
+            {
+                if let Some(ContextValue::String(word)) = e.get(ContextKind::InvalidSubcommand) {
+                    if let Some(c) = crate::bundled::closest(word, &COMMANDS) {
+                        e.insert(
+                            ContextKind::SuggestedSubcommand,
+                            ContextValue::String(c.to_string()),
+                        );
+                    }
+                }
+            }
+            e.exit()
+        }
+    }
+}
+
 /// Parses the arguments and runs; the error is printed by `main` (exit code 2).
 pub fn try_main() -> Result<Verdict, SimError> {
-    let cli = Cli::parse();
+    let cli = parse();
     let done = |r: Result<(), SimError>| r.map(|()| Verdict::Done);
     match &cli.command {
         None => {
-            let files: Vec<PathBuf> = BUNDLED.iter().map(|n| bundled_path(n)).collect();
-            run_files(&cli, &files)
+            let names: Vec<PathBuf> = SCENARIOS.iter().map(|f| PathBuf::from(f.name)).collect();
+            run_scenarios(&cli.output, &names)
         }
-        Some(Command::Run { files }) => run_files(&cli, files),
+        Some(Command::Run { scenarios, output }) => run_scenarios(output, scenarios),
         Some(Command::List) => {
-            for name in BUNDLED {
-                let path = bundled_path(name);
-                let (scn, _) = Scenario::from_file(&path)?;
-                println!(
-                    "{name:32} {}",
-                    scn.description
-                        .as_deref()
-                        .unwrap_or("")
-                        .lines()
-                        .next()
-                        .unwrap_or("")
-                );
-            }
+            print!("{}", list_text());
+            Ok(Verdict::Done)
+        }
+        Some(Command::Show { name }) => {
+            let file = crate::bundled::scenario(name)
+                .or_else(|| crate::bundled::campaign(name))
+                .ok_or_else(|| {
+                    let all: Vec<_> = SCENARIOS.iter().chain(&CAMPAIGNS).copied().collect();
+                    crate::bundled::unknown(name, "scenario or campaign", &all)
+                })?;
+            print!("{}", file.text);
             Ok(Verdict::Done)
         }
         Some(Command::Campaign {
-            file,
+            campaign,
+            episodes,
+            seed,
             shard,
             threads,
+            output,
         }) => done(crate::campaign::cli_campaign(
-            file,
-            shard.as_deref(),
-            *threads,
-            &cli.out,
-            cli.quiet,
-            !cli.no_figures,
+            &crate::campaign::CampaignArgs {
+                campaign,
+                episodes: *episodes,
+                seed: *seed,
+                shard: shard.as_deref(),
+                threads: *threads,
+            },
+            output.out.as_deref(),
+            output.quiet,
+            !output.no_figures,
         )),
-        Some(Command::Merge { files }) => done(crate::campaign::cli_merge(
+        Some(Command::Merge { files, output }) => done(crate::campaign::cli_merge(
             files,
-            &cli.out,
-            cli.quiet,
-            !cli.no_figures,
+            output.out.as_deref(),
+            output.quiet,
+            !output.no_figures,
         )),
-        Some(Command::Check { files }) => {
-            for f in files {
-                let (scn, path) = Scenario::from_file(f)?;
+        Some(Command::Check { scenarios, quiet }) => {
+            for f in scenarios {
+                let (scn, path) = resolve_scenario(f)?;
                 Simulation::new(&scn, &path)?.check_start(&path)?;
-                if !cli.quiet {
+                let warnings = scn.warnings();
+                for w in &warnings {
+                    eprintln!("vs-sim: warning: {}: {w}", path.display());
+                }
+                if !quiet {
                     println!("{}: ok ({})", f.display(), scn.run_name(&path));
                 }
             }
@@ -148,9 +240,55 @@ pub fn try_main() -> Result<Verdict, SimError> {
     }
 }
 
-fn progress(cli: &Cli, len: usize) -> ProgressBar {
+/// The text of `vs-sim list`: every bundled scenario and campaign, its source
+/// file and the first line of its description, in lines of at most 100 columns.
+pub fn list_text() -> String {
+    let mut out = String::new();
+    let width = SCENARIOS
+        .iter()
+        .chain(&CAMPAIGNS)
+        .map(|f| f.name.len())
+        .max()
+        .unwrap_or(0);
+    let section = |out: &mut String, title: &str, files: &[crate::bundled::BundledFile]| {
+        out.push_str(title);
+        out.push('\n');
+        // name column, then the description wrapped in the remaining columns
+        let indent = " ".repeat(width + 4);
+        for f in files {
+            let desc =
+                crate::report::wrap(&f.description(), crate::report::TABLE_WIDTH - width - 4, 0);
+            for (k, line) in desc.lines().chain(std::iter::once("")).enumerate() {
+                if k == 0 {
+                    out.push_str(&format!("  {:width$}  {line}\n", f.name));
+                } else if !line.is_empty() {
+                    out.push_str(&format!("{indent}{line}\n"));
+                }
+            }
+            out.push_str(&format!("{indent}from {}\n", f.source));
+        }
+    };
+    section(
+        &mut out,
+        "Bundled scenarios (vs-sim run NAME, vs-sim show NAME):",
+        &SCENARIOS,
+    );
+    out.push('\n');
+    section(
+        &mut out,
+        "Bundled campaigns (vs-sim campaign NAME, vs-sim show NAME):",
+        &CAMPAIGNS,
+    );
+    out.push_str(
+        "\nThey are compiled into this binary from the source tree's files named above;\n\
+         `vs-sim show NAME > my.toml` starts a scenario of one's own.\n",
+    );
+    out
+}
+
+fn progress(quiet: bool, len: usize) -> ProgressBar {
     let pb = ProgressBar::new(len as u64);
-    if cli.quiet {
+    if quiet {
         pb.set_draw_target(ProgressDrawTarget::hidden());
     } else {
         pb.set_draw_target(ProgressDrawTarget::stderr());
@@ -163,13 +301,14 @@ fn progress(cli: &Cli, len: usize) -> ProgressBar {
     pb
 }
 
-/// Validates every file first (nothing is written if one is bad), then runs
-/// them, writes their outputs and the suite's summary and index, and prints the
-/// comparison table.
-fn run_files(cli: &Cli, files: &[PathBuf]) -> Result<Verdict, SimError> {
-    let mut sims: Vec<(Simulation, PathBuf)> = Vec::with_capacity(files.len());
-    for f in files {
-        let (scn, path) = Scenario::from_file(f)?;
+/// Validates every scenario first (nothing is written if one is bad), then
+/// runs them, writes their outputs and the suite's summary and index, and
+/// prints the comparison table. Warnings (an `eps` below the noise floor) go
+/// to stderr before anything runs.
+fn run_scenarios(opts: &RunOutputArgs, scenarios: &[PathBuf]) -> Result<Verdict, SimError> {
+    let mut sims: Vec<(Simulation, PathBuf)> = Vec::with_capacity(scenarios.len());
+    for f in scenarios {
+        let (scn, path) = resolve_scenario(f)?;
         let sim = Simulation::new(&scn, &path)?;
         sim.check_start(&path)?;
         if let Some((_, first)) = sims.iter().find(|(s, _)| s.name == sim.name) {
@@ -185,28 +324,31 @@ fn run_files(cli: &Cli, files: &[PathBuf]) -> Result<Verdict, SimError> {
         }
         // an existing directory of that name that this program did not
         // write is refused now, before anything is written
-        crate::output::check_replaceable(&cli.out.join(&sim.name))?;
+        crate::output::check_replaceable(&opts.out.join(&sim.name))?;
+        for w in scn.warnings() {
+            eprintln!("vs-sim: warning: {}: {w}", path.display());
+        }
         sims.push((sim, path));
     }
-    std::fs::create_dir_all(&cli.out).map_err(|e| SimError::io(&cli.out, e))?;
-    let pb = progress(cli, sims.len());
+    std::fs::create_dir_all(&opts.out).map_err(|e| SimError::io(&opts.out, e))?;
+    let pb = progress(opts.quiet, sims.len());
     let mut summaries: Vec<RunSummary> = Vec::with_capacity(sims.len());
     for (sim, _) in sims {
         pb.set_message(sim.name.clone());
         let out = sim.run(true)?;
-        write_run(&cli.out, &out, sim.scenario(), !cli.no_figures)?;
+        write_run(&opts.out, &out, sim.scenario(), !opts.no_figures)?;
         summaries.push(out.summary);
         pb.inc(1);
     }
     pb.finish_and_clear();
-    write_suite(&cli.out, &summaries)?;
-    if !cli.quiet {
+    write_suite(&opts.out, &summaries)?;
+    if !opts.quiet {
         print!("{}", crate::report::comparison_table(&summaries));
         println!(
             "{}",
             crate::report::wrap(crate::report::TABLE_LEGEND, crate::report::TABLE_WIDTH, 0)
         );
-        println!("outputs in {}", display(&cli.out));
+        println!("outputs in {}", display(&opts.out));
     }
     Ok(if summaries.iter().all(|s| s.outcome.is_converged()) {
         Verdict::Done

@@ -12,8 +12,11 @@
 //! measurements and the velocity reported as applied. Outputs are a per-frame
 //! [`RunLog`] (CSV), a [`RunSummary`] (JSON) and figures like the paper's.
 //!
-//! The `vs-sim` binary (`cargo run --release -p vs-sim`) runs the bundled paper
-//! suite; `vs-sim run FILE...`, `vs-sim list`, `vs-sim check FILE`.
+//! The `vs-sim` binary (`cargo run --release -p vs-sim`, or `cargo install
+//! --path crates/vs-sim`) runs the bundled paper suite; `vs-sim run FILE|NAME...`,
+//! `vs-sim list`, `vs-sim show NAME`, `vs-sim check FILE|NAME...`,
+//! `vs-sim campaign FILE|NAME`. The bundled scenarios, campaigns and robots
+//! are compiled into it ([`bundled`]).
 //!
 //! # Example
 //!
@@ -40,6 +43,7 @@
 //! # Ok(()) }
 //! ```
 
+pub mod bundled;
 pub mod campaign;
 pub mod cli;
 mod error;
@@ -53,7 +57,6 @@ pub mod report;
 pub mod run;
 pub mod scenario;
 pub mod sensor;
-pub mod suite;
 pub mod vision;
 pub mod world;
 

@@ -19,7 +19,7 @@ use nalgebra::Point3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use vs_control::{Ibvs, IbvsData, Status, StopOutcome, Task};
 use vs_geom::{CameraIntrinsics, ImagePoint, Pose, Twist};
 use vs_predict::{Estimator, EstimatorData, Measurements, Prediction};
@@ -65,22 +65,19 @@ fn invalid(path: &Path, key: &str, reason: impl ToString) -> SimError {
     }
 }
 
-/// Resolves a robot name: a bundled robot (`ur5`, `panda`, `iiwa14`, `jaco2`)
-/// or a URDF path relative to the scenario's directory.
-pub fn resolve_robot(robot: &str, scenario_path: &Path) -> PathBuf {
-    let bundled = match robot {
-        "ur5" => Some(BundledRobot::Ur5),
-        "panda" => Some(BundledRobot::Panda),
-        "iiwa14" => Some(BundledRobot::Iiwa14),
-        "jaco2" => Some(BundledRobot::Jaco2),
-        _ => None,
-    };
-    match bundled {
-        Some(b) => b.path(),
-        None => scenario_path
-            .parent()
-            .unwrap_or_else(|| Path::new("."))
-            .join(robot),
+/// Loads a robot's chain: a bundled robot (`ur5`, `panda`, `iiwa14`, `jaco2`,
+/// compiled into vs-robot, no file read) or a URDF path relative to the
+/// scenario's directory.
+fn load_chain(robot: &str, scenario_path: &Path, base: &str, tip: &str) -> vs_robot::Result<Chain> {
+    match BundledRobot::from_name(robot) {
+        Some(b) => b.chain_between(base, tip),
+        None => {
+            let file = scenario_path
+                .parent()
+                .unwrap_or_else(|| Path::new("."))
+                .join(robot);
+            Chain::from_urdf_file(&file, base, tip)
+        }
     }
 }
 
@@ -486,8 +483,7 @@ fn noisy(v: &Twist, sigma: f64, rng: &mut ChaCha8Rng) -> Twist {
 fn build_world(scn: &Scenario, path: &Path, c_m_o0: &Pose, seed: u64) -> Result<World, SimError> {
     let cal = &scn.calibration;
     let load = |robot: &str, base: &str, tip: &str| -> Result<Chain, SimError> {
-        let file = resolve_robot(robot, path);
-        Chain::from_urdf_file(&file, base, tip).map_err(|e| invalid(path, "rig.robot", e))
+        load_chain(robot, path, base, tip).map_err(|e| invalid(path, "rig.robot", e))
     };
     match &scn.rig {
         RigSpec::FreeFlying => Ok(World::FreeFlying {

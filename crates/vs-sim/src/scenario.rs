@@ -65,6 +65,43 @@ fn default_period() -> f64 {
     0.04
 }
 
+/// `P(X < x)` for `X` chi-square with `2 k` degrees of freedom (`k >= 1`):
+/// `P(Poisson(x / 2) >= k)`, summed from the tail in log space so that small
+/// probabilities keep their digits (`1 - P(Poisson <= k - 1)` would cancel).
+///
+/// ```
+/// // 8 degrees of freedom: 1 - e^-1 (1 + 1 + 1/2 + 1/6) at x = 2
+/// let p = vs_sim::scenario::chi_square_below(2.0, 4);
+/// assert!((p - (1.0 - (-1.0f64).exp() * (8.0 / 3.0))).abs() < 1e-14);
+/// ```
+pub fn chi_square_below(x: f64, k: usize) -> f64 {
+    if !(x > 0.0) {
+        return 0.0;
+    }
+    let lambda = x / 2.0;
+    let ln_lambda = lambda.ln();
+    // ln(e^-lambda lambda^j / j!) for j = k
+    let mut ln_term = -lambda;
+    for j in 1..=k {
+        ln_term += ln_lambda - (j as f64).ln();
+    }
+    let mut sum = 0.0;
+    let mut j = k;
+    loop {
+        let term = ln_term.exp();
+        sum += term;
+        j += 1;
+        ln_term += ln_lambda - (j as f64).ln();
+        // past the mode the terms fall geometrically: stop when negligible
+        if (j as f64 > lambda && (term < 1e-17 * sum || term < f64::MIN_POSITIVE))
+            || j > k + 100_000
+        {
+            break;
+        }
+    }
+    sum.min(1.0)
+}
+
 /// The `[stop]` table: the law's stop and task-switching rule (its first four
 /// keys, vs-control's rule) and the tolerances against the truth that tell a
 /// convergence of the real camera from a convergence of the estimate alone
@@ -488,6 +525,76 @@ impl Scenario {
             path.file_stem()
                 .map_or_else(|| "run".to_string(), |s| s.to_string_lossy().into_owned())
         })
+    }
+
+    /// The smallest `||s - s*||` the configured pixel noise lets the law see
+    /// once the camera is at the goal, normalized: measured features carry
+    /// independent noise of `sigma` px on u and v, i.e. `sigma / px` and
+    /// `sigma / py` in normalized coordinates (the estimator's intrinsics), so
+    /// over `N` features `E ||n||^2 = N sigma^2 (1/px^2 + 1/py^2)` and
+    ///
+    /// `floor = sigma sqrt(N (1/px^2 + 1/py^2))`.
+    ///
+    /// Each frame draws new noise that the camera cannot follow, so the
+    /// measured `||s - s*||` stays near this value at the goal; the chance that
+    /// one frame's noise alone is below `eps` is [`chi_square_below`] and the
+    /// stop rule needs it `frames` times in a row. 0 without pixel noise.
+    ///
+    /// ```
+    /// # use std::path::Path;
+    /// let text = r#"
+    ///     [target]
+    ///     points = [[-0.05, -0.05, 0.0], [0.05, -0.05, 0.0], [0.05, 0.05, 0.0], [-0.05, 0.05, 0.0]]
+    ///     c_m_o = [0.0, 0.0, 0.6, 0.0, 0.0, 0.1]
+    ///     model_c_m_o = [0.0, 0.0, 0.6, 0.0, 0.0, 0.1]
+    ///     [[task]]
+    ///     desired_c_m_o = [0.0, 0.0, 0.5, 0.0, 0.0, 0.0]
+    ///     [scheme]
+    ///     prediction = "image"
+    ///     correction = "image"
+    ///     [noise]
+    ///     pixel_sigma = 0.2
+    /// "#;
+    /// let scn = vs_sim::Scenario::from_str_at(text, Path::new("noisy.toml")).unwrap();
+    /// // 0.2 px * sqrt(4 * 2) / 800 px
+    /// assert!((scn.noise_floor() - 0.2 * 8f64.sqrt() / 800.0).abs() < 1e-15);
+    /// let warning = &scn.warnings()[0];
+    /// assert!(warning.contains("7.071e-4") && warning.contains("stop.eps = 1.000e-5"));
+    /// ```
+    pub fn noise_floor(&self) -> f64 {
+        let f = 1.0 + self.calibration.focal_relative;
+        let (px, py) = (self.camera.px * f, self.camera.py * f);
+        let n = self.target.points.len() as f64;
+        self.noise.pixel_sigma * (n * (1.0 / (px * px) + 1.0 / (py * py))).sqrt()
+    }
+
+    /// What is valid but will not do what it seems to ask: `stop.eps` below
+    /// the pixel noise's floor ([`Self::noise_floor`]). `vs-sim check` and
+    /// `vs-sim run` print them.
+    pub fn warnings(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        let floor = self.noise_floor();
+        if self.stop.eps < floor {
+            let n = self.target.points.len();
+            // ||n||^2 / sigma'^2 is chi-square with 2N degrees of freedom;
+            // sigma'^2 = floor^2 / (2N) per coordinate
+            let x = 2.0 * n as f64 * (self.stop.eps / floor).powi(2);
+            let p = chi_square_below(x, n);
+            out.push(format!(
+                "stop.eps = {:.3e} is below the noise floor {floor:.3e} of noise.pixel_sigma = \
+                 {} px (sigma sqrt(N (1/px^2 + 1/py^2)), N = {n} features): the measured \
+                 features keep ||s - s*|| near the floor at the goal; one frame's noise alone \
+                 is below eps with probability {p:.1e}, {} frames in a row {:.1e}, so the run \
+                 will likely end at stop.max_iterations = {}; an eps near {floor:.1e} or above \
+                 can be met",
+                self.stop.eps,
+                self.noise.pixel_sigma,
+                self.stop.frames,
+                p.powi(i32::try_from(self.stop.frames).unwrap_or(i32::MAX)),
+                self.stop.max_iterations,
+            ));
+        }
+        out
     }
 
     /// The field-of-view window in pixels, if any.

@@ -11,7 +11,7 @@ use vs_sim::campaign::{
     Campaign, CampaignMeta, CampaignSpec, EpisodeRow, RunOptions, Shard, merge, read_rows,
     rows_to_csv, sample_episode, write_outputs,
 };
-use vs_sim::{SimError, suite::bundled_path};
+use vs_sim::{SimError, bundled::source_path as bundled_path};
 
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("vs-sim-campaign-{}-{name}", std::process::id()));
@@ -463,12 +463,12 @@ fn campaign_and_merge_subcommands() {
     for i in 1..=2 {
         let out = dir.join(format!("s{i}"));
         let o = vs_sim(&[
+            "campaign",
+            f,
             "--quiet",
             "--no-figures",
             "--out",
             out.to_str().expect("utf-8"),
-            "campaign",
-            f,
             "--shard",
             &format!("{i}/2"),
             "--threads",
@@ -479,11 +479,11 @@ fn campaign_and_merge_subcommands() {
     }
     let merged = dir.join("merged");
     let o = vs_sim(&[
-        "--out",
-        merged.to_str().expect("utf-8"),
         "merge",
         outs[0].to_str().expect("utf-8"),
         outs[1].to_str().expect("utf-8"),
+        "--out",
+        merged.to_str().expect("utf-8"),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let stdout = String::from_utf8_lossy(&o.stdout);

@@ -6,8 +6,8 @@
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
+use vs_sim::bundled::source_path as bundled_path;
 use vs_sim::campaign::{Campaign, CampaignMeta, RunOptions, Shard, merge, write_outputs};
-use vs_sim::suite::bundled_path;
 
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("vs-sim-csafety-{}-{name}", std::process::id()));

@@ -129,6 +129,11 @@ fn list_and_check() {
     assert!(o.status.success());
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(text.contains("paper-b-fov-pose-correction"), "{text}");
+    // descriptions, where each comes from, campaigns too, 100 columns
+    assert!(text.contains("UR5 eye-in-hand, paper IV-A"), "{text}");
+    assert!(text.contains("from crates/vs-sim/scenarios/paper-a-reference.toml"));
+    assert!(text.contains("paper-conclusion") && text.contains("from crates/vs-sim/campaigns/"));
+    assert!(text.lines().all(|l| l.chars().count() <= 100), "{text}");
     let dir = scratch("check");
     let file = dir.join("c.toml");
     std::fs::write(&file, GOOD).expect("write");
@@ -217,4 +222,147 @@ fn exit_codes_and_outcomes() {
         help.contains("Exit codes:") && help.contains("  1  "),
         "{help}"
     );
+}
+
+/// Copies the built binary into an empty temporary directory and runs it from
+/// there, as an installed binary: the bundled scenarios, campaigns and robots
+/// must come from inside it.
+#[test]
+fn installed_binary_works_from_any_directory() {
+    let dir = scratch("installed");
+    let bin = dir.join("vs-sim");
+    std::fs::copy(env!("CARGO_BIN_EXE_vs-sim"), &bin).expect("copy");
+    let run = |args: &[&str]| {
+        Command::new(&bin)
+            .args(args)
+            .current_dir(&dir)
+            .output()
+            .expect("runs")
+    };
+    let o = run(&["list"]);
+    assert!(o.status.success());
+    // a bundled eye-in-hand scenario (UR5 URDF inside the binary) by name
+    let o = run(&["run", "paper-a-reference", "--no-figures"]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let json = std::fs::read_to_string(dir.join("vs-sim-out/paper-a-reference/summary.json"))
+        .expect("summary");
+    assert!(json.contains("\"kind\": \"converged\""), "{json}");
+    // its scenario as it ran, runnable again as a file
+    let o = run(&["check", "vs-sim-out/paper-a-reference/scenario.toml"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // show prints the bundled text verbatim
+    let o = run(&["show", "paper-c-eye-to-hand-grasp"]);
+    let shown = String::from_utf8_lossy(&o.stdout).into_owned();
+    let source = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("scenarios/paper-c-eye-to-hand-grasp.toml"),
+    )
+    .expect("source");
+    assert_eq!(shown, source);
+    // a bundled campaign by name, with the episode count and seed changed
+    let o = run(&[
+        "campaign",
+        "paper-conclusion",
+        "--episodes",
+        "2",
+        "--seed",
+        "7",
+        "--threads",
+        "1",
+        "--out",
+        "c",
+        "--quiet",
+        "--no-figures",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(dir.join("c/episodes.csv")).expect("episodes");
+    let episodes: std::collections::BTreeSet<&str> = csv
+        .lines()
+        .skip(1)
+        .filter_map(|l| l.split(',').next())
+        .collect();
+    assert_eq!(episodes.len(), 2, "{csv}");
+    // an unknown name: exit code 2, the closest name suggested
+    let o = run(&["run", "paper-a-refrence"]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("did you mean `paper-a-reference`?"), "{err}");
+    // nothing but the outputs asked for was written beside the binary
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .expect("dir")
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["c", "vs-sim", "vs-sim-out"]);
+}
+
+#[test]
+fn help_texts_and_suggestions() {
+    let help = |args: &[&str]| String::from_utf8_lossy(&vs_sim(args).stdout).into_owned();
+    let list = help(&["list", "--help"]);
+    assert!(
+        !list.contains("--out") && !list.contains("--no-figures"),
+        "{list}"
+    );
+    let campaign = help(&["campaign", "--help"]);
+    assert_eq!(
+        campaign.matches("[default").count(),
+        1,
+        "one default for --out: {campaign}"
+    );
+    assert!(
+        campaign.contains("vs-sim-out/campaign-<name>"),
+        "{campaign}"
+    );
+    assert!(campaign.contains("--episodes") && campaign.contains("--seed"));
+    for (typo, want) in [
+        ("rnu", "'run'"),
+        ("lst", "'list'"),
+        ("campain", "'campaign'"),
+    ] {
+        let o = vs_sim(&[typo]);
+        assert_eq!(o.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains("similar subcommand") && err.contains(want),
+            "{typo}: {err}"
+        );
+    }
+    // the suite's options belong to the suite (and to run), not to the other commands
+    let o = vs_sim(&["--out", "x", "list"]);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn eps_below_the_noise_floor_is_warned_with_the_number() {
+    let dir = scratch("eps");
+    let file = dir.join("noisy.toml");
+    let noisy = GOOD.replace("eps = 1e-4", "eps = 1e-5\nmax_iterations = 50")
+        + "[noise]\npixel_sigma = 0.2\n";
+    std::fs::write(&file, &noisy).expect("write");
+    let f = file.to_str().expect("utf8");
+    let o = vs_sim(&["check", f]);
+    assert!(o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    // 0.2 px sqrt(4 (2 / 800^2)) = 7.071e-4
+    assert!(
+        err.contains("warning")
+            && err.contains("noise floor 7.071e-4")
+            && err.contains("stop.eps = 1.000e-5"),
+        "{err}"
+    );
+    let out = dir.join("out");
+    let o = vs_sim(&["run", f, "--out", out.to_str().expect("utf8"), "--quiet"]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("noise floor 7.071e-4"));
+    assert_eq!(o.status.code(), Some(1), "the frame limit, as warned");
+    // above the floor: no warning
+    std::fs::write(&file, noisy.replace("eps = 1e-5", "eps = 2e-3")).expect("write");
+    let o = vs_sim(&["check", f]);
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("warning"));
 }

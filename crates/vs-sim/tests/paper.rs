@@ -2,7 +2,7 @@
 
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
-use vs_sim::suite::bundled_path;
+use vs_sim::bundled::source_path as bundled_path;
 use vs_sim::{RunOutput, Scenario, Simulation};
 
 fn run(name: &str) -> RunOutput {

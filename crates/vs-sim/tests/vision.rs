@@ -5,8 +5,8 @@
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
 use std::path::Path;
+use vs_sim::bundled::source_path as bundled_path;
 use vs_sim::scenario::{MeasurementMode, TrackerKind};
-use vs_sim::suite::bundled_path;
 use vs_sim::vision::TrackerMetrics;
 use vs_sim::{RunOutput, Scenario, Simulation};
 

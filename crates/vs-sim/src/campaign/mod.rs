@@ -57,22 +57,21 @@ pub fn default_out_dir(name: &str, shard: Shard) -> PathBuf {
     Path::new("vs-sim-out").join(dir)
 }
 
-/// `vs-sim campaign FILE`: runs the campaign (or one slice), writes its outputs
-/// into `out` (default [`default_out_dir`]), and returns the aggregate and the
-/// directory.
+/// `vs-sim campaign FILE|NAME`: runs the campaign (or one slice), writes its
+/// outputs into `out` (default [`default_out_dir`]), and returns the aggregate
+/// and the directory.
 pub fn run_command(
-    file: &Path,
+    campaign: &Campaign,
     out: Option<&Path>,
     options: &RunOptions,
     plots: bool,
 ) -> Result<(Aggregate, PathBuf), SimError> {
-    let campaign = Campaign::from_file(file)?;
     let dir = out.map_or_else(
         || default_out_dir(&campaign.name, options.shard),
         Path::to_path_buf,
     );
     let rows = campaign.run(options)?;
-    let meta = CampaignMeta::of(&campaign, options.shard);
+    let meta = CampaignMeta::of(campaign, options.shard);
     let agg = write_outputs(&dir, &meta, &rows, plots)?;
     Ok((agg, dir))
 }
@@ -129,23 +128,32 @@ fn refuse_out_onto_input(dir: &Path, inputs: &[PathBuf]) -> Result<(), SimError>
     Ok(())
 }
 
-/// The global `--out` of the command line, when the user gave one: its
-/// default (`vs-sim-out`) stands for [`default_out_dir`].
-fn explicit_out(out: &Path) -> Option<&Path> {
-    (out != Path::new("vs-sim-out")).then_some(out)
+/// The arguments of `vs-sim campaign`.
+#[derive(Clone, Copy, Debug)]
+pub struct CampaignArgs<'a> {
+    /// A campaign file, or the name of a bundled campaign.
+    pub campaign: &'a Path,
+    /// `--episodes`: replaces the file's `episodes`.
+    pub episodes: Option<usize>,
+    /// `--seed`: replaces the file's `seed`.
+    pub seed: Option<u64>,
+    /// `--shard i/n`.
+    pub shard: Option<&'a str>,
+    /// `--threads`.
+    pub threads: Option<usize>,
 }
 
-/// The `campaign` subcommand: parses `--shard`, runs, prints the table
-/// (unless `quiet`) and where the outputs are.
+/// The `campaign` subcommand: reads the campaign ([`Campaign::resolve`]),
+/// parses `--shard`, runs, prints the table (unless `quiet`) and where the
+/// outputs are (`out`, default [`default_out_dir`]).
 pub fn cli_campaign(
-    file: &Path,
-    shard: Option<&str>,
-    threads: Option<usize>,
-    out: &Path,
+    args: &CampaignArgs<'_>,
+    out: Option<&Path>,
     quiet: bool,
     plots: bool,
 ) -> Result<(), SimError> {
-    let shard = shard.map_or(Ok(Shard::ALL), Shard::parse)?;
+    let shard = args.shard.map_or(Ok(Shard::ALL), Shard::parse)?;
+    let threads = args.threads;
     if threads == Some(0) {
         return Err(SimError::Invalid {
             path: PathBuf::from("<command line>"),
@@ -158,7 +166,15 @@ pub fn cli_campaign(
         shard,
         progress: !quiet,
     };
-    let (agg, dir) = run_command(file, explicit_out(out), &options, plots)?;
+    if args.episodes == Some(0) {
+        return Err(SimError::Invalid {
+            path: PathBuf::from("<command line>"),
+            key: "--episodes".to_string(),
+            reason: "0 (must be >= 1)".to_string(),
+        });
+    }
+    let campaign = Campaign::resolve(args.campaign, args.episodes, args.seed)?;
+    let (agg, dir) = run_command(&campaign, out, &options, plots)?;
     if !quiet {
         println!("{}", agg.to_markdown());
         println!("outputs in {}", dir.display());
@@ -168,8 +184,13 @@ pub fn cli_campaign(
 
 /// The `merge` subcommand: combines the shards, prints the table (unless
 /// `quiet`) and where the outputs are.
-pub fn cli_merge(inputs: &[PathBuf], out: &Path, quiet: bool, plots: bool) -> Result<(), SimError> {
-    let (agg, dir) = merge_command(inputs, explicit_out(out), plots)?;
+pub fn cli_merge(
+    inputs: &[PathBuf],
+    out: Option<&Path>,
+    quiet: bool,
+    plots: bool,
+) -> Result<(), SimError> {
+    let (agg, dir) = merge_command(inputs, out, plots)?;
     if !quiet {
         println!("{}", agg.to_markdown());
         println!("outputs in {}", dir.display());

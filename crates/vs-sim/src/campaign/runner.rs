@@ -101,6 +101,57 @@ impl Campaign {
         Self::new(spec, base, base_path, path)
     }
 
+    /// A campaign file when `arg` is one, else the bundled campaign of that
+    /// name (its `base` is the bundled scenario of the same file name);
+    /// `episodes` and `seed`, when given, replace the file's.
+    ///
+    /// # Errors
+    ///
+    /// As [`Self::from_file`]; [`SimError::Invalid`] when `arg` is neither a
+    /// file nor a bundled name (the message lists the bundled ones).
+    pub fn resolve(
+        arg: &Path,
+        episodes: Option<usize>,
+        seed: Option<u64>,
+    ) -> Result<Campaign, SimError> {
+        let (mut spec, base, base_path, path) = if arg.is_file() {
+            let (spec, base, base_path) = CampaignSpec::from_file(arg)?;
+            (spec, base, base_path, arg.to_path_buf())
+        } else if let Some(file) = arg.to_str().and_then(crate::bundled::campaign) {
+            let path = file.path();
+            let spec = CampaignSpec::from_str_at(file.text, &path)?;
+            let stem = Path::new(&spec.base)
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let (base, base_path) =
+                crate::bundled::load_scenario(&stem).map_err(|e| SimError::Invalid {
+                    path: path.clone(),
+                    key: "base".to_string(),
+                    reason: e.to_string(),
+                })?;
+            spec.validate_with_base(&base, &path)?;
+            (spec, base, base_path, path)
+        } else if arg.components().count() > 1 || arg.extension().is_some() {
+            // looks like a path: the file's own error names it
+            let (spec, base, base_path) = CampaignSpec::from_file(arg)?;
+            (spec, base, base_path, arg.to_path_buf())
+        } else {
+            return Err(crate::bundled::unknown(
+                &arg.to_string_lossy(),
+                "campaign",
+                &crate::bundled::CAMPAIGNS,
+            ));
+        };
+        if let Some(n) = episodes {
+            spec.episodes = n;
+        }
+        if let Some(s) = seed {
+            spec.seed = s;
+        }
+        Self::new(spec, base, base_path, &path)
+    }
+
     /// A campaign from its parts (validated as by [`Self::from_file`]).
     pub fn new(
         spec: CampaignSpec,
