@@ -40,6 +40,8 @@ from mujoco_scene import O_POINTS, Scene, SceneConfig  # noqa: E402
 Q0_OFFSET = np.array([0.10, -0.12, -0.08, -0.15, 0.06, -0.05, 0.30])
 #: the initial model error of the target pose (t in m, theta u in rad)
 MODEL_ERROR = np.array([0.03, -0.02, 0.10, 0.0, 0.0, 0.15])
+#: a detection smaller than this fraction of its feature's last area is a cut dot
+AREA_RATIO = 0.8
 
 
 @dataclass
@@ -56,6 +58,7 @@ class Episode:
     z_true: list = field(default_factory=list)
     err_norm: list = field(default_factory=list)
     wrong: int = 0
+    partial: int = 0  # associations refused as cut dots
     outcome: str | None = None
     frames: int = 0
     predicted_frames: int = 0
@@ -66,7 +69,7 @@ class Episode:
     render_ms: float = 0.0
 
     def summary(self) -> dict:
-        keys = ("policy", "scheme", "outcome", "frames", "predicted_frames", "wrong",
+        keys = ("policy", "scheme", "outcome", "frames", "predicted_frames", "wrong", "partial",
                 "final_pose_error_m", "final_pose_error_rad", "seconds", "render_ms")
         d = {k: getattr(self, k) for k in keys}
         d["converged"] = self.outcome == "converged"
@@ -100,6 +103,7 @@ def run(policy: str = "predict", scheme: str = "pose_pred_pose_corr", *, max_sec
     det = vservo.Detector(config.width, config.height, dark=True, min_area=4, max_area=2000)
     trk = vservo.Tracker(len(O_POINTS), gate_px=8.0, ambiguity_px=1.5)
     ep = Episode(policy=policy, scheme=scheme, s_star=task.s_star)
+    ref_area = np.zeros(len(O_POINTS))
 
     t_start, render_s = time.perf_counter(), 0.0
     k = 0
@@ -121,6 +125,16 @@ def run(policy: str = "predict", scheme: str = "pose_pred_pose_corr", *, max_sec
             s_pred, _, _ = est.estimate()
             idx = trk.associate(det, cam.to_pixels(s_pred))
         visible = idx >= 0
+        # a dot cut by the plate's edge keeps its label but not its centre: refuse
+        # an associated blob much smaller than that feature's last whole one
+        areas = det.areas
+        for i in np.flatnonzero(visible):
+            a = float(areas[idx[i]])
+            if ref_area[i] > 0 and a < AREA_RATIO * ref_area[i]:
+                visible[i] = False
+                ep.partial += 1
+            else:
+                ref_area[i] = a
         uv = np.full((len(idx), 2), np.nan)
         uv[visible] = detections[idx[visible]]
         for i in np.flatnonzero(visible):
@@ -160,7 +174,7 @@ def run(policy: str = "predict", scheme: str = "pose_pred_pose_corr", *, max_sec
     scene.close()
     log(f"[{policy}] {ep.outcome} after {ep.frames} frames ({ep.frames * tau:.2f} s simulated, "
         f"{ep.seconds:.1f} s wall), {ep.predicted_frames} frames with predicted features, "
-        f"{ep.wrong} wrong associations, final pose error {ep.final_pose_error_m * 1e3:.2f} mm / "
+        f"{ep.wrong} wrong associations, {ep.partial} cut dots refused, final pose error {ep.final_pose_error_m * 1e3:.2f} mm / "
         f"{math.degrees(ep.final_pose_error_rad):.3f} deg")
     return ep
 
