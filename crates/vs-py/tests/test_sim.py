@@ -29,10 +29,13 @@ def read_csv(path):
 )
 def test_same_log_as_vs_sim_run(scenario, vs_sim_bin, tmp_path):
     path = SCENARIOS / scenario
-    subprocess.run(
+    rc = subprocess.run(
         [str(vs_sim_bin), "--quiet", "--no-figures", "--out", str(tmp_path), "run", str(path)],
-        check=True, cwd=ROOT,
-    )
+        cwd=ROOT,
+    ).returncode
+    # exit code 1: the run did not converge on target (its outputs are written);
+    # 2 would be an error
+    assert rc in (0, 1), rc
     log, summary = vs.run_scenario(path)
     run_dir = tmp_path / log["name"]
     csv = read_csv(run_dir / "log.csv")
@@ -56,6 +59,8 @@ def test_same_log_as_vs_sim_run(scenario, vs_sim_bin, tmp_path):
     np.testing.assert_array_equal(log["task"], csv["task"])
     np.testing.assert_array_equal(log["pose_corrected"], csv["pose_corrected"] == 1)
     assert summary == rust_summary
+    if not summary["converged"]:
+        assert rc == 1
 
 
 def test_summary_and_log_shapes():
