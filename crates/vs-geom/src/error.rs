@@ -1,4 +1,20 @@
-//! The error type of `vs-geom`.
+//! The error type of `vs-geom`, and the length check of arrays that must
+//! describe the same N points.
+
+/// `Err(GeomError::DimensionMismatch)` naming the first slice whose length is
+/// not `n`, as `check_lengths!(n, [("name", len), ...])`. The lengths are
+/// compared in line; the table of names is built only on the cold error path
+/// (on the per-frame path this is a handful of compares and no stores).
+macro_rules! check_lengths {
+    ($n:expr, [$(($what:expr, $len:expr $(,)?)),+ $(,)?] $(,)?) => {{
+        let n: usize = $n;
+        if true $(&& $len == n)+ {
+            Ok(())
+        } else {
+            Err($crate::error::length_mismatch(n, &[$(($what, $len)),+]))
+        }
+    }};
+}
 
 /// Everything that can go wrong in `vs-geom`: each variant names the offending
 /// value and, where there is one, its index.
@@ -91,5 +107,20 @@ pub(crate) fn check_finite(what: &'static str, values: &[f64]) -> Result<()> {
             index,
             value: values[index],
         }),
+    }
+}
+
+/// The error of `check_lengths!`: the first slice whose length is not `n`.
+#[cold]
+pub(crate) fn length_mismatch(n: usize, lengths: &[(&'static str, usize)]) -> GeomError {
+    let (what, got) = lengths
+        .iter()
+        .copied()
+        .find(|&(_, got)| got != n)
+        .unwrap_or(("slices", n));
+    GeomError::DimensionMismatch {
+        what,
+        expected: n,
+        got,
     }
 }

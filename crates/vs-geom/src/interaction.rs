@@ -165,8 +165,8 @@ pub fn c_m_o_rate(c_m_o: &Pose, c_v: &Twist) -> Vector6<f64> {
 ///
 /// `s_i <- s_i + tau L_s(s_i, Z_i) c_v`, `Z_i <- Z_i + tau L_Z(s_i, Z_i) c_v`
 ///
-/// (eqs (3), (7)), written into `(out_x, out_y, out_z)`, vectorised as the
-/// projection. Returns `Ok(true)` when every new depth is above `min_depth`
+/// (eqs (3), (7)), written into `(out_x, out_y, out_z)`, vectorised
+/// ([`crate::kernels::interaction::euler_step`]). Returns `Ok(true)` when every new depth is above `min_depth`
 /// and every output finite; `Ok(false)` otherwise (the outputs are written and
 /// the caller locates the feature).
 ///
@@ -208,11 +208,9 @@ pub fn euler_step_soa(
             ("output depths", out_z.len()),
         ],
     )?;
-    let v = c_v.to_vector6();
-    let tv = [v[0], v[1], v[2], v[3], v[4], v[5]].map(|c| c * tau);
-    Ok(crate::simd::euler_step(
-        tv, x, y, z, out_x, out_y, out_z, min_depth,
-    ))
+    let features = crate::kernels::Xyz::truncated([x, y, z]);
+    let out = crate::kernels::XyzMut::truncated([out_x, out_y, out_z]);
+    crate::kernels::interaction::euler_step(features, c_v, tau, out, min_depth)
 }
 
 #[cfg(test)]

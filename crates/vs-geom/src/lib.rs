@@ -5,7 +5,9 @@
 //! matrices `aVb`, pinhole intrinsics and image windows, the projection of
 //! object points, the interaction matrices of the paper (eqs (3), (6), (7)), the
 //! kinematics of the pose 6-vector (eq (8) with its frames made consistent), and
-//! pseudo-inverses and least squares with explicit thresholds.
+//! pseudo-inverses and least squares with explicit thresholds, and the
+//! vectorised kernels of the per-frame path over points stored as separate
+//! arrays ([`kernels`]).
 //!
 //! It is the vocabulary of the other `vs-*` crates; it holds no state and knows
 //! nothing of prediction, robots or control.
@@ -51,34 +53,21 @@
 //! # Ok(()) }
 //! ```
 
-/// `Err(GeomError::DimensionMismatch)` naming the first slice whose length is
-/// not `n`, as `check_lengths!(n, [("name", len), ...])`. The lengths are
-/// compared in line; the table of names is built only on the cold error path
-/// (on the per-frame path this is a handful of compares and no stores).
-macro_rules! check_lengths {
-    ($n:expr, [$(($what:expr, $len:expr $(,)?)),+ $(,)?] $(,)?) => {{
-        let n: usize = $n;
-        if true $(&& $len == n)+ {
-            Ok(())
-        } else {
-            Err($crate::lstsq::length_mismatch(n, &[$(($what, $len)),+]))
-        }
-    }};
-}
-
-mod camera;
+#[macro_use]
 mod error;
+mod camera;
 mod features;
 mod interaction;
+pub mod kernels;
 mod ldlt6;
-mod lstsq;
+mod least_squares;
+mod normal_equations;
 mod pinv;
 mod pnp;
 mod pose;
 mod projection;
 mod robust;
 pub mod series;
-mod simd;
 mod theta_u;
 mod twist;
 mod velocity_twist;
@@ -91,16 +80,16 @@ pub use interaction::{
     point_interaction, stack_depth_interaction, stack_point_interaction,
 };
 pub use ldlt6::{IllConditioned, ldlt_solve6};
-pub use lstsq::{
-    FAST_PATH_MIN_PIVOT_RATIO, InteractionErrorSums, LeastSquares, MeasuredSolve, NormalEquations,
-    SolvePath, column_pairs_error_product, interaction_error_sums, residual_sum_sq,
+pub use least_squares::{
+    InteractionErrorSums, column_pairs_error_product, interaction_error_sums, residual_sum_sq,
 };
+pub use normal_equations::{FAST_PATH_MIN_PIVOT_RATIO, MeasuredSolve, NormalEquations};
 pub use pinv::{DEFAULT_RCOND, PinvWorkspace, pinv, pinv_8x6};
 pub use pnp::{MAX_PNP_SOLUTIONS, PnpSolution, PnpSolutions, Refined, refine_pose, solve_pnp};
 pub use pose::Pose;
 pub use projection::{
     MIN_DEPTH, project_depths_soa_measured, project_point, project_points, project_points_soa,
-    project_points_soa_inv_depth, project_points_soa_measured,
+    project_points_soa_inv_depth,
 };
 pub use robust::{DEFAULT_MIN_SCALE, HUBER_C, MAD_TO_SIGMA, MEstimator, RobustWeights, TUKEY_C};
 pub use theta_u::{

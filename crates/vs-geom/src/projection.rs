@@ -2,6 +2,7 @@
 
 use crate::camera::ImagePoint;
 use crate::error::{GeomError, Result};
+use crate::kernels::{self, Xy, Xyz, XyzMut, projection::ProjectionOut};
 use crate::pose::Pose;
 use nalgebra::Point3;
 
@@ -95,16 +96,13 @@ pub fn project_points(
 
 /// Equations (1)(2) for points stored as separate x / y / z arrays (object
 /// frame): writes `s_x[i] = X_i/Z_i`, `s_y[i] = Y_i/Z_i` and `z[i] = Z_i` of
-/// `cP_i = cMo oP_i`, vectorised (4 points per step with AVX2 + FMA, chosen at
-/// run time; scalar code otherwise). No allocation.
+/// `cP_i = cMo oP_i`, vectorised ([`crate::kernels::projection::project`]).
+/// No allocation.
 ///
 /// Errors: slices of different lengths (`DimensionMismatch`); the first point
 /// (lowest index) at or behind the camera plane (`PointBehindCamera`) or with
 /// a non-finite projection (`NonFinite`), as [`project_points`]. On error the
 /// output buffers are written (entirely) but meaningless.
-///
-/// The kernels run 8 points per step with AVX-512 from 16 points (see
-/// `simd.rs`); [`project_points_soa_inv_depth`] also writes `1/Z_i`.
 ///
 /// ```
 /// use vs_geom::{Pose, project_points_soa};
@@ -125,13 +123,15 @@ pub fn project_points_soa(
     s_y: &mut [f64],
     z: &mut [f64],
 ) -> Result<()> {
-    project_soa(c_m_o, o_x, o_y, o_z, s_x, s_y, z, None, None, true).map(|_| ())
+    let o = object_points(o_x, o_y, o_z)?;
+    let out = ProjectionOut::Features(features_buffer(o.len(), s_x, s_y, z)?);
+    kernels::projection::project(c_m_o, o, out, None).map(|_| ())
 }
 
 /// As [`project_points_soa`], with the inverse depths `inv_z[i] = 1/Z_i` too
 /// (the reciprocal the projection computes anyway), for
-/// [`crate::NormalEquations::add_measured_points_inv_depth`], which then needs
-/// no division.
+/// [`crate::NormalEquations::solve_measured_points_inv_depth`], which then
+/// needs no division.
 ///
 /// ```
 /// use vs_geom::{Pose, project_points_soa_inv_depth};
@@ -154,50 +154,10 @@ pub fn project_points_soa_inv_depth(
     z: &mut [f64],
     inv_z: &mut [f64],
 ) -> Result<()> {
-    project_soa(c_m_o, o_x, o_y, o_z, s_x, s_y, z, Some(inv_z), None, true).map(|_| ())
-}
-
-/// As [`project_points_soa_inv_depth`], and in the same pass the squared
-/// norm of the residual to measurements `(m_x, m_y)`:
-/// `sum_i (m_x[i] - s_x[i])^2 + (m_y[i] - s_y[i])^2` (what a Gauss-Newton
-/// step needs after its update, without a second pass).
-///
-/// ```
-/// use vs_geom::{Pose, project_points_soa_measured};
-/// # fn main() -> Result<(), vs_geom::GeomError> {
-/// let c_m_o = Pose::from_vector6(&[0.0, 0.0, 0.5, 0.0, 0.0, 0.0])?;
-/// let (ox, oy, oz) = ([0.05, -0.05], [-0.05, 0.05], [0.0, 0.0]);
-/// let (mut sx, mut sy, mut z, mut iz) = ([0.0; 2], [0.0; 2], [0.0; 2], [0.0; 2]);
-/// let (mx, my) = ([0.11, -0.1], [-0.1, 0.1]);
-/// let sq = project_points_soa_measured(&c_m_o, &ox, &oy, &oz, &mut sx, &mut sy, &mut z, &mut iz, &mx, &my)?;
-/// assert!((sq - 1e-4).abs() < 1e-15);
-/// # Ok(()) }
-/// ```
-#[allow(clippy::too_many_arguments)]
-pub fn project_points_soa_measured(
-    c_m_o: &Pose,
-    o_x: &[f64],
-    o_y: &[f64],
-    o_z: &[f64],
-    s_x: &mut [f64],
-    s_y: &mut [f64],
-    z: &mut [f64],
-    inv_z: &mut [f64],
-    m_x: &[f64],
-    m_y: &[f64],
-) -> Result<f64> {
-    project_soa(
-        c_m_o,
-        o_x,
-        o_y,
-        o_z,
-        s_x,
-        s_y,
-        z,
-        Some(inv_z),
-        Some((m_x, m_y)),
-        true,
-    )
+    let o = object_points(o_x, o_y, o_z)?;
+    check_lengths!(o.len(), [("inverse depths buffer", inv_z.len())])?;
+    let out = ProjectionOut::FeaturesInvDepth(features_buffer(o.len(), s_x, s_y, z)?, inv_z);
+    kernels::projection::project(c_m_o, o, out, None).map(|_| ())
 }
 
 /// The depths `z[i] = Z_i` of the points (object frame, x / y / z arrays)
@@ -226,146 +186,56 @@ pub fn project_depths_soa_measured(
     m_x: &[f64],
     m_y: &[f64],
 ) -> Result<f64> {
-    project_soa(
-        c_m_o,
-        o_x,
-        o_y,
-        o_z,
-        &mut [],
-        &mut [],
-        z,
-        None,
-        Some((m_x, m_y)),
-        false,
-    )
-}
-
-#[allow(clippy::too_many_arguments)]
-fn project_soa(
-    c_m_o: &Pose,
-    o_x: &[f64],
-    o_y: &[f64],
-    o_z: &[f64],
-    s_x: &mut [f64],
-    s_y: &mut [f64],
-    z: &mut [f64],
-    inv_z: Option<&mut [f64]>,
-    meas: Option<(&[f64], &[f64])>,
-    store_xy: bool,
-) -> Result<f64> {
-    let n = o_x.len();
-    let xy_len = |b: &[f64]| if store_xy { b.len() } else { n };
+    let o = object_points(o_x, o_y, o_z)?;
+    let n = o.len();
     check_lengths!(
         n,
         [
-            ("object points y", o_y.len()),
-            ("object points z", o_z.len()),
-            ("features buffer x", xy_len(s_x)),
-            ("features buffer y", xy_len(s_y)),
             ("depths buffer", z.len()),
-            (
-                "inverse depths buffer",
-                inv_z.as_ref().map_or(n, |b| b.len()),
-            ),
-            ("measurements x", meas.map_or(n, |m| m.0.len())),
-            ("measurements y", meas.map_or(n, |m| m.1.len())),
+            ("measurements x", m_x.len()),
+            ("measurements y", m_y.len()),
         ],
     )?;
-    let m = c_m_o.rotation_matrix();
-    let t = c_m_o.translation();
-    let r = [
-        m[(0, 0)],
-        m[(0, 1)],
-        m[(0, 2)],
-        m[(1, 0)],
-        m[(1, 1)],
-        m[(1, 2)],
-        m[(2, 0)],
-        m[(2, 1)],
-        m[(2, 2)],
-    ];
-    let (ok, sq) = crate::simd::project(
-        r,
-        [t.x, t.y, t.z],
-        o_x,
-        o_y,
-        o_z,
-        s_x,
-        s_y,
-        z,
-        inv_z,
-        meas,
-        store_xy,
-        MIN_DEPTH,
-    );
-    if ok {
-        return Ok(sq);
-    }
-    // locate the first offending point, with the checks of `project_point`
-    for i in 0..n {
-        let c_p = Point3::new(
-            r[0] * o_x[i] + r[1] * o_y[i] + r[2] * o_z[i] + t.x,
-            r[3] * o_x[i] + r[4] * o_y[i] + r[5] * o_z[i] + t.y,
-            r[6] * o_x[i] + r[7] * o_y[i] + r[8] * o_z[i] + t.z,
-        );
-        check_camera_point(&c_p, i)?;
-        let (x, y) = (c_p.x / c_p.z, c_p.y / c_p.z);
-        if !(x.is_finite() && y.is_finite()) {
-            return Err(GeomError::NonFinite {
-                what: "projected point",
-                index: i,
-                value: if x.is_finite() { y } else { x },
-            });
-        }
-    }
-    Ok(sq)
+    let m = Xy::truncated([m_x, m_y]);
+    kernels::projection::project(c_m_o, o, ProjectionOut::Depths(z), Some(m))
+}
+
+/// The view of the object points, named in a length error.
+#[inline(always)]
+fn object_points<'a>(o_x: &'a [f64], o_y: &'a [f64], o_z: &'a [f64]) -> Result<Xyz<'a>> {
+    check_lengths!(
+        o_x.len(),
+        [
+            ("object points y", o_y.len()),
+            ("object points z", o_z.len())
+        ],
+    )?;
+    Ok(Xyz::truncated([o_x, o_y, o_z]))
+}
+
+/// The view of the feature buffers for `n` points, named in a length error.
+#[inline(always)]
+fn features_buffer<'a>(
+    n: usize,
+    s_x: &'a mut [f64],
+    s_y: &'a mut [f64],
+    z: &'a mut [f64],
+) -> Result<XyzMut<'a>> {
+    check_lengths!(
+        n,
+        [
+            ("features buffer x", s_x.len()),
+            ("features buffer y", s_y.len()),
+            ("depths buffer", z.len()),
+        ],
+    )?;
+    Ok(XyzMut::truncated([s_x, s_y, z]))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use proptest::prelude::*;
-
-    /// The 8-lane kernels form `1/Z` from the 14-bit estimate and two
-    /// Newton steps: over 4096 points at depths from 0.05 m to 20 m, `1/Z`
-    /// stays within 2 ulp of the division (the bound of the method) and the
-    /// features within 1e-15 relative of `project_point` (a few roundings on
-    /// values of order 1).
-    #[test]
-    fn wide_kernels_match_the_division() {
-        let n = 4096;
-        let c_m_o = Pose::from_vector6(&[0.01, -0.02, 0.0, 0.1, -0.2, 0.3]).expect("finite");
-        let (mut ox, mut oy, mut oz) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-        for i in 0..n {
-            let u = i as f64 / n as f64;
-            // depths spread over 2.6 decades, points spread over the image
-            let depth = 0.05 * (400.0_f64).powf(u);
-            let c_p = Point3::new(
-                0.3 * depth * (7.0 * u).sin(),
-                0.2 * depth * (11.0 * u).cos(),
-                depth,
-            );
-            let o_p = c_m_o.inverse_transform_point(&c_p);
-            (ox[i], oy[i], oz[i]) = (o_p.x, o_p.y, o_p.z);
-        }
-        let (mut sx, mut sy, mut z, mut iz) =
-            (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-        project_points_soa_inv_depth(&c_m_o, &ox, &oy, &oz, &mut sx, &mut sy, &mut z, &mut iz)
-            .expect("in front");
-        for i in 0..n {
-            let exact = 1.0 / z[i];
-            assert!(
-                (iz[i] - exact).abs() <= 2.0 * f64::EPSILON * exact,
-                "{i}: {} vs {exact}",
-                iz[i]
-            );
-            let (s, zi) =
-                project_point(&c_m_o, &Point3::new(ox[i], oy[i], oz[i]), i).expect("in front");
-            assert!((sx[i] - s.x).abs() <= 1e-15 * (1.0 + s.x.abs()));
-            assert!((sy[i] - s.y).abs() <= 1e-15 * (1.0 + s.y.abs()));
-            assert!((z[i] - zi).abs() <= 1e-15 * zi);
-        }
-    }
 
     proptest! {
         /// The vectorised projection equals `project_point` for every point,
@@ -388,16 +258,14 @@ mod tests {
                 prop_assert!((sx2[i] - sx[i]).abs() <= 0.0 && (sy2[i] - sy[i]).abs() <= 0.0 && (z2[i] - z[i]).abs() <= 0.0);
                 prop_assert!((iz[i] * z[i] - 1.0).abs() <= 2.0 * f64::EPSILON);
             }
-            // the fused residual equals the separate sum (1e-14 relative:
-            // the same squares summed in lanes)
+            // the depth-only form with measurements: the same depths, and the
+            // residual of the features (1e-14 relative: the same squares
+            // summed in lanes)
             let (mx, my): (Vec<f64>, Vec<f64>) = (0..n).map(|i| (sx[i] + 0.01 * (i as f64).sin(), sy[i] - 0.02)).unzip();
-            let sq = project_points_soa_measured(&c_m_o, &ox, &oy, &oz, &mut sx2, &mut sy2, &mut z2, &mut iz, &mx, &my).expect("in front");
             let expected = crate::residual_sum_sq(&sx, &sy, &mx, &my).expect("sizes");
-            prop_assert!((sq - expected).abs() <= 1e-14 * expected);
-            // and the depth-only form: the same depths and sum
             let mut z3 = vec![0.0; n];
             let sq3 = project_depths_soa_measured(&c_m_o, &ox, &oy, &oz, &mut z3, &mx, &my).expect("in front");
-            prop_assert!((sq3 - sq).abs() <= 1e-14 * expected);
+            prop_assert!((sq3 - expected).abs() <= 1e-14 * expected);
             for i in 0..n {
                 prop_assert!((z3[i] - z[i]).abs() <= 0.0);
             }
