@@ -11,7 +11,11 @@
 //! - [`robot`] (`vs-robot`): URDF serial chains, kinematics, eye-in-hand and
 //!   eye-to-hand rigs;
 //! - [`control`] (`vs-control`): IBVS control laws (14)(15);
-//! - [`sim`] (`vs-sim`): scenarios, the simulation loop, logs and figures.
+//! - [`vision`] (`vs-vision`): dot detection, tracking and feature
+//!   assignment on camera images;
+//! - `sim` (`vs-sim`, with the cargo feature `sim`): scenarios, the
+//!   simulation loop, logs and figures (it brings plotting, parallelism and
+//!   the CLI's dependencies, which a control loop does not need).
 //!
 //! ```
 //! use vservo::geom::Pose;
@@ -23,4 +27,6 @@ pub use vs_control as control;
 pub use vs_geom as geom;
 pub use vs_predict as predict;
 pub use vs_robot as robot;
+#[cfg(feature = "sim")]
 pub use vs_sim as sim;
+pub use vs_vision as vision;
