@@ -109,6 +109,7 @@ pub(crate) fn ensure_font() -> Result<(), String> {
 ///     s_star: vec![vec![ImagePoint::new(0.0, 0.0)]],
 ///     frames: Vec::new(),
 ///     period: 0.04,
+///     joint_names: Vec::new(),
 /// };
 /// let dir = std::env::temp_dir().join(format!("vs-sim-doc-figures-{}", std::process::id()));
 /// let written = vs_sim::figures::write_figures(&log, &dir)?;

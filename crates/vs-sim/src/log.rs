@@ -7,7 +7,9 @@
 //! `vx,vy,vz,wx,wy,wz` (camera twist in the camera frame, as applied),
 //! `tx,ty,tz,tux,tuy,tuz` (true cMo), `err_norm` (`||s - s*||` as used by the law),
 //! `task` (index of the running task), `pose_corrected` (1 when the pose model was
-//! corrected this frame).
+//! corrected this frame), then for an arm, for each joint `j` (base to tip),
+//! `q{j}` (position at the start of the frame, rad or m) and `qd{j}` (the
+//! velocity applied during the frame, after the URDF's velocity limits).
 
 use serde::Serialize;
 use std::io::Write;
@@ -42,6 +44,10 @@ pub struct FrameRecord {
     pub task: usize,
     /// True when the pose model was corrected (eq (10)(11)) this frame.
     pub pose_corrected: bool,
+    /// Joint positions at the start of the frame (empty without an arm).
+    pub q: Vec<f64>,
+    /// Joint velocities applied during the frame (empty without an arm).
+    pub q_dot: Vec<f64>,
 }
 
 /// Everything a run produced, frame by frame, plus what the figures need.
@@ -59,6 +65,9 @@ pub struct RunLog {
     pub frames: Vec<FrameRecord>,
     /// Frame period, s.
     pub period: f64,
+    /// The arm's joints, base to tip (empty without an arm): the `q{j}` and
+    /// `qd{j}` columns.
+    pub joint_names: Vec<String>,
 }
 
 impl RunLog {
@@ -88,6 +97,12 @@ impl RunLog {
         h.push("err_norm".to_string());
         h.push("task".to_string());
         h.push("pose_corrected".to_string());
+        for j in 0..self.joint_names.len() {
+            h.push(format!("q{j}"));
+        }
+        for j in 0..self.joint_names.len() {
+            h.push(format!("qd{j}"));
+        }
         h
     }
 
@@ -115,6 +130,9 @@ impl RunLog {
             row.push(fmt(f.err_norm));
             row.push(f.task.to_string());
             row.push(u8::from(f.pose_corrected).to_string());
+            for v in f.q.iter().chain(&f.q_dot) {
+                row.push(fmt(*v));
+            }
             out.write_record(&row)?;
         }
         out.flush()?;

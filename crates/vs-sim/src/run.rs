@@ -261,6 +261,11 @@ impl Simulation {
                 Status::Finished(o) => Some(o),
                 _ => None,
             };
+            let q_start = if record {
+                world.q().to_vec()
+            } else {
+                Vec::new()
+            };
             let applied = if finished.is_some() {
                 Twist::zero()
             } else {
@@ -290,7 +295,19 @@ impl Simulation {
                     err_norm: out.error_norm,
                     task: out.task_index,
                     pose_corrected: report.pose_corrected,
+                    q: q_start,
+                    q_dot: if finished.is_some() {
+                        vec![0.0; world.q().len()]
+                    } else {
+                        world.q_dot().to_vec()
+                    },
                 });
+            }
+            // the joints are checked every frame, after they moved: a joint
+            // outside its range ends the run there (not clamped: a clamp would
+            // move the camera other than the law asked, silently)
+            if let Some(v) = world.limit_violation() {
+                break Ended::JointLimit(v);
             }
             stats.last_depth_error = z_used
                 .iter()
@@ -357,6 +374,16 @@ impl Simulation {
             Ended::Stop(StopOutcome::Diverged) => RunOutcome::Diverged,
             Ended::Stop(StopOutcome::TooFewFeatures) => RunOutcome::TooFewFeatures,
             Ended::Failed(message) => RunOutcome::Failed { message },
+            Ended::JointLimit(v) => RunOutcome::JointLimit {
+                joint: world
+                    .joint_names()
+                    .get(v.joint)
+                    .cloned()
+                    .unwrap_or_else(|| format!("joint {}", v.joint)),
+                position: v.q,
+                lower: v.lower,
+                upper: v.upper,
+            },
         };
         let converged = outcome.is_converged();
         let summary = RunSummary {
@@ -399,6 +426,7 @@ impl Simulation {
                 .collect(),
             frames,
             period: tau,
+            joint_names: world.joint_names().to_vec(),
         };
         Ok(RunOutput {
             log,
@@ -461,6 +489,8 @@ enum Ended {
     Stop(StopOutcome),
     /// A step returned an error.
     Failed(String),
+    /// A joint left its limits.
+    JointLimit(vs_robot::LimitViolation),
 }
 
 fn vec6(p: &Pose) -> [f64; 6] {

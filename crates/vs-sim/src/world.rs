@@ -187,6 +187,32 @@ impl World {
         }
     }
 
+    /// Joint velocities applied in the last step (empty for the free-flying camera).
+    pub fn q_dot(&self) -> &[f64] {
+        match self {
+            World::FreeFlying { .. } => &[],
+            World::EyeInHand { q_dot, .. } | World::EyeToHand { q_dot, .. } => q_dot,
+        }
+    }
+
+    /// The arm's joint names, base to tip (empty for the free-flying camera).
+    pub fn joint_names(&self) -> &[String] {
+        match self {
+            World::FreeFlying { .. } => &[],
+            World::EyeInHand { truth, .. } => truth.chain.joint_names(),
+            World::EyeToHand { truth, .. } => truth.chain.joint_names(),
+        }
+    }
+
+    /// The first joint (base to tip) outside its URDF position limits, if any.
+    pub fn limit_violation(&self) -> Option<vs_robot::LimitViolation> {
+        match self {
+            World::FreeFlying { .. } => None,
+            World::EyeInHand { truth, q, .. } => truth.chain.limit_violations(q).next(),
+            World::EyeToHand { truth, q, .. } => truth.chain.limit_violations(q).next(),
+        }
+    }
+
     /// `free_flying`, `eye_in_hand` or `eye_to_hand`.
     pub fn kind(&self) -> &'static str {
         match self {

@@ -126,6 +126,8 @@ fn synthetic_log(window: bool) -> RunLog {
             err_norm,
             task,
             pose_corrected: false,
+            q: Vec::new(),
+            q_dot: Vec::new(),
         });
     }
     RunLog {
@@ -135,6 +137,7 @@ fn synthetic_log(window: bool) -> RunLog {
         s_star,
         frames,
         period,
+        joint_names: Vec::new(),
     }
 }
 
@@ -344,6 +347,8 @@ fn errors_curve_follows_the_desired_features_of_the_running_task() {
             err_norm: 0.0,
             task,
             pose_corrected: false,
+            q: Vec::new(),
+            q_dot: Vec::new(),
         })
         .collect();
     let log = RunLog {
@@ -353,6 +358,7 @@ fn errors_curve_follows_the_desired_features_of_the_running_task() {
         s_star,
         frames,
         period: 1.0,
+        joint_names: Vec::new(),
     };
     let tmp = TempDir::new("steps");
     write_figures(&log, &tmp.0).unwrap();

@@ -183,3 +183,76 @@ fn current_decays_geometrically() {
         closed_form
     );
 }
+
+/// The arm's joints are logged (`q{j}`, `qd{j}`), the URDF's velocity limits
+/// hold on every frame, and a joint that leaves its position limits ends the
+/// run with `joint_limit` naming it.
+#[test]
+fn joints_are_logged_limited_and_checked() {
+    use vs_sim::RunOutcome;
+    let (scn, path) = Scenario::from_file(&bundled_path("paper-a-reference")).expect("bundled");
+    let out = Simulation::new(&scn, &path)
+        .expect("builds")
+        .run(true)
+        .expect("runs");
+    let log = &out.log;
+    assert_eq!(log.joint_names.len(), 6);
+    let header = log.header();
+    assert!(header.contains(&"q0".to_string()) && header.contains(&"qd5".to_string()));
+    let chain = vs_robot::BundledRobot::Ur5.chain().expect("ur5");
+    let limits = chain.velocity_limits();
+    let mut fastest: f64 = 0.0;
+    for f in &log.frames {
+        assert_eq!((f.q.len(), f.q_dot.len()), (6, 6));
+        for (v, max) in f.q_dot.iter().zip(limits) {
+            // the scaling divides by the largest ratio: a few ulps above at most
+            assert!(v.abs() <= max * (1.0 + 1e-12), "{v} > {max}");
+            fastest = fastest.max(v.abs());
+        }
+    }
+    assert!(fastest > 0.0);
+    // q of the next frame is q + tau q_dot of this one (the Euler step of the world)
+    for w in log.frames.windows(2) {
+        for j in 0..6 {
+            let want = w[0].q[j] + scn.period * w[0].q_dot[j];
+            assert!((w[1].q[j] - want).abs() < 1e-12, "joint {j}");
+        }
+    }
+
+    // the same run with the shoulder pan limited to +-0.01 rad
+    let dir = std::env::temp_dir().join(format!("vs-sim-joint-limit-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let urdf = vs_robot::BundledRobot::Ur5.urdf().replacen(
+        r#"lower="-6.28318530718" upper="6.28318530718" velocity="3.15""#,
+        r#"lower="-0.01" upper="0.01" velocity="3.15""#,
+        1,
+    );
+    std::fs::write(dir.join("tight.urdf"), urdf).expect("write");
+    let mut tight = scn.clone();
+    if let vs_sim::scenario::RigSpec::EyeInHand { robot, .. } = &mut tight.rig {
+        *robot = "tight.urdf".to_string();
+    }
+    let file = dir.join("tight.toml");
+    let out = Simulation::new(&tight, &file)
+        .expect("builds")
+        .run(true)
+        .expect("runs");
+    match &out.summary.outcome {
+        RunOutcome::JointLimit {
+            joint,
+            position,
+            lower,
+            upper,
+        } => {
+            assert_eq!(joint, "shoulder_pan_joint");
+            assert!(
+                position.abs() > 0.01
+                    && (*lower + 0.01).abs() < 1e-15
+                    && (*upper - 0.01).abs() < 1e-15
+            );
+        }
+        other => panic!("expected a joint limit, got {other}"),
+    }
+    assert!(!out.summary.converged && out.summary.frames < 580);
+    std::fs::remove_dir_all(&dir).ok();
+}
