@@ -30,7 +30,7 @@ def read_csv(path):
 def test_same_log_as_vs_sim_run(scenario, vs_sim_bin, tmp_path):
     path = SCENARIOS / scenario
     rc = subprocess.run(
-        [str(vs_sim_bin), "--quiet", "--no-figures", "--out", str(tmp_path), "run", str(path)],
+        [str(vs_sim_bin), "run", "--quiet", "--no-figures", "--out", str(tmp_path), str(path)],
         cwd=ROOT,
     ).returncode
     # exit code 1: the run did not converge on target (its outputs are written);
