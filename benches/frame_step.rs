@@ -1,9 +1,9 @@
 //! The whole per-frame step a user runs per camera frame, on the crates' real
 //! API: `Estimator::correct` with the frame's measurements, the control law (14)
 //! with `Lhat = L(s*, Z*)` (DESIRED, its pseudo-inverse computed once at
-//! construction) on the estimator's features (`Ibvs::velocity_features` on
-//! `EstimatorData::point_features`, no copy), and `Estimator::predict` with the
-//! twist just computed.
+//! construction) on the estimator's features (`Ibvs::control` on
+//! `EstimatorData::estimate`, no copy), and `Estimator::predict` with the
+//! twist just computed held over the period.
 //!
 //! - `frame_step/<scheme>/<N>`: the paper's four schemes, N = 4 ... 1024, every
 //!   feature measured;
@@ -28,9 +28,9 @@
 use criterion::{BatchSize, BenchmarkId, Criterion, criterion_group, criterion_main};
 use nalgebra::Point3;
 use std::hint::black_box;
-use vs_control::{Ibvs, IbvsConfig, IbvsData, Switching, Task};
+use vs_control::{Ibvs, IbvsConfig, IbvsData, Mount, StopRule, Task};
 use vs_geom::{ImagePoint, Pose, project_points};
-use vs_predict::{Correction, Estimator, EstimatorData, Measurements, Scheme};
+use vs_predict::{Correction, Estimator, EstimatorData, Measurements, Motion, Scheme};
 
 const SIZES: [usize; 5] = [4, 16, 64, 256, 1024];
 /// Frame period: short, so that the alternating twist keeps the models near
@@ -84,11 +84,11 @@ fn fixture(scheme: Scheme, n: usize, hidden: &[usize]) -> Fixture {
         meas.hide(i);
     }
     let task = Task::from_pose(&c_m_o_star, &o_points).expect("in front");
-    let switching = Switching {
+    let stop = StopRule {
         max_iterations: usize::MAX,
         ..Default::default()
     };
-    let ibvs = Ibvs::new(IbvsConfig::default(), vec![task], switching).expect("valid");
+    let ibvs = Ibvs::new(IbvsConfig::default(), vec![task], stop).expect("valid");
     let law = IbvsData::new(&ibvs);
     let est = Estimator::new(o_points, scheme).expect("valid");
     let data = EstimatorData::new(&est, &c_m_o_model).expect("in front");
@@ -111,12 +111,18 @@ fn frame_step(f: &mut Fixture) {
     let t = f.k as f64 * TAU;
     let out = f
         .ibvs
-        .velocity_features(&mut f.law, &f.data.point_features(), t)
+        .control(&mut f.law, f.data.estimate(), t, Mount::EyeInHand)
         .expect("valid");
     let sign = if f.k % 2 == 0 { 1.0 } else { -1.0 };
     f.k += 1;
     f.est
-        .predict(&mut f.data, black_box(&out.twist.scaled(sign)), TAU)
+        .predict(
+            &mut f.data,
+            black_box(&Motion::Twist {
+                c_v: out.twist.scaled(sign),
+                tau: TAU,
+            }),
+        )
         .expect("in front");
 }
 
@@ -163,9 +169,9 @@ fn bench(c: &mut Criterion) {
         let predicted = f.data.clone();
         f.est.correct(&mut f.data, &f.meas).expect("valid");
         let corrected = f.data.clone();
-        let twist = f
+        let c_v = f
             .ibvs
-            .velocity_features(&mut f.law, &corrected.point_features(), 0.0)
+            .control(&mut f.law, corrected.estimate(), 0.0, Mount::EyeInHand)
             .expect("valid")
             .twist;
         g.bench_function(BenchmarkId::new("correct", scheme.name()), |b| {
@@ -179,7 +185,7 @@ fn bench(c: &mut Criterion) {
             b.iter(|| {
                 black_box(
                     f.ibvs
-                        .velocity_features(&mut f.law, &corrected.point_features(), 0.0)
+                        .control(&mut f.law, corrected.estimate(), 0.0, Mount::EyeInHand)
                         .expect("valid"),
                 )
             })
@@ -187,7 +193,10 @@ fn bench(c: &mut Criterion) {
         g.bench_function(BenchmarkId::new("predict", scheme.name()), |b| {
             b.iter_batched_ref(
                 || corrected.clone(),
-                |d| f.est.predict(d, black_box(&twist), TAU).expect("in front"),
+                |d| {
+                    let motion = Motion::Twist { c_v, tau: TAU };
+                    f.est.predict(d, black_box(&motion)).expect("in front")
+                },
                 BatchSize::SmallInput,
             )
         });

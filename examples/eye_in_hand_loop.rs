@@ -9,9 +9,9 @@
 //! Run: `cargo run --release --example eye_in_hand_loop`
 
 use nalgebra::Point3;
-use vs_control::{Ibvs, IbvsConfig, IbvsData, Status, StopOutcome, Switching, Task};
-use vs_geom::{CameraIntrinsics, ImageWindow, Pose, Twist, project_point};
-use vs_predict::{Estimator, EstimatorData, Measurements, Scheme};
+use vs_control::{Ibvs, IbvsConfig, IbvsData, Mount, Status, StopOutcome, StopRule, Task};
+use vs_geom::{CameraIntrinsics, ImageWindow, Pose, project_point};
+use vs_predict::{Estimator, EstimatorData, Measurements, Motion, Scheme};
 use vs_robot::{BundledRobot, EyeInHand, RigData};
 
 type Error = Box<dyn std::error::Error>;
@@ -74,9 +74,9 @@ fn main() -> Result<(), Error> {
     let ibvs = Ibvs::new(
         IbvsConfig::default(), // lambda = 0.5, DESIRED Lhat, PREDICT missing features
         vec![Task::from_pose(&desired, &o_points)?],
-        Switching {
+        StopRule {
             eps: 5e-5,
-            ..Switching::default()
+            ..StopRule::default()
         },
     )?;
 
@@ -103,18 +103,21 @@ fn main() -> Result<(), Error> {
     let mut predicted_frames = 0;
     for k in 0..2000 {
         let t = k as f64 * period;
-        let q = robot.read_joint_positions();
-        // 1. measurements of this frame
-        tracker.measure(&rig.b_m_c(&mut rig_data, &q)?, &mut meas);
+        // where the camera is, from the encoders and the calibrated eMc
+        let b_m_c0 = rig.b_m_c(&mut rig_data, &robot.read_joint_positions())?;
+        // 1. measure: this frame's features (hidden where the tracker lost them)
+        tracker.measure(&b_m_c0, &mut meas);
         // 2. correct the models with them, (9) or (10)(11)
         estimator.correct(&mut est_data, &meas)?;
-        let features = est_data.point_features();
-        let n_measured = est_data.n_measured();
-        if features.measured().iter().any(|m| !m) {
+        // 3. estimate: per feature the measurement, or the prediction where it
+        //    is missing, its depth Z_m and the flag
+        let features = est_data.estimate();
+        let n_measured = features.n_measured();
+        if n_measured < features.len() {
             predicted_frames += 1;
         }
-        // 3. the control law (14): camera twist, on the estimator's arrays
-        let out = ibvs.velocity_features(&mut law_data, &features, t)?;
+        // 4. control, eq (14): the camera twist c_v
+        let out = ibvs.control(&mut law_data, features, t, Mount::EyeInHand)?;
         if let Status::Finished(outcome) = out.status {
             println!(
                 "frame {k}: {outcome:?}, ||e|| = {:.2e}, {predicted_frames} frames with predicted features",
@@ -125,14 +128,18 @@ fn main() -> Result<(), Error> {
                 other => Err(format!("servo ended with {other:?}").into()),
             };
         }
-        // 4. the rig map: q_dot = eJe^+ eVc v_c, then send it
-        rig.joint_velocity(&mut rig_data, &q, &out.twist, &mut q_dot)?;
-        let b_m_c_before = rig.b_m_c(&mut rig_data, &q)?;
+        // 5. the rig: joint velocities q_dot = eJe^+ eVc c_v, sent to the robot
+        rig.joint_velocity(
+            &mut rig_data,
+            &robot.read_joint_positions(),
+            &out.twist,
+            &mut q_dot,
+        )?;
         robot.send_joint_velocity(&q_dot, period);
-        // 5. predict with the camera motion the encoders report over the frame
-        let b_m_c_after = rig.b_m_c(&mut rig_data, &robot.read_joint_positions())?;
-        let c_v = Twist::log(&b_m_c_before.inv_mul(&b_m_c_after)).scaled(1.0 / period);
-        estimator.predict(&mut est_data, &c_v, period)?;
+        // 6. predict with the camera displacement c0Mc1 the encoders measured
+        let b_m_c1 = rig.b_m_c(&mut rig_data, &robot.read_joint_positions())?;
+        let c0_m_c1 = b_m_c0.inv_mul(&b_m_c1);
+        estimator.predict(&mut est_data, &Motion::Displacement { c0_m_c1 })?;
         if k % 100 == 0 {
             println!(
                 "frame {k:4}: ||e|| = {:.3e}, {n_measured} of 4 features measured",

@@ -7,9 +7,9 @@
 //! Run: `cargo run --release --example eye_to_hand_loop`
 
 use nalgebra::Point3;
-use vs_control::{Ibvs, IbvsConfig, IbvsData, Status, StopOutcome, Switching, Task};
+use vs_control::{Ibvs, IbvsConfig, IbvsData, Mount, Status, StopOutcome, StopRule, Task};
 use vs_geom::{Pose, project_point};
-use vs_predict::{Estimator, EstimatorData, Measurements, Scheme};
+use vs_predict::{Estimator, EstimatorData, Measurements, Motion, Scheme};
 use vs_robot::{BundledRobot, EyeToHand, RigData};
 
 type Error = Box<dyn std::error::Error>;
@@ -39,9 +39,9 @@ fn main() -> Result<(), Error> {
     let ibvs = Ibvs::new(
         IbvsConfig::default(),
         vec![Task::from_pose(&desired, &o_points)?],
-        Switching {
+        StopRule {
             eps: 1e-4,
-            ..Switching::default()
+            ..StopRule::default()
         },
     )?;
     let estimator = Estimator::new(o_points.clone(), Scheme::IMAGE_PRED_POSE_CORR)?;
@@ -65,9 +65,8 @@ fn main() -> Result<(), Error> {
         estimator.correct(&mut est, &meas)?;
         // (15): the effector twist, with eVc from the calibration and FK
         let e_v_c = rig.c_v_e(&mut data, &q)?.inverse();
-        let features = est.point_features();
-        let out =
-            ibvs.velocity_eye_to_hand_features(&mut law, &features, k as f64 * period, &e_v_c)?;
+        let mount = Mount::EyeToHand { e_v_c: &e_v_c };
+        let out = ibvs.control(&mut law, est.estimate(), k as f64 * period, mount)?;
         if let Status::Finished(outcome) = out.status {
             println!("frame {k}: {outcome:?}, ||e|| = {:.2e}", out.error_norm);
             return match outcome {
@@ -82,7 +81,7 @@ fn main() -> Result<(), Error> {
         for (qi, vi) in q.iter_mut().zip(&q_dot) {
             *qi += period * vi;
         }
-        estimator.predict(&mut est, &c_v, period)?;
+        estimator.predict(&mut est, &Motion::Twist { c_v, tau: period })?;
         if k % 100 == 0 {
             println!("frame {k:4}: ||e|| = {:.3e}", out.error_norm);
         }

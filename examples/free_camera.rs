@@ -6,9 +6,9 @@
 //! Run: `cargo run --release --example free_camera`
 
 use nalgebra::Point3;
-use vs_control::{Ibvs, IbvsConfig, IbvsData, Status, Switching, Task};
+use vs_control::{Ibvs, IbvsConfig, IbvsData, Mount, Status, StopRule, Task};
 use vs_geom::{CameraIntrinsics, ImagePoint, ImageWindow, Pose, project_points};
-use vs_predict::{Estimator, EstimatorData, Measurements, Scheme};
+use vs_predict::{Estimator, EstimatorData, Measurements, Motion, Scheme};
 
 type Error = Box<dyn std::error::Error>;
 
@@ -25,10 +25,10 @@ fn servo(scheme: Scheme) -> Result<(bool, f64), Error> {
     let ibvs = Ibvs::new(
         IbvsConfig::default(),
         vec![Task::from_pose(&desired, &o_points)?],
-        Switching {
+        StopRule {
             eps: 5e-5,
             max_iterations: 1500,
-            ..Switching::default()
+            ..StopRule::default()
         },
     )?;
     let estimator = Estimator::new(o_points.clone(), scheme)?;
@@ -51,7 +51,7 @@ fn servo(scheme: Scheme) -> Result<(bool, f64), Error> {
             }
         }
         estimator.correct(&mut est, &meas)?;
-        let out = ibvs.velocity_features(&mut law, &est.point_features(), k as f64 * tau)?;
+        let out = ibvs.control(&mut law, est.estimate(), k as f64 * tau, Mount::EyeInHand)?;
         if let Status::Finished(outcome) = out.status {
             let (dt, _) = c_m_o.distance(&desired);
             println!(
@@ -62,7 +62,13 @@ fn servo(scheme: Scheme) -> Result<(bool, f64), Error> {
         }
         // the camera moves exactly: cMo <- exp(-tau v) cMo (ViSP's simulated camera)
         c_m_o = out.twist.exp(tau).inverse() * c_m_o;
-        if let Err(e) = estimator.predict(&mut est, &out.twist, tau) {
+        if let Err(e) = estimator.predict(
+            &mut est,
+            &Motion::Twist {
+                c_v: out.twist,
+                tau,
+            },
+        ) {
             // the drifting model put a point behind its camera: the scheme failed
             let (dt, _) = c_m_o.distance(&desired);
             println!(

@@ -1,16 +1,16 @@
-//! The whole per-frame step (correct, control law (14) with DESIRED `Lhat`,
-//! predict) allocates nothing once the estimator, the law and their data are
-//! built: a counting global allocator watches the test thread over many frames
-//! of every scheme, at N = 4 and N = 1024, with every feature measured, one
-//! hidden, and none.
+//! The whole per-frame step (correct, control law (14) or (15) with DESIRED
+//! `Lhat`, predict with a twist or a displacement) allocates nothing once the
+//! estimator, the law and their data are built: a counting global allocator
+//! watches the test thread over many frames of every scheme, at N = 4 and
+//! N = 1024, with every feature measured, one hidden, and none.
 
 // Fixtures are built from constants: a failure is a bug of the test itself.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use nalgebra::Point3;
-use vs_control::{Ibvs, IbvsConfig, IbvsData, Switching, Task};
-use vs_geom::{ImagePoint, Pose, project_points};
-use vs_predict::{Estimator, EstimatorData, Measurements, Scheme};
+use vs_control::{Ibvs, IbvsConfig, IbvsData, Mount, StopRule, Task};
+use vs_geom::{ImagePoint, Pose, VelocityTwistMatrix, project_points};
+use vs_predict::{Estimator, EstimatorData, Measurements, Motion, Scheme};
 
 #[global_allocator]
 static GLOBAL: vs_testkit::CountingAllocator = vs_testkit::CountingAllocator;
@@ -49,17 +49,18 @@ fn whole_frame_step_does_not_allocate() {
         let mut z_true = vec![0.0; n];
         project_points(&truth, &o_points, &mut s_true, &mut z_true).unwrap();
         let task = Task::from_pose(&star, &o_points).unwrap();
-        let switching = Switching {
+        let stop = StopRule {
             max_iterations: usize::MAX,
             ..Default::default()
         };
-        let ibvs = Ibvs::new(IbvsConfig::default(), vec![task], switching).unwrap();
+        let ibvs = Ibvs::new(IbvsConfig::default(), vec![task], stop).unwrap();
         for scheme in Scheme::PAPER {
             let est = Estimator::new(o_points.clone(), scheme).unwrap();
             let mut data = EstimatorData::new(&est, &model).unwrap();
             let mut law = IbvsData::new(&ibvs);
             let mut meas = Measurements::new(n);
             let frames = 600;
+            let e_v_c = VelocityTwistMatrix::identity();
             let mut checksum = 0.0;
             let mut pose_corrected = 0;
             let tracking = vs_testkit::track();
@@ -73,13 +74,30 @@ fn whole_frame_step_does_not_allocate() {
                 }
                 let report = est.correct(&mut data, &meas).unwrap();
                 pose_corrected += usize::from(report.pose_corrected);
+                // eye-in-hand, and every fourth frame eye-to-hand with a
+                // static camera whose frame is the effector's
+                let eye_to_hand = k % 4 == 3;
+                let mount = if eye_to_hand {
+                    Mount::EyeToHand { e_v_c: &e_v_c }
+                } else {
+                    Mount::EyeInHand
+                };
                 let out = ibvs
-                    .velocity_features(&mut law, &data.point_features(), k as f64 * tau)
+                    .control(&mut law, data.estimate(), k as f64 * tau, mount)
                     .unwrap();
                 checksum += out.error_norm + report.residual;
                 let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
-                est.predict(&mut data, &out.twist.scaled(sign), tau)
-                    .unwrap();
+                // the camera twist: c_v, or -cVe e_v for the effector's twist
+                let c_v = out.twist.scaled(if eye_to_hand { -sign } else { sign });
+                // the twist over the period, or the displacement it gives
+                let motion = if k % 5 < 2 {
+                    Motion::Displacement {
+                        c0_m_c1: c_v.exp(tau),
+                    }
+                } else {
+                    Motion::Twist { c_v, tau }
+                };
+                est.predict(&mut data, &motion).unwrap();
             }
             let allocations = tracking.count();
             drop(tracking);

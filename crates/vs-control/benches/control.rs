@@ -8,8 +8,10 @@
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use nalgebra::Point3;
 use std::hint::black_box;
-use vs_control::{Ibvs, IbvsConfig, IbvsData, InteractionChoice, MissingPolicy, Switching, Task};
-use vs_geom::{ImagePoint, ImageWindow, Pose, project_points};
+use vs_control::{
+    Ibvs, IbvsConfig, IbvsData, InteractionChoice, MissingPolicy, Mount, StopRule, Task,
+};
+use vs_geom::{FeatureState, ImagePoint, ImageWindow, Pose, project_points};
 
 /// N points in a 10 cm square (a grid for N = 4, a low-discrepancy set
 /// with small depth offsets otherwise), object frame.
@@ -37,7 +39,7 @@ fn bench(c: &mut Criterion) {
     let mut group = c.benchmark_group("control");
     let c_m_o_star = Pose::from_vector6(&[0.0, 0.0, 0.5, 0.0, 0.0, 0.0]).expect("finite");
     let c_m_o = Pose::from_vector6(&[-0.02, 0.01, 0.6, -0.1, 0.1, 0.05]).expect("finite");
-    let switching = Switching {
+    let stop = StopRule {
         eps: 1e-300,
         frames: 1,
         max_iterations: usize::MAX,
@@ -70,16 +72,17 @@ fn bench(c: &mut Criterion) {
                     ImageWindow::centered_normalized(&config.camera, 0.15, 0.15).expect("valid"),
                 );
                 config.weight_border = 30.0;
-                let ibvs = Ibvs::new(config, vec![task.clone()], switching).expect("valid");
+                let ibvs = Ibvs::new(config, vec![task.clone()], stop).expect("valid");
                 let mut data = IbvsData::new(&ibvs);
                 let measured = if missing == MissingPolicy::Predict {
                     &all
                 } else {
                     &some
                 };
+                let features = FeatureState::from_points(&s, &z, measured).expect("sizes");
                 // the inputs are valid and the law runs (no stop outcome)
                 let out = ibvs
-                    .velocity(&mut data, &s, &z, measured, 0.0)
+                    .control(&mut data, features.view(), 0.0, Mount::EyeInHand)
                     .expect("valid");
                 assert!(
                     !out.status.is_finished(),
@@ -94,12 +97,11 @@ fn bench(c: &mut Criterion) {
                     &n,
                     |b, _| {
                         b.iter(|| {
-                            ibvs.velocity(
+                            ibvs.control(
                                 &mut data,
-                                black_box(&s),
-                                black_box(&z),
-                                black_box(measured),
+                                black_box(features.view()),
                                 0.0,
+                                Mount::EyeInHand,
                             )
                         })
                     },

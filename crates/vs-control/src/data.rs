@@ -4,7 +4,7 @@
 use crate::ibvs::Ibvs;
 use crate::task::StopOutcome;
 use nalgebra::{DMatrix, Vector6};
-use vs_geom::{FeatureBuffer, PinvWorkspace};
+use vs_geom::PinvWorkspace;
 
 /// The start of the current task, for the continuity term.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -19,7 +19,7 @@ pub(crate) struct TaskStart {
 /// counters, stop outcome) and the buffers of the per-frame solve.
 ///
 /// Sized once by [`IbvsData::new`] for the model's `N` features: the weights
-/// (`N`), the feature arrays of [`Ibvs::velocity`] (`4 N`), and for the SVD fall-back a `(2N + 6) x 6` stacked matrix, its
+/// (`N`), and for the SVD fall-back a `(2N + 6) x 6` stacked matrix, its
 /// `6 x (2N + 6)` pseudo-inverse, a right-hand side and faer's SVD scratch
 /// ([`PinvWorkspace`]). The law never allocates afterwards.
 #[derive(Debug)]
@@ -37,8 +37,6 @@ pub struct IbvsData {
     pub(crate) weights: Vec<f64>,
     /// Whether every entry of `weights` is 1 (the fill is then skipped).
     pub(crate) weights_all_one: bool,
-    /// The arrays [`Ibvs::velocity`] copies its `&[ImagePoint]` input into.
-    pub(crate) buf: FeatureBuffer,
     /// `[W L; D]`, `D` = `mu I` for damped least squares, 0 otherwise.
     pub(crate) a: DMatrix<f64>,
     /// `[W e; 0]`.
@@ -65,7 +63,6 @@ impl IbvsData {
             last_used: 0,
             weights: vec![0.0; n],
             weights_all_one: false,
-            buf: FeatureBuffer::new(n),
             a: DMatrix::zeros(m, 6),
             b: vec![0.0; m],
             a_pinv: DMatrix::zeros(6, m),

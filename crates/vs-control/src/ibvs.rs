@@ -3,7 +3,7 @@
 
 use crate::config::{IbvsConfig, Inverse};
 use crate::error::{ControlError, Result};
-use crate::task::{Switching, Task};
+use crate::task::{StopRule, Task};
 use nalgebra::{DMatrix, Matrix2x6, Matrix6};
 use vs_geom::{DEFAULT_RCOND, ImageWindow, pinv, point_interaction, stack_point_interaction};
 
@@ -104,13 +104,14 @@ impl TaskModel {
 /// The image-based visual servoing law (14)(15) and its task sequence: the
 /// model half of a model/data pair (the workspace is [`crate::IbvsData`]).
 ///
-/// Built once from an [`IbvsConfig`], the tasks and the [`Switching`] rule;
-/// immutable afterwards. [`Ibvs::velocity`] and [`Ibvs::velocity_eye_to_hand`]
-/// compute a frame's twist into an [`crate::IbvsData`] without allocating.
+/// Built once from an [`IbvsConfig`], the tasks and the [`StopRule`] rule;
+/// immutable afterwards. [`Ibvs::control`] computes a frame's twist (eye-in-hand
+/// or eye-to-hand, see [`crate::Mount`]) into an [`crate::IbvsData`] without
+/// allocating.
 ///
 /// ```
 /// use nalgebra::Point3;
-/// use vs_control::{Ibvs, IbvsConfig, IbvsData, Switching, Task};
+/// use vs_control::{Ibvs, IbvsConfig, IbvsData, StopRule, Task};
 /// use vs_geom::Pose;
 /// # fn main() -> Result<(), vs_control::ControlError> {
 /// let o_points = [
@@ -118,7 +119,7 @@ impl TaskModel {
 ///     Point3::new(0.05, 0.05, 0.0), Point3::new(-0.05, 0.05, 0.0),
 /// ];
 /// let task = Task::from_pose(&Pose::from_vector6(&[0.0, 0.0, 0.5, 0.0, 0.0, 0.0])?, &o_points)?;
-/// let ibvs = Ibvs::new(IbvsConfig::default(), vec![task], Switching::default())?;
+/// let ibvs = Ibvs::new(IbvsConfig::default(), vec![task], StopRule::default())?;
 /// assert_eq!(ibvs.n_features(), 4);
 /// assert_eq!(ibvs.desired_rank(0), Some(6));
 /// # Ok(()) }
@@ -126,20 +127,20 @@ impl TaskModel {
 #[derive(Clone, Debug)]
 pub struct Ibvs {
     pub(crate) config: IbvsConfig,
-    pub(crate) switching: Switching,
+    pub(crate) stop: StopRule,
     pub(crate) tasks: Vec<TaskModel>,
     pub(crate) n: usize,
     pub(crate) window: ImageWindow,
 }
 
 impl Ibvs {
-    /// Checks the configuration, the switching rule and every task (same
+    /// Checks the configuration, the stop rule and every task (same
     /// number of features in all, finite, depths above [`vs_geom::MIN_DEPTH`]),
     /// then computes each task's `L*` and its inverse (SVD, vs-geom's `pinv`,
     /// with the configured [`Inverse`]).
-    pub fn new(config: IbvsConfig, tasks: Vec<Task>, switching: Switching) -> Result<Ibvs> {
+    pub fn new(config: IbvsConfig, tasks: Vec<Task>, stop: StopRule) -> Result<Ibvs> {
         config.validate()?;
-        switching.validate()?;
+        stop.validate()?;
         let Some(first) = tasks.first() else {
             return Err(ControlError::NoTasks);
         };
@@ -160,7 +161,7 @@ impl Ibvs {
             .collect::<Result<Vec<_>>>()?;
         Ok(Ibvs {
             config,
-            switching,
+            stop,
             tasks,
             n,
             window,
@@ -187,9 +188,9 @@ impl Ibvs {
         &self.config
     }
 
-    /// The switching rule.
-    pub fn switching(&self) -> &Switching {
-        &self.switching
+    /// The stop rule (convergence, divergence, iteration limit).
+    pub fn stop_rule(&self) -> &StopRule {
+        &self.stop
     }
 
     /// The 2 x 6 block of `L* = L(s*, Z*)` (eq (3)) of feature `feature` of

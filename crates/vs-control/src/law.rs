@@ -43,13 +43,13 @@ use crate::config::{InteractionChoice, Inverse, MissingPolicy};
 use crate::data::{IbvsData, TaskStart};
 use crate::error::{ControlError, Result};
 use crate::ibvs::{Ibvs, TaskModel};
+use crate::mount::Mount;
 use crate::task::{Status, StopOutcome};
 use crate::weight::visibility_weight;
 use nalgebra::{Matrix2x6, Matrix6, Vector2, Vector6};
 use vs_geom::{
-    DEFAULT_RCOND, FAST_PATH_MIN_PIVOT_RATIO, ImagePoint, MIN_DEPTH, PointFeatures, Twist,
-    VelocityTwistMatrix, column_pairs_error_product, interaction_error_sums, ldlt_solve6,
-    point_interaction,
+    DEFAULT_RCOND, FAST_PATH_MIN_PIVOT_RATIO, FeaturesRef, ImagePoint, MIN_DEPTH, Twist,
+    column_pairs_error_product, interaction_error_sums, ldlt_solve6, point_interaction,
 };
 
 /// How a frame's `Lhat^+ W e` was computed (see the module docs).
@@ -109,8 +109,9 @@ struct DesiredLaw {
     max_abs: f64,
 }
 
-/// What a frame produced before its final twist is formed.
-struct Frame {
+/// The law's terms before the twist is formed: `q`, the gain and what the
+/// output reports.
+struct LawTerms {
     /// `q - q0 exp(-mu (t - t0))` (continuity applied).
     q: Vector6<f64>,
     lambda: f64,
@@ -121,170 +122,86 @@ struct Frame {
 }
 
 impl Ibvs {
-    /// Equation (14) of the paper, eye-in-hand: the camera twist (camera frame)
+    /// The law of one frame, for the camera's [`Mount`]:
     ///
-    /// `c_v = -lambda (W Lhat)^+ W (s - s*)`
+    /// - eye-in-hand, eq (14): the camera twist (camera frame)
+    ///   `c_v = -lambda (W Lhat)^+ W (s - s*)`;
+    /// - eye-to-hand, eq (15): the end-effector twist (effector frame)
+    ///   `e_v = lambda eVc (W Lhat)^+ W (s - s*)`, for a static camera
+    ///   observing a target carried by the effector; the feature motion it
+    ///   produces is that of a camera moving with
+    ///   `c_v = -cVe e_v = -lambda (W Lhat)^+ W e`, the law (14).
     ///
-    /// for the frame's estimate: `s` and `z` per feature (measured or
-    /// predicted, normalized coordinates and metres), `measured` per feature,
-    /// and `t`, the time since the start (seconds; used by the continuity term
-    /// only). The weights `W` follow [`crate::MissingPolicy`]; `Lhat` follows
-    /// [`crate::InteractionChoice`] (`z` is read only by `Current` and `Mean`).
-    /// Then the sequence rule ([`crate::Switching`]) is applied and the twist
-    /// saturated. No allocation.
+    /// `features` is the frame's estimate, read without a copy (for example
+    /// `vs_predict::EstimatorData::estimate`): `s` per feature (measured or
+    /// predicted, normalized coordinates), its depth `Z` (metres) and whether
+    /// it was measured; `t` is the time since the start (seconds; used by the
+    /// continuity term only). The weights `W` follow [`crate::MissingPolicy`];
+    /// `Lhat` follows [`crate::InteractionChoice`] (`Z` is read only by
+    /// `Current` and `Mean`). Then the sequence rule ([`crate::StopRule`]) is
+    /// applied and the twist saturated. No allocation.
     ///
-    /// Errors: input lengths other than [`Ibvs::n_features`]; a non-finite `s`
-    /// for a feature the law may use (all of them for `Predict`, the measured
-    /// ones otherwise); a non-finite or too small `z` of a used feature when
-    /// `Lhat` depends on it; a non-finite `t` or one before the task's start.
-    /// A data built for another model is a `DimensionMismatch`.
+    /// Errors: a feature count other than [`Ibvs::n_features`]
+    /// (`DimensionMismatch` named `"features"`); a non-finite `s` for a feature
+    /// the law may use (all of them for `Predict`, the measured ones
+    /// otherwise); a non-finite or too small `Z` of a used feature when `Lhat`
+    /// depends on it; a non-finite `t` or one before the task's start; a
+    /// non-finite `eVc`. A data built for another model is a
+    /// `DimensionMismatch`.
     ///
     /// ```
     /// use nalgebra::Point3;
-    /// use vs_control::{Ibvs, IbvsConfig, IbvsData, Status, Switching, Task};
-    /// use vs_geom::{ImagePoint, Pose, project_points};
+    /// use vs_control::{Ibvs, IbvsConfig, IbvsData, Mount, Status, StopRule, Task};
+    /// use vs_geom::{FeatureState, ImagePoint, Pose, VelocityTwistMatrix, project_points};
     /// # fn main() -> Result<(), vs_control::ControlError> {
     /// let o_points = [
     ///     Point3::new(-0.05, -0.05, 0.0), Point3::new(0.05, -0.05, 0.0),
     ///     Point3::new(0.05, 0.05, 0.0), Point3::new(-0.05, 0.05, 0.0),
     /// ];
     /// let task = Task::from_pose(&Pose::from_vector6(&[0.0, 0.0, 0.5, 0.0, 0.0, 0.0])?, &o_points)?;
-    /// let ibvs = Ibvs::new(IbvsConfig::default(), vec![task], Switching::default())?;
+    /// let ibvs = Ibvs::new(IbvsConfig::default(), vec![task], StopRule::default())?;
     /// let mut data = IbvsData::new(&ibvs);
     /// // the target a little further than desired: the camera moves forward
     /// let c_m_o = Pose::from_vector6(&[0.0, 0.0, 0.6, 0.0, 0.0, 0.0])?;
     /// let (mut s, mut z) = ([ImagePoint::default(); 4], [0.0; 4]);
     /// project_points(&c_m_o, &o_points, &mut s, &mut z)?;
-    /// let out = ibvs.velocity(&mut data, &s, &z, &[true; 4], 0.0)?;
+    /// let features = FeatureState::from_points(&s, &z, &[true; 4])?;
+    /// let out = ibvs.control(&mut data, features.view(), 0.0, Mount::EyeInHand)?;
     /// assert_eq!(out.status, Status::Running);
     /// assert!(out.twist.v.z > 0.0 && out.twist.v.x.abs() < 1e-12);
-    /// # Ok(()) }
-    /// ```
-    pub fn velocity(
-        &self,
-        data: &mut IbvsData,
-        s: &[ImagePoint],
-        z: &[f64],
-        measured: &[bool],
-        t: f64,
-    ) -> Result<ControlOutput> {
-        self.with_buffer(data, s, z, measured, |ibvs, data, f| {
-            ibvs.velocity_features(data, f, t)
-        })
-    }
-
-    /// [`Ibvs::velocity`] on features held as separate arrays (the layout of
-    /// `vs_predict::EstimatorData::point_features`, read without a copy; the
-    /// fastest form of the law). The errors are those of [`Ibvs::velocity`],
-    /// with a feature count other than [`Ibvs::n_features`] named
-    /// `"features"`.
     ///
-    /// ```
-    /// use nalgebra::Point3;
-    /// use vs_control::{Ibvs, IbvsConfig, IbvsData, Switching, Task};
-    /// use vs_geom::{FeatureBuffer, ImagePoint, Pose, project_points};
-    /// # fn main() -> Result<(), vs_control::ControlError> {
-    /// let o_points = [
-    ///     Point3::new(-0.05, -0.05, 0.0), Point3::new(0.05, -0.05, 0.0),
-    ///     Point3::new(0.05, 0.05, 0.0), Point3::new(-0.05, 0.05, 0.0),
-    /// ];
-    /// let task = Task::from_pose(&Pose::from_vector6(&[0.0, 0.0, 0.5, 0.0, 0.0, 0.0])?, &o_points)?;
-    /// let ibvs = Ibvs::new(IbvsConfig::default(), vec![task], Switching::default())?;
+    /// // the same error seen by a static camera whose frame is the effector's:
+    /// // the effector (carrying the target) moves towards the camera
     /// let mut data = IbvsData::new(&ibvs);
-    /// let (mut s, mut z) = ([ImagePoint::default(); 4], [0.0; 4]);
-    /// project_points(&Pose::from_vector6(&[0.01, 0.0, 0.6, 0.0, 0.0, 0.1])?, &o_points, &mut s, &mut z)?;
-    /// let mut features = FeatureBuffer::new(4);
-    /// features.fill_from(&s, &z, &[true; 4])?;
-    /// let out = ibvs.velocity_features(&mut data, &features.view(), 0.0)?;
-    /// // the same twist as the array-of-structs form
-    /// let mut data2 = IbvsData::new(&ibvs);
-    /// let out2 = ibvs.velocity(&mut data2, &s, &z, &[true; 4], 0.0)?;
-    /// assert!((out.twist.to_vector6() - out2.twist.to_vector6()).norm() < 1e-15);
+    /// let e_v_c = VelocityTwistMatrix::identity();
+    /// let e_v = ibvs.control(&mut data, features.view(), 0.0, Mount::EyeToHand { e_v_c: &e_v_c })?;
+    /// assert!((e_v.twist.to_vector6() + out.twist.to_vector6()).norm() < 1e-15);
     /// # Ok(()) }
     /// ```
-    pub fn velocity_features(
+    pub fn control(
         &self,
         data: &mut IbvsData,
-        features: &PointFeatures<'_>,
+        features: FeaturesRef<'_>,
         t: f64,
+        mount: Mount<'_>,
     ) -> Result<ControlOutput> {
-        let f = self.frame(data, features, t)?;
-        let raw = Twist::from_vector6(&(f.q * -f.lambda));
-        Ok(self.finish_output(data, f, raw))
-    }
-
-    /// Equation (15) of the paper, eye-to-hand: the end-effector twist,
-    /// expressed in the effector frame,
-    ///
-    /// `e_v = lambda eVc (W Lhat)^+ W (s - s*)`,
-    ///
-    /// for a static camera observing a target carried by the effector; `e_v_c`
-    /// is `eVc`, from `eMc` (`VelocityTwistMatrix::from_pose(&e_m_c)`). The
-    /// feature motion it produces is that of a camera moving with
-    /// `c_v = -cVe e_v = -lambda (W Lhat)^+ W e`, the law (14). Everything
-    /// else (weights, sequence, saturation, in the effector frame, errors) as
-    /// [`Ibvs::velocity`], plus a non-finite `e_v_c`.
-    pub fn velocity_eye_to_hand(
-        &self,
-        data: &mut IbvsData,
-        s: &[ImagePoint],
-        z: &[f64],
-        measured: &[bool],
-        t: f64,
-        e_v_c: &VelocityTwistMatrix,
-    ) -> Result<ControlOutput> {
-        self.with_buffer(data, s, z, measured, |ibvs, data, f| {
-            ibvs.velocity_eye_to_hand_features(data, f, t, e_v_c)
-        })
-    }
-
-    /// [`Ibvs::velocity_eye_to_hand`] on features held as separate arrays
-    /// (see [`Ibvs::velocity_features`]).
-    pub fn velocity_eye_to_hand_features(
-        &self,
-        data: &mut IbvsData,
-        features: &PointFeatures<'_>,
-        t: f64,
-        e_v_c: &VelocityTwistMatrix,
-    ) -> Result<ControlOutput> {
-        crate::error::check_finite("e_v_c (rotation)", e_v_c.r.as_slice())?;
-        crate::error::check_finite("e_v_c (translation)", e_v_c.t.as_slice())?;
-        let f = self.frame(data, features, t)?;
-        let raw = e_v_c.apply(&Twist::from_vector6(&(f.q * f.lambda)));
-        Ok(self.finish_output(data, f, raw))
-    }
-
-    /// Checks the lengths of array-of-structs inputs, copies them into the
-    /// data's feature arrays and runs `law` on them (no allocation: the
-    /// buffer is moved out and back).
-    fn with_buffer(
-        &self,
-        data: &mut IbvsData,
-        s: &[ImagePoint],
-        z: &[f64],
-        measured: &[bool],
-        law: impl FnOnce(&Self, &mut IbvsData, &PointFeatures<'_>) -> Result<ControlOutput>,
-    ) -> Result<ControlOutput> {
-        self.check_data(data)?;
-        for (what, got) in [("s", s.len()), ("z", z.len()), ("measured", measured.len())] {
-            if got != self.n {
-                return Err(ControlError::DimensionMismatch {
-                    what,
-                    expected: self.n,
-                    got,
-                });
+        match mount {
+            Mount::EyeInHand => {
+                let terms = self.law(data, &features, t)?;
+                let raw = Twist::from_vector6(&(terms.q * -terms.lambda));
+                Ok(self.finish_output(data, terms, raw))
+            }
+            Mount::EyeToHand { e_v_c } => {
+                crate::error::check_finite("e_v_c (rotation)", e_v_c.r.as_slice())?;
+                crate::error::check_finite("e_v_c (translation)", e_v_c.t.as_slice())?;
+                let terms = self.law(data, &features, t)?;
+                let raw = e_v_c.apply(&Twist::from_vector6(&(terms.q * terms.lambda)));
+                Ok(self.finish_output(data, terms, raw))
             }
         }
-        let mut buf = core::mem::take(&mut data.buf);
-        let out = match buf.fill_from(s, z, measured) {
-            Ok(()) => law(self, data, &buf.view()),
-            Err(e) => Err(e.into()),
-        };
-        data.buf = buf;
-        out
     }
 
-    fn finish_output(&self, data: &IbvsData, f: Frame, raw: Twist) -> ControlOutput {
+    fn finish_output(&self, data: &IbvsData, f: LawTerms, raw: Twist) -> ControlOutput {
         let (twist, saturation) = if f.status.is_finished() {
             (Twist::zero(), 1.0)
         } else {
@@ -312,7 +229,7 @@ impl Ibvs {
         Ok(())
     }
 
-    fn check_inputs(&self, data: &IbvsData, f: &PointFeatures<'_>, t: f64) -> Result<()> {
+    fn check_inputs(&self, data: &IbvsData, f: &FeaturesRef<'_>, t: f64) -> Result<()> {
         self.check_data(data)?;
         if f.len() != self.n {
             return Err(ControlError::DimensionMismatch {
@@ -342,7 +259,7 @@ impl Ibvs {
     /// stored columns of `L*^+`; from there, `P L*^T e` with `L*^T e` summed
     /// by the vectorised [`interaction_error_sums`] (both are `L*^+ e`: see
     /// `TaskModel::p`).
-    fn desired_law(task: &TaskModel, f: &PointFeatures<'_>) -> Result<DesiredLaw> {
+    fn desired_law(task: &TaskModel, f: &FeaturesRef<'_>) -> Result<DesiredLaw> {
         let (x_star, y_star) = (&task.x_star, &task.y_star);
         let (q, sums) = if task.pinv_columns.is_empty() {
             let sums = interaction_error_sums(x_star, y_star, &task.inv_z_star, f.x(), f.y())?;
@@ -375,7 +292,7 @@ impl Ibvs {
         &self,
         data: &mut IbvsData,
         task: &TaskModel,
-        f: &PointFeatures<'_>,
+        f: &FeaturesRef<'_>,
     ) -> Result<Weighting> {
         let desired = self.config.interaction == InteractionChoice::Desired;
         let policy = self.config.missing;
@@ -482,7 +399,7 @@ impl Ibvs {
         }
     }
 
-    fn error_norm(task: &TaskModel, f: &PointFeatures<'_>, weights: &[f64]) -> f64 {
+    fn error_norm(task: &TaskModel, f: &FeaturesRef<'_>, weights: &[f64]) -> f64 {
         let mut acc = 0.0;
         for (((x, y), ss), &w) in f.x().iter().zip(f.y()).zip(&task.task.s_star).zip(weights) {
             if w > 0.0 {
@@ -493,11 +410,11 @@ impl Ibvs {
         acc.sqrt()
     }
 
-    fn stop(data: &mut IbvsData, outcome: StopOutcome, error_norm: f64, used: usize) -> Frame {
+    fn stop(data: &mut IbvsData, outcome: StopOutcome, error_norm: f64, used: usize) -> LawTerms {
         data.finished = Some(outcome);
         data.last_error_norm = error_norm;
         data.last_used = used;
-        Frame {
+        LawTerms {
             q: Vector6::zeros(),
             lambda: 0.0,
             error_norm,
@@ -508,7 +425,7 @@ impl Ibvs {
     }
 
     /// Inputs, weights, sequence rule, then the solve.
-    fn frame(&self, data: &mut IbvsData, f: &PointFeatures<'_>, t: f64) -> Result<Frame> {
+    fn law(&self, data: &mut IbvsData, f: &FeaturesRef<'_>, t: f64) -> Result<LawTerms> {
         self.check_inputs(data, f, t)?;
         if let Some(outcome) = data.finished {
             let (e, u) = (data.last_error_norm, data.last_used);
@@ -521,7 +438,7 @@ impl Ibvs {
             mut desired,
         } = self.weights(data, &self.tasks[data.task_index], f)?;
         data.iteration += 1;
-        let sw = &self.switching;
+        let sw = &self.stop;
         let mut error_norm = e2.sqrt();
         if used < self.config.min_points {
             return Ok(Self::stop(
@@ -584,7 +501,7 @@ impl Ibvs {
         }
         data.last_error_norm = error_norm;
         data.last_used = used;
-        Ok(Frame {
+        Ok(LawTerms {
             q,
             lambda,
             error_norm,
@@ -609,7 +526,7 @@ impl Ibvs {
         &self,
         data: &mut IbvsData,
         task: &TaskModel,
-        f: &PointFeatures<'_>,
+        f: &FeaturesRef<'_>,
         all_one: bool,
         desired: Option<DesiredLaw>,
     ) -> Result<(Vector6<f64>, LawSolve, f64)> {

@@ -13,8 +13,9 @@
 //! sequences with stop outcomes.
 //!
 //! It does not predict features (that is `vs-predict`) nor move robots
-//! (`vs-robot`): it takes `vs-geom` types and slices, the per-feature values
-//! `s`, depths `Z` and measured flags of an estimator.
+//! (`vs-robot`): it takes `vs-geom` types, the estimator's per-feature values
+//! `s`, depths `Z` and measured flags as a `vs_geom::FeaturesRef`, and the
+//! camera's [`Mount`].
 //!
 //! The model ([`Ibvs`]: configuration, tasks, `L*` and its inverse computed
 //! once) is split from the workspace ([`IbvsData`]: sequence state and buffers
@@ -31,8 +32,8 @@
 //!
 //! ```
 //! use nalgebra::Point3;
-//! use vs_control::{Ibvs, IbvsConfig, IbvsData, Status, StopOutcome, Switching, Task};
-//! use vs_geom::{ImagePoint, Pose, project_points};
+//! use vs_control::{Ibvs, IbvsConfig, IbvsData, Mount, Status, StopOutcome, StopRule, Task};
+//! use vs_geom::{FeatureState, ImagePoint, Pose, project_points};
 //! # fn main() -> Result<(), vs_control::ControlError> {
 //! let o_points = [
 //!     Point3::new(-0.05, -0.05, 0.0), Point3::new(0.05, -0.05, 0.0),
@@ -41,17 +42,19 @@
 //! let c_m_o_star = Pose::from_vector6(&[0.0, 0.0, 0.5, 0.0, 0.0, 0.0])?;
 //! let task = Task::from_pose(&c_m_o_star, &o_points)?;
 //! let config = IbvsConfig::default(); // DESIRED, PREDICT, lambda = 0.5
-//! let switching = Switching { eps: 1e-4, ..Default::default() };
-//! let ibvs = Ibvs::new(config, vec![task], switching)?;
+//! let stop = StopRule { eps: 1e-4, ..Default::default() };
+//! let ibvs = Ibvs::new(config, vec![task], stop)?;
 //! let mut data = IbvsData::new(&ibvs);
 //!
 //! let mut c_m_o = Pose::from_vector6(&[-0.072, -0.035, 1.21, -0.35, 0.34, 0.050])?;
 //! let (mut s, mut z) = ([ImagePoint::default(); 4], [0.0; 4]);
+//! let mut features = FeatureState::new(4);
 //! let tau = 0.04;
 //! let mut k = 0;
 //! let outcome = loop {
 //!     project_points(&c_m_o, &o_points, &mut s, &mut z)?;
-//!     let out = ibvs.velocity(&mut data, &s, &z, &[true; 4], k as f64 * tau)?;
+//!     features.fill_from(&s, &z, &[true; 4])?;
+//!     let out = ibvs.control(&mut data, features.view(), k as f64 * tau, Mount::EyeInHand)?;
 //!     if let Status::Finished(outcome) = out.status {
 //!         break outcome;
 //!     }
@@ -71,6 +74,7 @@ mod error;
 mod gain;
 mod ibvs;
 mod law;
+mod mount;
 mod task;
 mod weight;
 
@@ -80,5 +84,6 @@ pub use error::{ControlError, Result};
 pub use gain::Gain;
 pub use ibvs::Ibvs;
 pub use law::{ControlOutput, LawSolve};
-pub use task::{Status, StopOutcome, Switching, Task};
+pub use mount::Mount;
+pub use task::{Status, StopOutcome, StopRule, Task};
 pub use weight::visibility_weight;

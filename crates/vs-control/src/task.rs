@@ -1,4 +1,4 @@
-//! Tasks (desired features and depths), the switching rule of a task sequence,
+//! Tasks (desired features and depths), the stop rule of a task sequence,
 //! and the per-frame status it reports.
 
 use crate::error::{ControlError, Result, check_finite};
@@ -93,7 +93,7 @@ impl Task {
 /// task, or finishes with [`StopOutcome::Converged`] after the last one.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
-pub struct Switching {
+pub struct StopRule {
     /// Convergence threshold on `||s - s*||_2` (normalized coordinates, > 0).
     /// Default 1e-5 (about 0.01 pixel at px = 800, over all features).
     pub eps: f64,
@@ -109,7 +109,7 @@ pub struct Switching {
     pub diverge_above: f64,
 }
 
-impl Default for Switching {
+impl Default for StopRule {
     fn default() -> Self {
         Self {
             eps: 1e-5,
@@ -120,26 +120,26 @@ impl Default for Switching {
     }
 }
 
-impl Switching {
+impl StopRule {
     /// Checks the domains given in the fields' docs.
     pub fn validate(&self) -> Result<()> {
         if !(self.eps.is_finite() && self.eps > 0.0) {
             return Err(ControlError::InvalidParameter {
-                what: "switching.eps",
+                what: "stop.eps",
                 value: self.eps,
                 reason: "must be finite and > 0",
             });
         }
         if !(self.diverge_above > self.eps) {
             return Err(ControlError::InvalidParameter {
-                what: "switching.diverge_above",
+                what: "stop.diverge_above",
                 value: self.diverge_above,
-                reason: "must exceed switching.eps",
+                reason: "must exceed stop.eps",
             });
         }
         for (what, value) in [
-            ("switching.frames", self.frames),
-            ("switching.max_iterations", self.max_iterations),
+            ("stop.frames", self.frames),
+            ("stop.max_iterations", self.max_iterations),
         ] {
             if value == 0 {
                 return Err(ControlError::InvalidParameter {
@@ -236,22 +236,22 @@ mod tests {
     }
 
     #[test]
-    fn switching_validation() {
-        assert!(Switching::default().validate().is_ok());
+    fn stop_rule_validation() {
+        assert!(StopRule::default().validate().is_ok());
         for s in [
-            Switching {
+            StopRule {
                 eps: 0.0,
                 ..Default::default()
             },
-            Switching {
+            StopRule {
                 frames: 0,
                 ..Default::default()
             },
-            Switching {
+            StopRule {
                 max_iterations: 0,
                 ..Default::default()
             },
-            Switching {
+            StopRule {
                 diverge_above: 1e-6,
                 ..Default::default()
             },

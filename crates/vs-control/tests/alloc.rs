@@ -11,10 +11,10 @@ mod common;
 use common::*;
 use nalgebra::Point3;
 use vs_control::{
-    Gain, Ibvs, IbvsConfig, IbvsData, InteractionChoice, Inverse, LawSolve, MissingPolicy,
-    Switching,
+    Gain, Ibvs, IbvsConfig, IbvsData, InteractionChoice, Inverse, LawSolve, MissingPolicy, Mount,
+    StopRule,
 };
-use vs_geom::{ImagePoint, ImageWindow, Pose, VelocityTwistMatrix, project_points};
+use vs_geom::{FeatureState, ImagePoint, ImageWindow, Pose, VelocityTwistMatrix, project_points};
 
 #[global_allocator]
 static GLOBAL: vs_testkit::CountingAllocator = vs_testkit::CountingAllocator;
@@ -71,7 +71,7 @@ fn no_allocation_per_frame() {
                         ),
                         ..Default::default()
                     };
-                    let sw = Switching {
+                    let sw = StopRule {
                         eps: 1e-4,
                         frames: 2,
                         max_iterations: 150,
@@ -91,6 +91,7 @@ fn no_allocation_per_frame() {
         [true, true, false, false, true], // collinear: SVD fall-back
         [true, false, false, false, false],
     ];
+    let mut features = FeatureState::new(5);
     let mut svd_frames = 0;
     let mut frames = 0;
     let tracking = vs_testkit::track();
@@ -100,11 +101,14 @@ fn no_allocation_per_frame() {
             project_points(&c_m_o, &o_points, &mut s, &mut z).expect("in front");
             let mask = &masks[(k / 40) % masks.len()];
             let t = k as f64 * 0.04;
+            features.fill_from(&s, &z, mask).expect("one length");
             let out = if k % 2 == 0 {
-                ibvs.velocity(data, &s, &z, mask, t).expect("valid")
+                ibvs.control(data, features.view(), t, Mount::EyeInHand)
+                    .expect("valid")
             } else {
                 let e_v_c = VelocityTwistMatrix::from_pose(&c_m_o);
-                ibvs.velocity_eye_to_hand(data, &s, &z, mask, t, &e_v_c)
+                let mount = Mount::EyeToHand { e_v_c: &e_v_c };
+                ibvs.control(data, features.view(), t, mount)
                     .expect("valid")
             };
             if matches!(out.solve, LawSolve::Svd { .. }) {

@@ -11,8 +11,8 @@ use common::*;
 use nalgebra::{DMatrix, DVector, Point3};
 use proptest::prelude::*;
 use vs_control::{
-    Gain, Ibvs, IbvsConfig, IbvsData, InteractionChoice, LawSolve, MissingPolicy, Status,
-    StopOutcome, Switching, visibility_weight,
+    Gain, Ibvs, IbvsConfig, IbvsData, InteractionChoice, LawSolve, MissingPolicy, Mount, Status,
+    StopOutcome, StopRule, visibility_weight,
 };
 use vs_geom::{
     CameraIntrinsics, DEFAULT_RCOND, ImagePoint, ImageWindow, Pose, Twist, pinv, point_interaction,
@@ -34,7 +34,7 @@ fn law(interaction: InteractionChoice, missing: MissingPolicy, o_points: &[Point
             ..Default::default()
         }),
         vec![task_at(&c_m_o_desired(), o_points)],
-        Switching::default(),
+        StopRule::default(),
     )
     .expect("valid")
 }
@@ -105,7 +105,12 @@ fn drop_with_two_points_stops_with_too_few_features() {
         project_points(&c_m_o_initial(), &square(), &mut s, &mut z).expect("in front");
         let measured = [true, false, true, false];
         let out = ibvs
-            .velocity(&mut data, &s, &z, &measured, 0.0)
+            .control(
+                &mut data,
+                features(&s, &z, &measured).view(),
+                0.0,
+                Mount::EyeInHand,
+            )
             .expect("valid");
         assert_eq!(out.status, Status::Finished(StopOutcome::TooFewFeatures));
         assert_eq!(out.twist, Twist::zero());
@@ -113,14 +118,24 @@ fn drop_with_two_points_stops_with_too_few_features() {
         assert_eq!(out.solve, LawSolve::Stopped);
         // latched, even with every point back
         let again = ibvs
-            .velocity(&mut data, &s, &z, &[true; 4], 0.04)
+            .control(
+                &mut data,
+                features(&s, &z, &[true; 4]).view(),
+                0.04,
+                Mount::EyeInHand,
+            )
             .expect("valid");
         assert_eq!(again.status, Status::Finished(StopOutcome::TooFewFeatures));
         assert_eq!(again.twist, Twist::zero());
         // resume: the law goes on
         data.resume();
         let back = ibvs
-            .velocity(&mut data, &s, &z, &[true; 4], 0.08)
+            .control(
+                &mut data,
+                features(&s, &z, &[true; 4]).view(),
+                0.08,
+                Mount::EyeInHand,
+            )
             .expect("valid");
         assert_eq!(back.status, Status::Running);
         assert!(back.twist.to_vector6().norm() > 1e-3);
@@ -129,12 +144,22 @@ fn drop_with_two_points_stops_with_too_few_features() {
         s_bad[3] = ImagePoint::new(f64::NAN, 0.0);
         let mut data = IbvsData::new(&ibvs);
         assert!(
-            ibvs.velocity(&mut data, &s_bad, &z, &[true, true, true, false], 0.0)
-                .is_ok()
+            ibvs.control(
+                &mut data,
+                features(&s_bad, &z, &[true, true, true, false]).view(),
+                0.0,
+                Mount::EyeInHand
+            )
+            .is_ok()
         );
         assert!(
-            ibvs.velocity(&mut data, &s_bad, &z, &[true; 4], 0.04)
-                .is_err()
+            ibvs.control(
+                &mut data,
+                features(&s_bad, &z, &[true; 4]).view(),
+                0.04,
+                Mount::EyeInHand
+            )
+            .is_err()
         );
     }
 }
@@ -149,7 +174,12 @@ fn drop_equals_pinv_of_measured_rows() {
         project_points(&c_m_o_initial(), &square(), &mut s, &mut z).expect("in front");
         let measured = [true, true, false, true];
         let out = ibvs
-            .velocity(&mut IbvsData::new(&ibvs), &s, &z, &measured, 0.0)
+            .control(
+                &mut IbvsData::new(&ibvs),
+                features(&s, &z, &measured).view(),
+                0.0,
+                Mount::EyeInHand,
+            )
             .expect("valid");
         assert_eq!(out.solve, LawSolve::NormalEquations);
         assert_eq!(out.used_features, 3);
@@ -206,9 +236,9 @@ proptest! {
             // a window whose border band the points of this pose reach
             ibvs_config.weight_window = Some(ImageWindow::centered_normalized(&ibvs_config.camera, 0.13, 0.13).expect("valid"));
             ibvs_config.weight_border = 30.0;
-            let ibvs = Ibvs::new(ibvs_config, vec![task_at(&c_m_o_desired(), &o_points)], Switching::default()).expect("valid");
+            let ibvs = Ibvs::new(ibvs_config, vec![task_at(&c_m_o_desired(), &o_points)], StopRule::default()).expect("valid");
             let mut data = IbvsData::new(&ibvs);
-            let out = ibvs.velocity(&mut data, &s, &z, &mask, 0.0).expect("valid");
+            let out = ibvs.control(&mut data, features(&s, &z, &mask).view(), 0.0, Mount::EyeInHand).expect("valid");
             if out.status.is_finished() {
                 prop_assert_eq!(out.status, Status::Finished(StopOutcome::TooFewFeatures));
                 prop_assert!(out.used_features < 3);
@@ -266,7 +296,12 @@ fn largest_jump(ibvs: &Ibvs, tau: f64) -> f64 {
         }
         assert_eq!(measured[..4], [true; 4]);
         let out = ibvs
-            .velocity(&mut data, &s, &z, &measured, t)
+            .control(
+                &mut data,
+                features(&s, &z, &measured).view(),
+                t,
+                Mount::EyeInHand,
+            )
             .expect("valid");
         assert!(!out.status.is_finished());
         let v = out.twist.to_vector6();
@@ -308,7 +343,7 @@ fn weight_is_continuous_across_the_border() {
             Ibvs::new(
                 config,
                 vec![task_at(&c_m_o_desired(), &o_points)],
-                Switching::default(),
+                StopRule::default(),
             )
             .expect("valid")
         };

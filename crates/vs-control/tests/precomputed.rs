@@ -8,8 +8,8 @@
 
 use nalgebra::{DMatrix, DVector, Point3, Vector6};
 use proptest::prelude::*;
-use vs_control::{Gain, Ibvs, IbvsConfig, IbvsData, Inverse, LawSolve, Switching, Task};
-use vs_geom::{FeatureBuffer, ImagePoint, Pose, stack_point_interaction};
+use vs_control::{Gain, Ibvs, IbvsConfig, IbvsData, Inverse, LawSolve, Mount, StopRule, Task};
+use vs_geom::{FeatureState, ImagePoint, Pose, stack_point_interaction};
 
 /// Gain 1, no saturation: the twist is `-q`.
 fn config(inverse: Inverse, min_points: usize) -> IbvsConfig {
@@ -26,17 +26,15 @@ fn config(inverse: Inverse, min_points: usize) -> IbvsConfig {
 /// The law's `q` for the features `s` (all measured) of `task`.
 fn law_q(cfg: IbvsConfig, task: &Task, s: &[ImagePoint]) -> Vector6<f64> {
     let n = s.len();
-    let switching = Switching {
+    let stop = StopRule {
         max_iterations: usize::MAX,
         ..Default::default()
     };
-    let ibvs = Ibvs::new(cfg, vec![task.clone()], switching).expect("valid");
+    let ibvs = Ibvs::new(cfg, vec![task.clone()], stop).expect("valid");
     let mut data = IbvsData::new(&ibvs);
-    let mut buf = FeatureBuffer::new(n);
-    buf.fill_from(s, &vec![1.0; n], &vec![true; n])
-        .expect("sizes");
+    let features = FeatureState::from_points(s, &vec![1.0; n], &vec![true; n]).expect("sizes");
     let out = ibvs
-        .velocity_features(&mut data, &buf.view(), 0.0)
+        .control(&mut data, features.view(), 0.0, Mount::EyeInHand)
         .expect("valid");
     assert_eq!(out.solve, LawSolve::Precomputed);
     -out.twist.to_vector6()

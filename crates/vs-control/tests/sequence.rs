@@ -8,9 +8,10 @@ mod common;
 
 use common::*;
 use vs_control::{
-    ControlError, ControlOutput, Ibvs, IbvsConfig, IbvsData, Status, StopOutcome, Switching, Task,
+    ControlError, ControlOutput, Ibvs, IbvsConfig, IbvsData, Mount, Status, StopOutcome, StopRule,
+    Task,
 };
-use vs_geom::{ImagePoint, Pose, Twist};
+use vs_geom::{FeatureState, ImagePoint, Pose, Twist};
 
 fn two_tasks() -> Vec<Task> {
     let a = task_at(
@@ -31,8 +32,13 @@ fn offset(task: &Task, d: f64) -> Vec<ImagePoint> {
 
 fn step(ibvs: &Ibvs, data: &mut IbvsData, s: &[ImagePoint], k: usize) -> ControlOutput {
     let z = [0.5; 4];
-    ibvs.velocity(data, s, &z, &[true; 4], k as f64 * 0.04)
-        .expect("valid")
+    ibvs.control(
+        data,
+        features(s, &z, &[true; 4]).view(),
+        k as f64 * 0.04,
+        Mount::EyeInHand,
+    )
+    .expect("valid")
 }
 
 /// Scripted errors: ||e|| = 2 |d_k| with d_k = 1e-3 / 2^k. With eps = 1e-5
@@ -43,7 +49,7 @@ fn step(ibvs: &Ibvs, data: &mut IbvsData, s: &[ImagePoint], k: usize) -> Control
 #[test]
 fn switches_at_the_right_frame() {
     let tasks = two_tasks();
-    let sw = Switching {
+    let sw = StopRule {
         eps: 1e-5,
         frames: 3,
         max_iterations: 1000,
@@ -93,7 +99,7 @@ fn switches_at_the_right_frame() {
 #[test]
 fn a_frame_above_eps_restarts_the_count() {
     let tasks = two_tasks();
-    let sw = Switching {
+    let sw = StopRule {
         eps: 1e-5,
         frames: 3,
         ..Default::default()
@@ -118,7 +124,7 @@ fn a_frame_above_eps_restarts_the_count() {
 #[test]
 fn iteration_limit_and_divergence() {
     let tasks = two_tasks();
-    let sw = Switching {
+    let sw = StopRule {
         eps: 1e-5,
         frames: 3,
         max_iterations: 7,
@@ -152,7 +158,7 @@ fn iteration_limit_and_divergence() {
 /// converges on task 1 (0.5 m).
 #[test]
 fn two_step_servo() {
-    let sw = Switching {
+    let sw = StopRule {
         eps: 1e-6,
         frames: 3,
         ..Default::default()
@@ -193,27 +199,43 @@ fn bad_inputs_are_errors() {
             ..Default::default()
         },
         tasks.clone(),
-        Switching::default(),
+        StopRule::default(),
     )
     .expect("valid");
     let mut data = IbvsData::new(&ibvs);
     let s = offset(&tasks[0], 0.01);
     let z = [0.5; 4];
     let m = [true; 4];
+    // arrays of different lengths do not make a feature state
     assert!(matches!(
-        ibvs.velocity(&mut data, &s[..3], &z, &m, 0.0),
+        FeatureState::from_points(&s, &z[..2], &m),
+        Err(vs_geom::GeomError::DimensionMismatch {
+            what: "depths",
+            expected: 4,
+            got: 2
+        })
+    ));
+    // a state of another size is refused by the law
+    assert!(matches!(
+        ibvs.control(
+            &mut data,
+            features(&s[..3], &z[..3], &m[..3]).view(),
+            0.0,
+            Mount::EyeInHand
+        ),
         Err(ControlError::DimensionMismatch {
-            what: "s",
+            what: "features",
             expected: 4,
             got: 3
         })
     ));
     assert!(matches!(
-        ibvs.velocity(&mut data, &s, &z[..2], &m, 0.0),
-        Err(ControlError::DimensionMismatch { what: "z", .. })
-    ));
-    assert!(matches!(
-        ibvs.velocity(&mut data, &s, &[0.5, 0.5, -0.1, 0.5], &m, 0.0),
+        ibvs.control(
+            &mut data,
+            features(&s, &[0.5, 0.5, -0.1, 0.5], &m).view(),
+            0.0,
+            Mount::EyeInHand
+        ),
         Err(ControlError::DepthTooSmall {
             what: "z",
             index: 2,
@@ -221,7 +243,12 @@ fn bad_inputs_are_errors() {
         })
     ));
     assert!(matches!(
-        ibvs.velocity(&mut data, &s, &[0.5, f64::NAN, 0.5, 0.5], &m, 0.0),
+        ibvs.control(
+            &mut data,
+            features(&s, &[0.5, f64::NAN, 0.5, 0.5], &m).view(),
+            0.0,
+            Mount::EyeInHand
+        ),
         Err(ControlError::NonFinite {
             what: "z",
             index: 1,
@@ -231,7 +258,12 @@ fn bad_inputs_are_errors() {
     let mut s_nan = s.clone();
     s_nan[3].y = f64::INFINITY;
     assert!(matches!(
-        ibvs.velocity(&mut data, &s_nan, &z, &m, 0.0),
+        ibvs.control(
+            &mut data,
+            features(&s_nan, &z, &m).view(),
+            0.0,
+            Mount::EyeInHand
+        ),
         Err(ControlError::NonFinite {
             what: "s",
             index: 3,
@@ -239,36 +271,51 @@ fn bad_inputs_are_errors() {
         })
     ));
     assert!(matches!(
-        ibvs.velocity(&mut data, &s, &z, &m, f64::NAN),
+        ibvs.control(
+            &mut data,
+            features(&s, &z, &m).view(),
+            f64::NAN,
+            Mount::EyeInHand
+        ),
         Err(ControlError::NonFinite { what: "t", .. })
     ));
     let mut e_v_c = vs_geom::VelocityTwistMatrix::identity();
     e_v_c.t.x = f64::NAN;
     assert!(
-        ibvs.velocity_eye_to_hand(&mut data, &s, &z, &m, 0.0, &e_v_c)
-            .is_err()
+        ibvs.control(
+            &mut data,
+            features(&s, &z, &m).view(),
+            0.0,
+            Mount::EyeToHand { e_v_c: &e_v_c }
+        )
+        .is_err()
     );
     // a workspace of another model
     let other = Ibvs::new(
         IbvsConfig::default(),
         vec![task_at(&c_m_o_desired(), &square()[..3])],
-        Switching::default(),
+        StopRule::default(),
     )
     .expect("valid");
     let mut wrong = IbvsData::new(&other);
     assert!(matches!(
-        ibvs.velocity(&mut wrong, &s, &z, &m, 0.0),
+        ibvs.control(
+            &mut wrong,
+            features(&s, &z, &m).view(),
+            0.0,
+            Mount::EyeInHand
+        ),
         Err(ControlError::DimensionMismatch { .. })
     ));
     // construction errors
     assert!(matches!(
-        Ibvs::new(IbvsConfig::default(), vec![], Switching::default()),
+        Ibvs::new(IbvsConfig::default(), vec![], StopRule::default()),
         Err(ControlError::NoTasks)
     ));
     let mut short = tasks.clone();
     short[1].z_star.pop();
     assert!(matches!(
-        Ibvs::new(IbvsConfig::default(), short, Switching::default()),
+        Ibvs::new(IbvsConfig::default(), short, StopRule::default()),
         Err(ControlError::TaskSizeMismatch {
             task: 1,
             what: "z_star",
@@ -279,7 +326,7 @@ fn bad_inputs_are_errors() {
         Ibvs::new(
             IbvsConfig::default(),
             vec![task_at(&c_m_o_desired(), &square()[..2])],
-            Switching::default()
+            StopRule::default()
         ),
         Err(ControlError::TooFewTaskFeatures {
             features: 2,
@@ -293,13 +340,25 @@ fn bad_inputs_are_errors() {
             ..Default::default()
         },
         tasks.clone(),
-        Switching::default(),
+        StopRule::default(),
     )
     .expect("valid");
     let mut data = IbvsData::new(&smooth);
-    smooth.velocity(&mut data, &s, &z, &m, 1.0).expect("valid");
+    smooth
+        .control(
+            &mut data,
+            features(&s, &z, &m).view(),
+            1.0,
+            Mount::EyeInHand,
+        )
+        .expect("valid");
     assert!(matches!(
-        smooth.velocity(&mut data, &s, &z, &m, 0.5),
+        smooth.control(
+            &mut data,
+            features(&s, &z, &m).view(),
+            0.5,
+            Mount::EyeInHand
+        ),
         Err(ControlError::TimeBackwards { .. })
     ));
 }

@@ -10,7 +10,8 @@ mod common;
 use common::*;
 use nalgebra::Point3;
 use vs_control::{
-    Gain, Ibvs, IbvsConfig, IbvsData, InteractionChoice, Inverse, LawSolve, Status, StopOutcome,
+    Gain, Ibvs, IbvsConfig, IbvsData, InteractionChoice, Inverse, LawSolve, Mount, Status,
+    StopOutcome,
 };
 use vs_geom::{ImagePoint, Pose, VelocityTwistMatrix, project_points};
 
@@ -18,7 +19,7 @@ fn ibvs_with(config: IbvsConfig, eps: f64) -> Ibvs {
     Ibvs::new(
         config,
         vec![task_at(&c_m_o_desired(), &square())],
-        switching(eps),
+        stop_rule(eps),
     )
     .expect("valid")
 }
@@ -183,10 +184,20 @@ fn saturation_keeps_the_direction() {
     let (mut s, mut z) = ([ImagePoint::default(); 4], [0.0; 4]);
     project_points(&c_m_o_initial(), &square(), &mut s, &mut z).expect("in front");
     let free = s_free
-        .velocity(&mut IbvsData::new(&s_free), &s, &z, &[true; 4], 0.0)
+        .control(
+            &mut IbvsData::new(&s_free),
+            features(&s, &z, &[true; 4]).view(),
+            0.0,
+            Mount::EyeInHand,
+        )
         .expect("valid");
     let sat = limited
-        .velocity(&mut IbvsData::new(&limited), &s, &z, &[true; 4], 0.0)
+        .control(
+            &mut IbvsData::new(&limited),
+            features(&s, &z, &[true; 4]).view(),
+            0.0,
+            Mount::EyeInHand,
+        )
         .expect("valid");
     assert!((free.saturation - 1.0).abs() < 1e-15);
     assert!(sat.saturation < 1.0);
@@ -228,11 +239,21 @@ fn continuity_starts_from_zero() {
     let (mut s, mut z) = ([ImagePoint::default(); 4], [0.0; 4]);
     project_points(&run.poses[k], &square(), &mut s, &mut z).expect("in front");
     let now = plain
-        .velocity(&mut IbvsData::new(&plain), &s, &z, &[true; 4], t)
+        .control(
+            &mut IbvsData::new(&plain),
+            features(&s, &z, &[true; 4]).view(),
+            t,
+            Mount::EyeInHand,
+        )
         .expect("valid");
     project_points(&run.poses[0], &square(), &mut s, &mut z).expect("in front");
     let first = plain
-        .velocity(&mut IbvsData::new(&plain), &s, &z, &[true; 4], 0.0)
+        .control(
+            &mut IbvsData::new(&plain),
+            features(&s, &z, &[true; 4]).view(),
+            0.0,
+            Mount::EyeInHand,
+        )
         .expect("valid");
     let expected = now.twist.to_vector6() - first.twist.to_vector6() * (-mu * t).exp();
     assert!((run.outputs[k].twist.to_vector6() - expected).norm() < 1e-12);
@@ -263,7 +284,7 @@ fn eye_to_hand_converges() {
                 ..Default::default()
             },
             vec![task.clone()],
-            switching(1e-9),
+            stop_rule(1e-9),
         )
         .expect("valid");
         let mut data = IbvsData::new(&law);
@@ -283,7 +304,12 @@ fn eye_to_hand_converges() {
             project_points(&c_m_e, &e_points, &mut s, &mut z).expect("in front");
             let e_v_c = VelocityTwistMatrix::from_pose(&c_m_e.inverse());
             let out = law
-                .velocity_eye_to_hand(&mut data, &s, &z, &[true; 4], k as f64 * tau, &e_v_c)
+                .control(
+                    &mut data,
+                    features(&s, &z, &[true; 4]).view(),
+                    k as f64 * tau,
+                    Mount::EyeToHand { e_v_c: &e_v_c },
+                )
                 .expect("valid");
             last = Some(out.status);
             if out.status.is_finished() {
@@ -311,11 +337,21 @@ fn eye_to_hand_is_minus_e_v_c_times_eye_in_hand() {
     let e_m_c = Pose::from_vector6(&[0.1, -0.2, 0.3, 0.4, -0.5, 0.6]).expect("finite");
     let e_v_c = VelocityTwistMatrix::from_pose(&e_m_c);
     let c_v = law
-        .velocity(&mut IbvsData::new(&law), &s, &z, &[true; 4], 0.0)
+        .control(
+            &mut IbvsData::new(&law),
+            features(&s, &z, &[true; 4]).view(),
+            0.0,
+            Mount::EyeInHand,
+        )
         .expect("valid")
         .twist;
     let e_v = law
-        .velocity_eye_to_hand(&mut IbvsData::new(&law), &s, &z, &[true; 4], 0.0, &e_v_c)
+        .control(
+            &mut IbvsData::new(&law),
+            features(&s, &z, &[true; 4]).view(),
+            0.0,
+            Mount::EyeToHand { e_v_c: &e_v_c },
+        )
         .expect("valid")
         .twist;
     assert!((e_v.to_vector6() + e_v_c.apply(&c_v).to_vector6()).norm() < 1e-14);

@@ -74,7 +74,7 @@ mod velocity_twist;
 
 pub use camera::{CameraIntrinsics, ImagePoint, ImageWindow, Pixel};
 pub use error::{GeomError, Result};
-pub use features::{FeatureBuffer, PointFeatures};
+pub use features::{FeatureEstimate, FeatureState, FeaturesMut, FeaturesRef};
 pub use interaction::{
     c_m_o_rate, depth_interaction, euler_step_soa, l_omega, l_x_c_m_o, l_x_o_m_c, o_m_c_rate,
     point_interaction, stack_depth_interaction, stack_point_interaction,

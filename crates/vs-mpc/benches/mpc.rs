@@ -14,8 +14,8 @@
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use nalgebra::Point3;
 use std::hint::black_box;
-use vs_control::{Ibvs, IbvsConfig, IbvsData, Switching, Task};
-use vs_geom::{CameraIntrinsics, ImagePoint, ImageWindow, Pose, project_points};
+use vs_control::{Ibvs, IbvsConfig, IbvsData, Mount, StopRule, Task};
+use vs_geom::{CameraIntrinsics, FeatureState, ImagePoint, ImageWindow, Pose, project_points};
 use vs_mpc::{JointLimits, Mpc, MpcConfig, MpcData, MpcInput};
 
 const FRAMES: usize = 40;
@@ -76,15 +76,16 @@ fn bench(c: &mut Criterion) {
     }
     // the law (14) at the same place: DESIRED, four points, one frame
     let task = Task::from_pose(&desired, &o).expect("task");
-    let ibvs = Ibvs::new(IbvsConfig::default(), vec![task], Switching::default()).expect("law");
+    let ibvs = Ibvs::new(IbvsConfig::default(), vec![task], StopRule::default()).expect("law");
     let mut idata = IbvsData::new(&ibvs);
     let (mut s, mut z) = ([ImagePoint::default(); 4], [0.0; 4]);
     project_points(&x0, &o, &mut s, &mut z).expect("in front");
+    let features = FeatureState::from_points(&s, &z, &[true; 4]).expect("sizes");
     group.bench_function(BenchmarkId::new("ibvs_law", 4), |b| {
         b.iter(|| {
             idata.reset();
             black_box(
-                ibvs.velocity(&mut idata, black_box(&s), &z, &[true; 4], 0.0)
+                ibvs.control(&mut idata, black_box(features.view()), 0.0, Mount::EyeInHand)
                     .expect("law"),
             )
         })

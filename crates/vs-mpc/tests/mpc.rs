@@ -6,8 +6,10 @@
 
 use nalgebra::{DMatrix, Point3};
 use proptest::prelude::*;
-use vs_control::{Gain, Ibvs, IbvsConfig, IbvsData, InteractionChoice, Switching, Task};
-use vs_geom::{CameraIntrinsics, ImagePoint, ImageWindow, Pose, Twist, project_points};
+use vs_control::{Gain, Ibvs, IbvsConfig, IbvsData, InteractionChoice, Mount, StopRule, Task};
+use vs_geom::{
+    CameraIntrinsics, FeatureState, ImagePoint, ImageWindow, Pose, Twist, project_points,
+};
 use vs_mpc::{JointLimits, JointState, Mpc, MpcConfig, MpcData, MpcError, MpcInput, MpcOutcome};
 
 fn square() -> Vec<Point3<f64>> {
@@ -202,7 +204,7 @@ fn one_step_unconstrained_is_the_gauss_newton_step_of_the_law() {
         w_max: 0.0,
         ..Default::default()
     };
-    let ibvs = Ibvs::new(law, vec![task.clone()], Switching::default()).expect("law");
+    let ibvs = Ibvs::new(law, vec![task.clone()], StopRule::default()).expect("law");
     for x in [
         [0.002, -0.001, 0.51, 0.005, -0.01, 0.02],
         [-0.001, 0.003, 0.495, -0.01, 0.004, -0.03],
@@ -211,8 +213,9 @@ fn one_step_unconstrained_is_the_gauss_newton_step_of_the_law() {
         let c_m_o = pose(x);
         let (s, z) = project(&c_m_o, &o);
         let mut idata = IbvsData::new(&ibvs);
+        let features = FeatureState::from_points(&s, &z, &[true; 4]).expect("sizes");
         let law_v = ibvs
-            .velocity(&mut idata, &s, &z, &[true; 4], 0.0)
+            .control(&mut idata, features.view(), 0.0, Mount::EyeInHand)
             .expect("law")
             .twist
             .to_vector6();

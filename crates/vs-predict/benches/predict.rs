@@ -19,7 +19,7 @@ use std::hint::black_box;
 use vs_geom::{
     DEFAULT_RCOND, ImagePoint, Pose, Twist, pinv, project_points, stack_point_interaction,
 };
-use vs_predict::{Estimator, EstimatorData, Measurements, Scheme};
+use vs_predict::{Estimator, EstimatorData, Measurements, Motion, Scheme};
 
 struct Fixture {
     est: Estimator,
@@ -82,7 +82,7 @@ fn frame(f: &mut Fixture, sign: &mut f64) {
     let report = f.est.correct(&mut f.data, &f.meas).expect("valid");
     black_box(report);
     let mut v = [0.0f64; 6];
-    for ((fe, st), cols) in f.data.features().zip(&f.s_star).zip(&f.l_pinv_cols) {
+    for ((fe, st), cols) in f.data.estimate().iter().zip(&f.s_star).zip(&f.l_pinv_cols) {
         let (ex, ey) = (fe.s.x - st.x, fe.s.y - st.y);
         for (j, vj) in v.iter_mut().enumerate() {
             *vj += cols[0][j] * ex + cols[1][j] * ey;
@@ -95,7 +95,7 @@ fn frame(f: &mut Fixture, sign: &mut f64) {
         [k * v[3], k * v[4], k * v[5]],
     );
     f.est
-        .predict(&mut f.data, black_box(&c_v), 1e-3)
+        .predict(&mut f.data, black_box(&Motion::Twist { c_v, tau: 1e-3 }))
         .expect("in front");
 }
 

@@ -2,14 +2,13 @@
 //! (the data: feature and pose models, scratch).
 
 use crate::error::{PredictError, Result};
-use crate::estimate::FeatureEstimate;
 use crate::recovery::Recovery;
 use crate::report::CorrectionReport;
 use crate::scheme::Scheme;
 use crate::target::Target;
 use crate::workspace::{MEASURED_SLOT, N_SLOTS, Projection, VisibleRows};
 use nalgebra::Point3;
-use vs_geom::{FAST_PATH_MIN_PIVOT_RATIO, ImagePoint, PointFeatures, Pose};
+use vs_geom::{FAST_PATH_MIN_PIVOT_RATIO, FeaturesRef, Pose};
 
 /// When the measured subset is allowed to correct the pose, (10)(11).
 ///
@@ -200,8 +199,8 @@ impl Estimator {
 /// The features are kept as separate x / y / Z / flag arrays, in whichever
 /// buffer the last step wrote them (a projection, an image step, the copied
 /// measurements: the steps switch buffers instead of copying);
-/// [`Self::point_features`] lends them to the control law
-/// (`vs_control::Ibvs::velocity_features`) without a copy.
+/// [`Self::estimate`] lends them to the control law
+/// (`vs_control::Ibvs::control`) without a copy.
 ///
 /// Equality compares the state (feature models, flags, pose model, last
 /// report), not the scratch buffers.
@@ -235,7 +234,7 @@ pub struct EstimatorData {
 
 impl PartialEq for EstimatorData {
     fn eq(&self, other: &Self) -> bool {
-        self.point_features() == other.point_features()
+        self.estimate() == other.estimate()
             && self.c_m_o_m == other.c_m_o_m
             && self.has_pose == other.has_pose
             && self.last == other.last
@@ -302,13 +301,13 @@ impl EstimatorData {
         Ok(())
     }
 
-    /// Per feature, the value the control law uses: the measurement when the
-    /// feature was measured this frame, else the prediction; `Z_m`; the flag.
-    /// A view of the estimator's arrays, no copy: hand it to
-    /// `vs_control::Ibvs::velocity_features`.
-    pub fn point_features(&self) -> PointFeatures<'_> {
+    /// The estimate: per feature, the value the control law uses (the
+    /// measurement when the feature was measured this frame, else the
+    /// prediction `s_m`), the depth model `Z_m` and the measured flag. A view
+    /// of the estimator's arrays, no copy: hand it to `vs_control::Ibvs::control`.
+    pub fn estimate(&self) -> FeaturesRef<'_> {
         let (xy, z) = (&self.proj[self.xy], &self.proj[self.z]);
-        PointFeatures::truncated(&xy.x, &xy.y, &z.z, &self.measured)
+        FeaturesRef::truncated(&xy.x, &xy.y, &z.z, &self.measured)
     }
 
     /// After a projection into `proj[k]` of the pose model: it is the cached
@@ -339,31 +338,6 @@ pub(crate) fn measured_buffer(proj: &mut [Projection; N_SLOTS], from: usize) -> 
 }
 
 impl EstimatorData {
-    /// Feature `i` of [`Self::point_features`] as one value.
-    ///
-    /// # Panics
-    ///
-    /// When `i` is not below the number of features (as slice indexing).
-    #[track_caller]
-    pub fn feature(&self, i: usize) -> FeatureEstimate {
-        let f = self.point_features();
-        FeatureEstimate {
-            s: f.point(i),
-            z: f.z()[i],
-            measured: f.measured()[i],
-        }
-    }
-
-    /// Every feature of [`Self::point_features`], in order, as values.
-    pub fn features(&self) -> impl ExactSizeIterator<Item = FeatureEstimate> + '_ {
-        let f = self.point_features();
-        (0..f.len()).map(move |i| FeatureEstimate {
-            s: ImagePoint::new(f.x()[i], f.y()[i]),
-            z: f.z()[i],
-            measured: f.measured()[i],
-        })
-    }
-
     /// The pose model `cMo_m` when the scheme keeps one.
     pub fn c_m_o_model(&self) -> Option<Pose> {
         self.has_pose.then_some(self.c_m_o_m)
@@ -373,10 +347,5 @@ impl EstimatorData {
     /// one, or after [`Self::reset`]).
     pub fn last_correction(&self) -> Option<&CorrectionReport> {
         self.last.as_ref()
-    }
-
-    /// Number of features flagged measured.
-    pub fn n_measured(&self) -> usize {
-        self.measured.iter().filter(|&&m| m).count()
     }
 }

@@ -16,8 +16,9 @@
 //! `cMo_m`, scratch) is sized once and the per-frame steps
 //! [`Estimator::correct`] and [`Estimator::predict`] allocate nothing. Per
 //! frame: `correct` with this frame's [`Measurements`], read
-//! [`EstimatorData::features`] for the control law, `predict` with the twist
-//! applied until the next frame.
+//! [`EstimatorData::estimate`] for the control law, `predict` with the
+//! camera's [`Motion`] until the next frame (the twist applied over the
+//! period, or the displacement `c0Mc1` the encoders measured).
 //!
 //! Paper: N. Cazy, P.-B. Wieber, P. Robuffo Giordano, F. Chaumette, "Visual
 //! Servoing when Visual Information is Missing: Experimental Comparison of Visual
@@ -28,7 +29,7 @@
 //! ```
 //! use nalgebra::Point3;
 //! use vs_geom::{Pose, Twist, project_points, ImagePoint};
-//! use vs_predict::{Estimator, EstimatorData, Measurements, Scheme};
+//! use vs_predict::{Estimator, EstimatorData, Measurements, Motion, Scheme};
 //! # fn main() -> Result<(), Box<dyn std::error::Error>> {
 //! // the paper's target, its true pose x(t0) and the deliberately wrong model x_m(t0)
 //! let o_points = vec![
@@ -50,8 +51,8 @@
 //!     meas.set_all(&s);
 //!     let report = est.correct(&mut data, &meas)?;
 //!     assert!(report.pose_corrected);
-//!     // ... the control law reads data.point_features() here ...
-//!     est.predict(&mut data, &Twist::zero(), 0.04)?;
+//!     // ... the control law reads data.estimate() here ...
+//!     est.predict(&mut data, &Motion::Twist { c_v: Twist::zero(), tau: 0.04 })?;
 //! }
 //! let (dt, dr) = data.c_m_o_model().unwrap().distance(&c_m_o);
 //! assert!(dt < 1e-9 && dr < 1e-9);
@@ -61,18 +62,18 @@
 //! meas.hide(3);
 //! let report = est.correct(&mut data, &meas)?;
 //! assert!(!report.pose_corrected && report.fallback.is_some());
-//! assert!(data.feature(0).measured && !data.feature(3).measured);
+//! assert!(data.estimate().measured()[0] && !data.estimate().measured()[3]);
 //! // the hidden features are predicted from the (now exact) pose model
-//! assert!((data.feature(3).s.x - s[3].x).abs() < 1e-9);
+//! assert!((data.estimate().x()[3] - s[3].x).abs() < 1e-9);
 //! # Ok(()) }
 //! ```
 
 mod correct;
 mod error;
-mod estimate;
 mod estimator;
 mod image;
 mod measurements;
+mod motion;
 mod pose_model;
 mod predict;
 mod recovery;
@@ -82,13 +83,14 @@ mod target;
 mod workspace;
 
 pub use error::{PredictError, Result};
-pub use estimate::FeatureEstimate;
 pub use estimator::{Estimator, EstimatorData, LINE_SEARCH_HALVINGS, PoseCorrectionThresholds};
 pub use image::image_step;
 pub use measurements::Measurements;
+pub use motion::Motion;
 pub use pose_model::integrate_pose;
 pub use report::{CorrectionReport, FallbackReason};
 pub use scheme::{
     Correction, MAX_CORRECTION_ITERATIONS, PoseIntegrator, Prediction, Scheme, UnknownScheme,
 };
 pub use target::Target;
+pub use vs_geom::{FeatureEstimate, FeaturesRef};

@@ -14,42 +14,41 @@
 //! `c_k M c_k+1 = exp(tau c_v^)`, so `c_k+1 M o = exp(-tau c_v^) c_k M o`.
 
 use crate::error::{PredictError, Result};
+use crate::motion::Motion;
 use crate::scheme::PoseIntegrator;
 use nalgebra::Vector6;
-use vs_geom::{Pose, Twist, o_m_c_rate};
+use vs_geom::{Pose, o_m_c_rate};
 
-/// Eq (8): the pose model after one period `tau` of the camera twist `c_v`
-/// (camera frame, target static).
+/// Eq (8): the pose model after one frame period's camera motion (target
+/// static).
 ///
-/// - [`PoseIntegrator::Exact`]: `cMo <- exp(-tau c_v^) cMo`;
+/// - [`PoseIntegrator::Exact`]: `cMo <- c0Mc1^-1 cMo` ([`Motion::move_target`];
+///   `exp(-tau c_v^) cMo` for a twist);
 /// - [`PoseIntegrator::Euler`]: `x = (o t_c, theta u(oRc))` of `oMc`,
-///   `x <- x + tau [oRc, 0; 0, L_omega(theta u(cRo))] c_v`, then
-///   `cMo = oMc(x)^-1`.
+///   `x <- x + [oRc, 0; 0, L_omega(theta u(cRo))] tau c_v`, then
+///   `cMo = oMc(x)^-1`, with `tau c_v = log(c0Mc1)` for a displacement.
 ///
-/// Inputs are not checked here (see [`crate::Estimator::predict`]); the only
-/// error is a non-finite result of the Euler update.
+/// The motion is not checked here (see [`Motion::validate`], which
+/// [`crate::Estimator::predict`] calls); the only error is a non-finite result
+/// of the Euler update.
 ///
 /// ```
 /// use vs_geom::{Pose, Twist};
-/// use vs_predict::{PoseIntegrator, integrate_pose};
+/// use vs_predict::{Motion, PoseIntegrator, integrate_pose};
 /// # fn main() -> Result<(), vs_predict::PredictError> {
 /// let c_m_o = Pose::from_vector6(&[0.0, 0.0, 1.0, 0.0, 0.0, 0.0]).unwrap();
 /// // the camera moves 0.1 m/s towards the target for 0.5 s
 /// let c_v = Twist::new([0.0, 0.0, 0.1], [0.0; 3]);
-/// let next = integrate_pose(&c_m_o, &c_v, 0.5, PoseIntegrator::Exact)?;
+/// let next = integrate_pose(&c_m_o, &Motion::Twist { c_v, tau: 0.5 }, PoseIntegrator::Exact)?;
 /// assert!((next.translation().z - 0.95).abs() < 1e-15);
 /// # Ok(()) }
 /// ```
-pub fn integrate_pose(
-    c_m_o: &Pose,
-    c_v: &Twist,
-    tau: f64,
-    integrator: PoseIntegrator,
-) -> Result<Pose> {
+pub fn integrate_pose(c_m_o: &Pose, motion: &Motion, integrator: PoseIntegrator) -> Result<Pose> {
     match integrator {
-        PoseIntegrator::Exact => Ok(c_v.exp(-tau) * *c_m_o),
+        PoseIntegrator::Exact => Ok(motion.move_target(c_m_o)),
         PoseIntegrator::Euler => {
-            let rate = o_m_c_rate(c_m_o, c_v);
+            let (c_v, tau) = motion.held_twist();
+            let rate = o_m_c_rate(c_m_o, &c_v);
             // the 6-vector of oMc: (o t_c, theta u(oRc)), theta u(oRc) = -theta u(cRo)
             let o_t_c = c_m_o
                 .inverse_transform_point(&nalgebra::Point3::origin())
@@ -67,6 +66,11 @@ pub fn integrate_pose(
 mod tests {
     use super::*;
     use proptest::prelude::*;
+    use vs_geom::Twist;
+
+    fn integrate(c_m_o: &Pose, c_v: &Twist, tau: f64, integrator: PoseIntegrator) -> Result<Pose> {
+        integrate_pose(c_m_o, &Motion::Twist { c_v: *c_v, tau }, integrator)
+    }
 
     fn pose(x: [f64; 6]) -> Pose {
         Pose::from_vector6(&x).expect("finite")
@@ -83,8 +87,8 @@ mod tests {
             let c_m_o = pose([x[0], x[1], 1.0 + x[2], x[3], x[4], x[5]]);
             let c_v = Twist::new([v[0], v[1], v[2]], [v[3], v[4], v[5]]);
             let tau = 1e-4;
-            let exact = integrate_pose(&c_m_o, &c_v, tau, PoseIntegrator::Exact).expect("ok");
-            let euler = integrate_pose(&c_m_o, &c_v, tau, PoseIntegrator::Euler).expect("ok");
+            let exact = integrate(&c_m_o, &c_v, tau, PoseIntegrator::Exact).expect("ok");
+            let euler = integrate(&c_m_o, &c_v, tau, PoseIntegrator::Euler).expect("ok");
             let (dt, dr) = exact.distance(&euler);
             prop_assert!(dt < 1e-6 && dr < 1e-6, "{dt} {dr}");
             // the exact step rotates by exactly tau |w| (a conjugate keeps the
@@ -108,7 +112,7 @@ mod tests {
             let tau = 0.04;
             let w_m_c1 = w_m_c * c_v.exp(tau);
             let truth = w_m_c1.inverse() * w_m_o;
-            let pred = integrate_pose(&c_m_o, &c_v, tau, PoseIntegrator::Exact).expect("ok");
+            let pred = integrate(&c_m_o, &c_v, tau, PoseIntegrator::Exact).expect("ok");
             let (dt, dr) = truth.distance(&pred);
             prop_assert!(dt < 1e-13 && dr < 1e-13);
         }
@@ -121,8 +125,8 @@ mod tests {
         let c_m_o = pose([-0.072, -0.035, 1.21, -0.35, 0.34, 0.050]);
         let c_v = Twist::new([0.05, -0.02, 0.1], [0.1, 0.2, -0.3]);
         let tau = 1e-3;
-        let exact = integrate_pose(&c_m_o, &c_v, tau, PoseIntegrator::Exact).expect("ok");
-        let ours = integrate_pose(&c_m_o, &c_v, tau, PoseIntegrator::Euler).expect("ok");
+        let exact = integrate(&c_m_o, &c_v, tau, PoseIntegrator::Exact).expect("ok");
+        let ours = integrate(&c_m_o, &c_v, tau, PoseIntegrator::Euler).expect("ok");
         let literal = Pose::from_vector(
             &(c_m_o.to_vector6() + vs_geom::l_x_o_m_c(&c_m_o) * c_v.to_vector6() * tau),
         )

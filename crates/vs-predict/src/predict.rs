@@ -3,19 +3,21 @@
 use crate::error::{PredictError, Result};
 use crate::estimator::{Estimator, EstimatorData};
 use crate::image::{image_step, image_step_all};
+use crate::motion::Motion;
 use crate::pose_model::integrate_pose;
-use crate::scheme::{PoseIntegrator, Prediction};
+use crate::scheme::Prediction;
 use crate::workspace::IMAGE_SLOTS;
-use vs_geom::{GeomError, MIN_DEPTH, Twist};
+use vs_geom::{GeomError, MIN_DEPTH};
 
 impl Estimator {
-    /// Prediction between frames with the camera twist actually applied,
-    /// `c_v` (camera frame, m/s and rad/s), over the period `tau > 0` seconds.
+    /// Prediction between frames with the camera's motion over the period
+    /// ([`Motion`]: the twist applied over `tau`, or the measured displacement
+    /// `c0Mc1` as it is).
     ///
     /// - [`Prediction::Image`], eqs (4)(5): one Euler step of every `s_m` and
-    ///   `Z_m` with `L_s(s_m, Z_m)` and `L_Z(s_m, Z_m)`. A scheme that corrects
-    ///   the pose also moves its pose model by the exact motion,
-    ///   `cMo_m <- exp(-tau c_v^) cMo_m`.
+    ///   `Z_m` with `L_s(s_m, Z_m)` and `L_Z(s_m, Z_m)` applied to `tau c_v`
+    ///   (`log(c0Mc1)` for a displacement). A scheme that corrects the pose also
+    ///   moves its pose model by the exact motion, `cMo_m <- c0Mc1^-1 cMo_m`.
     /// - [`Prediction::Pose`], eq (8): `cMo_m` is integrated
     ///   ([`crate::integrate_pose`]), then `s_m = f_s(x_m)`, `Z_m = f_Z(x_m)`.
     ///
@@ -23,27 +25,17 @@ impl Estimator {
     ///
     /// # Errors
     ///
-    /// A non-finite twist ([`PredictError::NonFinite`] naming the component),
-    /// `tau <= 0` or non-finite ([`PredictError::BadPeriod`]), data built for
-    /// another estimator, a predicted depth at or below
-    /// [`vs_geom::MIN_DEPTH`] or a pose model that puts a point there
-    /// ([`PredictError::Geom`] with [`GeomError::PointBehindCamera`] and the
-    /// point's index), a non-finite prediction (Euler (4)(5) can blow up, for
-    /// example after a long rotation with all features missing). On error
-    /// `data` is unchanged.
-    pub fn predict(&self, data: &mut EstimatorData, c_v: &Twist, tau: f64) -> Result<()> {
+    /// A bad motion (see [`Motion::validate`]: a non-finite twist or
+    /// displacement, [`PredictError::NonFinite`] naming the component; `tau <= 0`
+    /// or non-finite, [`PredictError::BadPeriod`]), data built for another
+    /// estimator, a predicted depth at or below [`vs_geom::MIN_DEPTH`] or a
+    /// pose model that puts a point there ([`PredictError::Geom`] with
+    /// [`GeomError::PointBehindCamera`] and the point's index), a non-finite
+    /// prediction (Euler (4)(5) can blow up, for example after a long rotation
+    /// with all features missing). On error `data` is unchanged.
+    pub fn predict(&self, data: &mut EstimatorData, motion: &Motion) -> Result<()> {
         self.check_data(data)?;
-        if !(tau.is_finite() && tau > 0.0) {
-            return Err(PredictError::BadPeriod { tau });
-        }
-        let v6 = c_v.to_vector6();
-        if let Some(index) = v6.iter().position(|x| !x.is_finite()) {
-            return Err(PredictError::NonFinite {
-                what: "camera twist",
-                index,
-                value: v6[index],
-            });
-        }
+        motion.validate()?;
         match self.scheme().prediction {
             Prediction::Image => {
                 // the step goes into an image buffer that is not a source
@@ -52,12 +44,14 @@ impl Estimator {
                 } else {
                     IMAGE_SLOTS[0]
                 };
+                let (c_v, tau) = motion.held_twist();
+                let v6 = c_v.to_vector6();
                 let mut out = core::mem::take(&mut data.proj[d]);
-                let f = data.point_features();
+                let f = data.estimate();
                 let step = image_step_all(f.x(), f.y(), f.z(), &mut out, &v6, tau, MIN_DEPTH);
                 if let Err(i) = step {
                     data.proj[d] = out;
-                    let f = data.point_features();
+                    let f = data.estimate();
                     let (s, z) = image_step(&f.point(i), f.z()[i], &v6, tau);
                     return Err(if z.is_finite() && s.is_finite() {
                         PredictError::geom(
@@ -84,7 +78,7 @@ impl Estimator {
                 if data.has_pose {
                     // the pose model moves by the exact motion; its projection is
                     // kept for the next pose correction (10)
-                    let next = integrate_pose(&data.c_m_o_m, c_v, tau, PoseIntegrator::Exact)?;
+                    let next = motion.move_target(&data.c_m_o_m);
                     let k = data.free_proj();
                     self.target()
                         .project_soa(&next, &mut data.proj[k])
@@ -99,7 +93,7 @@ impl Estimator {
                 data.measured.fill(false);
             }
             Prediction::Pose(integrator) => {
-                let next = integrate_pose(&data.c_m_o_m, c_v, tau, integrator)?;
+                let next = integrate_pose(&data.c_m_o_m, motion, integrator)?;
                 let k = data.free_proj();
                 self.target()
                     .project_soa(&next, &mut data.proj[k])
@@ -111,8 +105,8 @@ impl Estimator {
         if let Some(alt) = data.recovery.alt {
             // the other side of the planar ambiguity moves with the camera too
             // (dropped if the motion puts a point behind it)
-            let next = integrate_pose(&alt, c_v, tau, PoseIntegrator::Exact).ok();
-            data.recovery.alt = next.filter(|p| {
+            let next = motion.move_target(&alt);
+            data.recovery.alt = Some(next).filter(|p| {
                 self.o_points()
                     .iter()
                     .all(|o_p| p.transform_point(o_p).z > MIN_DEPTH)

@@ -2,10 +2,9 @@
 //! pose model, `s = f_s(x)`, `Z = f_Z(x)` (eqs (1)(2)).
 
 use crate::error::{PredictError, Result};
-use crate::estimate::FeatureEstimate;
 use crate::workspace::Projection;
 use nalgebra::Point3;
-use vs_geom::{GeomError, ImagePoint, MIN_DEPTH, Pose};
+use vs_geom::{FeatureEstimate, GeomError, ImagePoint, MIN_DEPTH, Pose};
 
 /// The N points of the target in the object frame, stored both as points and as
 /// separate x / y / z arrays (the layout the projection loop reads).

@@ -12,7 +12,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use vs_geom::{ImagePoint, Pose, Twist, project_points};
 use vs_predict::{
-    Correction, Estimator, EstimatorData, Measurements, PoseIntegrator, Prediction, Scheme,
+    Correction, Estimator, EstimatorData, Measurements, Motion, PoseIntegrator, Prediction, Scheme,
 };
 
 #[global_allocator]
@@ -110,8 +110,15 @@ fn per_frame_steps_do_not_allocate() {
             }
             let report = est.correct(&mut data, &meas).unwrap();
             checksum += report.residual;
-            checksum += data.features().map(|f| f.s.x).sum::<f64>();
-            est.predict(&mut data, &twists[k], 0.01).unwrap();
+            checksum += data.estimate().iter().map(|f| f.s.x).sum::<f64>();
+            est.predict(
+                &mut data,
+                &Motion::Twist {
+                    c_v: twists[k],
+                    tau: 0.01,
+                },
+            )
+            .unwrap();
         }
         let allocations = tracking.count();
         drop(tracking);

@@ -11,7 +11,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use vs_geom::{GeomError, ImagePoint, Pose, Twist, project_points};
 use vs_predict::{
-    Correction, Estimator, EstimatorData, FallbackReason, Measurements, PoseIntegrator,
+    Correction, Estimator, EstimatorData, FallbackReason, Measurements, Motion, PoseIntegrator,
     PredictError, Prediction, Scheme,
 };
 
@@ -45,7 +45,7 @@ fn project(c_m_o: &Pose, pts: &[Point3<f64>]) -> (Vec<ImagePoint>, Vec<f64>) {
 fn max_feature_error(data: &EstimatorData, s: &[ImagePoint], z: &[f64]) -> (f64, f64) {
     let mut es: f64 = 0.0;
     let mut ez: f64 = 0.0;
-    for (f, (si, zi)) in data.features().zip(s.iter().zip(z)) {
+    for (f, (si, zi)) in data.estimate().iter().zip(s.iter().zip(z)) {
         es = es.max((f.s.x - si.x).abs()).max((f.s.y - si.y).abs());
         ez = ez.max((f.z - zi).abs());
     }
@@ -107,7 +107,7 @@ fn exact_motion_consistency_1000_frames() {
             let r = est.correct(&mut data, &meas).unwrap();
             assert_eq!(r.measured, 0);
             let c_v = random_twist(&mut rng, 0.05, 0.2);
-            est.predict(&mut data, &c_v, tau).unwrap();
+            est.predict(&mut data, &Motion::Twist { c_v, tau }).unwrap();
             w_m_c = w_m_c * c_v.exp(tau);
             let c_m_o = w_m_c.inverse() * w_m_o;
             let (dt, dr) = data.c_m_o_model().unwrap().distance(&c_m_o);
@@ -137,7 +137,7 @@ fn euler_error(scheme: Scheme, substeps: usize) -> f64 {
     for _ in 0..20 {
         let c_v = random_twist(&mut rng, 0.2, 0.5);
         for _ in 0..substeps {
-            est.predict(&mut data, &c_v, tau).unwrap();
+            est.predict(&mut data, &Motion::Twist { c_v, tau }).unwrap();
         }
         c_m_o = c_v.exp(seg).inverse() * c_m_o;
     }
@@ -207,8 +207,15 @@ fn wrong_model_converges_under_11() {
                 converged_at = Some(k);
             }
             // measured features are the measurements; depths come from the pose
-            assert!(data.features().all(|f| f.measured));
-            est.predict(&mut data, &Twist::zero(), 0.04).unwrap();
+            assert!(data.estimate().iter().all(|f| f.measured));
+            est.predict(
+                &mut data,
+                &Motion::Twist {
+                    c_v: Twist::zero(),
+                    tau: 0.04,
+                },
+            )
+            .unwrap();
         }
         assert!(last_err < 1e-9, "{}: {last_err:e}", scheme.name());
         let at = converged_at.unwrap();
@@ -262,15 +269,22 @@ fn correction_9_leaves_depth_errors() {
     for scheme in [Scheme::IMAGE_PRED_IMAGE_CORR, Scheme::POSE_PRED_IMAGE_CORR] {
         let est = Estimator::new(pts.clone(), scheme).unwrap();
         let mut data = EstimatorData::new(&est, &x_wrong()).unwrap();
-        let z0: Vec<f64> = data.features().map(|f| f.z).collect();
+        let z0: Vec<f64> = data.estimate().iter().map(|f| f.z).collect();
         for _ in 0..50 {
             let r = est.correct(&mut data, &meas).unwrap();
             assert!(!r.pose_corrected && r.fallback.is_none() && r.iterations == 0);
             let (es, _) = max_feature_error(&data, &s, &z);
             assert!(es < 1e-15, "measured features are the measurements");
-            est.predict(&mut data, &Twist::zero(), 0.04).unwrap();
+            est.predict(
+                &mut data,
+                &Motion::Twist {
+                    c_v: Twist::zero(),
+                    tau: 0.04,
+                },
+            )
+            .unwrap();
         }
-        for (f, (z0i, zi)) in data.features().zip(z0.iter().zip(&z)) {
+        for (f, (z0i, zi)) in data.estimate().iter().zip(z0.iter().zip(&z)) {
             // a zero twist leaves the depth model bit for bit
             assert!((f.z - z0i).abs() < 1e-15, "{}", scheme.name());
             assert!((f.z - zi).abs() > 0.5, "the depth error is still there");
@@ -327,7 +341,14 @@ fn partial_visibility_3_2_0() {
             r.pose_corrected && r.fallback.is_none() && r.measured == 3,
             "{r:?}"
         );
-        est.predict(&mut data, &Twist::zero(), 0.04).unwrap();
+        est.predict(
+            &mut data,
+            &Motion::Twist {
+                c_v: Twist::zero(),
+                tau: 0.04,
+            },
+        )
+        .unwrap();
     }
     let (dt, dr) = data.c_m_o_model().unwrap().distance(&x_true());
     assert!(dt < 1e-9 && dr < 1e-9, "{dt:e} {dr:e}");
@@ -350,14 +371,14 @@ fn partial_visibility_3_2_0() {
     assert_eq!(data.last_correction(), Some(&r));
     assert_eq!(data.c_m_o_model(), before.c_m_o_model());
     for i in 0..4 {
-        let f = data.feature(i);
+        let f = data.estimate().get(i);
         assert_eq!(f.measured, i < 2);
         if i < 2 {
             assert_eq!(f.s, s[i]);
         } else {
-            assert_eq!(f.s, before.feature(i).s);
+            assert_eq!(f.s, before.estimate().get(i).s);
         }
-        assert_eq!(f.z, before.feature(i).z, "(9) leaves depths");
+        assert_eq!(f.z, before.estimate().get(i).z, "(9) leaves depths");
     }
 
     // 0 measured: prediction only
@@ -372,7 +393,7 @@ fn partial_visibility_3_2_0() {
         })
     );
     assert_eq!(r.residual, 0.0);
-    for (a, b) in data.features().zip(before.features()) {
+    for (a, b) in data.estimate().iter().zip(before.estimate().iter()) {
         assert_eq!((a.s, a.z, a.measured), (b.s, b.z, false));
     }
 }
@@ -400,7 +421,10 @@ fn collinear_subset_is_ill_conditioned() {
         "{r:?}"
     );
     assert!(!r.pose_corrected);
-    assert!(data.feature(0).measured && (data.feature(0).s.x - s[0].x - 1e-3).abs() < 1e-15);
+    assert!(
+        data.estimate().get(0).measured
+            && (data.estimate().get(0).s.x - s[0].x - 1e-3).abs() < 1e-15
+    );
     // all four: fine
     meas.set(3, s[3]);
     let r = est.correct(&mut data, &meas).unwrap();
@@ -418,11 +442,11 @@ fn image_pred_pose_corr_missing_features() {
     let mut meas = Measurements::new(pts.len());
     meas.set_all(&s);
     meas.hide(5);
-    let before = data.feature(5);
+    let before = data.estimate().get(5);
     for _ in 0..30 {
         est.correct(&mut data, &meas).unwrap();
     }
-    let f = data.feature(5);
+    let f = data.estimate().get(5);
     assert!(!f.measured);
     assert_eq!(f.s, before.s, "no (4)(5) step was taken: s_m unchanged");
     assert!(
@@ -441,20 +465,46 @@ fn bad_input_is_an_error() {
         let before = data.clone();
         let nan_twist = Twist::new([0.0, f64::NAN, 0.0], [0.0; 3]);
         assert!(matches!(
-            est.predict(&mut data, &nan_twist, 0.04),
+            est.predict(
+                &mut data,
+                &Motion::Twist {
+                    c_v: nan_twist,
+                    tau: 0.04
+                }
+            ),
             Err(PredictError::NonFinite { index: 1, .. })
         ));
         let inf_twist = Twist::new([0.0; 3], [0.0, 0.0, f64::INFINITY]);
         assert!(matches!(
-            est.predict(&mut data, &inf_twist, 0.04),
+            est.predict(
+                &mut data,
+                &Motion::Twist {
+                    c_v: inf_twist,
+                    tau: 0.04
+                }
+            ),
             Err(PredictError::NonFinite { index: 5, .. })
         ));
         for tau in [0.0, -0.04, f64::NAN, f64::INFINITY] {
             assert!(matches!(
-                est.predict(&mut data, &Twist::zero(), tau),
+                est.predict(
+                    &mut data,
+                    &Motion::Twist {
+                        c_v: Twist::zero(),
+                        tau
+                    }
+                ),
                 Err(PredictError::BadPeriod { .. })
             ));
         }
+        let c0_m_c1 = Pose::from_parts(
+            nalgebra::Vector3::new(f64::NAN, 0.0, 0.0),
+            nalgebra::UnitQuaternion::identity(),
+        );
+        assert!(matches!(
+            est.predict(&mut data, &Motion::Displacement { c0_m_c1 }),
+            Err(PredictError::NonFinite { index: 0, .. })
+        ));
         let mut meas = Measurements::new(3);
         assert!(matches!(
             est.correct(&mut data, &meas),
@@ -501,7 +551,13 @@ fn bad_input_is_an_error() {
         let other = Estimator::new(cloud(), scheme).unwrap();
         let mut other_data = EstimatorData::new(&other, &x_true()).unwrap();
         assert!(matches!(
-            est.predict(&mut other_data, &Twist::zero(), 0.04),
+            est.predict(
+                &mut other_data,
+                &Motion::Twist {
+                    c_v: Twist::zero(),
+                    tau: 0.04
+                }
+            ),
             Err(PredictError::DimensionMismatch { .. })
         ));
     }
@@ -531,7 +587,9 @@ fn point_ending_behind_the_camera() {
         let before = data.clone();
         // 1.5 m forward in one 40 ms frame: the target is 1.21 m away
         let c_v = Twist::new([0.0, 0.0, 1.5 / 0.04], [0.0; 3]);
-        let e = est.predict(&mut data, &c_v, 0.04).unwrap_err();
+        let e = est
+            .predict(&mut data, &Motion::Twist { c_v, tau: 0.04 })
+            .unwrap_err();
         assert!(
             matches!(
                 e,
@@ -567,9 +625,11 @@ fn all_missing_for_thousands_of_frames() {
             // mean: the sign alternates every 50 frames)
             let sign = if (k / 50) % 2 == 0 { 1.0 } else { -1.0 };
             let c_v = random_twist(&mut rng, 0.02, 0.05).scaled(sign);
-            est.predict(&mut data, &c_v, 0.01).unwrap();
+            est.predict(&mut data, &Motion::Twist { c_v, tau: 0.01 })
+                .unwrap();
             assert!(
-                data.features()
+                data.estimate()
+                    .iter()
                     .all(|f| f.s.is_finite() && f.z.is_finite() && f.z > 0.0),
                 "{}: frame {k}",
                 scheme.name()
@@ -589,7 +649,7 @@ fn diverging_image_prediction_is_an_error_not_a_nan() {
     let c_v = Twist::new([0.0; 3], [0.0, 2.0, 0.0]);
     let mut failed = None;
     for k in 0..100_000 {
-        if let Err(e) = est.predict(&mut data, &c_v, 0.04) {
+        if let Err(e) = est.predict(&mut data, &Motion::Twist { c_v, tau: 0.04 }) {
             failed = Some((k, e));
             break;
         }
@@ -608,7 +668,8 @@ fn diverging_image_prediction_is_an_error_not_a_nan() {
         "{e}"
     );
     assert!(
-        data.features()
+        data.estimate()
+            .iter()
             .all(|f| f.s.is_finite() && f.z.is_finite() && f.z > 0.0)
     );
 }
@@ -682,7 +743,7 @@ fn features_follow_their_definitions_under_random_visibility() {
                 // checked
                 est.correct(&mut data, &meas).unwrap();
             }
-            let before: Vec<_> = data.features().collect();
+            let before: Vec<_> = data.estimate().iter().collect();
             let report = est.correct(&mut data, &meas).unwrap();
             // the innovation: RMS of s - s_m over the visible features, s_m
             // before the correction (1e-12: sums of a few squares of order 1e-2)
@@ -727,7 +788,7 @@ fn features_follow_their_definitions_under_random_visibility() {
                 );
             }
             for i in 0..n {
-                let f = data.feature(i);
+                let f = data.estimate().get(i);
                 match meas.get(i) {
                     Some(m) => assert!(f.measured && same(f.s, m), "{} frame {k}", scheme.name()),
                     None => {
@@ -763,17 +824,18 @@ fn features_follow_their_definitions_under_random_visibility() {
                 }
             }
             let c_v = random_twist(&mut rng, 0.05, 0.1).scaled(if k % 2 == 0 { 1.0 } else { -1.0 });
-            est.predict(&mut data, &c_v, 0.01).unwrap();
+            est.predict(&mut data, &Motion::Twist { c_v, tau: 0.01 })
+                .unwrap();
             truth = c_v.exp(0.01).inverse() * truth;
             if let (Prediction::Pose(_), Some(m)) = (scheme.prediction, data.c_m_o_model()) {
                 let (ms, mz) = project(&m, &pts);
-                for (i, f) in data.features().enumerate() {
+                for (i, f) in data.estimate().iter().enumerate() {
                     assert!(!f.measured);
                     assert!((f.s.x - ms[i].x).abs() < 1e-12 && (f.s.y - ms[i].y).abs() < 1e-12);
                     assert!((f.z - mz[i]).abs() < 1e-12);
                 }
             } else {
-                assert!(data.features().all(|f| !f.measured));
+                assert!(data.estimate().iter().all(|f| !f.measured));
             }
         }
         // both kinds of partial frames were seen
@@ -787,4 +849,41 @@ fn features_follow_their_definitions_under_random_visibility() {
 /// Bitwise the same point (a copy, not a recomputation).
 fn same(a: ImagePoint, b: ImagePoint) -> bool {
     a.x.to_bits() == b.x.to_bits() && a.y.to_bits() == b.y.to_bits()
+}
+
+/// The two forms of one motion predict the same features, depths and pose
+/// model, for every scheme: the encoders' displacement `c0Mc1` given as it
+/// is, or the twist held over tau with `exp(tau c_v^) = c0Mc1`. 1e-12: the
+/// twist path forms `exp(-tau c_v^)`, the displacement path `c0Mc1^-1` and
+/// `log(c0Mc1)`, each exact to a few ulps on unit-size values, over 20 frames.
+#[test]
+fn displacement_and_twist_predict_alike() {
+    let pts = square();
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let euler = Scheme {
+        prediction: Prediction::Pose(PoseIntegrator::Euler),
+        ..Scheme::POSE_PRED_IMAGE_CORR
+    };
+    for scheme in Scheme::PAPER.into_iter().chain([euler]) {
+        let est = Estimator::new(pts.clone(), scheme).unwrap();
+        let mut by_twist = EstimatorData::new(&est, &x_true()).unwrap();
+        let mut by_disp = by_twist.clone();
+        for _ in 0..20 {
+            let c_v = random_twist(&mut rng, 0.2, 0.3);
+            let tau = 0.04;
+            est.predict(&mut by_twist, &Motion::Twist { c_v, tau })
+                .unwrap();
+            let c0_m_c1 = c_v.exp(tau);
+            est.predict(&mut by_disp, &Motion::Displacement { c0_m_c1 })
+                .unwrap();
+        }
+        for (a, b) in by_twist.estimate().iter().zip(by_disp.estimate().iter()) {
+            assert!((a.s.x - b.s.x).abs() < 1e-12 && (a.s.y - b.s.y).abs() < 1e-12);
+            assert!((a.z - b.z).abs() < 1e-12, "{}", scheme.name());
+        }
+        if let (Some(a), Some(b)) = (by_twist.c_m_o_model(), by_disp.c_m_o_model()) {
+            let (dt, dr) = a.distance(&b);
+            assert!(dt < 1e-12 && dr < 1e-12, "{}: {dt} {dr}", scheme.name());
+        }
+    }
 }

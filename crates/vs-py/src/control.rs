@@ -9,9 +9,9 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 use vs_control::{
     ControlOutput, Gain, Ibvs, IbvsConfig, IbvsData, InteractionChoice, Inverse, MissingPolicy,
-    Status, StopOutcome, Switching, Task,
+    Mount, Status, StopOutcome, StopRule, Task,
 };
-use vs_geom::{FeatureBuffer, ImagePoint, ImageWindow, VelocityTwistMatrix};
+use vs_geom::{FeatureState, ImagePoint, ImageWindow, VelocityTwistMatrix};
 
 /// A servo task: the desired features `s*` (N, 2, normalized) and depths
 /// `Z*` (N,), metres.
@@ -79,7 +79,7 @@ impl PyTask {
 #[pyclass(module = "vservo", frozen, name = "StopRule")]
 #[derive(Clone, Copy, Debug)]
 pub struct PyStopRule {
-    inner: Switching,
+    inner: StopRule,
 }
 
 #[pymethods]
@@ -87,7 +87,7 @@ impl PyStopRule {
     #[new]
     #[pyo3(signature = (eps=1e-5, frames=5, max_iterations=10_000, diverge_above=10.0))]
     fn new(eps: f64, frames: usize, max_iterations: usize, diverge_above: f64) -> PyResult<Self> {
-        let inner = Switching {
+        let inner = StopRule {
             eps,
             frames,
             max_iterations,
@@ -267,7 +267,7 @@ fn parse_choice<T: Copy>(what: &str, name: &str, table: &[(&str, T)]) -> PyResul
 pub struct PyIbvs {
     ibvs: Ibvs,
     data: IbvsData,
-    buffer: FeatureBuffer,
+    buffer: FeatureState,
 }
 
 #[pymethods]
@@ -344,10 +344,10 @@ impl PyIbvs {
             weight_border,
             min_points,
         };
-        let switching = stop.map(|s| s.inner).unwrap_or_default();
-        let ibvs = Ibvs::new(config, tasks, switching).py_err()?;
+        let stop = stop.map(|s| s.inner).unwrap_or_default();
+        let ibvs = Ibvs::new(config, tasks, stop).py_err()?;
         let data = IbvsData::new(&ibvs);
-        let buffer = FeatureBuffer::new(ibvs.n_features());
+        let buffer = FeatureState::new(ibvs.n_features());
         Ok(Self { ibvs, data, buffer })
     }
 
@@ -373,15 +373,13 @@ impl PyIbvs {
             Some(m) => Some(VelocityTwistMatrix::from_pose(&pose(m, "e_m_c")?)),
             None => None,
         };
+        let mount = match &e_v_c {
+            Some(e_v_c) => Mount::EyeToHand { e_v_c },
+            None => Mount::EyeInHand,
+        };
         let out = if let Ok(est) = features.cast::<PyEstimator>() {
             let est = est.borrow();
-            let f = est.data.point_features();
-            match &e_v_c {
-                None => self.ibvs.velocity_features(&mut self.data, &f, t),
-                Some(m) => self
-                    .ibvs
-                    .velocity_eye_to_hand_features(&mut self.data, &f, t, m),
-            }
+            self.ibvs.control(&mut self.data, est.data.estimate(), t, mount)
         } else if let Ok(tuple) = features.cast::<PyTuple>() {
             if tuple.len() != 3 {
                 return Err(value_error(
@@ -392,7 +390,7 @@ impl PyIbvs {
             let s = f64_2d(&tuple.get_item(0)?, "s", Dim::Is(n), Dim::Is(2))?;
             let z = f64_1d(&tuple.get_item(1)?, "z", Dim::Is(n))?;
             let m = bool_1d(&tuple.get_item(2)?, "measured", Dim::Is(n))?;
-            let (x, y, zb, mb) = self.buffer.parts_mut();
+            let (x, y, zb, mb) = self.buffer.view_mut().into_parts();
             let sv = s.as_array();
             for i in 0..n {
                 x[i] = sv[(i, 0)];
@@ -400,13 +398,7 @@ impl PyIbvs {
             }
             copy_1d(&z, zb);
             copy_1d(&m, mb);
-            let f = self.buffer.view();
-            match &e_v_c {
-                None => self.ibvs.velocity_features(&mut self.data, &f, t),
-                Some(m) => self
-                    .ibvs
-                    .velocity_eye_to_hand_features(&mut self.data, &f, t, m),
-            }
+            self.ibvs.control(&mut self.data, self.buffer.view(), t, mount)
         } else {
             return Err(value_error(
                 "features: an Estimator or a tuple (s, z, measured)",

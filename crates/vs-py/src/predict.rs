@@ -10,7 +10,7 @@ use pyo3::prelude::*;
 use vs_geom::{ImagePoint, Pixel, Pose};
 use vs_predict::{
     Correction, CorrectionReport, Estimator, EstimatorData, FallbackReason, Measurements,
-    PoseCorrectionThresholds, Scheme,
+    Motion, PoseCorrectionThresholds, Scheme,
 };
 
 /// (N, 3) float64 target points.
@@ -261,27 +261,6 @@ pub struct PyEstimator {
     scratch: Measurements,
 }
 
-impl PyEstimator {
-    /// `predict` with an already-parsed motion.
-    fn predict_motion(&mut self, motion: Motion) -> PyResult<()> {
-        match motion {
-            Motion::Twist(c_v, tau) => self.est.predict(&mut self.data, &c_v, tau).py_err(),
-            Motion::Displacement(c0_m_c1) => {
-                // the constant twist over one unit of time whose exponential is
-                // the displacement: exp(1 * log(c0Mc1)^) = c0Mc1
-                let c_v = vs_geom::Twist::log(&c0_m_c1);
-                self.est.predict(&mut self.data, &c_v, 1.0).py_err()
-            }
-        }
-    }
-}
-
-/// The camera motion over a prediction.
-enum Motion {
-    Twist(vs_geom::Twist, f64),
-    Displacement(Pose),
-}
-
 #[pymethods]
 impl PyEstimator {
     #[new]
@@ -369,7 +348,7 @@ impl PyEstimator {
     ///     (s, z, measured): (N, 2) normalized coordinates, (N,) depths Z_m,
     ///     (N,) bool flags.
     fn estimate<'py>(&self, py: Python<'py>) -> crate::arrays::Features<'py> {
-        let f = self.data.point_features();
+        let f = self.data.estimate();
         let n = f.len();
         let s = PyArray2::<f64>::zeros(py, [n, 2], false);
         {
@@ -399,15 +378,20 @@ impl PyEstimator {
         displacement: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<()> {
         let motion = match (c_v, tau, displacement) {
-            (Some(v), Some(tau), None) => Motion::Twist(twist(v, "c_v")?, tau),
-            (None, None, Some(d)) => Motion::Displacement(pose(d, "displacement")?),
+            (Some(v), Some(tau), None) => Motion::Twist {
+                c_v: twist(v, "c_v")?,
+                tau,
+            },
+            (None, None, Some(d)) => Motion::Displacement {
+                c0_m_c1: pose(d, "displacement")?,
+            },
             _ => {
                 return Err(value_error(
                     "predict: give either c_v and tau, or displacement (and nothing else)",
                 ));
             }
         };
-        self.predict_motion(motion)
+        self.est.predict(&mut self.data, &motion).py_err()
     }
 
     /// The pose model cMo_m (4 x 4) for schemes that keep one, else None.
@@ -419,7 +403,7 @@ impl PyEstimator {
     /// Number of features flagged measured.
     #[getter]
     fn n_measured(&self) -> usize {
-        self.data.n_measured()
+        self.data.estimate().n_measured()
     }
 
     /// Number of features N.

@@ -6,7 +6,9 @@
 //!    the law uses (measured or predicted), `Z_m` and the flag;
 //! 3. the control law gives the camera twist (14) or the effector twist (15);
 //! 4. the world applies it for `tau` (free camera, or the arm's joints);
-//! 5. `Estimator::predict` with the camera twist reported as applied.
+//! 5. `Estimator::predict` with the camera motion reported as applied (the
+//!    free camera's twist, or the arm's displacement `c0Mc1` from its
+//!    encoders).
 
 use crate::error::SimError;
 use crate::log::{FrameRecord, RunLog, RunSummary};
@@ -20,9 +22,9 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use std::path::Path;
-use vs_control::{Ibvs, IbvsData, Status, StopOutcome, Task};
+use vs_control::{Ibvs, IbvsData, Mount, Status, StopOutcome, Task};
 use vs_geom::{CameraIntrinsics, ImagePoint, Pose, Twist};
-use vs_predict::{Estimator, EstimatorData, Measurements, Prediction};
+use vs_predict::{Estimator, EstimatorData, Measurements, Motion, Prediction};
 use vs_robot::{BundledRobot, Chain, EyeInHand, EyeToHand, RigData, perturb_pose};
 
 /// Seed offsets so that each use of the run's seed draws its own stream.
@@ -211,7 +213,7 @@ impl Simulation {
                     &mut rng,
                     &mut s_true,
                     &mut z_true,
-                    edata.point_features(),
+                    edata.estimate(),
                     &mut meas,
                 ) {
                     break Ended::Failed(format!("vision: {e}"));
@@ -233,18 +235,18 @@ impl Simulation {
                 Err(e) => break Ended::Failed(e.to_string()),
             };
             if let Some(r) = rendered.as_mut() {
-                r.after_correction(edata.point_features(), edata.c_m_o_model(), &self.o_points);
+                r.after_correction(edata.estimate(), edata.c_m_o_model(), &self.o_points);
             }
-            let features = edata.point_features();
-            let out = if eye_to_hand {
-                let e_v_c = world.e_v_c_model();
-                self.ibvs
-                    .velocity_eye_to_hand_features(&mut cdata, &features, t, &e_v_c)
+            let e_v_c;
+            let mount = if eye_to_hand {
+                e_v_c = world.e_v_c_model();
+                Mount::EyeToHand { e_v_c: &e_v_c }
             } else {
-                self.ibvs.velocity_features(&mut cdata, &features, t)
+                Mount::EyeInHand
             };
+            let out = self.ibvs.control(&mut cdata, edata.estimate(), t, mount);
             // the log's and the statistics' copy of what the law used
-            for (i, f) in edata.features().enumerate() {
+            for (i, f) in edata.estimate().iter().enumerate() {
                 s_used[i] = f.s;
                 z_used[i] = f.z;
                 measured[i] = f.measured;
@@ -267,7 +269,10 @@ impl Simulation {
                 Vec::new()
             };
             let applied = if finished.is_some() {
-                Twist::zero()
+                Motion::Twist {
+                    c_v: Twist::zero(),
+                    tau,
+                }
             } else {
                 let cmd = if eye_to_hand {
                     Command::Effector(out.twist)
@@ -290,7 +295,7 @@ impl Simulation {
                     s_true: s_true.clone(),
                     z_true: z_true.clone(),
                     z_model: z_used.clone(),
-                    c_v: applied,
+                    c_v: held_twist(&applied, tau),
                     c_m_o: vec6(&c_m_o),
                     err_norm: out.error_norm,
                     task: out.task_index,
@@ -321,11 +326,12 @@ impl Simulation {
                 break Ended::Stop(o);
             }
             let reported = if velocity_sigma > 0.0 {
-                noisy(&applied, velocity_sigma, &mut rng)
+                let c_v = noisy(&held_twist(&applied, tau), velocity_sigma, &mut rng);
+                Motion::Twist { c_v, tau }
             } else {
                 applied
             };
-            if let Err(e) = self.estimator.predict(&mut edata, &reported, tau) {
+            if let Err(e) = self.estimator.predict(&mut edata, &reported) {
                 break Ended::Failed(e.to_string());
             }
             k += 1;
@@ -496,6 +502,15 @@ enum Ended {
 fn vec6(p: &Pose) -> [f64; 6] {
     let v = p.to_vector6();
     [v[0], v[1], v[2], v[3], v[4], v[5]]
+}
+
+/// The constant twist over `tau` that explains a motion: the twist itself, or
+/// `log(c0Mc1) / tau` for a displacement (for the log and the velocity noise).
+fn held_twist(motion: &Motion, tau: f64) -> Twist {
+    match motion {
+        Motion::Twist { c_v, .. } => *c_v,
+        Motion::Displacement { c0_m_c1 } => Twist::log(c0_m_c1).scaled(1.0 / tau),
+    }
 }
 
 fn noisy(v: &Twist, sigma: f64, rng: &mut ChaCha8Rng) -> Twist {

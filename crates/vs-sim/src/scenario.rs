@@ -8,7 +8,7 @@ use crate::error::SimError;
 use nalgebra::Point3;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
-use vs_control::{IbvsConfig, Switching};
+use vs_control::{IbvsConfig, StopRule};
 use vs_geom::{CameraIntrinsics, ImageWindow};
 use vs_predict::Scheme;
 
@@ -137,7 +137,7 @@ pub struct StopSpec {
 
 impl Default for StopSpec {
     fn default() -> Self {
-        let rule = Switching::default();
+        let rule = StopRule::default();
         Self {
             eps: rule.eps,
             frames: rule.frames,
@@ -152,8 +152,8 @@ impl Default for StopSpec {
 
 impl StopSpec {
     /// The law's stop rule (the first four keys).
-    pub fn rule(&self) -> Switching {
-        Switching {
+    pub fn rule(&self) -> StopRule {
+        StopRule {
             eps: self.eps,
             frames: self.frames,
             max_iterations: self.max_iterations,

@@ -27,7 +27,7 @@ use nalgebra::{Point3, Vector3};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use std::path::Path;
-use vs_geom::PointFeatures;
+use vs_geom::FeaturesRef;
 use vs_geom::{CameraIntrinsics, ImagePoint, ImageWindow, Pixel, Pose};
 use vs_predict::{Measurements, Prediction};
 use vs_vision::{
@@ -381,7 +381,7 @@ impl RenderedSensor {
         rng: &mut ChaCha8Rng,
         s_true: &mut [ImagePoint],
         z_true: &mut [f64],
-        predicted: PointFeatures<'_>,
+        predicted: FeaturesRef<'_>,
         meas: &mut Measurements,
     ) -> Result<(), VisionError> {
         let n = self.n;
@@ -495,7 +495,7 @@ impl RenderedSensor {
     /// corrected features `s_m`.
     pub fn after_correction(
         &mut self,
-        features: PointFeatures<'_>,
+        features: FeaturesRef<'_>,
         c_m_o_model: Option<Pose>,
         o_points: &[Point3<f64>],
     ) {

@@ -13,6 +13,7 @@
 
 use crate::error::SimError;
 use vs_geom::{Pose, Twist, VelocityTwistMatrix};
+use vs_predict::Motion;
 use vs_robot::{EyeInHand, EyeToHand, RigData};
 
 /// ViSP's simulated camera limits: 1 m/s and pi/2 rad/s per axis.
@@ -112,25 +113,28 @@ impl World {
         }
     }
 
-    /// Applies the command for `tau` seconds and returns the camera twist the
-    /// predictor is told was applied (camera frame; for eye-to-hand the
-    /// equivalent camera twist of the target's motion, `-cVe v_e` to first
-    /// order).
+    /// Applies the command for `tau` seconds and returns the camera motion the
+    /// predictor is told of (camera frame; for eye-to-hand the equivalent
+    /// camera motion of the target's).
     ///
-    /// For the arms it is the constant twist that explains the displacement
-    /// between the joint positions at the start and at the end of the frame,
-    /// through the controller's rig model (its calibration): `log(c0 M c1) / tau`,
-    /// as a robot with joint encoders can report it. The joints move at constant
-    /// velocity during the frame, so the camera's twist is not constant; the
-    /// first-order map `cVe eJe(q) q_dot` at the start would leave an O(tau^2)
-    /// error per frame in the prediction (about 2 px over an occlusion of the
-    /// paper's B experiment).
-    pub fn step(&mut self, cmd: &Command, tau: f64) -> Result<Twist, SimError> {
+    /// - Free-flying camera: the saturated twist held over `tau`
+    ///   ([`Motion::Twist`], the camera moved by exactly `exp(tau v)`).
+    /// - Arms: the displacement between the joint positions at the start and
+    ///   at the end of the frame, through the controller's rig model (its
+    ///   calibration), as a robot with joint encoders can report it
+    ///   ([`Motion::Displacement`]): eye-in-hand `c0Mc1 = bMc(q0)^-1 bMc(q1)`;
+    ///   eye-to-hand, with the camera static and the target moving,
+    ///   `c1Mo = c0Mc1^-1 c0Mo`, so `c0Mc1 = c0Mo c1Mo^-1`. The joints move at
+    ///   constant velocity during the frame, so the camera's twist is not
+    ///   constant; the first-order map `cVe eJe(q) q_dot` at the start would
+    ///   leave an O(tau^2) error per frame in the prediction (about 2 px over an
+    ///   occlusion of the paper's B experiment).
+    pub fn step(&mut self, cmd: &Command, tau: f64) -> Result<Motion, SimError> {
         match (self, cmd) {
             (World::FreeFlying { w_m_c, .. }, Command::Camera(c_v)) => {
                 let (v, _) = c_v.saturated(FREE_FLYING_V_MAX, FREE_FLYING_W_MAX);
                 *w_m_c = *w_m_c * v.exp(tau);
-                Ok(v)
+                Ok(Motion::Twist { c_v: v, tau })
             }
             (
                 World::EyeInHand {
@@ -148,9 +152,9 @@ impl World {
                 integrate(q, q_dot, tau);
                 *b_m_e = model.chain.forward_kinematics(&mut data.chain, q)?;
                 let b_m_c1 = *b_m_e * model.e_m_c;
-                // the displacement the joint encoders report over the frame:
-                // c0 M c1 = exp(tau v)
-                Ok(Twist::log(&b_m_c0.inv_mul(&b_m_c1)).scaled(1.0 / tau))
+                Ok(Motion::Displacement {
+                    c0_m_c1: b_m_c0.inv_mul(&b_m_c1),
+                })
             }
             (
                 World::EyeToHand {
@@ -168,8 +172,9 @@ impl World {
                 integrate(q, q_dot, tau);
                 *b_m_e = model.chain.forward_kinematics(&mut data.chain, q)?;
                 let c_m_o1 = model.b_m_c.inv_mul(b_m_e) * model.e_m_o;
-                // the equivalent camera motion: c1 M o = exp(-tau v) c0 M o
-                Ok(Twist::log(&(c_m_o1 * c_m_o0.inverse())).scaled(-1.0 / tau))
+                Ok(Motion::Displacement {
+                    c0_m_c1: c_m_o0 * c_m_o1.inverse(),
+                })
             }
             (w, c) => Err(SimError::Invalid {
                 path: std::path::PathBuf::new(),

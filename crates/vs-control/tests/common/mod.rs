@@ -3,8 +3,8 @@
 #![allow(dead_code, clippy::expect_used)]
 
 use nalgebra::Point3;
-use vs_control::{ControlOutput, Ibvs, IbvsConfig, IbvsData, Status, Switching, Task};
-use vs_geom::{ImagePoint, Pose, project_points};
+use vs_control::{ControlOutput, Ibvs, IbvsConfig, IbvsData, Mount, Status, StopRule, Task};
+use vs_geom::{FeatureState, ImagePoint, Pose, project_points};
 
 /// The paper's eye-in-hand target: a 10 cm square, object frame, metres.
 pub fn square() -> [Point3<f64>; 4] {
@@ -26,6 +26,11 @@ pub fn c_m_o_desired() -> Pose {
     Pose::from_vector6(&[0.0, 0.0, 0.5, 0.0, 0.0, 0.0]).expect("finite")
 }
 
+/// The features of arrays of structs, of one length by construction.
+pub fn features(s: &[ImagePoint], z: &[f64], measured: &[bool]) -> FeatureState {
+    FeatureState::from_points(s, z, measured).expect("one length")
+}
+
 pub fn task_at(c_m_o_star: &Pose, o_points: &[Point3<f64>]) -> Task {
     Task::from_pose(c_m_o_star, o_points).expect("in front")
 }
@@ -44,6 +49,7 @@ pub fn fly(ibvs: &Ibvs, o_points: &[Point3<f64>], c_m_o0: Pose, tau: f64, frames
     let mut s = vec![ImagePoint::default(); n];
     let mut z = vec![0.0; n];
     let measured = vec![true; n];
+    let mut state = FeatureState::new(n);
     let mut c_m_o = c_m_o0;
     let mut run = Run {
         outputs: Vec::new(),
@@ -51,8 +57,9 @@ pub fn fly(ibvs: &Ibvs, o_points: &[Point3<f64>], c_m_o0: Pose, tau: f64, frames
     };
     for k in 0..frames {
         project_points(&c_m_o, o_points, &mut s, &mut z).expect("in front");
+        state.fill_from(&s, &z, &measured).expect("one length");
         let out = ibvs
-            .velocity(&mut data, &s, &z, &measured, k as f64 * tau)
+            .control(&mut data, state.view(), k as f64 * tau, Mount::EyeInHand)
             .expect("valid inputs");
         run.outputs.push(out);
         run.poses.push(c_m_o);
@@ -73,8 +80,8 @@ pub fn unsaturated(config: IbvsConfig) -> IbvsConfig {
     }
 }
 
-pub fn switching(eps: f64) -> Switching {
-    Switching {
+pub fn stop_rule(eps: f64) -> StopRule {
+    StopRule {
         eps,
         frames: 1,
         max_iterations: 100_000,

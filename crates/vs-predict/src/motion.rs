@@ -1,0 +1,175 @@
+//! The camera's motion over one frame period, as the prediction takes it.
+
+use crate::error::{PredictError, Result};
+use vs_geom::{Pose, Twist};
+
+/// How the camera moved between two frames: the input of
+/// [`crate::Estimator::predict`].
+///
+/// Either form gives the camera's displacement `c0Mc1` (the camera at the end
+/// of the period seen from the camera at its start), the target static:
+///
+/// - [`Motion::Twist`]: the camera twist `c_v` (camera frame, m/s and rad/s)
+///   held over `tau` seconds, `c0Mc1 = exp(tau c_v^)` (what a velocity
+///   controller commands, or a free-flying camera applies);
+/// - [`Motion::Displacement`]: the measured `c0Mc1` itself (what a robot's
+///   joint encoders report through its kinematics, `bMc(q0)^-1 bMc(q1)`), given
+///   as it is: no logarithm, scale or exponential by the caller.
+///
+/// The pose paths move the pose model by it exactly,
+/// `cMo <- c0Mc1^-1 cMo` (for a twist, `exp(-tau c_v^) cMo`); the image path
+/// (4)(5) and the Euler form of (8) take one Euler step of `tau c_v`, which for
+/// a displacement is `log(c0Mc1)`, formed once.
+///
+/// ```
+/// use vs_geom::{Pose, Twist};
+/// use vs_predict::Motion;
+/// let c_v = Twist::new([0.0, 0.0, 0.1], [0.0, 0.05, 0.0]);
+/// let commanded = Motion::Twist { c_v, tau: 0.04 };
+/// let measured = Motion::Displacement { c0_m_c1: c_v.exp(0.04) };
+/// let (dt, dr) = commanded.c0_m_c1().distance(&measured.c0_m_c1());
+/// assert!(dt < 1e-15 && dr < 1e-15);
+/// assert!(Motion::Twist { c_v, tau: 0.0 }.validate().is_err());
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Motion {
+    /// A camera twist held over one period.
+    Twist {
+        /// The camera twist, camera frame (m/s, rad/s).
+        c_v: Twist,
+        /// The period, seconds (finite, > 0).
+        tau: f64,
+    },
+    /// The camera's measured displacement over the period.
+    Displacement {
+        /// `c0Mc1`: the camera at the end of the period in the camera frame
+        /// at its start.
+        c0_m_c1: Pose,
+    },
+}
+
+impl Motion {
+    /// Checks the motion: a finite twist ([`PredictError::NonFinite`] naming the
+    /// component, linear then angular) and a finite period `tau > 0`
+    /// ([`PredictError::BadPeriod`]), or a finite displacement
+    /// ([`PredictError::NonFinite`] naming the component, translation then
+    /// quaternion `i j k w`). The one place the period is checked.
+    pub fn validate(&self) -> Result<()> {
+        match self {
+            Self::Twist { c_v, tau } => {
+                if !(tau.is_finite() && *tau > 0.0) {
+                    return Err(PredictError::BadPeriod { tau: *tau });
+                }
+                let v6 = c_v.to_vector6();
+                match v6.iter().position(|x| !x.is_finite()) {
+                    Some(index) => Err(PredictError::NonFinite {
+                        what: "camera twist",
+                        index,
+                        value: v6[index],
+                    }),
+                    None => Ok(()),
+                }
+            }
+            Self::Displacement { c0_m_c1 } => {
+                let t = c0_m_c1.translation();
+                let q = c0_m_c1.rotation().into_inner().coords;
+                let comps = [t.x, t.y, t.z, q.x, q.y, q.z, q.w];
+                match comps.iter().position(|v| !v.is_finite()) {
+                    Some(index) => Err(PredictError::NonFinite {
+                        what: "camera displacement c0Mc1 (translation, then quaternion i j k w)",
+                        index,
+                        value: comps[index],
+                    }),
+                    None => Ok(()),
+                }
+            }
+        }
+    }
+
+    /// The displacement `c0Mc1` (`exp(tau c_v^)` for a twist).
+    pub fn c0_m_c1(&self) -> Pose {
+        match self {
+            Self::Twist { c_v, tau } => c_v.exp(*tau),
+            Self::Displacement { c0_m_c1 } => *c0_m_c1,
+        }
+    }
+
+    /// The exact motion of a static target seen from the camera:
+    /// `c1Mo = c0Mc1^-1 c0Mo` (`exp(-tau c_v^) c0Mo` for a twist).
+    pub fn move_target(&self, c_m_o: &Pose) -> Pose {
+        match self {
+            Self::Twist { c_v, tau } => c_v.exp(-*tau) * *c_m_o,
+            Self::Displacement { c0_m_c1 } => c0_m_c1.inv_mul(c_m_o),
+        }
+    }
+
+    /// A constant twist and the time it is held, `(c_v, tau)`, whose product
+    /// `tau c_v` is the motion's logarithm: the twist itself, or
+    /// `(log(c0Mc1), 1)` for a displacement (the Euler steps read the product
+    /// only, so the unit time is exact and costs one multiplication by 1).
+    pub(crate) fn held_twist(&self) -> (Twist, f64) {
+        match self {
+            Self::Twist { c_v, tau } => (*c_v, *tau),
+            Self::Displacement { c0_m_c1 } => (Twist::log(c0_m_c1), 1.0),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The two forms of one motion agree: the exact target motion and the
+        /// held twist's product (1e-12: an exponential and a logarithm of
+        /// unit-size motions, each exact to a few ulps).
+        #[test]
+        fn twist_and_displacement_agree(v in prop::array::uniform6(-1.0..1.0f64), tau in 1e-3..0.5f64,
+                                        x in prop::array::uniform6(-0.5..0.5f64)) {
+            let c_v = Twist::new([v[0], v[1], v[2]], [v[3], v[4], v[5]]);
+            let c_m_o = Pose::from_vector6(&[x[0], x[1], 1.0 + x[2], x[3], x[4], x[5]]).expect("finite");
+            let twist = Motion::Twist { c_v, tau };
+            let disp = Motion::Displacement { c0_m_c1: c_v.exp(tau) };
+            let (dt, dr) = twist.move_target(&c_m_o).distance(&disp.move_target(&c_m_o));
+            prop_assert!(dt < 1e-12 && dr < 1e-12);
+            let (a, ta) = twist.held_twist();
+            let (b, tb) = disp.held_twist();
+            prop_assert!((a.to_vector6() * ta - b.to_vector6() * tb).norm() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn bad_motions_are_named() {
+        let c_v = Twist::new([0.0, f64::NAN, 0.0], [0.0; 3]);
+        assert!(matches!(
+            Motion::Twist { c_v, tau: 0.04 }.validate(),
+            Err(PredictError::NonFinite { index: 1, .. })
+        ));
+        for tau in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            assert!(matches!(
+                Motion::Twist {
+                    c_v: Twist::zero(),
+                    tau
+                }
+                .validate(),
+                Err(PredictError::BadPeriod { .. })
+            ));
+        }
+        let c0_m_c1 = Pose::from_parts(
+            nalgebra::Vector3::new(0.0, 0.0, f64::INFINITY),
+            nalgebra::UnitQuaternion::identity(),
+        );
+        assert!(matches!(
+            Motion::Displacement { c0_m_c1 }.validate(),
+            Err(PredictError::NonFinite { index: 2, .. })
+        ));
+        assert!(
+            Motion::Displacement {
+                c0_m_c1: Pose::identity()
+            }
+            .validate()
+            .is_ok()
+        );
+    }
+}
