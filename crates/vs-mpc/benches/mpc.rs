@@ -85,8 +85,13 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             idata.reset();
             black_box(
-                ibvs.control(&mut idata, black_box(features.view()), 0.0, Mount::EyeInHand)
-                    .expect("law"),
+                ibvs.control(
+                    &mut idata,
+                    black_box(features.view()),
+                    0.0,
+                    Mount::EyeInHand,
+                )
+                .expect("law"),
             )
         })
     });

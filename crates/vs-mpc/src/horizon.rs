@@ -26,7 +26,7 @@ use crate::error::{MpcError, Result};
 use crate::se3_jacobian::right_jacobian;
 use nalgebra::{DMatrix, Matrix6, Point3, Vector6};
 use vs_geom::{ImagePoint, MIN_DEPTH, Pose, Twist, VelocityTwistMatrix, point_interaction};
-use vs_predict::{PoseIntegrator, integrate_pose};
+use vs_predict::{Motion, PoseIntegrator, integrate_pose};
 
 /// The predicted trajectory and its Jacobian, sized once for `(np, nc, n)`.
 #[derive(Clone, Debug)]
@@ -120,7 +120,8 @@ impl Horizon {
         for k in 0..self.np {
             let j = twist_index(k, self.nc);
             let u_j = twist_of(u, j);
-            self.c_m_o[k + 1] = integrate_pose(&self.c_m_o[k], &u_j, tau, PoseIntegrator::Exact)
+            let motion = Motion::Twist { c_v: u_j, tau };
+            self.c_m_o[k + 1] = integrate_pose(&self.c_m_o[k], &motion, PoseIntegrator::Exact)
                 .map_err(|source| MpcError::Prediction {
                     step: k + 1,
                     source,

@@ -60,7 +60,14 @@ fn static_run(est: &Estimator, truth: &Pose, model: &Pose) -> (Option<usize>, us
     measure(truth, &pts, &mut meas);
     let (mut from, mut refused, mut worst) = (None, 0, 0);
     for k in 0..50 {
-        est.predict(&mut data, &Motion::Twist { c_v: Twist::zero(), tau: 0.04 }).unwrap();
+        est.predict(
+            &mut data,
+            &Motion::Twist {
+                c_v: Twist::zero(),
+                tau: 0.04,
+            },
+        )
+        .unwrap();
         let r = est.correct(&mut data, &meas).unwrap();
         refused = if r.pose_corrected { 0 } else { refused + 1 };
         worst = worst.max(refused);
@@ -173,7 +180,10 @@ fn never_refused_forever_and_never_uphill() {
                 continue;
             }
             truth = next;
-            if rec.predict(&mut data, &Motion::Twist { c_v, tau: 0.04 }).is_err() {
+            if rec
+                .predict(&mut data, &Motion::Twist { c_v, tau: 0.04 })
+                .is_err()
+            {
                 data.reset(&rec, &model).unwrap();
             }
             measure(&truth, &pts, &mut meas);
@@ -236,7 +246,8 @@ fn planar_ambiguity_resolved_by_the_motion() {
         let c_v = Twist::new([0.05, 0.0, 0.0], [0.0, -0.05, 0.0]);
         for _ in 0..50 {
             truth = c_v.exp(-0.04) * truth;
-            rec.predict(&mut data, &Motion::Twist { c_v, tau: 0.04 }).unwrap();
+            rec.predict(&mut data, &Motion::Twist { c_v, tau: 0.04 })
+                .unwrap();
             measure(&truth, &pts, &mut meas);
             rec.correct(&mut data, &meas).unwrap();
         }
@@ -248,7 +259,9 @@ fn planar_ambiguity_resolved_by_the_motion() {
         let mut truth = truth0;
         for _ in 0..50 {
             truth = c_v.exp(-0.04) * truth;
-            plain.predict(&mut pd, &Motion::Twist { c_v, tau: 0.04 }).unwrap();
+            plain
+                .predict(&mut pd, &Motion::Twist { c_v, tau: 0.04 })
+                .unwrap();
             measure(&truth, &pts, &mut meas);
             plain.correct(&mut pd, &meas).unwrap();
         }
@@ -316,7 +329,14 @@ fn outliers_on_a_16_point_target() {
                     let d = r2.random_range(20.0..100.0) / 800.0;
                     meas.set(i, ImagePoint::new(s.x + d * a.cos(), s.y + d * a.sin()));
                 }
-                est.predict(&mut data, &Motion::Twist { c_v: Twist::zero(), tau: 0.04 }).unwrap();
+                est.predict(
+                    &mut data,
+                    &Motion::Twist {
+                        c_v: Twist::zero(),
+                        tau: 0.04,
+                    },
+                )
+                .unwrap();
                 est.correct(&mut data, &meas).unwrap();
             }
             errs[k] = data.c_m_o_model().unwrap().distance(&truth).0;

@@ -379,7 +379,8 @@ impl PyIbvs {
         };
         let out = if let Ok(est) = features.cast::<PyEstimator>() {
             let est = est.borrow();
-            self.ibvs.control(&mut self.data, est.data.estimate(), t, mount)
+            self.ibvs
+                .control(&mut self.data, est.data.estimate(), t, mount)
         } else if let Ok(tuple) = features.cast::<PyTuple>() {
             if tuple.len() != 3 {
                 return Err(value_error(
@@ -398,7 +399,8 @@ impl PyIbvs {
             }
             copy_1d(&z, zb);
             copy_1d(&m, mb);
-            self.ibvs.control(&mut self.data, self.buffer.view(), t, mount)
+            self.ibvs
+                .control(&mut self.data, self.buffer.view(), t, mount)
         } else {
             return Err(value_error(
                 "features: an Estimator or a tuple (s, z, measured)",

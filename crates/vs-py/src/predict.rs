@@ -7,10 +7,10 @@ use crate::geom::PyCamera;
 use nalgebra::Point3;
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
-use vs_geom::{ImagePoint, Pixel, Pose};
+use vs_geom::{ImagePoint, Pixel};
 use vs_predict::{
-    Correction, CorrectionReport, Estimator, EstimatorData, FallbackReason, Measurements,
-    Motion, PoseCorrectionThresholds, Scheme,
+    Correction, CorrectionReport, Estimator, EstimatorData, FallbackReason, Measurements, Motion,
+    PoseCorrectionThresholds, Scheme,
 };
 
 /// (N, 3) float64 target points.
