@@ -24,7 +24,7 @@ use crate::measurements::Measurements;
 use crate::recovery::Recovery;
 use crate::report::{CorrectionReport, FallbackReason};
 use crate::scheme::{Correction, Prediction};
-use crate::workspace::MEASURED_SLOT;
+use crate::workspace::{MEASURED_SLOT, MeasuredRows};
 use nalgebra::Vector6;
 use vs_geom::{
     GeomError, IllConditioned, MEstimator, NormalEquations, Pose, Twist, point_interaction,
@@ -126,25 +126,24 @@ impl Estimator {
                         self.adopt(data, pose, None)?;
                     }
                 }
-                let (outcome, first_sq) =
-                    self.pose_correction(data, meas, m, iterations, tolerance, recovery)?;
+                let gn = self.pose_correction(data, meas, m, iterations, tolerance, recovery)?;
                 if gathered.is_none() {
-                    if !first_sq.is_finite() {
+                    if !gn.first_sum_sq.is_finite() {
                         Self::check_measurements(meas)?;
                     }
-                    report.innovation = rms(first_sq);
+                    report.innovation = rms(gn.first_sum_sq);
                     report.residual = report.innovation;
                 }
-                let mut outcome = outcome.map(|(c_m_o, cur, sq, it)| (c_m_o, cur, rms(sq), it));
+                let mut update = gn.update;
                 if recovery {
-                    outcome = self.recover_after(data, meas, m, outcome, &mut report)?;
+                    update = self.recover_after(data, meas, m, update, &mut report)?;
                 }
-                match outcome {
-                    Ok((c_m_o, cur, res, it)) => {
-                        self.commit_pose(data, meas, c_m_o, cur);
+                match update {
+                    Ok(u) => {
+                        self.commit_pose(data, meas, u.c_m_o, u.projection);
                         report.pose_corrected = true;
-                        report.iterations = it;
-                        report.residual = res;
+                        report.iterations = u.iterations;
+                        report.residual = u.residual;
                     }
                     Err(reason) => report.fallback = Some(reason),
                 }
@@ -159,13 +158,11 @@ impl Estimator {
         Ok(report)
     }
 
-    /// Gauss-Newton on the pose model over the `m` visible rows (packed in
-    /// `data.rows` when `m < N`, read from `meas` otherwise). Writes only the
-    /// scratch buffers (and caches the projection of the current pose model);
-    /// returns the final pose, the projection buffer holding its projection,
-    /// the number of updates and the final sum of squared residuals, or the
-    /// reason no update was applied.
-    #[allow(clippy::type_complexity)]
+    /// Gauss-Newton on the pose model over the `m` (> 0) visible rows (packed
+    /// in `data.rows` when `m < N`, read from `meas` otherwise). Writes only
+    /// the scratch buffers (and caches the projection of the current pose
+    /// model); returns the [`PoseUpdate`] reached, or the reason no update was
+    /// applied, with the squared residual at the first iterate.
     fn pose_correction(
         &self,
         data: &mut EstimatorData,
@@ -174,11 +171,9 @@ impl Estimator {
         iterations: usize,
         tolerance: f64,
         step_control: bool,
-    ) -> Result<(
-        core::result::Result<(Pose, usize, f64, usize), FallbackReason>,
-        f64,
-    )> {
+    ) -> Result<GaussNewton> {
         let robust = self.robust();
+        let rms = |sq: f64| (sq / (2 * m) as f64).sqrt();
         let mut first_sq = f64::NAN;
         let mut cur = match data.proj_valid {
             Some(k) => k,
@@ -198,7 +193,8 @@ impl Estimator {
         data.depths_only = false;
         loop {
             let solve = it < iterations;
-            let [x, y, iz, mx, my] = data.rows.packed(&data.proj[cur], meas, m);
+            let rows = data.rows.packed(&data.proj[cur], meas, m);
+            let MeasuredRows { x, y, iz, mx, my } = rows;
             // the residual s - f_s(x_m) over the measured rows, and with it the
             // normal equations when an update is to be taken
             let mut solved = None;
@@ -206,11 +202,8 @@ impl Estimator {
             let sq = if let Some(est) = robust {
                 // iteratively reweighted: the weights at this iterate, fixed
                 // for its step and line search
-                let (wsq, step) =
-                    weighted_step(&mut data.recovery, est, x, y, iz, mx, my, solve, ratio)
-                        .map_err(|e| {
-                            PredictError::geom("pose correction (10): robust weights", e)
-                        })?;
+                let (wsq, step) = weighted_step(&mut data.recovery, est, rows, solve, ratio)
+                    .map_err(|e| PredictError::geom("pose correction (10): robust weights", e))?;
                 solved = step;
                 Ok(wsq)
             } else if solve {
@@ -229,8 +222,23 @@ impl Estimator {
             if it == 0 {
                 first_sq = sq;
             }
+            // the iterate reached, or, when an update is refused, a fallback
+            // if nothing was applied yet
+            let reached = || PoseUpdate {
+                c_m_o: pose,
+                projection: cur,
+                residual: rms(sq),
+                iterations: it,
+            };
+            let done = |update| {
+                Ok(GaussNewton {
+                    update,
+                    first_sum_sq: first_sq,
+                })
+            };
+            let refuse = |reason| done(if it == 0 { Err(reason) } else { Ok(reached()) });
             if !solve || (tolerance > 0.0 && sq <= tol_sq) {
-                return Ok((Ok((pose, cur, sq, it)), first_sq));
+                return done(Ok(reached()));
             }
             let delta: Vector6<f64> = match solved {
                 Some(Ok(d)) if d.iter().all(|x| x.is_finite()) => d,
@@ -240,11 +248,10 @@ impl Estimator {
                     let (pivot_ratio, pivot_index) = refused
                         .and_then(|r| r.err())
                         .map_or((0.0, 0), |ill| (ill.pivot_ratio, ill.index));
-                    let reason = FallbackReason::IllConditioned {
+                    return refuse(FallbackReason::IllConditioned {
                         pivot_ratio,
                         pivot_index,
-                    };
-                    return Ok((first_or_done(it, pose, cur, sq, reason), first_sq));
+                    });
                 }
             };
             let next_buf = 1 - cur;
@@ -288,7 +295,7 @@ impl Estimator {
                         let next_sq = match fused_sq {
                             Some(sq) => sq,
                             None => {
-                                let [x, y, _, mx, my] =
+                                let MeasuredRows { x, y, mx, my, .. } =
                                     data.rows.packed(&data.proj[next_buf], meas, m);
                                 let w = robust.map(|_| &data.recovery.w[..m]);
                                 let sq = weighted_sum_sq(x, y, mx, my, w);
@@ -312,11 +319,11 @@ impl Estimator {
                         // at the minimum to rounding: nothing to lower, the
                         // model stands (converged, not refused)
                         data.depths_only = false;
-                        return Ok((Ok((pose, cur, sq, it)), first_sq));
+                        return done(Ok(reached()));
                     }
                     Some(reason) if !step_control || halvings >= LINE_SEARCH_HALVINGS => {
                         data.depths_only = false;
-                        return Ok((first_or_done(it, pose, cur, sq, reason), first_sq));
+                        return refuse(reason);
                     }
                     Some(_) => {
                         fused_sq = None;
@@ -431,20 +438,30 @@ fn show_measurements(data: &mut EstimatorData, meas: &Measurements, from: usize)
     data.measured.copy_from_slice(meas.visible());
 }
 
-/// The outcome when an update is refused: a fallback when nothing was applied
-/// yet, else the iterate reached so far.
-fn first_or_done(
-    it: usize,
-    pose: Pose,
-    cur: usize,
-    sq: f64,
-    reason: FallbackReason,
-) -> core::result::Result<(Pose, usize, f64, usize), FallbackReason> {
-    if it == 0 {
-        Err(reason)
-    } else {
-        Ok((pose, cur, sq, it))
-    }
+/// The result of the Gauss-Newton iterations of (10) that a correction
+/// accepted: the pose model reached and what the report and the commit (11)
+/// need of it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct PoseUpdate {
+    /// The pose model `cMo_m` reached.
+    pub(crate) c_m_o: Pose,
+    /// The projection buffer holding `f_s`, `f_Z` of it (its depths only after
+    /// a last update with every feature measured).
+    pub(crate) projection: usize,
+    /// RMS over the 2M measured coordinates of `s - f_s(x_m)` at it.
+    pub(crate) residual: f64,
+    /// Gauss-Newton updates applied (0: the model as it was, or a closed-form
+    /// pose adopted by the recovery).
+    pub(crate) iterations: usize,
+}
+
+/// What [`Estimator::pose_correction`] returns: the update, or why none was
+/// applied, and the squared residual at the first iterate (the innovation when
+/// the gather pass did not sum it).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct GaussNewton {
+    pub(crate) update: core::result::Result<PoseUpdate, FallbackReason>,
+    pub(crate) first_sum_sq: f64,
 }
 
 /// `sum_k w_k |s_k - (x_k, y_k)|^2` (all weights 1 when `w` is `None`).
@@ -461,21 +478,18 @@ fn weighted_sum_sq(x: &[f64], y: &[f64], mx: &[f64], my: &[f64], w: Option<&[f64
 /// the M-estimator weights of the point residual norms `|s_k - f_s(x_m)_k|`
 /// (into `rec.w`), the weighted sum of squares, and, when `solve`, the
 /// solution of the weighted normal equations `L^T W L delta = L^T W e`.
-#[allow(clippy::too_many_arguments, clippy::type_complexity)]
+#[allow(clippy::type_complexity)]
 fn weighted_step(
     rec: &mut Recovery,
     est: MEstimator,
-    x: &[f64],
-    y: &[f64],
-    iz: &[f64],
-    mx: &[f64],
-    my: &[f64],
+    rows: MeasuredRows<'_>,
     solve: bool,
     min_pivot_ratio: f64,
 ) -> vs_geom::Result<(
     f64,
     Option<core::result::Result<Vector6<f64>, IllConditioned>>,
 )> {
+    let MeasuredRows { x, y, iz, mx, my } = rows;
     let m = x.len();
     for k in 0..m {
         let (ex, ey) = (mx[k] - x[k], my[k] - y[k]);

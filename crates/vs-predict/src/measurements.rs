@@ -1,13 +1,15 @@
 //! One frame's measurements: a feature per target point, with its visibility.
 
-use vs_geom::ImagePoint;
+use vs_geom::{FeatureState, FeaturesRef, ImagePoint};
 
 /// The measured features of one frame, sized once for the target's N points and
 /// refilled by the caller (tracker or simulated camera) every frame.
 ///
-/// Kept as separate x / y / visibility arrays (the layout the correction's
-/// vectorised passes read). Feature `i` is read only where it is visible; a
-/// hidden feature's stored value is ignored (it may be stale or NaN).
+/// A named [`FeatureState`]: the x / y arrays the correction's vectorised
+/// passes read, and per feature whether it was measured (visible) this frame.
+/// A camera measures no depth: the depths of [`Self::view`] are NaN. Feature
+/// `i` is read only where it is visible; a hidden feature's stored value is
+/// ignored (it may be stale or NaN).
 ///
 /// ```
 /// use vs_geom::ImagePoint;
@@ -20,52 +22,62 @@ use vs_geom::ImagePoint;
 /// assert_eq!(meas.n_visible(), 1);
 /// assert_eq!(meas.get(0), Some(ImagePoint::new(0.1, -0.05)));
 /// assert_eq!(meas.get(2), None);
+/// assert_eq!(meas.view().n_measured(), 1);
+/// assert_eq!(meas, meas.clone());
 /// meas.hide_all();
 /// assert_eq!(meas.n_visible(), 0);
 /// ```
-#[derive(Clone, Debug, PartialEq, Default)]
+#[derive(Clone, Debug, Default)]
 pub struct Measurements {
-    /// `x` of each feature, normalized (meaningful where visible).
-    x: Vec<f64>,
-    /// `y` of each feature.
-    y: Vec<f64>,
-    /// Whether feature i was measured this frame.
-    visible: Vec<bool>,
+    /// `x`, `y` of each feature, normalized (meaningful where visible), NaN
+    /// depths, and the visibility flags.
+    state: FeatureState,
+}
+
+/// Equal stored coordinates and flags (the NaN depths are not compared).
+impl PartialEq for Measurements {
+    fn eq(&self, other: &Self) -> bool {
+        self.x() == other.x() && self.y() == other.y() && self.visible() == other.visible()
+    }
 }
 
 impl Measurements {
     /// N features, all hidden.
     pub fn new(n: usize) -> Self {
-        Self {
-            x: vec![0.0; n],
-            y: vec![0.0; n],
-            visible: vec![false; n],
-        }
+        let mut state = FeatureState::new(n);
+        state.view_mut().z_mut().fill(f64::NAN);
+        Self { state }
     }
 
     /// Number of features (N).
     pub fn len(&self) -> usize {
-        self.x.len()
+        self.state.len()
     }
 
     /// True when sized for no feature.
     pub fn is_empty(&self) -> bool {
-        self.x.is_empty()
+        self.state.is_empty()
+    }
+
+    /// The measurements as a feature view: `x`, `y` (stale where hidden), NaN
+    /// depths, the visibility as the measured flags.
+    pub fn view(&self) -> FeaturesRef<'_> {
+        self.state.view()
     }
 
     /// The stored `x` of every feature (stale where hidden).
     pub fn x(&self) -> &[f64] {
-        &self.x
+        self.state.view().x()
     }
 
     /// The stored `y` of every feature (stale where hidden).
     pub fn y(&self) -> &[f64] {
-        &self.y
+        self.state.view().y()
     }
 
     /// The visibility flags.
     pub fn visible(&self) -> &[bool] {
-        &self.visible
+        self.state.view().measured()
     }
 
     /// The measurement of feature `i` when it is visible this frame.
@@ -75,7 +87,8 @@ impl Measurements {
     /// When `i >= self.len()`.
     #[track_caller]
     pub fn get(&self, i: usize) -> Option<ImagePoint> {
-        self.visible[i].then(|| ImagePoint::new(self.x[i], self.y[i]))
+        let f = self.state.view();
+        f.measured()[i].then(|| f.point(i))
     }
 
     /// Records the measurement of feature `i` and marks it visible.
@@ -85,9 +98,7 @@ impl Measurements {
     /// When `i >= self.len()` (a programming error, like slice indexing).
     #[track_caller]
     pub fn set(&mut self, i: usize, s: ImagePoint) {
-        self.x[i] = s.x;
-        self.y[i] = s.y;
-        self.visible[i] = true;
+        self.state.set(i, s, f64::NAN, true);
     }
 
     /// Marks feature `i` as not measured this frame.
@@ -97,17 +108,17 @@ impl Measurements {
     /// When `i >= self.len()`.
     #[track_caller]
     pub fn hide(&mut self, i: usize) {
-        self.visible[i] = false;
+        self.state.view_mut().measured_mut()[i] = false;
     }
 
     /// Marks every feature as not measured (a frame without measurement).
     pub fn hide_all(&mut self) {
-        self.visible.fill(false);
+        self.state.view_mut().measured_mut().fill(false);
     }
 
     /// Number of visible features.
     pub fn n_visible(&self) -> usize {
-        self.visible.iter().filter(|&&v| v).count()
+        self.state.view().n_measured()
     }
 
     /// Fills every feature from a slice and marks all visible. Returns `false`
@@ -116,10 +127,11 @@ impl Measurements {
         if s.len() != self.len() {
             return false;
         }
-        for ((x, y), p) in self.x.iter_mut().zip(self.y.iter_mut()).zip(s) {
+        let (x, y, _, visible) = self.state.view_mut().into_parts();
+        for ((x, y), p) in x.iter_mut().zip(y.iter_mut()).zip(s) {
             (*x, *y) = (p.x, p.y);
         }
-        self.visible.fill(true);
+        visible.fill(true);
         true
     }
 }

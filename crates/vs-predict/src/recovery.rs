@@ -17,6 +17,7 @@
 //!   model, and the alternative is dropped after `ALT_LOSSES` frames in a row
 //!   in which it explains the image at least twice worse.
 
+use crate::correct::PoseUpdate;
 use crate::error::{PredictError, Result};
 use crate::estimator::{Estimator, EstimatorData};
 use crate::measurements::Measurements;
@@ -276,9 +277,8 @@ impl Estimator {
     }
 }
 
-/// What a pose correction produced: the pose, the buffer of its projection,
-/// the RMS residual and the updates; or why it was refused.
-pub(crate) type PoseOutcome = core::result::Result<(Pose, usize, f64, usize), FallbackReason>;
+/// What a pose correction produced: the update, or why it was refused.
+pub(crate) type PoseOutcome = core::result::Result<PoseUpdate, FallbackReason>;
 
 impl Estimator {
     /// Makes `pose` the model: projected into `buf` (or a free buffer), and the
@@ -320,7 +320,7 @@ impl Estimator {
             return Ok(outcome);
         }
         let (res, current, buf) = match &outcome {
-            Ok((pose, cur, res, _)) => (*res, *pose, Some(*cur)),
+            Ok(u) => (u.residual, u.c_m_o, Some(u.projection)),
             Err(_) => (report.innovation, data.c_m_o_m, None),
         };
         if res <= self.thresholds().reinit_residual {
@@ -331,7 +331,12 @@ impl Estimator {
                 let k = self.adopt(data, pose, buf)?;
                 data.recovery.refusals = 0;
                 report.reinitialised = true;
-                Ok(Ok((pose, k, score, 0)))
+                Ok(Ok(PoseUpdate {
+                    c_m_o: pose,
+                    projection: k,
+                    residual: score,
+                    iterations: 0,
+                }))
             }
             None => Ok(outcome),
         }

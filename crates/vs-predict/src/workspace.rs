@@ -77,22 +77,40 @@ impl VisibleRows {
         p: &'a Projection,
         meas: &'a Measurements,
         m: usize,
-    ) -> [&'a [f64]; 5] {
+    ) -> MeasuredRows<'a> {
         let n = p.x.len();
         if m == n {
-            return [&p.x, &p.y, &p.iz, meas.x(), meas.y()];
+            return MeasuredRows {
+                x: &p.x,
+                y: &p.y,
+                iz: &p.iz,
+                mx: meas.x(),
+                my: meas.y(),
+            };
         }
         for (k, &i) in self.index[..m].iter().enumerate() {
             self.x[k] = p.x[i];
             self.y[k] = p.y[i];
             self.iz[k] = p.iz[i];
         }
-        [
-            &self.x[..m],
-            &self.y[..m],
-            &self.iz[..m],
-            &self.mx[..m],
-            &self.my[..m],
-        ]
+        MeasuredRows {
+            x: &self.x[..m],
+            y: &self.y[..m],
+            iz: &self.iz[..m],
+            mx: &self.mx[..m],
+            my: &self.my[..m],
+        }
     }
+}
+
+/// The M measured rows of the normal equations (10), each array of length M:
+/// the model's `f_s` and `1/f_Z` at the measured features, and their
+/// measurements.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct MeasuredRows<'a> {
+    pub(crate) x: &'a [f64],
+    pub(crate) y: &'a [f64],
+    pub(crate) iz: &'a [f64],
+    pub(crate) mx: &'a [f64],
+    pub(crate) my: &'a [f64],
 }
