@@ -11,7 +11,7 @@ use vs_geom::{DEFAULT_RCOND, ImageWindow, pinv, point_interaction, stack_point_i
 /// reads the columns of `L*^+` (12 numbers per feature, stored padded to 16:
 /// one vectorised pass, no 6 x 6 product); from this many, it sums `L*^T e`
 /// from `s*` and `1/Z*` (3 numbers per feature) and applies
-/// `P = (L*^T L*)^+`, which moves a fifth of the data.
+/// `P = (L*^T L*)^+`, which reads 3 numbers per feature instead of 16.
 pub(crate) const PINV_COLUMNS_BELOW: usize = 16;
 
 /// What is precomputed for one task.

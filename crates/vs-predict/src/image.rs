@@ -38,9 +38,9 @@ pub fn image_step(s: &ImagePoint, z: f64, c_v: &Vector6<f64>, tau: f64) -> (Imag
     (ImagePoint::new(x + dx, y + dy), z + dz)
 }
 
-/// Below this many features, (4)(5) is a plain loop (for the paper's 4
-/// points the vectorised kernel's call and reductions cost more than it saves:
-/// 12 % of `frame_step/image_pred_image_corr/4` measured).
+/// Below this many features, (4)(5) is a plain loop: for a few points the
+/// vectorised kernel's call and lane reductions outweigh the points
+/// (measured in docs/performance-log.md).
 const KERNEL_FROM: usize = 8;
 
 /// Eqs (4)(5) over all features: `out` receives one Euler step of every
