@@ -112,7 +112,7 @@ impl Estimator {
                     // closed form at the start or after refusals; the planar
                     // alternative weighed against the model
                     let r = &data.recovery;
-                    let stuck = r.refusals >= self.thresholds().reinit_after_refusals;
+                    let stuck = r.refusals >= self.thresholds().reinit_after_refusals && m >= 4;
                     if !r.initialised || stuck {
                         let current = r.initialised.then_some(data.c_m_o_m);
                         if let Some((pose, _)) = self.closed_form(data, meas, m, current.as_ref()) {

@@ -33,8 +33,10 @@ use vs_geom::{FAST_PATH_MIN_PIVOT_RATIO, ImagePoint, PointFeatures, Pose};
 ///
 /// - at the first such frame after [`EstimatorData::new`] or
 ///   [`EstimatorData::reset`];
-/// - after `reinit_after_refusals` frames in a row whose update was refused;
-/// - when the RMS residual after the update exceeds `reinit_residual` (the
+/// - after `reinit_after_refusals` frames in a row whose update was refused,
+///   with 4 or more points measured;
+/// - with 4 or more points measured, when the RMS residual after the update
+///   exceeds `reinit_residual` (the
 ///   model does not explain the image: it converged to a wrong minimum or has
 ///   not converged yet); the closed-form pose replaces the model only when its
 ///   residual is lower.

@@ -323,7 +323,10 @@ impl Estimator {
             Ok((pose, cur, res, _)) => (*res, *pose, Some(*cur)),
             Err(_) => (report.innovation, data.c_m_o_m, None),
         };
-        if res <= self.thresholds().reinit_residual {
+        // with 3 points every P3P pose explains them exactly: a closed form
+        // would always look better than a tracked model, so it replaces one
+        // only with 4 or more
+        if res <= self.thresholds().reinit_residual || m < 4 {
             return Ok(outcome);
         }
         match self.closed_form(data, meas, m, Some(&current)) {
