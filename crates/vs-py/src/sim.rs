@@ -112,7 +112,8 @@ fn log_dict<'py>(py: Python<'py>, log: &RunLog) -> PyResult<Bound<'py, PyDict>> 
 /// Returns:
 ///     (log, summary): the per-frame log as a dict of numpy arrays (`k`, `t`
 ///     (F,); `s`, `s_true` (F, N, 2); `measured`, `z_true`, `z_model` (F, N);
-///     `c_v`, `c_m_o` (F, 6); `err_norm`, `task`, `pose_corrected` (F,);
+///     `c_v`, `c_m_o` (F, 6); `q`, `q_dot` (F, dof; dof = 0 without an
+///     arm); `err_norm`, `task`, `pose_corrected` (F,);
 ///     `s_star` (tasks, N, 2); `period`, `camera`, `name`), and the summary
 ///     as in `summary.json`.
 ///

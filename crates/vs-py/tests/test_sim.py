@@ -55,6 +55,11 @@ def test_same_log_as_vs_sim_run(scenario, vs_sim_bin, tmp_path):
         np.testing.assert_allclose(log["c_v"][:, j], csv[key], rtol=0, atol=TOL, err_msg=key)
     for j, key in enumerate(("tx", "ty", "tz", "tux", "tuy", "tuz")):
         np.testing.assert_allclose(log["c_m_o"][:, j], csv[key], rtol=0, atol=TOL, err_msg=key)
+    dof = log["q"].shape[1]
+    assert dof == sum(1 for key in csv if key.startswith("qd"))
+    for j in range(dof):
+        np.testing.assert_allclose(log["q"][:, j], csv[f"q{j}"], rtol=0, atol=TOL, err_msg=f"q{j}")
+        np.testing.assert_allclose(log["q_dot"][:, j], csv[f"qd{j}"], rtol=0, atol=TOL, err_msg=f"qd{j}")
     np.testing.assert_allclose(log["err_norm"], csv["err_norm"], rtol=0, atol=TOL)
     np.testing.assert_array_equal(log["task"], csv["task"])
     np.testing.assert_array_equal(log["pose_corrected"], csv["pose_corrected"] == 1)
