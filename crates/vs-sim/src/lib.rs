@@ -53,6 +53,7 @@ pub mod limits;
 pub mod log;
 mod outcome;
 pub mod output;
+pub mod predictive;
 pub mod report;
 pub mod run;
 pub mod scenario;

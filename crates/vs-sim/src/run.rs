@@ -11,7 +11,8 @@
 use crate::error::SimError;
 use crate::log::{FrameRecord, RunLog, RunSummary};
 use crate::outcome::RunOutcome;
-use crate::scenario::{MeasurementMode, RigSpec, Scenario};
+use crate::predictive::{MpcRunStats, Predictive};
+use crate::scenario::{ControlLaw, MeasurementMode, RigSpec, Scenario};
 use crate::sensor::Sensor;
 use crate::vision::RenderedSensor;
 use crate::world::{Command, World};
@@ -43,6 +44,8 @@ pub struct Simulation {
     world: World,
     /// The rendered measurement path, when the scenario asks for it.
     rendered: Option<RenderedSensor>,
+    /// The predictive controller, when `[control] law = "mpc"`.
+    predictive: Option<Predictive>,
 }
 
 /// What a run produced.
@@ -55,6 +58,8 @@ pub struct RunOutput {
     /// The rendered frame with detections and predictions, when the scenario
     /// asks for it (`[measurement] write_sample_image`).
     pub sample_image: Option<vs_vision::RgbImage>,
+    /// What the predictive controller did, when it drove the run.
+    pub mpc: Option<MpcRunStats>,
 }
 
 fn invalid(path: &Path, key: &str, reason: impl ToString) -> SimError {
@@ -128,7 +133,7 @@ impl Simulation {
             );
             desired.push(d);
         }
-        let mut config = scenario.control;
+        let mut config = scenario.control.ibvs;
         config.camera = cam_model;
         if config.weight_window.is_none() {
             config.weight_window = Some(sensor.window);
@@ -136,6 +141,27 @@ impl Simulation {
         let ibvs = Ibvs::new(config, tasks, scenario.stop.rule())
             .map_err(|e| invalid(path, "control", e))?;
         let world = build_world(scenario, path, &c_m_o0, seed)?;
+        let predictive = match scenario.control.law {
+            ControlLaw::Ibvs => None,
+            ControlLaw::Mpc => {
+                if !matches!(scenario.scheme.prediction, Prediction::Pose(_)) {
+                    return Err(invalid(
+                        path,
+                        "control.law",
+                        "mpc plans on the pose model: the scheme must predict the pose",
+                    ));
+                }
+                Some(Predictive::new(
+                    scenario.mpc.unwrap_or_default(),
+                    o_points.clone(),
+                    cam_model,
+                    sensor.window,
+                    scenario.period,
+                    &world,
+                    path,
+                )?)
+            }
+        };
         let rendered = match scenario.measurement.mode {
             MeasurementMode::Analytic => None,
             MeasurementMode::Rendered => {
@@ -153,6 +179,7 @@ impl Simulation {
             c_m_o_model0,
             world,
             rendered,
+            predictive,
         })
     }
 
@@ -185,6 +212,10 @@ impl Simulation {
         let mut rng = ChaCha8Rng::seed_from_u64(self.scenario.noise.seed);
         let mut edata = EstimatorData::new(&self.estimator, &self.c_m_o_model0)?;
         let mut cdata = IbvsData::new(&self.ibvs);
+        let mut pdata = match &self.predictive {
+            Some(p) => Some(p.data()?),
+            None => None,
+        };
         let mut meas = Measurements::new(n);
         let mut s_true = vec![ImagePoint::default(); n];
         let mut z_true = vec![0.0; n];
@@ -269,10 +300,25 @@ impl Simulation {
             let applied = if finished.is_some() {
                 Twist::zero()
             } else {
-                let cmd = if eye_to_hand {
-                    Command::Effector(out.twist)
-                } else {
-                    Command::Camera(out.twist)
+                let cmd = match (&self.predictive, pdata.as_mut()) {
+                    (Some(p), Some(d)) => {
+                        let s_star = self
+                            .ibvs
+                            .task(out.task_index)
+                            .map_or(&[][..], |t| t.s_star.as_slice());
+                        let c_m_o_model = edata.c_m_o_model();
+                        p.command(
+                            d,
+                            &mut world,
+                            c_m_o_model,
+                            s_star,
+                            &s_used,
+                            out.task_index,
+                            &out.twist,
+                        )
+                    }
+                    _ if eye_to_hand => Command::Effector(out.twist),
+                    _ => Command::Camera(out.twist),
                 };
                 match world.step(&cmd, tau) {
                     Ok(v) => v,
@@ -428,7 +474,9 @@ impl Simulation {
             period: tau,
             joint_names: world.joint_names().to_vec(),
         };
+        let mpc = pdata.as_ref().map(Predictive::stats);
         Ok(RunOutput {
+            mpc,
             log,
             summary,
             sample_image,

@@ -38,11 +38,16 @@ pub struct Scenario {
     pub rig: RigSpec,
     /// Prediction and correction (vs-predict's `Scheme`).
     pub scheme: Scheme,
-    /// The control law (vs-control's `IbvsConfig`); its `camera` and
-    /// `weight_window` are set from this file's `camera` and visibility window
-    /// unless given.
+    /// The control law: `law` (the IBVS law, or the predictive controller)
+    /// and vs-control's `IbvsConfig` (the law (14)(15), the stop rule's
+    /// error and the MPC's fallback); its `camera` and `weight_window` are
+    /// set from this file's `camera` and visibility window unless given.
     #[serde(default)]
-    pub control: IbvsConfig,
+    pub control: ControlSpec,
+    /// The predictive controller's options (`[mpc]`, vs-mpc's `MpcConfig`),
+    /// used when `control.law = "mpc"`; absent: its defaults.
+    #[serde(default)]
+    pub mpc: Option<vs_mpc::MpcConfig>,
     /// Stop and task-switching rule, and the truth tolerances of a convergence.
     #[serde(default)]
     pub stop: StopSpec,
@@ -100,6 +105,31 @@ pub fn chi_square_below(x: f64, k: usize) -> f64 {
         }
     }
     sum.min(1.0)
+}
+
+/// Which controller drives the rig (`[control] law`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ControlLaw {
+    /// The IBVS law (14) (eye-to-hand (15)): vs-control.
+    #[default]
+    Ibvs,
+    /// The visibility-constrained predictive controller of vs-mpc on the
+    /// estimator's pose model, with the IBVS law as its fallback; needs a
+    /// scheme with pose prediction.
+    Mpc,
+}
+
+/// The `[control]` table: `law` and the keys of vs-control's `IbvsConfig`
+/// (unknown keys are refused by the latter).
+#[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
+pub struct ControlSpec {
+    /// The controller. Default `ibvs`.
+    #[serde(default)]
+    pub law: ControlLaw,
+    /// The IBVS law's parameters.
+    #[serde(flatten)]
+    pub ibvs: IbvsConfig,
 }
 
 /// The `[stop]` table: the law's stop and task-switching rule (its first four

@@ -253,7 +253,8 @@ pub fn episode_scenario(
     scn.target.c_m_o = episode.c_m_o;
     scn.target.model_c_m_o = episode.model_c_m_o;
     scn.scheme = strategy.scheme(&spec.vvs);
-    scn.control.missing = strategy.missing();
+    scn.control.ibvs.missing = strategy.missing();
+    scn.control.law = strategy.law();
     scn.stop.max_iterations = spec.max_frames;
     if let Some(eps) = spec.eps {
         scn.stop.eps = eps;

@@ -1,8 +1,10 @@
 //! The strategies a campaign compares: the paper's four prediction/correction
-//! schemes, iterated virtual visual servoing, and the DROP and WEIGHT baselines
-//! that use no prediction in the control law.
+//! schemes, iterated virtual visual servoing, the DROP and WEIGHT baselines
+//! that use no prediction in the control law, and the visibility-constrained
+//! predictive controller.
 
 use crate::campaign::spec::VvsSpec;
+use crate::scenario::ControlLaw;
 use vs_control::MissingPolicy;
 use vs_predict::{Correction, PoseIntegrator, Prediction, Scheme};
 
@@ -31,6 +33,10 @@ pub enum Strategy {
     /// The law weights the features by their distance to the window border
     /// (vs-control's [`MissingPolicy::Weight`], Garcia-Aracil et al. 2005).
     Weight,
+    /// The predictive controller of vs-mpc (the base scenario's `[mpc]`
+    /// options) on prediction of the pose (8) and correction (10)(11), the
+    /// law (14) with prediction as its fallback.
+    Mpc,
 }
 
 impl Strategy {
@@ -44,6 +50,7 @@ impl Strategy {
         Strategy::PosePredRecoveryCorr,
         Strategy::Drop,
         Strategy::Weight,
+        Strategy::Mpc,
     ];
 
     /// The names of [`Self::ALL`], as written in campaign files and CSV rows.
@@ -56,6 +63,7 @@ impl Strategy {
         "pose_pred_recovery_corr",
         "drop",
         "weight",
+        "mpc",
     ];
 
     /// The name of the strategy (see [`Self::NAMES`]).
@@ -82,7 +90,7 @@ impl Strategy {
             }
             Strategy::ImagePredPoseCorr => Scheme::IMAGE_PRED_POSE_CORR,
             Strategy::PosePredImageCorr => Scheme::POSE_PRED_IMAGE_CORR,
-            Strategy::PosePredPoseCorr => Scheme::POSE_PRED_POSE_CORR,
+            Strategy::PosePredPoseCorr | Strategy::Mpc => Scheme::POSE_PRED_POSE_CORR,
             Strategy::PosePredVvsCorr => Scheme {
                 prediction: Prediction::Pose(PoseIntegrator::Exact),
                 correction: Correction::ImagePose {
@@ -105,6 +113,15 @@ impl Strategy {
             Strategy::Drop => MissingPolicy::Drop,
             Strategy::Weight => MissingPolicy::Weight,
             _ => MissingPolicy::Predict,
+        }
+    }
+
+    /// The controller: the predictive one for [`Strategy::Mpc`], the IBVS
+    /// law otherwise.
+    pub fn law(&self) -> ControlLaw {
+        match self {
+            Strategy::Mpc => ControlLaw::Mpc,
+            _ => ControlLaw::Ibvs,
         }
     }
 }
