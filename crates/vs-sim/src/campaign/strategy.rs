@@ -41,7 +41,7 @@ pub enum Strategy {
 
 impl Strategy {
     /// Every strategy, in the default table order.
-    pub const ALL: [Strategy; 8] = [
+    pub const ALL: [Strategy; 9] = [
         Strategy::ImagePredImageCorr,
         Strategy::ImagePredPoseCorr,
         Strategy::PosePredImageCorr,
@@ -54,7 +54,7 @@ impl Strategy {
     ];
 
     /// The names of [`Self::ALL`], as written in campaign files and CSV rows.
-    pub const NAMES: [&'static str; 8] = [
+    pub const NAMES: [&'static str; 9] = [
         "image_pred_image_corr",
         "image_pred_pose_corr",
         "pose_pred_image_corr",
