@@ -32,7 +32,7 @@ macro_rules! bundled {
 
 /// The bundled scenarios, in the order the suite (`vs-sim` without a
 /// command) runs them.
-pub const SCENARIOS: [BundledFile; 8] = [
+pub const SCENARIOS: [BundledFile; 12] = [
     bundled!("scenarios", "paper-a-reference"),
     bundled!("scenarios", "paper-b-fov-image-correction"),
     bundled!("scenarios", "paper-b-fov-pose-correction"),
@@ -41,6 +41,10 @@ pub const SCENARIOS: [BundledFile; 8] = [
     bundled!("scenarios", "free-a-reference"),
     bundled!("scenarios", "free-b-fov-image-correction"),
     bundled!("scenarios", "free-b-fov-pose-correction"),
+    bundled!("scenarios", "mpc-b-eye-in-hand"),
+    bundled!("scenarios", "mpc-b-free"),
+    bundled!("scenarios", "mpc-b-sheet"),
+    bundled!("scenarios", "mpc-c-eye-to-hand"),
 ];
 
 /// The bundled campaigns (their `base` names a bundled scenario).

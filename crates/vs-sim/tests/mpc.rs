@@ -6,11 +6,11 @@
 
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
-use vs_sim::suite::scenarios_dir;
+use vs_sim::bundled::source_path;
 use vs_sim::{RunOutput, Scenario, Simulation};
 
 fn run(name: &str) -> RunOutput {
-    let path = scenarios_dir().join(format!("{name}.toml"));
+    let path = source_path(name);
     let (scn, path) = Scenario::from_file(&path).expect("scenario parses");
     let out = Simulation::new(&scn, &path)
         .expect("scenario builds")
@@ -71,7 +71,7 @@ fn eye_to_hand_grasp_converges() {
 
 #[test]
 fn law_mpc_needs_a_pose_model() {
-    let path = scenarios_dir().join("mpc-b-free.toml");
+    let path = source_path("mpc-b-free");
     let (mut scn, path) = Scenario::from_file(&path).expect("scenario parses");
     scn.scheme = vs_predict::Scheme::IMAGE_PRED_POSE_CORR;
     let e = Simulation::new(&scn, &path).unwrap_err();
