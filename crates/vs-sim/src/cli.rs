@@ -3,7 +3,7 @@
 use crate::bundled::{CAMPAIGNS, SCENARIOS, resolve_scenario};
 use crate::error::SimError;
 use crate::log::RunSummary;
-use crate::output::{write_run, write_suite};
+use crate::output::write_suite;
 use crate::run::Simulation;
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -335,8 +335,7 @@ fn run_scenarios(opts: &RunOutputArgs, scenarios: &[PathBuf]) -> Result<Verdict,
     let mut summaries: Vec<RunSummary> = Vec::with_capacity(sims.len());
     for (sim, _) in sims {
         pb.set_message(sim.name.clone());
-        let out = sim.run(true)?;
-        write_run(&opts.out, &out, sim.scenario(), !opts.no_figures)?;
+        let (out, _) = crate::output::stream_run(&opts.out, &sim, !opts.no_figures)?;
         summaries.push(out.summary);
         pb.inc(1);
     }

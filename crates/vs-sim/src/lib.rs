@@ -57,6 +57,7 @@ pub mod report;
 pub mod run;
 pub mod scenario;
 pub mod sensor;
+pub mod sink;
 pub mod vision;
 pub mod world;
 

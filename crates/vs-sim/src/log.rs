@@ -78,32 +78,7 @@ impl RunLog {
 
     /// The CSV header (see the module docs).
     pub fn header(&self) -> Vec<String> {
-        let n = self.n_features();
-        let mut h = vec!["k".to_string(), "t".to_string()];
-        for i in 0..n {
-            h.push(format!("x{i}"));
-            h.push(format!("y{i}"));
-            h.push(format!("meas{i}"));
-            h.push(format!("xt{i}"));
-            h.push(format!("yt{i}"));
-            h.push(format!("Z{i}"));
-            h.push(format!("Zm{i}"));
-        }
-        for c in [
-            "vx", "vy", "vz", "wx", "wy", "wz", "tx", "ty", "tz", "tux", "tuy", "tuz",
-        ] {
-            h.push(c.to_string());
-        }
-        h.push("err_norm".to_string());
-        h.push("task".to_string());
-        h.push("pose_corrected".to_string());
-        for j in 0..self.joint_names.len() {
-            h.push(format!("q{j}"));
-        }
-        for j in 0..self.joint_names.len() {
-            h.push(format!("qd{j}"));
-        }
-        h
+        header(self.n_features(), self.joint_names.len())
     }
 
     /// Writes `log.csv` with the `csv` crate.
@@ -112,27 +87,7 @@ impl RunLog {
         out.write_record(self.header())?;
         let mut row: Vec<String> = Vec::new();
         for f in &self.frames {
-            row.clear();
-            row.push(f.k.to_string());
-            row.push(fmt(f.t));
-            for i in 0..f.s.len() {
-                row.push(fmt(f.s[i].x));
-                row.push(fmt(f.s[i].y));
-                row.push(u8::from(f.measured[i]).to_string());
-                row.push(fmt(f.s_true[i].x));
-                row.push(fmt(f.s_true[i].y));
-                row.push(fmt(f.z_true[i]));
-                row.push(fmt(f.z_model[i]));
-            }
-            for v in f.c_v.to_vector6().iter().chain(f.c_m_o.iter()) {
-                row.push(fmt(*v));
-            }
-            row.push(fmt(f.err_norm));
-            row.push(f.task.to_string());
-            row.push(u8::from(f.pose_corrected).to_string());
-            for v in f.q.iter().chain(&f.q_dot) {
-                row.push(fmt(*v));
-            }
+            frame_row(f, &mut row);
             out.write_record(&row)?;
         }
         out.flush()?;
@@ -148,6 +103,61 @@ impl RunLog {
                 path: path.clone(),
                 reason: e.to_string(),
             })
+    }
+}
+
+/// The CSV header of a log of `n` features and `joints` joints (see the
+/// module docs).
+pub fn header(n: usize, joints: usize) -> Vec<String> {
+    let mut h = vec!["k".to_string(), "t".to_string()];
+    for i in 0..n {
+        h.push(format!("x{i}"));
+        h.push(format!("y{i}"));
+        h.push(format!("meas{i}"));
+        h.push(format!("xt{i}"));
+        h.push(format!("yt{i}"));
+        h.push(format!("Z{i}"));
+        h.push(format!("Zm{i}"));
+    }
+    for c in [
+        "vx", "vy", "vz", "wx", "wy", "wz", "tx", "ty", "tz", "tux", "tuy", "tuz",
+    ] {
+        h.push(c.to_string());
+    }
+    h.push("err_norm".to_string());
+    h.push("task".to_string());
+    h.push("pose_corrected".to_string());
+    for j in 0..joints {
+        h.push(format!("q{j}"));
+    }
+    for j in 0..joints {
+        h.push(format!("qd{j}"));
+    }
+    h
+}
+
+/// The CSV row of a frame (the columns of [`header`]) into `row`.
+pub(crate) fn frame_row(f: &FrameRecord, row: &mut Vec<String>) {
+    row.clear();
+    row.push(f.k.to_string());
+    row.push(fmt(f.t));
+    for i in 0..f.s.len() {
+        row.push(fmt(f.s[i].x));
+        row.push(fmt(f.s[i].y));
+        row.push(u8::from(f.measured[i]).to_string());
+        row.push(fmt(f.s_true[i].x));
+        row.push(fmt(f.s_true[i].y));
+        row.push(fmt(f.z_true[i]));
+        row.push(fmt(f.z_model[i]));
+    }
+    for v in f.c_v.to_vector6().iter().chain(f.c_m_o.iter()) {
+        row.push(fmt(*v));
+    }
+    row.push(fmt(f.err_norm));
+    row.push(f.task.to_string());
+    row.push(u8::from(f.pose_corrected).to_string());
+    for v in f.q.iter().chain(&f.q_dot) {
+        row.push(fmt(*v));
     }
 }
 

@@ -253,6 +253,46 @@ pub fn write_run(
     staging.commit()
 }
 
+/// Runs `sim` and writes its outputs into `out/<name>/` as it runs:
+/// `log.csv` is streamed into the [`Staging`] directory frame by frame (memory
+/// does not grow with the run), the figures are drawn from at most
+/// [`crate::limits::MAX_FIGURE_FRAMES`] frames spread evenly over the run
+/// ([`crate::sink::Decimated`]); the directory replaces the older output of
+/// that name only when everything is written. Returns the run's output (its
+/// log holding the figures' frames) and the directory.
+///
+/// # Errors
+///
+/// As [`write_run`], and the run's own errors.
+pub fn stream_run(
+    out: &Path,
+    sim: &crate::Simulation,
+    figures: bool,
+) -> Result<(RunOutput, PathBuf), SimError> {
+    use crate::sink::{CsvSink, Decimated, FrameSink, Tee};
+    let staging = Staging::new(out, &sim.name)?;
+    let csv_path = staging.path().join("log.csv");
+    let mut csv = CsvSink::create(
+        &csv_path,
+        sim.scenario().target.points.len(),
+        sim.joint_names().len(),
+    )?;
+    let mut kept = Decimated::new(crate::limits::MAX_FIGURE_FRAMES);
+    let mut run = {
+        let mut tee = Tee(&mut csv as &mut dyn FrameSink, &mut kept);
+        sim.run_with(&mut tee)?
+    };
+    csv.finish()?
+        .into_inner()
+        .map_err(|e| SimError::io(&csv_path, e.into_error()))?
+        .sync_all()
+        .map_err(|e| SimError::io(&csv_path, e))?;
+    run.log.frames = kept.into_frames();
+    write_run_extras(staging.path(), &run, sim.scenario(), figures)?;
+    let dir = staging.commit()?;
+    Ok((run, dir))
+}
+
 /// `summary.json`, `scenario.toml` (the scenario as it ran, every default
 /// written out), the sample image and the figures of a run, into `dir`.
 pub(crate) fn write_run_extras(

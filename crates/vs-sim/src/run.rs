@@ -170,14 +170,51 @@ impl Simulation {
             .map_err(|e| invalid(path, "target.model_c_m_o", e))
     }
 
+    /// The arm's joints, base to tip (empty without an arm).
+    pub fn joint_names(&self) -> &[String] {
+        self.world.joint_names()
+    }
+
+    /// The true camera intrinsics (the log's pixels).
+    pub fn camera(&self) -> CameraIntrinsics {
+        self.sensor.camera
+    }
+
     /// The scenario this simulation was built from.
     pub fn scenario(&self) -> &Scenario {
         &self.scenario
     }
 
-    /// Runs to the stop rule. With `record`, every frame is logged; without,
-    /// only the summary is kept (the fast path of benches and campaigns).
+    /// Runs to the stop rule. With `record`, every frame is kept in the
+    /// returned log (memory grows with the run); without, only the summary is
+    /// kept (the fast path of benches). [`Self::run_with`] streams the frames
+    /// instead.
+    ///
+    /// # Errors
+    ///
+    /// As [`Self::run_with`].
     pub fn run(&self, record: bool) -> Result<RunOutput, SimError> {
+        if record {
+            let mut frames: Vec<FrameRecord> = Vec::new();
+            let mut out = self.run_with(&mut frames)?;
+            out.log.frames = frames;
+            Ok(out)
+        } else {
+            self.run_with(&mut crate::sink::Discard)
+        }
+    }
+
+    /// Runs to the stop rule, handing each frame to `sink` as soon as it is
+    /// simulated (the returned log has no frames). The frames counted in the
+    /// summary are the frames handed to the sink: a frame that fails (in the
+    /// correction, the law or the world step) ends the run and is neither.
+    ///
+    /// # Errors
+    ///
+    /// The estimator refusing the initial model, or the sink's error (a
+    /// write error naming the file). Failures inside the loop end the run
+    /// with [`RunOutcome::Failed`], not an error.
+    pub fn run_with(&self, sink: &mut dyn crate::sink::FrameSink) -> Result<RunOutput, SimError> {
         let mut world = self.world.clone();
         let n = self.o_points.len();
         let tau = self.scenario.period;
@@ -191,7 +228,24 @@ impl Simulation {
         let mut s_used = vec![ImagePoint::default(); n];
         let mut z_used = vec![0.0; n];
         let mut measured = vec![false; n];
-        let mut frames = Vec::new();
+        // the frame handed to the sink, sized once and refilled in place
+        let mut rec = FrameRecord {
+            k: 0,
+            t: 0.0,
+            s: vec![ImagePoint::default(); n],
+            measured: vec![false; n],
+            s_true: vec![ImagePoint::default(); n],
+            z_true: vec![0.0; n],
+            z_model: vec![0.0; n],
+            c_v: Twist::zero(),
+            c_m_o: [0.0; 6],
+            err_norm: 0.0,
+            task: 0,
+            pose_corrected: false,
+            q: Vec::new(),
+            q_dot: Vec::new(),
+        };
+        let mut logged = 0usize;
         let mut stats = Stats::default();
         let eye_to_hand = matches!(world, World::EyeToHand { .. });
         let velocity_sigma = self.scenario.noise.velocity_sigma;
@@ -253,7 +307,6 @@ impl Simulation {
                 Ok(o) => o,
                 Err(e) => break Ended::Failed(e.to_string()),
             };
-            stats.frame(&cam, &s_used, &measured, &s_true, report.pose_corrected);
             if let Status::TaskSwitched { .. } = out.status {
                 stats.tasks_completed += 1;
             }
@@ -261,11 +314,10 @@ impl Simulation {
                 Status::Finished(o) => Some(o),
                 _ => None,
             };
-            let q_start = if record {
-                world.q().to_vec()
-            } else {
-                Vec::new()
-            };
+            // the joints at the start of the frame (no allocation after the
+            // first frame: the buffer keeps its capacity)
+            rec.q.clear();
+            rec.q.extend_from_slice(world.q());
             let applied = if finished.is_some() {
                 Twist::zero()
             } else {
@@ -281,28 +333,27 @@ impl Simulation {
             };
             stats.last_error = out.error_norm;
             stats.last_task = out.task_index;
-            if record {
-                frames.push(FrameRecord {
-                    k,
-                    t,
-                    s: s_used.clone(),
-                    measured: measured.clone(),
-                    s_true: s_true.clone(),
-                    z_true: z_true.clone(),
-                    z_model: z_used.clone(),
-                    c_v: applied,
-                    c_m_o: vec6(&c_m_o),
-                    err_norm: out.error_norm,
-                    task: out.task_index,
-                    pose_corrected: report.pose_corrected,
-                    q: q_start,
-                    q_dot: if finished.is_some() {
-                        vec![0.0; world.q().len()]
-                    } else {
-                        world.q_dot().to_vec()
-                    },
-                });
+            stats.frame(&cam, &s_used, &measured, &s_true, report.pose_corrected);
+            rec.k = k;
+            rec.t = t;
+            rec.s.copy_from_slice(&s_used);
+            rec.measured.copy_from_slice(&measured);
+            rec.s_true.copy_from_slice(&s_true);
+            rec.z_true.copy_from_slice(&z_true);
+            rec.z_model.copy_from_slice(&z_used);
+            rec.c_v = applied;
+            rec.c_m_o = vec6(&c_m_o);
+            rec.err_norm = out.error_norm;
+            rec.task = out.task_index;
+            rec.pose_corrected = report.pose_corrected;
+            rec.q_dot.clear();
+            if finished.is_some() {
+                rec.q_dot.resize(rec.q.len(), 0.0);
+            } else {
+                rec.q_dot.extend_from_slice(world.q_dot());
             }
+            sink.frame(&rec)?;
+            logged += 1;
             // the joints are checked every frame, after they moved: a joint
             // outside its range ends the run there (not clamped: a clamp would
             // move the camera other than the law asked, silently)
@@ -401,7 +452,7 @@ impl Simulation {
             rig: world.kind().to_string(),
             converged,
             outcome,
-            frames: k + 1,
+            frames: logged,
             final_error: stats.last_error,
             final_true_error,
             final_pose_error_m: dt,
@@ -410,7 +461,7 @@ impl Simulation {
             prediction_rmse_px: (stats.predicted_features > 0).then(|| {
                 (stats.sum_sq_prediction_error_px / stats.predicted_features as f64).sqrt()
             }),
-            frames_to_converge: converged.then_some(k + 1),
+            frames_to_converge: converged.then_some(logged),
             final_depth_error_m: stats.last_depth_error,
             predicted_frames: stats.predicted_frames,
             pose_corrected_frames: stats.pose_corrected_frames,
@@ -424,7 +475,7 @@ impl Simulation {
             s_star: (0..self.ibvs.n_tasks())
                 .filter_map(|i| self.ibvs.task(i).map(|t| t.s_star.clone()))
                 .collect(),
-            frames,
+            frames: Vec::new(),
             period: tau,
             joint_names: world.joint_names().to_vec(),
         };

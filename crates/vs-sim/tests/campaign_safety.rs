@@ -67,16 +67,19 @@ fn merge_out_onto_an_input_is_refused() {
     let before = std::fs::read(a.join("episodes.csv")).expect("read");
     for target in [a.clone(), a.join(".")] {
         let o = Command::new(env!("CARGO_BIN_EXE_vs-sim"))
-            .args(["--quiet", "--no-figures", "--out"])
-            .arg(&target)
             .arg("merge")
             .arg(&a)
             .arg(b.join("episodes.csv"))
+            .args(["--quiet", "--no-figures", "--out"])
+            .arg(&target)
             .output()
             .expect("runs");
         assert!(!o.status.success());
         let err = String::from_utf8_lossy(&o.stderr);
-        assert!(err.contains("--out"), "{err}");
+        assert!(
+            err.contains("--out") && err.contains("this input's directory"),
+            "{err}"
+        );
     }
     assert_eq!(std::fs::read(a.join("episodes.csv")).expect("read"), before);
     let names: Vec<String> = std::fs::read_dir(&a)

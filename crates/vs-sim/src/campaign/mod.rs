@@ -38,7 +38,7 @@ pub mod strategy;
 
 pub use aggregate::{Aggregate, Comparison, Rate, Spread, StrategyStats, aggregate};
 pub use output::{CampaignMeta, merge, write_outputs};
-pub use rows::{EpisodeRow, OutageStats, read_rows, rows_to_csv};
+pub use rows::{EpisodeRow, OutageCounter, OutageStats, read_rows, rows_to_csv};
 pub use runner::{Campaign, RunOptions, Shard};
 pub use sample::{Episode, sample_episode};
 pub use spec::CampaignSpec;
@@ -154,11 +154,15 @@ pub fn cli_campaign(
 ) -> Result<(), SimError> {
     let shard = args.shard.map_or(Ok(Shard::ALL), Shard::parse)?;
     let threads = args.threads;
-    if threads == Some(0) {
+    if let Some(n) = threads.filter(|n| !(1..=crate::limits::MAX_THREADS).contains(n)) {
         return Err(SimError::Invalid {
             path: PathBuf::from("<command line>"),
             key: "--threads".to_string(),
-            reason: "0 (must be >= 1)".to_string(),
+            reason: format!(
+                "{n} (must be >= 1 and <= {}: more threads than cores only add \
+                 switching)",
+                crate::limits::MAX_THREADS
+            ),
         });
     }
     let options = RunOptions {

@@ -3,10 +3,12 @@
 //! `aggregate.md` and the plots.
 
 use crate::campaign::aggregate::{Aggregate, aggregate};
-use crate::campaign::rows::{EpisodeRow, read_rows, write_rows};
+use crate::campaign::rows::{EpisodeRow, for_each_row, write_rows};
 use crate::campaign::runner::{Campaign, Shard};
 use crate::campaign::spec::{CompareSpec, SuccessSpec};
+use crate::campaign::strategy::Strategy;
 use crate::error::SimError;
+use crate::limits::{MAX_DURATION_BINS, MAX_EPISODES};
 use crate::output::{MARKER, Staging, write_file_atomic, write_file_atomic_with, write_json};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeSet;
@@ -184,6 +186,40 @@ pub fn merge(inputs: &[PathBuf]) -> Result<(CampaignMeta, Vec<EpisodeRow>), SimE
             key: key.to_string(),
             reason,
         };
+        // what the meta claims sizes what merge allocates: bound it as a
+        // campaign file is bounded
+        if !(1..=MAX_EPISODES).contains(&m.episodes) {
+            return Err(bad(
+                "episodes",
+                format!("{} (must be >= 1 and <= {MAX_EPISODES})", m.episodes),
+            ));
+        }
+        if !(1..=MAX_DURATION_BINS).contains(&m.duration_bins) {
+            return Err(bad(
+                "duration_bins",
+                format!(
+                    "{} (must be >= 1 and <= {MAX_DURATION_BINS})",
+                    m.duration_bins
+                ),
+            ));
+        }
+        if m.strategies.is_empty() || m.strategies.len() > Strategy::NAMES.len() {
+            return Err(bad(
+                "strategies",
+                format!(
+                    "{} strategies (1 to {})",
+                    m.strategies.len(),
+                    Strategy::NAMES.len()
+                ),
+            ));
+        }
+        if let Some(s) = m
+            .strategies
+            .iter()
+            .find(|s| Strategy::from_name(s).is_none())
+        {
+            return Err(bad("strategies", format!("unknown strategy `{s}`")));
+        }
         if let Some(first) = &meta {
             if m.name != first.name {
                 return Err(bad(
@@ -234,7 +270,7 @@ pub fn merge(inputs: &[PathBuf]) -> Result<(CampaignMeta, Vec<EpisodeRow>), SimE
                 ));
             }
         }
-        for r in read_rows(&csv_path)? {
+        for_each_row(&csv_path, |r| {
             if !m.strategies.contains(&r.strategy) {
                 return Err(SimError::Invalid {
                     path: csv_path.clone(),
@@ -263,7 +299,8 @@ pub fn merge(inputs: &[PathBuf]) -> Result<(CampaignMeta, Vec<EpisodeRow>), SimE
                 });
             }
             rows.push(r);
-        }
+            Ok(())
+        })?;
         meta.get_or_insert(m);
     }
     let Some(mut meta) = meta else {

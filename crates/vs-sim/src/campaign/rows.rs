@@ -5,9 +5,10 @@ use crate::campaign::sample::Episode;
 use crate::campaign::spec::SuccessSpec;
 use crate::campaign::strategy::Strategy;
 use crate::error::SimError;
-use crate::log::RunLog;
 use crate::log::RunSummary;
+use crate::log::{FrameRecord, RunLog};
 use crate::outcome::RunOutcome;
+use crate::sink::FrameSink;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -122,44 +123,87 @@ pub struct OutageStats {
 }
 
 impl OutageStats {
-    /// Counts from a recorded log. The prediction error of a feature is the
-    /// pixel distance between the value the law used and the true projection
-    /// (features behind the camera have no true projection and are skipped).
+    /// Counts from a recorded log (as [`OutageCounter`] over its frames).
     pub fn from_log(log: &RunLog) -> Self {
-        let cam = log.camera;
-        let mut st = OutageStats {
-            min_measured: usize::MAX,
-            ..Self::default()
-        };
-        let (mut run, mut sum_sq, mut count) = (0usize, 0.0, 0usize);
+        let mut c = OutageCounter::new(log.camera);
         for f in &log.frames {
-            let m = f.measured.iter().filter(|b| **b).count();
-            st.min_measured = st.min_measured.min(m);
-            if m < MIN_CONSTRAINING_POINTS {
-                st.frames_below_3 += 1;
-                run += 1;
-                st.longest_below_3 = st.longest_below_3.max(run);
-                for i in 0..f.s.len() {
-                    if !f.measured[i] && f.s_true[i].is_finite() {
-                        let du = cam.px * (f.s[i].x - f.s_true[i].x);
-                        let dv = cam.py * (f.s[i].y - f.s_true[i].y);
-                        sum_sq += du * du + dv * dv;
-                        count += 1;
-                    }
-                }
-            } else {
-                run = 0;
-            }
+            c.push(f);
         }
-        if log.frames.is_empty() {
+        c.finish()
+    }
+}
+
+/// Counts [`OutageStats`] frame by frame (a [`FrameSink`]: a campaign keeps no
+/// frame). The prediction error of a feature is the pixel distance between
+/// the value the law used and the true projection (features behind the
+/// camera have no true projection and are skipped).
+#[derive(Clone, Debug)]
+pub struct OutageCounter {
+    cam: vs_geom::CameraIntrinsics,
+    st: OutageStats,
+    run: usize,
+    sum_sq: f64,
+    count: usize,
+    frames: usize,
+}
+
+impl OutageCounter {
+    /// Nothing counted yet; errors in pixels of `cam`.
+    pub fn new(cam: vs_geom::CameraIntrinsics) -> Self {
+        Self {
+            cam,
+            st: OutageStats {
+                min_measured: usize::MAX,
+                ..OutageStats::default()
+            },
+            run: 0,
+            sum_sq: 0.0,
+            count: 0,
+            frames: 0,
+        }
+    }
+
+    /// Counts one frame.
+    pub fn push(&mut self, f: &FrameRecord) {
+        let (cam, st) = (&self.cam, &mut self.st);
+        let m = f.measured.iter().filter(|b| **b).count();
+        if self.frames == 0 {
+            st.measured_t0 = m;
+        }
+        self.frames += 1;
+        st.min_measured = st.min_measured.min(m);
+        if m < MIN_CONSTRAINING_POINTS {
+            st.frames_below_3 += 1;
+            self.run += 1;
+            st.longest_below_3 = st.longest_below_3.max(self.run);
+            for i in 0..f.s.len() {
+                if !f.measured[i] && f.s_true[i].is_finite() {
+                    let du = cam.px * (f.s[i].x - f.s_true[i].x);
+                    let dv = cam.py * (f.s[i].y - f.s_true[i].y);
+                    self.sum_sq += du * du + dv * dv;
+                    self.count += 1;
+                }
+            }
+        } else {
+            self.run = 0;
+        }
+    }
+
+    /// The counts.
+    pub fn finish(self) -> OutageStats {
+        let mut st = self.st;
+        if self.frames == 0 {
             st.min_measured = 0;
         }
-        st.measured_t0 = log
-            .frames
-            .first()
-            .map_or(0, |f| f.measured.iter().filter(|b| **b).count());
-        st.outage_rmse_px = (count > 0).then(|| (sum_sq / count as f64).sqrt());
+        st.outage_rmse_px = (self.count > 0).then(|| (self.sum_sq / self.count as f64).sqrt());
         st
+    }
+}
+
+impl FrameSink for OutageCounter {
+    fn frame(&mut self, frame: &FrameRecord) -> Result<(), SimError> {
+        self.push(frame);
+        Ok(())
     }
 }
 
@@ -272,14 +316,31 @@ pub fn rows_to_csv(rows: &[EpisodeRow]) -> Result<String, SimError> {
 /// [`SimError::Io`] when the file cannot be read, [`SimError::Parse`] naming
 /// the file, the line and the field when a row does not match the columns.
 pub fn read_rows(path: &Path) -> Result<Vec<EpisodeRow>, SimError> {
+    let mut rows = Vec::new();
+    for_each_row(path, |r| {
+        rows.push(r);
+        Ok(())
+    })?;
+    Ok(rows)
+}
+
+/// Reads `episodes.csv` one row at a time, handing each to `f` (which may
+/// refuse it): memory holds one row, whatever the file's length.
+///
+/// # Errors
+///
+/// As [`read_rows`], and `f`'s error.
+pub fn for_each_row(
+    path: &Path,
+    mut f: impl FnMut(EpisodeRow) -> Result<(), SimError>,
+) -> Result<(), SimError> {
     let file = std::fs::File::open(path).map_err(|e| SimError::io(path, e))?;
     let mut rdr = csv::Reader::from_reader(std::io::BufReader::new(file));
-    let mut rows = Vec::new();
     for r in rdr.deserialize() {
-        rows.push(r.map_err(|e| SimError::Parse {
+        f(r.map_err(|e| SimError::Parse {
             path: path.to_path_buf(),
             message: e.to_string(),
-        })?);
+        })?)?;
     }
-    Ok(rows)
+    Ok(())
 }

@@ -2,11 +2,12 @@
 //! slice of them with `--shard`, every strategy on each episode, a progress bar
 //! with its ETA.
 
-use crate::campaign::rows::{EpisodeRow, OutageStats};
+use crate::campaign::rows::{EpisodeRow, OutageCounter, OutageStats};
 use crate::campaign::sample::{episode_scenario, sample_episode};
 use crate::campaign::spec::CampaignSpec;
 use crate::campaign::strategy::Strategy;
 use crate::error::SimError;
+use crate::limits::MAX_THREADS;
 use crate::log::RunSummary;
 use crate::run::Simulation;
 use crate::scenario::Scenario;
@@ -49,9 +50,20 @@ impl Shard {
         Ok(Shard { index, count })
     }
 
-    /// The episodes of this slice among `episodes`.
-    pub fn episodes(&self, episodes: usize) -> Vec<usize> {
-        (self.index - 1..episodes).step_by(self.count).collect()
+    /// The episodes of this slice among `episodes`, in order (an iterator:
+    /// nothing is materialised).
+    pub fn episodes(&self, episodes: usize) -> impl Iterator<Item = usize> + Clone + use<> {
+        (self.index - 1..episodes).step_by(self.count)
+    }
+
+    /// How many episodes of `episodes` this slice holds.
+    pub fn len(&self, episodes: usize) -> usize {
+        episodes.saturating_sub(self.index - 1).div_ceil(self.count)
+    }
+
+    /// The `j`-th episode of this slice.
+    fn nth(&self, j: usize) -> usize {
+        self.index - 1 + j * self.count
     }
 }
 
@@ -200,11 +212,10 @@ impl Campaign {
             })?;
             // a run that cannot even start (the estimator refuses its initial
             // model) is a failed row, not the end of the campaign
-            let (summary, outage) = match sim.run(true) {
-                Ok(out) => {
-                    let outage = OutageStats::from_log(&out.log);
-                    (out.summary, outage)
-                }
+            // the outage counts come frame by frame: no frame is kept
+            let mut counter = OutageCounter::new(sim.camera());
+            let (summary, outage) = match sim.run_with(&mut counter) {
+                Ok(out) => (out.summary, counter.finish()),
                 Err(e) => (failed_summary(&sim, &e), OutageStats::default()),
             };
             rows.push(EpisodeRow::new(
@@ -227,9 +238,17 @@ impl Campaign {
     /// The first episode error (see [`Self::run_episode`]), or
     /// [`SimError::Invalid`] naming `--threads` when the pool cannot be built.
     pub fn run(&self, options: &RunOptions) -> Result<Vec<EpisodeRow>, SimError> {
-        let episodes = options.shard.episodes(self.spec.episodes);
+        let shard = options.shard;
+        let count = shard.len(self.spec.episodes);
         let mut builder = rayon::ThreadPoolBuilder::new();
         if let Some(n) = options.threads {
+            if n > MAX_THREADS {
+                return Err(SimError::Invalid {
+                    path: PathBuf::from("<command line>"),
+                    key: "--threads".to_string(),
+                    reason: format!("{n} (at most {MAX_THREADS})"),
+                });
+            }
             builder = builder.num_threads(n.max(1));
         }
         let pool = builder.build().map_err(|e| SimError::Invalid {
@@ -237,12 +256,12 @@ impl Campaign {
             key: "--threads".to_string(),
             reason: e.to_string(),
         })?;
-        let pb = progress_bar(episodes.len(), options.progress, &self.name);
+        let pb = progress_bar(count, options.progress, &self.name);
         let per_episode: Result<Vec<Vec<EpisodeRow>>, SimError> = pool.install(|| {
-            episodes
-                .par_iter()
-                .map(|&k| {
-                    let r = self.run_episode(k);
+            (0..count)
+                .into_par_iter()
+                .map(|j| {
+                    let r = self.run_episode(shard.nth(j));
                     pb.inc(1);
                     r
                 })
@@ -310,6 +329,14 @@ mod tests {
             .collect();
         all.sort_unstable();
         assert_eq!(all, (0..10).collect::<Vec<_>>());
+        for (i, n, e) in [(1, 3, 10), (3, 3, 10), (2, 4, 1), (1, 1, 0), (5, 7, 100)] {
+            let s = Shard { index: i, count: n };
+            assert_eq!(s.len(e), s.episodes(e).count(), "{i}/{n} of {e}");
+            assert!(s.episodes(e).enumerate().all(|(j, k)| s.nth(j) == k));
+        }
+        // a huge campaign is never materialised
+        let huge = Shard { index: 2, count: 3 };
+        assert_eq!(huge.len(usize::MAX), usize::MAX / 3);
         assert_eq!(Shard::parse("2/3").ok(), Some(Shard { index: 2, count: 3 }));
         for bad in ["0/3", "4/3", "1", "a/b", "1/0"] {
             assert!(Shard::parse(bad).is_err(), "{bad}");
