@@ -70,6 +70,25 @@ fn log_dict<'py>(py: Python<'py>, log: &RunLog) -> PyResult<Bound<'py, PyDict>> 
     d.set_item("z_model", z_model)?;
     d.set_item("c_v", c_v)?;
     d.set_item("c_m_o", c_m_o)?;
+    // the arm's joints (dof = 0 for a free-flying camera); every frame of a
+    // run has the same count, the first frame gives it
+    let dof = log.frames.first().map_or(0, |r| r.q.len());
+    let q = PyArray2::<f64>::zeros(py, [f, dof], false);
+    let q_dot = PyArray2::<f64>::zeros(py, [f, dof], false);
+    {
+        let (mut w_q, mut w_qd) = (q.readwrite(), q_dot.readwrite());
+        let (mut a_q, mut a_qd) = (w_q.as_array_mut(), w_qd.as_array_mut());
+        for (k, r) in log.frames.iter().enumerate() {
+            for (j, v) in r.q.iter().enumerate().take(dof) {
+                a_q[[k, j]] = *v;
+            }
+            for (j, v) in r.q_dot.iter().enumerate().take(dof) {
+                a_qd[[k, j]] = *v;
+            }
+        }
+    }
+    d.set_item("q", q)?;
+    d.set_item("q_dot", q_dot)?;
     d.set_item(
         "err_norm",
         PyArray1::from_vec(py, col(&|i| log.frames[i].err_norm)),
