@@ -43,6 +43,17 @@ pub struct RunOutputArgs {
     /// No progress bar, no table.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Figure width, px (the height follows; SVG and PNG).
+    #[arg(long, default_value_t = crate::figures::DEFAULT_WIDTH)]
+    pub figure_width: u32,
+    /// Resolution of the figures, dots per inch: text and lines are drawn at
+    /// dpi / 100 times their size at 100 dpi.
+    #[arg(long, default_value_t = crate::figures::DEFAULT_DPI)]
+    pub dpi: u32,
+    /// Image-space axes (image plane, feature errors) in normalized
+    /// coordinates instead of pixels.
+    #[arg(long)]
+    pub normalized: bool,
 }
 
 /// The outputs of `campaign` and `merge`.
@@ -306,6 +317,12 @@ fn progress(quiet: bool, len: usize) -> ProgressBar {
 /// prints the comparison table. Warnings (an `eps` below the noise floor) go
 /// to stderr before anything runs.
 fn run_scenarios(opts: &RunOutputArgs, scenarios: &[PathBuf]) -> Result<Verdict, SimError> {
+    let figures = crate::figures::FigureOptions {
+        width: opts.figure_width,
+        dpi: opts.dpi,
+        normalized: opts.normalized,
+    };
+    figures.validate()?;
     let mut sims: Vec<(Simulation, PathBuf)> = Vec::with_capacity(scenarios.len());
     for f in scenarios {
         let (scn, path) = resolve_scenario(f)?;
@@ -335,7 +352,11 @@ fn run_scenarios(opts: &RunOutputArgs, scenarios: &[PathBuf]) -> Result<Verdict,
     let mut summaries: Vec<RunSummary> = Vec::with_capacity(sims.len());
     for (sim, _) in sims {
         pb.set_message(sim.name.clone());
-        let (out, _) = crate::output::stream_run(&opts.out, &sim, !opts.no_figures)?;
+        let (out, _) = crate::output::stream_run(
+            &opts.out,
+            &sim,
+            (!opts.no_figures).then_some(&figures),
+        )?;
         summaries.push(out.summary);
         pb.inc(1);
     }

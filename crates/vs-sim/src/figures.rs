@@ -42,21 +42,136 @@ pub const FINAL: RGBColor = RGBColor(0, 0, 0);
 /// Task switches in the time plots.
 const TASK_SWITCH: RGBColor = RGBColor(140, 140, 140);
 
-/// Size in pixels of the time plots (`errors`, `depth`).
-pub const TIME_PLOT_SIZE: (u32, u32) = (960, 540);
-/// Width in pixels of the legend panel on the right of every figure.
+/// Size in pixels of the time plots (`errors`, `depth`) with the default
+/// [`FigureOptions`].
+pub const TIME_PLOT_SIZE: (u32, u32) = (DEFAULT_WIDTH, DEFAULT_WIDTH * 9 / 16);
+
+/// Default width of every figure, px.
+pub const DEFAULT_WIDTH: u32 = 1600;
+/// Default resolution, dots per inch: text and lines are drawn at
+/// `dpi / 100` times their size at 100 dpi.
+pub const DEFAULT_DPI: u32 = 160;
+
+/// How the figures are drawn: their width (the height follows: 16:9 for the
+/// time plots, the image's aspect ratio for the image plane), the resolution
+/// that sizes text and lines, and the units of the image-space axes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FigureOptions {
+    /// Width, px (400 to 10000). Default [`DEFAULT_WIDTH`].
+    pub width: u32,
+    /// Dots per inch (50 to 1200): text, lines and margins scale with
+    /// `dpi / 100`. Default [`DEFAULT_DPI`].
+    pub dpi: u32,
+    /// Image-space axes (the image plane, the feature errors) in normalized
+    /// coordinates instead of pixels.
+    pub normalized: bool,
+}
+
+impl Default for FigureOptions {
+    fn default() -> Self {
+        Self {
+            width: DEFAULT_WIDTH,
+            dpi: DEFAULT_DPI,
+            normalized: false,
+        }
+    }
+}
+
+impl FigureOptions {
+    /// Checks the ranges of the fields' docs, and that the plotting area keeps
+    /// at least 200 px beside the axes and the legend.
+    ///
+    /// # Errors
+    ///
+    /// [`SimError::Invalid`] naming `--figure-width` or `--dpi`.
+    pub fn validate(&self) -> Result<(), SimError> {
+        let bad = |key: &str, reason: String| SimError::Invalid {
+            path: PathBuf::from("<command line>"),
+            key: key.to_string(),
+            reason,
+        };
+        if !(50..=1200).contains(&self.dpi) {
+            return Err(bad("--dpi", format!("{} (must be in 50..=1200)", self.dpi)));
+        }
+        if !(400..=10_000).contains(&self.width) {
+            return Err(bad(
+                "--figure-width",
+                format!("{} (must be in 400..=10000)", self.width),
+            ));
+        }
+        let k = self.scale();
+        let fixed = k.px(Y_LABEL_AREA + 2 * MARGIN + LEGEND_WIDTH);
+        if self.width < fixed + 200 {
+            return Err(bad(
+                "--figure-width",
+                format!(
+                    "{} leaves no room for the plot at {} dpi (at least {} px)",
+                    self.width,
+                    self.dpi,
+                    fixed + 200
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    fn scale(&self) -> Scale {
+        Scale(f64::from(self.dpi) / 100.0)
+    }
+
+    /// Size in pixels of the time plots.
+    pub fn time_size(&self) -> (u32, u32) {
+        (self.width, self.width * 9 / 16)
+    }
+
+    /// Size in pixels of the `image` figure for a camera: the plotting area
+    /// keeps the image's aspect ratio (its height clamped to 0.375..=1.5 times
+    /// its width for extreme ratios).
+    pub fn image_size(&self, cam: &vs_geom::CameraIntrinsics) -> (u32, u32) {
+        let k = self.scale();
+        let (plot_w, plot_h) = self.image_plot_size(cam);
+        (
+            plot_w + k.px(Y_LABEL_AREA + 2 * MARGIN + LEGEND_WIDTH),
+            plot_h + k.px(X_LABEL_AREA + CAPTION + 2 * MARGIN),
+        )
+    }
+
+    fn image_plot_size(&self, cam: &vs_geom::CameraIntrinsics) -> (u32, u32) {
+        let k = self.scale();
+        let plot_w = self
+            .width
+            .saturating_sub(k.px(Y_LABEL_AREA + 2 * MARGIN + LEGEND_WIDTH))
+            .max(1);
+        let (w, h) = (f64::from(cam.width), f64::from(cam.height));
+        let pw = f64::from(plot_w);
+        let plot_h = (pw * h / w).round().clamp(0.375 * pw, 1.5 * pw) as u32;
+        (plot_w, plot_h)
+    }
+}
+
+/// Sizes of text, lines and margins: `dpi / 100` times their size at 100 dpi.
+#[derive(Clone, Copy, Debug)]
+struct Scale(f64);
+
+impl Scale {
+    fn px(self, v: u32) -> u32 {
+        (f64::from(v) * self.0).round().max(1.0) as u32
+    }
+    fn i(self, v: i32) -> i32 {
+        (f64::from(v) * self.0).round() as i32
+    }
+}
+/// Width in pixels of the legend panel on the right of every figure, at 100 dpi.
 const LEGEND_WIDTH: u32 = 210;
-/// Width in pixels of the plotting area of the image figure (its height follows
-/// the image's aspect ratio).
-const IMAGE_PLOT_WIDTH: u32 = 640;
-/// Margin, caption and label-area sizes, pixels.
+/// Margin, caption and label-area sizes, pixels at 100 dpi.
 const MARGIN: u32 = 12;
 const CAPTION: u32 = 40;
 const X_LABEL_AREA: u32 = 45;
 const Y_LABEL_AREA: u32 = 70;
 
-/// Depth errors below this are drawn at this value on the log scale, m.
-pub const DEPTH_ERROR_FLOOR: f64 = 1e-9;
+/// Depth errors below this are drawn at this value on the log scale, m (the
+/// axis otherwise follows the data: its lowest decade is the smallest error's).
+pub const DEPTH_ERROR_FLOOR: f64 = 1e-18;
 
 /// The stems of the figures [`write_figures`] writes, in order (each as `.svg` and `.png`).
 pub const FIGURE_STEMS: [&str; 3] = ["image", "errors", "depth"];
@@ -119,16 +234,31 @@ pub(crate) fn ensure_font() -> Result<(), String> {
 /// # Ok(()) }
 /// ```
 pub fn write_figures(log: &RunLog, dir: &Path) -> Result<Vec<PathBuf>, SimError> {
+    write_figures_with(log, dir, &FigureOptions::default())
+}
+
+/// [`write_figures`] with the given size, resolution and units.
+///
+/// # Errors
+///
+/// As [`write_figures`], and [`SimError::Invalid`] for options out of range
+/// ([`FigureOptions::validate`]).
+pub fn write_figures_with(
+    log: &RunLog,
+    dir: &Path,
+    options: &FigureOptions,
+) -> Result<Vec<PathBuf>, SimError> {
+    options.validate()?;
     validate(log).map_err(|reason| output(dir, reason))?;
     ensure_font().map_err(|reason| output(dir, reason))?;
     std::fs::create_dir_all(dir).map_err(|e| output(dir, e))?;
 
     let mut written = Vec::with_capacity(2 * FIGURE_STEMS.len());
-    let image = ImageFigure::new(log);
+    let image = ImageFigure::new(log, options);
     write_figure(&image, dir, FIGURE_STEMS[0], &mut written)?;
-    let errors = TimeFigure::errors(log);
+    let errors = TimeFigure::errors(log, options);
     write_figure(&errors, dir, FIGURE_STEMS[1], &mut written)?;
-    let depth = TimeFigure::depth(log);
+    let depth = TimeFigure::depth(log, options);
     write_figure(&depth, dir, FIGURE_STEMS[2], &mut written)?;
     Ok(written)
 }
@@ -412,16 +542,17 @@ fn time_range(log: &RunLog) -> (f64, f64) {
 fn titled<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     title: &str,
+    k: Scale,
 ) -> Result<DrawingArea<DB, Shift>, DrawingAreaErrorKind<DB::ErrorType>> {
-    let (top, rest) = area.split_vertically(CAPTION);
+    let (top, rest) = area.split_vertically(k.px(CAPTION));
     let (w, h) = top.dim_in_pixel();
-    let style = (FONT, 22)
+    let style = (FONT, k.px(22))
         .into_font()
         .color(&BLACK)
         .pos(Pos::new(HPos::Center, VPos::Center));
     top.draw(&Text::new(
         title.to_string(),
-        ((w / 2) as i32, (h / 2 + MARGIN / 2) as i32),
+        ((w / 2) as i32, (h / 2 + k.px(MARGIN) / 2) as i32),
         style,
     ))?;
     Ok(rest)
@@ -443,46 +574,47 @@ enum Mark {
 fn draw_legend<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     entries: &[(Mark, String)],
+    k: Scale,
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    let text = (FONT, 15)
+    let text = (FONT, k.px(15))
         .into_font()
         .color(&BLACK)
         .pos(Pos::new(HPos::Left, VPos::Center));
-    let top = (CAPTION + MARGIN + 10) as i32;
-    for (k, (mark, label)) in entries.iter().enumerate() {
-        let y = top + 26 * k as i32;
-        let (x0, x1, xc) = (8, 40, 24);
+    let top = k.px(CAPTION + MARGIN + 10) as i32;
+    for (row, (mark, label)) in entries.iter().enumerate() {
+        let y = top + k.i(26) * row as i32;
+        let (x0, x1, xc) = (k.i(8), k.i(40), k.i(24));
         match mark {
             Mark::Note => {}
             Mark::Line(c, w) => {
                 area.draw(&PathElement::new(
                     vec![(x0, y), (x1, y)],
-                    c.stroke_width(*w),
+                    c.stroke_width(k.px(*w)),
                 ))?;
             }
             Mark::Dashed(c) => {
                 area.draw(&DashedPathElement::new(
                     vec![(x0, y), (x1, y)],
-                    5,
-                    4,
-                    c.stroke_width(1),
+                    k.px(5),
+                    k.px(4),
+                    c.stroke_width(k.px(1)),
                 ))?;
             }
-            Mark::Cross(c) => area.draw(&Cross::new((xc, y), 6, c.stroke_width(2)))?,
+            Mark::Cross(c) => area.draw(&Cross::new((xc, y), k.px(6), c.stroke_width(k.px(2))))?,
             Mark::Circle(c, filled) => {
                 let style = if *filled {
                     c.filled()
                 } else {
-                    c.stroke_width(2)
+                    c.stroke_width(k.px(2))
                 };
                 area.draw(&Circle::new((xc, y), 5, style))?;
             }
             Mark::Box(c) => area.draw(&Rectangle::new(
-                [(x0 + 4, y - 8), (x1 - 4, y + 8)],
-                c.stroke_width(2),
+                [(x0 + k.i(4), y - k.i(8)), (x1 - k.i(4), y + k.i(8))],
+                c.stroke_width(k.px(2)),
             ))?,
         }
-        area.draw(&Text::new(label.clone(), (x1 + 10, y), text.clone()))?;
+        area.draw(&Text::new(label.clone(), (x1 + k.i(10), y), text.clone()))?;
     }
     Ok(())
 }
@@ -492,6 +624,7 @@ fn draw_legend<DB: DrawingBackend>(
 
 struct ImageFigure<'a> {
     log: &'a RunLog,
+    options: FigureOptions,
     /// The image, `[0, width] x [0, height]` in pixels.
     bounds: Rect,
     /// Per feature, the pieces of the path the control law used, in pixels.
@@ -505,15 +638,44 @@ struct ImageFigure<'a> {
 }
 
 impl<'a> ImageFigure<'a> {
-    fn new(log: &'a RunLog) -> Self {
+    fn new(log: &'a RunLog, options: &FigureOptions) -> Self {
         let cam = &log.camera;
         let n = log.n_features();
+        let normalized = options.normalized;
         let px = |s: &vs_geom::ImagePoint| {
-            let p = cam.to_pixel(s);
-            finite((p.u, p.v))
+            if normalized {
+                finite((s.x, s.y))
+            } else {
+                let p = cam.to_pixel(s);
+                finite((p.u, p.v))
+            }
         };
+        let (w, h) = (f64::from(cam.width), f64::from(cam.height));
+        let bounds = if normalized {
+            Rect {
+                x0: -cam.u0 / cam.px,
+                x1: (w - cam.u0) / cam.px,
+                y0: -cam.v0 / cam.py,
+                y1: (h - cam.v0) / cam.py,
+            }
+        } else {
+            Rect {
+                x0: 0.0,
+                x1: w,
+                y0: 0.0,
+                y1: h,
+            }
+        };
+        // a step longer than a quarter of the image's diagonal between two
+        // frames is a jump of a diverging prediction, not a path: no line
+        let max_step = 0.25 * (bounds.x1 - bounds.x0).hypot(bounds.y1 - bounds.y0);
         let paths = (0..n)
-            .map(|i| pieces(log.frames.iter().map(|f| (px(&f.s[i]), !f.measured[i]))))
+            .map(|i| {
+                split_jumps(
+                    pieces(log.frames.iter().map(|f| (px(&f.s[i]), !f.measured[i]))),
+                    max_step,
+                )
+            })
             .collect();
         // the truth while the feature is predicted; `None` while measured breaks it
         let true_paths = (0..n)
@@ -546,15 +708,10 @@ impl<'a> ImageFigure<'a> {
             .last()
             .map(|f| f.s.iter().filter_map(&px).collect())
             .unwrap_or_default();
-        let (w, h) = (f64::from(cam.width), f64::from(cam.height));
         Self {
             log,
-            bounds: Rect {
-                x0: 0.0,
-                x1: w,
-                y0: 0.0,
-                y1: h,
-            },
+            options: *options,
+            bounds,
             paths,
             true_paths,
             desired,
@@ -568,73 +725,119 @@ impl<'a> ImageFigure<'a> {
     }
 }
 
-/// The plotting area of the image figure: [`IMAGE_PLOT_WIDTH`] wide, as high as
-/// the image's aspect ratio makes it (clamped to 240..=960 for extreme ratios).
-fn image_plot_size(cam: &vs_geom::CameraIntrinsics) -> (u32, u32) {
-    let (w, h) = (f64::from(cam.width), f64::from(cam.height));
-    let plot_h = (f64::from(IMAGE_PLOT_WIDTH) * h / w)
-        .round()
-        .clamp(240.0, 960.0) as u32;
-    (IMAGE_PLOT_WIDTH, plot_h)
-}
-
-/// Size in pixels of the `image` figure for a camera: a plotting area 640 pixels
-/// wide with the image's aspect ratio, plus axes, title and legend.
+/// Size in pixels of the `image` figure for a camera with the default
+/// [`FigureOptions`] (see [`FigureOptions::image_size`]).
 ///
 /// ```
 /// let (w, h) = vs_sim::figures::image_figure_size(&vs_geom::CameraIntrinsics::default());
-/// assert!(w > 640 && h > 480);
+/// assert!(w >= 1600 && h > 900);
 /// ```
 pub fn image_figure_size(cam: &vs_geom::CameraIntrinsics) -> (u32, u32) {
-    let plot = image_plot_size(cam);
-    (
-        plot.0 + Y_LABEL_AREA + 2 * MARGIN + LEGEND_WIDTH,
-        plot.1 + X_LABEL_AREA + CAPTION + 2 * MARGIN,
-    )
+    FigureOptions::default().image_size(cam)
+}
+
+/// Each piece cut where two consecutive points are farther apart than
+/// `max_step` (the parts keep the piece's style; single points stay as dots).
+fn split_jumps(pieces: Vec<Piece>, max_step: f64) -> Vec<Piece> {
+    let mut out = Vec::with_capacity(pieces.len());
+    for piece in pieces {
+        let mut current: Vec<(f64, f64)> = Vec::new();
+        for p in piece.points {
+            if let Some(q) = current.last() {
+                if (p.0 - q.0).hypot(p.1 - q.1) > max_step {
+                    out.push(Piece {
+                        predicted: piece.predicted,
+                        points: std::mem::take(&mut current),
+                    });
+                }
+            }
+            current.push(p);
+        }
+        if !current.is_empty() {
+            out.push(Piece {
+                predicted: piece.predicted,
+                points: current,
+            });
+        }
+    }
+    out
 }
 
 impl Figure for ImageFigure<'_> {
     fn size(&self) -> (u32, u32) {
-        image_figure_size(&self.log.camera)
+        self.options.image_size(&self.log.camera)
     }
 
     fn draw<DB: DrawingBackend>(
         &self,
         root: &DrawingArea<DB, Shift>,
     ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        let k = self.options.scale();
+        let normalized = self.options.normalized;
         root.fill(&WHITE)?;
         let (width, _) = self.size();
-        let (left, right) = root.split_horizontally(width - LEGEND_WIDTH);
+        let (left, right) = root.split_horizontally(width - k.px(LEGEND_WIDTH));
         let b = self.bounds;
-        let left = titled(&left, &format!("{}: image-plane paths", self.log.name))?;
+        let left = titled(&left, "image-plane paths", k)?;
         let mut chart = ChartBuilder::on(&left)
-            .margin(MARGIN)
-            .x_label_area_size(X_LABEL_AREA)
-            .y_label_area_size(Y_LABEL_AREA)
+            .margin(k.px(MARGIN))
+            .x_label_area_size(k.px(X_LABEL_AREA))
+            .y_label_area_size(k.px(Y_LABEL_AREA))
             // v grows downwards, as in an image
             .build_cartesian_2d(b.x0..b.x1, b.y1..b.y0)?;
         chart
             .configure_mesh()
-            .x_desc("u (px)")
-            .y_desc("v (px)")
-            .x_label_formatter(&|v| format!("{v:.0}"))
-            .y_label_formatter(&|v| format!("{v:.0}"))
+            .x_desc(if normalized {
+                "x (normalized)"
+            } else {
+                "u (px)"
+            })
+            .y_desc(if normalized {
+                "y (normalized)"
+            } else {
+                "v (px)"
+            })
+            .x_label_formatter(&|v| {
+                if normalized {
+                    format!("{v:.2}")
+                } else {
+                    format!("{v:.0}")
+                }
+            })
+            .y_label_formatter(&|v| {
+                if normalized {
+                    format!("{v:.2}")
+                } else {
+                    format!("{v:.0}")
+                }
+            })
             .max_light_lines(4)
-            .label_style((FONT, 14))
-            .axis_desc_style((FONT, 16))
+            .label_style((FONT, k.px(14)))
+            .axis_desc_style((FONT, k.px(16)))
             .light_line_style(RGBColor(235, 235, 235))
             .bold_line_style(RGBColor(215, 215, 215))
             .draw()?;
 
         if let Some(w) = &self.log.window {
+            let cam = &self.log.camera;
+            let (wu0, wu1, wv0, wv1) = if normalized {
+                (
+                    (w.u_min - cam.u0) / cam.px,
+                    (w.u_max - cam.u0) / cam.px,
+                    (w.v_min - cam.v0) / cam.py,
+                    (w.v_max - cam.v0) / cam.py,
+                )
+            } else {
+                (w.u_min, w.u_max, w.v_min, w.v_max)
+            };
             // the part of the window inside the image, in case it overhangs
-            let (u0, u1) = (w.u_min.max(b.x0), w.u_max.min(b.x1));
-            let (v0, v1) = (w.v_min.max(b.y0), w.v_max.min(b.y1));
+            let (u0, u1) = (wu0.max(b.x0), wu1.min(b.x1));
+            let (v0, v1) = (wv0.max(b.y0), wv1.min(b.y1));
             if u0 < u1 && v0 < v1 {
                 // a closed path rather than a rectangle: SVG rectangles drop the stroke width
                 chart.draw_series(std::iter::once(PathElement::new(
                     vec![(u0, v0), (u1, v0), (u1, v1), (u0, v1), (u0, v0)],
-                    WINDOW.stroke_width(3),
+                    WINDOW.stroke_width(k.px(3)),
                 )))?;
             }
         }
@@ -644,7 +847,7 @@ impl Figure for ImageFigure<'_> {
             for part in clip_polyline(polyline, &b) {
                 chart.draw_series(std::iter::once(PathElement::new(
                     part,
-                    MEASURED_CURVE.stroke_width(1),
+                    MEASURED_CURVE.stroke_width(k.px(1)),
                 )))?;
             }
         }
@@ -663,11 +866,11 @@ impl Figure for ImageFigure<'_> {
             };
             for part in clip_polyline(&piece.points, &b) {
                 if let [p] = part.as_slice() {
-                    chart.draw_series(std::iter::once(Circle::new(*p, 2, color.filled())))?;
+                    chart.draw_series(std::iter::once(Circle::new(*p, k.px(2), color.filled())))?;
                 } else {
                     chart.draw_series(std::iter::once(PathElement::new(
                         part,
-                        color.stroke_width(2),
+                        color.stroke_width(k.px(2)),
                     )))?;
                 }
             }
@@ -678,20 +881,21 @@ impl Figure for ImageFigure<'_> {
                 desired
                     .iter()
                     .filter(|p| b.contains(**p))
-                    .map(|p| Cross::new(*p, 7, color.stroke_width(2))),
+                    .map(|p| Cross::new(*p, k.px(7), color.stroke_width(k.px(2)))),
             )?;
         }
         chart.draw_series(
             self.initial
                 .iter()
                 .filter(|p| b.contains(**p))
-                .map(|p| Circle::new(*p, 6, INITIAL.stroke_width(2))),
+                .map(|p| Circle::new(*p, k.px(6), INITIAL.stroke_width(k.px(2)))),
         )?;
-        let label = (FONT, 14).into_font().color(&INITIAL);
+        let label = (FONT, k.px(14)).into_font().color(&INITIAL);
         for (i, p) in self.initial.iter().enumerate() {
             if b.contains(*p) {
                 chart.draw_series(std::iter::once(
-                    EmptyElement::at(*p) + Text::new(format!("{i}"), (8, -18), label.clone()),
+                    EmptyElement::at(*p)
+                        + Text::new(format!("{i}"), (k.i(8), k.i(-18)), label.clone()),
                 ))?;
             }
         }
@@ -699,7 +903,7 @@ impl Figure for ImageFigure<'_> {
             self.last
                 .iter()
                 .filter(|p| b.contains(**p))
-                .map(|p| Circle::new(*p, 4, FINAL.filled())),
+                .map(|p| Circle::new(*p, k.px(4), FINAL.filled())),
         )?;
 
         let mut legend = vec![(Mark::Line(MEASURED_PATH, 2), "measured path".to_string())];
@@ -725,7 +929,7 @@ impl Figure for ImageFigure<'_> {
         if self.log.window.is_some() {
             legend.push((Mark::Box(WINDOW), "field of view".to_string()));
         }
-        draw_legend(&right, &legend)
+        draw_legend(&right, &legend, k)
     }
 }
 
@@ -734,6 +938,7 @@ impl Figure for ImageFigure<'_> {
 
 struct TimeFigure<'a> {
     log: &'a RunLog,
+    options: FigureOptions,
     title: &'static str,
     y_desc: &'static str,
     measured_label: &'static str,
@@ -770,16 +975,29 @@ impl<'a> TimeFigure<'a> {
             .collect()
     }
 
-    /// `e_i(t) = ||s_i(t) - s_i*||` against the desired feature of the running task.
-    fn errors(log: &'a RunLog) -> Self {
+    /// `e_i(t) = ||s_i(t) - s_i*||` against the desired feature of the running
+    /// task, in pixels (`px dx`, `py dy`) unless the options ask for normalized units.
+    fn errors(log: &'a RunLog, options: &FigureOptions) -> Self {
+        let cam = log.camera;
+        let normalized = options.normalized;
         let curves = Self::curves(log, |f, i| {
             let d = &log.s_star[f.task][i];
-            (f.s[i].x - d.x).hypot(f.s[i].y - d.y)
+            let (dx, dy) = (f.s[i].x - d.x, f.s[i].y - d.y);
+            if normalized {
+                dx.hypot(dy)
+            } else {
+                (cam.px * dx).hypot(cam.py * dy)
+            }
         });
         Self {
             log,
+            options: *options,
             title: "feature errors e_i(t) = ||s_i - s_i*||",
-            y_desc: "e_i (normalized)",
+            y_desc: if normalized {
+                "e_i (normalized)"
+            } else {
+                "e_i (px)"
+            },
             measured_label: "e_i, measured",
             predicted_label: "e_i, predicted",
             log_scale: false,
@@ -789,7 +1007,7 @@ impl<'a> TimeFigure<'a> {
     }
 
     /// `|Z_m,i(t) - Z_i(t)|`, floored at [`DEPTH_ERROR_FLOOR`].
-    fn depth(log: &'a RunLog) -> Self {
+    fn depth(log: &'a RunLog, options: &FigureOptions) -> Self {
         let curves = Self::curves(log, |f, i| {
             let e = (f.z_model[i] - f.z_true[i]).abs();
             if e.is_finite() {
@@ -800,6 +1018,7 @@ impl<'a> TimeFigure<'a> {
         });
         Self {
             log,
+            options: *options,
             title: "depth errors |Z_m,i - Z_i|",
             y_desc: "|Z_m,i - Z_i| (m)",
             measured_label: "measured",
@@ -843,12 +1062,13 @@ impl<'a> TimeFigure<'a> {
         X: Ranged<ValueType = f64>,
         Y: Ranged<ValueType = f64>,
     {
+        let k = self.options.scale();
         for t in &self.switches {
             chart.draw_series(std::iter::once(DashedPathElement::new(
                 vec![(*t, y_range.0), (*t, y_range.1)],
-                6,
-                5,
-                TASK_SWITCH.stroke_width(1),
+                k.px(6),
+                k.px(5),
+                TASK_SWITCH.stroke_width(k.px(1)),
             )))?;
         }
         // predicted pieces last: an occlusion phase stays visible where curves overlap
@@ -865,11 +1085,11 @@ impl<'a> TimeFigure<'a> {
                 MEASURED_CURVE
             };
             if let [p] = piece.points.as_slice() {
-                chart.draw_series(std::iter::once(Circle::new(*p, 3, color.filled())))?;
+                chart.draw_series(std::iter::once(Circle::new(*p, k.px(3), color.filled())))?;
             } else {
                 chart.draw_series(std::iter::once(PathElement::new(
                     piece.points.clone(),
-                    color.stroke_width(2),
+                    color.stroke_width(k.px(2)),
                 )))?;
             }
         }
@@ -879,23 +1099,24 @@ impl<'a> TimeFigure<'a> {
 
 impl Figure for TimeFigure<'_> {
     fn size(&self) -> (u32, u32) {
-        TIME_PLOT_SIZE
+        self.options.time_size()
     }
 
     fn draw<DB: DrawingBackend>(
         &self,
         root: &DrawingArea<DB, Shift>,
     ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        let k = self.options.scale();
         root.fill(&WHITE)?;
-        let (left, right) = root.split_horizontally(TIME_PLOT_SIZE.0 - LEGEND_WIDTH);
+        let (left, right) = root.split_horizontally(self.size().0 - k.px(LEGEND_WIDTH));
         let (t0, t1) = time_range(self.log);
         let (y0, y1) = self.y_range();
-        let left = titled(&left, &format!("{}: {}", self.log.name, self.title))?;
+        let left = titled(&left, self.title, k)?;
         let mut builder = ChartBuilder::on(&left);
         builder
-            .margin(MARGIN)
-            .x_label_area_size(X_LABEL_AREA)
-            .y_label_area_size(Y_LABEL_AREA);
+            .margin(k.px(MARGIN))
+            .x_label_area_size(k.px(X_LABEL_AREA))
+            .y_label_area_size(k.px(Y_LABEL_AREA));
         if self.log_scale {
             let mut chart = builder.build_cartesian_2d(t0..t1, (y0..y1).log_scale())?;
             chart
@@ -904,8 +1125,8 @@ impl Figure for TimeFigure<'_> {
                 .y_desc(self.y_desc)
                 .max_light_lines(4)
                 .y_label_formatter(&|v| format!("{v:.0e}"))
-                .label_style((FONT, 14))
-                .axis_desc_style((FONT, 16))
+                .label_style((FONT, k.px(14)))
+                .axis_desc_style((FONT, k.px(16)))
                 .light_line_style(RGBColor(235, 235, 235))
                 .bold_line_style(RGBColor(215, 215, 215))
                 .draw()?;
@@ -917,8 +1138,8 @@ impl Figure for TimeFigure<'_> {
                 .x_desc("t (s)")
                 .y_desc(self.y_desc)
                 .max_light_lines(4)
-                .label_style((FONT, 14))
-                .axis_desc_style((FONT, 16))
+                .label_style((FONT, k.px(14)))
+                .axis_desc_style((FONT, k.px(16)))
                 .light_line_style(RGBColor(235, 235, 235))
                 .bold_line_style(RGBColor(215, 215, 215))
                 .draw()?;
@@ -936,7 +1157,7 @@ impl Figure for TimeFigure<'_> {
             legend.push((Mark::Dashed(TASK_SWITCH), "task switch".to_string()));
         }
         legend.push((Mark::Note, format!("{} features", self.log.n_features())));
-        draw_legend(&right, &legend)
+        draw_legend(&right, &legend, k)
     }
 }
 

@@ -245,7 +245,7 @@ pub fn write_run(
     out: &Path,
     run: &RunOutput,
     scenario: &Scenario,
-    figures: bool,
+    figures: Option<&crate::figures::FigureOptions>,
 ) -> Result<PathBuf, SimError> {
     let staging = Staging::new(out, &run.summary.name)?;
     run.log.write_csv_file(staging.path())?;
@@ -267,7 +267,7 @@ pub fn write_run(
 pub fn stream_run(
     out: &Path,
     sim: &crate::Simulation,
-    figures: bool,
+    figures: Option<&crate::figures::FigureOptions>,
 ) -> Result<(RunOutput, PathBuf), SimError> {
     use crate::sink::{CsvSink, Decimated, FrameSink, Tee};
     let staging = Staging::new(out, &sim.name)?;
@@ -299,7 +299,7 @@ pub(crate) fn write_run_extras(
     dir: &Path,
     run: &RunOutput,
     scenario: &Scenario,
-    figures: bool,
+    figures: Option<&crate::figures::FigureOptions>,
 ) -> Result<(), SimError> {
     write_json(&dir.join("summary.json"), &run.summary)?;
     let toml_path = dir.join("scenario.toml");
@@ -311,8 +311,8 @@ pub(crate) fn write_run_extras(
     if let Some(img) = &run.sample_image {
         crate::vision::write_sample_image(dir, img)?;
     }
-    if figures {
-        crate::figures::write_figures(&run.log, dir)?;
+    if let Some(options) = figures {
+        crate::figures::write_figures_with(&run.log, dir, options)?;
     }
     Ok(())
 }

@@ -366,3 +366,70 @@ fn eps_below_the_noise_floor_is_warned_with_the_number() {
     let o = vs_sim(&["check", f]);
     assert!(!String::from_utf8_lossy(&o.stderr).contains("warning"));
 }
+
+/// Width, height of a PNG from its IHDR chunk.
+fn png_size(path: &std::path::Path) -> (u32, u32) {
+    let b = std::fs::read(path).expect("png");
+    assert_eq!(&b[..8], b"\x89PNG\r\n\x1a\n");
+    let be = |i: usize| u32::from_be_bytes([b[i], b[i + 1], b[i + 2], b[i + 3]]);
+    (be(16), be(20))
+}
+
+#[test]
+fn figure_options_give_files_of_the_asked_size() {
+    let dir = scratch("figsize");
+    let file = dir.join("good.toml");
+    std::fs::write(&file, GOOD).expect("write");
+    let f = file.to_str().expect("utf8");
+    // the default: at least 1600 px wide, SVG and PNG
+    let out = dir.join("default");
+    let o = vs_sim(&["run", f, "--out", out.to_str().expect("utf8"), "--quiet"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for stem in ["image", "errors", "depth"] {
+        let (w, _) = png_size(&out.join(format!("good/{stem}.png")));
+        assert!(w >= 1600, "{stem}: {w}");
+        let svg = std::fs::read_to_string(out.join(format!("good/{stem}.svg"))).expect("svg");
+        assert!(
+            svg.contains(&format!("width=\"{w}\"")),
+            "{stem}.svg is as wide"
+        );
+        assert!(!svg.contains("good:"), "no run name in the titles");
+    }
+    assert_eq!(png_size(&out.join("good/errors.png")), (1600, 900));
+    // asked: 1000 px at 300 dpi (large text), normalized axes
+    let out = dir.join("asked");
+    let o = vs_sim(&[
+        "run",
+        f,
+        "--out",
+        out.to_str().expect("utf8"),
+        "--quiet",
+        "--figure-width",
+        "2400",
+        "--dpi",
+        "300",
+        "--normalized",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(png_size(&out.join("good/errors.png")), (2400, 1350));
+    assert_eq!(png_size(&out.join("good/image.png")).0, 2400);
+    let svg = std::fs::read_to_string(out.join("good/image.svg")).expect("svg");
+    assert!(svg.contains("x (normalized)"));
+    let errors = std::fs::read_to_string(out.join("good/errors.svg")).expect("svg");
+    assert!(errors.contains("e_i (normalized)"));
+    // too narrow for its resolution: refused before anything is written
+    let out = dir.join("narrow");
+    let o = vs_sim(&[
+        "run",
+        f,
+        "--out",
+        out.to_str().expect("utf8"),
+        "--figure-width",
+        "500",
+        "--dpi",
+        "400",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--figure-width"));
+    assert!(!out.exists());
+}
