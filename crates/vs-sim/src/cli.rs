@@ -352,11 +352,8 @@ fn run_scenarios(opts: &RunOutputArgs, scenarios: &[PathBuf]) -> Result<Verdict,
     let mut summaries: Vec<RunSummary> = Vec::with_capacity(sims.len());
     for (sim, _) in sims {
         pb.set_message(sim.name.clone());
-        let (out, _) = crate::output::stream_run(
-            &opts.out,
-            &sim,
-            (!opts.no_figures).then_some(&figures),
-        )?;
+        let (out, _) =
+            crate::output::stream_run(&opts.out, &sim, (!opts.no_figures).then_some(&figures))?;
         summaries.push(out.summary);
         pb.inc(1);
     }

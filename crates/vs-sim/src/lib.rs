@@ -63,7 +63,7 @@ pub mod vision;
 pub mod world;
 
 pub use error::SimError;
-pub use log::{FrameRecord, RunLog, RunSummary};
+pub use log::{FrameRecord, Horizon, Overlay, OverlayKind, RunLog, RunSummary};
 pub use outcome::RunOutcome;
 pub use run::{RunOutput, Simulation};
 pub use scenario::Scenario;

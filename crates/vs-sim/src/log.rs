@@ -68,6 +68,52 @@ pub struct RunLog {
     /// The arm's joints, base to tip (empty without an arm): the `q{j}` and
     /// `qd{j}` columns.
     pub joint_names: Vec<String>,
+    /// What hides features, as seen in the image (drawn in the image-plane
+    /// figure): the occluders, and each sheet where the camera saw it when it
+    /// began to hide.
+    pub overlays: Vec<Overlay>,
+    /// The predictive controller's planned feature trajectories at the
+    /// frames `[output] mpc_horizons` asks for (empty otherwise).
+    pub horizons: Vec<Horizon>,
+}
+
+/// The features a predictive controller planned at one frame, over its
+/// prediction horizon (the pose model (8) integrated over the planned twists).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Horizon {
+    /// The frame it was planned at.
+    pub k: usize,
+    /// Its time, s.
+    pub t: f64,
+    /// Per horizon step `j = 1..=Np`, per feature, the predicted feature
+    /// (normalized coordinates; NaN where the plan has none).
+    pub steps: Vec<Vec<ImagePoint>>,
+}
+
+/// What an [`Overlay`] is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OverlayKind {
+    /// An image-space occluder (`[[visibility.occluder]]`).
+    Occluder,
+    /// A sheet in the world (`[[visibility.sheet]]`), projected through the
+    /// true camera pose at time [`Overlay::seen_at`].
+    Sheet,
+}
+
+/// The outline in the image of something that hides features.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Overlay {
+    /// Occluder or sheet.
+    pub kind: OverlayKind,
+    /// When it starts hiding, s.
+    pub t_start: f64,
+    /// When it stops hiding, s (infinite: never).
+    pub t_end: f64,
+    /// The time of the camera pose it was projected with, s (a sheet moves
+    /// in the image as the camera moves; an occluder does not).
+    pub seen_at: f64,
+    /// Its outline, normalized coordinates of the true camera, in order.
+    pub outline: Vec<ImagePoint>,
 }
 
 impl RunLog {

@@ -283,11 +283,23 @@ impl Simulation {
         let eye_to_hand = matches!(world, World::EyeToHand { .. });
         let velocity_sigma = self.scenario.noise.velocity_sigma;
         let mut rendered = self.rendered.clone();
+        // occluders and sheets for the image-plane figure: each sheet where
+        // the camera saw it on the first frame it hid
+        let mut overlays = self.sensor.occluder_overlays();
+        let mut sheet_seen = vec![false; self.sensor.n_sheets()];
         let mut k = 0usize;
         let ended = loop {
             let t = k as f64 * tau;
             let c_m_o = world.c_m_o();
             let w_m_c = world.w_m_c();
+            for (j, seen) in sheet_seen.iter_mut().enumerate() {
+                if !*seen {
+                    if let Some(o) = self.sensor.sheet_overlay(j, t, &c_m_o, &w_m_c) {
+                        overlays.push(o);
+                        *seen = true;
+                    }
+                }
+            }
             if let Some(r) = rendered.as_mut() {
                 if let Err(e) = r.observe(
                     k,
@@ -530,6 +542,8 @@ impl Simulation {
             frames: Vec::new(),
             period: tau,
             joint_names: world.joint_names().to_vec(),
+            overlays,
+            horizons: Vec::new(),
         };
         let mpc = pdata.as_ref().map(Predictive::stats);
         Ok(RunOutput {

@@ -155,6 +155,76 @@ impl Sensor {
         }
     }
 
+    /// The occluders as [`crate::log::Overlay`]s (their rectangles in
+    /// normalized coordinates of the true camera).
+    pub fn occluder_overlays(&self) -> Vec<crate::log::Overlay> {
+        self.occluders
+            .iter()
+            .map(|o| {
+                let r = &o.rect;
+                let corners = [
+                    (r.u_min, r.v_min),
+                    (r.u_max, r.v_min),
+                    (r.u_max, r.v_max),
+                    (r.u_min, r.v_max),
+                ];
+                crate::log::Overlay {
+                    kind: crate::log::OverlayKind::Occluder,
+                    t_start: o.t_start,
+                    t_end: o.t_end,
+                    seen_at: o.t_start,
+                    outline: corners
+                        .iter()
+                        .map(|&(u, v)| self.camera.to_normalized(&Pixel::new(u, v)))
+                        .collect(),
+                }
+            })
+            .collect()
+    }
+
+    /// Number of sheets.
+    pub fn n_sheets(&self) -> usize {
+        self.sheets.len()
+    }
+
+    /// Sheet `j` as an [`crate::log::Overlay`] seen through the true
+    /// `c_m_o` (`w_m_c` for a sheet fixed in the world) at time `t`, when it
+    /// hides at `t` and all four corners are in front of the camera (`None`
+    /// otherwise: a sheet across the camera plane has no bounded outline).
+    pub fn sheet_overlay(
+        &self,
+        j: usize,
+        t: f64,
+        c_m_o: &Pose,
+        w_m_c: &Pose,
+    ) -> Option<crate::log::Overlay> {
+        let sh = self.sheets.get(j)?;
+        if !(t >= sh.t_start && t < sh.t_end) {
+            return None;
+        }
+        let c_m_w = w_m_c.inverse();
+        let mut outline = Vec::with_capacity(4);
+        for (a, b) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+            let p = Point3::from(sh.centre + sh.half_u * a + sh.half_v * b);
+            let c_p = match sh.frame {
+                SheetFrame::World => c_m_w.transform_point(&p),
+                SheetFrame::Object => c_m_o.transform_point(&p),
+            };
+            // 1 um in front of the camera plane: nearer, x/z is meaningless
+            if !(c_p.z > 1e-6) {
+                return None;
+            }
+            outline.push(ImagePoint::new(c_p.x / c_p.z, c_p.y / c_p.z));
+        }
+        Some(crate::log::Overlay {
+            kind: crate::log::OverlayKind::Sheet,
+            t_start: sh.t_start,
+            t_end: sh.t_end,
+            seen_at: t,
+            outline,
+        })
+    }
+
     /// Visible: `Ok((s, Z, pixel))`; hidden: `Err((s, Z, why))` with the true
     /// projection (NaN behind the camera).
     #[allow(clippy::too_many_arguments, clippy::type_complexity)]

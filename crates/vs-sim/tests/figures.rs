@@ -1,6 +1,7 @@
 //! The figures and the HTML index of a run, on synthetic logs: files exist, PNGs
-//! have the announced size, SVGs hold the field-of-view box and the measured and
-//! predicted colours, the index links every figure; empty, single-frame, NaN and
+//! have the announced size, SVGs hold the field-of-view box, one colour per
+//! feature with predicted phases dashed, occluders and sheets, every feature
+//! labelled, the index links every figure; empty, single-frame, NaN and
 //! inconsistent logs.
 
 // test helpers outside #[test] fns: a failed read or parse is a failed test
@@ -10,8 +11,8 @@ use std::path::{Path, PathBuf};
 use vs_geom::{CameraIntrinsics, ImagePoint, ImageWindow, Twist};
 use vs_sim::RunOutcome;
 use vs_sim::figures::{
-    FIGURE_STEMS, MEASURED_CURVE, MEASURED_PATH, PREDICTED, TIME_PLOT_SIZE, WINDOW,
-    image_figure_size, write_figures,
+    FIGURE_STEMS, OCCLUDER, SHEET, TIME_PLOT_SIZE, WINDOW, feature_color, image_figure_size,
+    true_path_color, write_figures,
 };
 use vs_sim::report::{comparison_table, write_index};
 use vs_sim::{FrameRecord, RunLog, RunSummary, SimError};
@@ -138,6 +139,8 @@ fn synthetic_log(window: bool) -> RunLog {
         frames,
         period,
         joint_names: Vec::new(),
+        overlays: Vec::new(),
+        horizons: Vec::new(),
     }
 }
 
@@ -224,86 +227,125 @@ fn figures_of_a_run_with_a_predicted_stretch_and_a_window() {
     assert_written(&written, &tmp.0, &log);
 
     let image = std::fs::read_to_string(tmp.0.join("image.svg")).unwrap();
-    // title with the run name, text rendered as text
-    assert!(image.contains("synthetic: image-plane paths"));
-    // measured (green) and predicted (blue) paths, the truth of predicted ones (red)
-    for c in [MEASURED_PATH, PREDICTED, MEASURED_CURVE] {
+    // the title names the quantity, not the run (its name is index.html's caption)
+    assert!(image.contains("image-plane paths"));
+    assert!(!image.contains("synthetic"), "no run name in the figure");
+    // one colour per feature; the predicted features 1 and 2 are dashed (many
+    // short polylines) with their true path in the lighter tint of their hue;
+    // the always-measured features 0 and 3 are one solid polyline each (and
+    // their legend swatch)
+    for i in 0..4 {
+        let lines = polylines(&image, &hex(feature_color(i)));
+        let truth = polylines(&image, &hex(true_path_color(feature_color(i))));
+        if i == 1 || i == 2 {
+            assert!(
+                lines.len() > 10,
+                "feature {i}: dashed, {} pieces",
+                lines.len()
+            );
+            assert!(!truth.is_empty(), "feature {i}: its true path");
+        } else {
+            assert_eq!(
+                lines.len(),
+                2,
+                "feature {i}: one path and its legend swatch"
+            );
+            assert!(truth.is_empty(), "feature {i} is never predicted");
+        }
+        // every feature labelled, in its colour
+        let label = format!("fill=\"{}\">\n{i}\n</text>", hex(feature_color(i)));
+        assert!(image.contains(&label), "feature {i} has no label");
+        // and in the legend
         assert!(
-            !polylines(&image, &hex(c)).is_empty(),
-            "no path in {}",
-            hex(c)
+            image.contains(&format!(">\npoint {i}\n</text>")),
+            "legend of {i}"
         );
     }
-    // the window box: one closed axis-aligned rectangle, with the window's aspect
-    // ratio (the plotting area keeps the image's: 640 px for 640 image px), and
-    // centred on the principal point
+    // the window box: one closed axis-aligned rectangle in the plot (the other
+    // one is the legend's swatch), with the window's aspect ratio (the plotting
+    // area keeps the image's: 640 px for 640 image px at 100 dpi), centred on
+    // the principal point
     let boxes = polylines(&image, &hex(WINDOW));
-    assert_eq!(boxes.len(), 1, "{boxes:?}");
-    let b = &boxes[0];
+    assert_eq!(boxes.len(), 2, "{boxes:?}");
+    let span = |b: &Vec<(f64, f64)>| {
+        let (xs, ys): (Vec<f64>, Vec<f64>) = b.iter().copied().unzip();
+        (
+            xs.iter().cloned().fold(f64::MIN, f64::max)
+                - xs.iter().cloned().fold(f64::MAX, f64::min),
+            ys.iter().cloned().fold(f64::MIN, f64::max)
+                - ys.iter().cloned().fold(f64::MAX, f64::min),
+        )
+    };
+    let b = boxes
+        .iter()
+        .max_by(|a, b| span(a).0.total_cmp(&span(b).0))
+        .unwrap();
     assert_eq!(b.len(), 5);
     assert_eq!(b[0], b[4]);
-    let (xs, ys): (Vec<f64>, Vec<f64>) = b.iter().copied().unzip();
-    let w =
-        xs.iter().cloned().fold(f64::MIN, f64::max) - xs.iter().cloned().fold(f64::MAX, f64::min);
-    let h =
-        ys.iter().cloned().fold(f64::MIN, f64::max) - ys.iter().cloned().fold(f64::MAX, f64::min);
+    let (w, h) = span(b);
     let win = log.window.unwrap();
+    // the plot is wider than the image: pixels of the plot per pixel of the image
+    let (fw, fh) = image_figure_size(&log.camera);
+    let zoom = w / win.width();
     // +-2 px: plotters rounds each corner to whole pixels
     assert!(
-        (w - win.width()).abs() <= 2.0,
-        "box width {w} vs {}",
-        win.width()
-    );
-    assert!(
-        (h - win.height()).abs() <= 2.0,
-        "box height {h} vs {}",
+        (h - zoom * win.height()).abs() <= 2.0,
+        "box {w} x {h} vs {} x {}",
+        win.width(),
         win.height()
     );
+    assert!(zoom > 1.0 && zoom * 640.0 < f64::from(fw), "{zoom}");
 
     // every path point lies in the plotting area (paths are clipped to the image)
-    let (fw, fh) = image_figure_size(&log.camera);
-    for c in [MEASURED_PATH, PREDICTED, MEASURED_CURVE] {
-        for p in polylines(&image, &hex(c)).iter().flatten() {
+    for i in 0..4 {
+        for p in polylines(&image, &hex(feature_color(i))).iter().flatten() {
             assert!(p.0 >= 0.0 && p.0 <= f64::from(fw) && p.1 >= 0.0 && p.1 <= f64::from(fh));
         }
     }
 
     // v down: feature 3 starts low in the image (v = 240 + 96), feature 0 high
-    // (v = 160); the red circles mark the initial positions
-    let circles: Vec<(f64, f64)> = image
-        .split("<circle")
-        .skip(1)
-        .filter(|el| el.contains(&format!("stroke=\"{}\"", hex(vs_sim::figures::INITIAL))))
-        .map(|el| {
-            let num = |key: &str| -> f64 {
-                let p = el.find(key).unwrap() + key.len();
-                let end = p + el[p..].find('"').unwrap();
-                el[p..end].parse().unwrap()
-            };
-            (num("cx=\""), num("cy=\""))
-        })
-        .collect();
-    // 4 initial markers in the plot, 1 in the legend
-    assert_eq!(circles.len(), 5, "{circles:?}");
+    // (v = 160); the initial positions are open circles in the feature's colour
+    let circle = |i: usize| -> (f64, f64) {
+        let el = image
+            .split("<circle")
+            .skip(1)
+            .find(|el| el.contains(&format!("stroke=\"{}\"", hex(feature_color(i)))))
+            .unwrap();
+        let num = |key: &str| -> f64 {
+            let p = el.find(key).unwrap() + key.len();
+            let end = p + el[p..].find('"').unwrap();
+            el[p..end].parse().unwrap()
+        };
+        (num("cx=\""), num("cy=\""))
+    };
     assert!(
-        circles[3].1 > circles[0].1 + 100.0,
-        "v must grow downwards: {circles:?}"
+        circle(3).1 > circle(0).1 + 100.0,
+        "v must grow downwards: {:?} {:?}",
+        circle(0),
+        circle(3)
     );
 
     for stem in ["errors", "depth"] {
         let svg = std::fs::read_to_string(tmp.0.join(format!("{stem}.svg"))).unwrap();
-        assert!(svg.contains("synthetic: "), "{stem}: title");
-        // measured phases red, predicted phases blue
-        assert!(
-            !polylines(&svg, &hex(MEASURED_CURVE)).is_empty(),
-            "{stem}: red"
-        );
-        assert!(!polylines(&svg, &hex(PREDICTED)).is_empty(), "{stem}: blue");
+        assert!(!svg.contains("synthetic"), "{stem}: no run name");
+        // the features' colours, predicted phases dashed
+        for i in 0..4 {
+            let n = polylines(&svg, &hex(feature_color(i))).len();
+            if i == 1 || i == 2 {
+                assert!(n > 10, "{stem}: feature {i} dashed ({n})");
+            } else {
+                assert!(n >= 2, "{stem}: feature {i} ({n})");
+            }
+        }
         assert!(
             svg.contains("task switch"),
             "{stem}: the two tasks are marked"
         );
+        assert!(!svg.contains("4 features"));
     }
+    // the feature errors are in pixels, as the image plane
+    let errors = std::fs::read_to_string(tmp.0.join("errors.svg")).unwrap();
+    assert!(errors.contains("e_i (px)"));
 }
 
 #[test]
@@ -315,10 +357,11 @@ fn no_window_no_box_and_no_prediction_no_blue() {
     assert_written(&written, &tmp.0, &log);
     let image = std::fs::read_to_string(tmp.0.join("image.svg")).unwrap();
     assert!(!image.contains(&hex(WINDOW)));
-    assert!(!image.contains(&hex(PREDICTED)));
-    assert!(!polylines(&image, &hex(MEASURED_PATH)).is_empty());
+    assert!(!image.contains("predicted\n</text>"));
+    assert!(!image.contains(&hex(true_path_color(feature_color(1)))));
+    assert!(!polylines(&image, &hex(feature_color(0))).is_empty());
     let errors = std::fs::read_to_string(tmp.0.join("errors.svg")).unwrap();
-    assert!(!errors.contains(&hex(PREDICTED)));
+    assert!(!errors.contains("predicted\n</text>"));
 }
 
 #[test]
@@ -359,11 +402,13 @@ fn errors_curve_follows_the_desired_features_of_the_running_task() {
         frames,
         period: 1.0,
         joint_names: Vec::new(),
+        overlays: Vec::new(),
+        horizons: Vec::new(),
     };
     let tmp = TempDir::new("steps");
     write_figures(&log, &tmp.0).unwrap();
     let svg = std::fs::read_to_string(tmp.0.join("errors.svg")).unwrap();
-    let curves = polylines(&svg, &hex(MEASURED_CURVE));
+    let curves = polylines(&svg, &hex(feature_color(0)));
     // the plot curve (the legend swatch is the 2-point line in the legend panel)
     let curve = curves
         .iter()
@@ -428,7 +473,7 @@ fn empty_single_frame_and_nan_logs_draw_without_panicking() {
     write_figures(&log, &tmp.0).unwrap();
     let svg = std::fs::read_to_string(tmp.0.join("image.svg")).unwrap();
     let (fw, fh) = image_figure_size(&log.camera);
-    for p in polylines(&svg, &hex(PREDICTED)).iter().flatten() {
+    for p in polylines(&svg, &hex(feature_color(1))).iter().flatten() {
         assert!(
             p.0.abs() <= f64::from(fw) && p.1.abs() <= f64::from(fh),
             "{p:?}"
@@ -443,7 +488,7 @@ fn empty_single_frame_and_nan_logs_draw_without_panicking() {
     let tmp = TempDir::new("zero-depth");
     write_figures(&log, &tmp.0).unwrap();
     let svg = std::fs::read_to_string(tmp.0.join("depth.svg")).unwrap();
-    assert!(!polylines(&svg, &hex(MEASURED_CURVE)).is_empty());
+    assert!(!polylines(&svg, &hex(feature_color(0))).is_empty());
 }
 
 #[test]
@@ -592,4 +637,105 @@ fn index_links_every_figure_log_and_summary() {
     let table = comparison_table(&runs);
     assert_eq!(table.lines().count(), 4, "{table}");
     assert!(table.contains("fig3") && table.contains("4.5e0"));
+}
+
+/// Occluders and sheets are drawn in the image plane as translucent areas
+/// with a legend row each; the predictive controller's plans as dotted lines
+/// ending on a dot; a jump of a predicted path draws no line across the
+/// image; the depth axis follows errors down to 1e-15.
+#[test]
+fn overlays_plans_jumps_and_small_depth_errors() {
+    use vs_sim::{Horizon, Overlay, OverlayKind};
+    let mut log = synthetic_log(true);
+    let cam = log.camera;
+    let n = |u: f64, v: f64| cam.to_normalized(&vs_geom::Pixel::new(u, v));
+    log.overlays = vec![
+        Overlay {
+            kind: OverlayKind::Occluder,
+            t_start: 1.0,
+            t_end: 2.5,
+            seen_at: 1.0,
+            outline: vec![
+                n(300.0, 200.0),
+                n(340.0, 200.0),
+                n(340.0, 280.0),
+                n(300.0, 280.0),
+            ],
+        },
+        Overlay {
+            kind: OverlayKind::Sheet,
+            t_start: 3.0,
+            t_end: f64::INFINITY,
+            seen_at: 3.0,
+            // overhangs the image: clipped
+            outline: vec![
+                n(500.0, 100.0),
+                n(900.0, 100.0),
+                n(900.0, 300.0),
+                n(500.0, 300.0),
+            ],
+        },
+    ];
+    let k = 30;
+    log.horizons = vec![Horizon {
+        k,
+        t: log.frames[k].t,
+        steps: (1..=5)
+            .map(|j| {
+                log.frames[k]
+                    .s
+                    .iter()
+                    .map(|s| ImagePoint::new(s.x + 0.01 * j as f64, s.y))
+                    .collect()
+            })
+            .collect(),
+    }];
+    // feature 1 jumps to the other side of the image for one frame while predicted
+    log.frames[5].s[1] = ImagePoint::new(-0.45, 0.3);
+    for f in &mut log.frames {
+        for (zm, zt) in f.z_model.iter_mut().zip(&f.z_true) {
+            *zm = zt + 3e-15;
+        }
+    }
+    let tmp = TempDir::new("overlays");
+    write_figures(&log, &tmp.0).unwrap();
+    let image = std::fs::read_to_string(tmp.0.join("image.svg")).unwrap();
+    let polygons = |c| {
+        image
+            .split("<polygon")
+            .skip(1)
+            .filter(|el| {
+                el[..el.find("/>").unwrap_or(el.len())].contains(&format!("fill=\"{}\"", hex(c)))
+            })
+            .count()
+    };
+    assert_eq!(polygons(OCCLUDER), 1, "the occluder's area");
+    assert_eq!(polygons(SHEET), 1, "the sheet's area");
+    assert!(image.contains("occluder, 1-2.5 s"), "legend row");
+    assert!(image.contains("sheet, from 3 s"), "legend row");
+    assert!(image.contains("MPC plan"));
+    // the sheet is clipped to the plotting area
+    let (fw, _) = image_figure_size(&cam);
+    for el in image.split("<polygon").skip(1) {
+        let p = el.find("points=\"").unwrap() + 8;
+        let end = p + el[p..].find('"').unwrap();
+        for xy in el[p..end].split_whitespace() {
+            let x: f64 = xy.split_once(',').unwrap().0.parse().unwrap();
+            assert!(x <= f64::from(fw), "{xy}");
+        }
+    }
+    // no segment of feature 1's path spans a quarter of the plot
+    let (plot_w, _) = {
+        let opts = vs_sim::figures::FigureOptions::default();
+        opts.image_size(&cam)
+    };
+    for line in polylines(&image, &hex(feature_color(1))) {
+        for w in line.windows(2) {
+            let d = (w[1].0 - w[0].0).hypot(w[1].1 - w[0].1);
+            assert!(d < 0.25 * f64::from(plot_w), "a line across the jump: {d}");
+        }
+    }
+    // the depth axis reaches the data's decade
+    let depth = std::fs::read_to_string(tmp.0.join("depth.svg")).unwrap();
+    assert!(depth.contains("1e-15"), "the log axis follows the data");
 }
