@@ -59,6 +59,16 @@ pub struct PredictiveData {
     /// The first fallback's reason, for the summary.
     pub first_fallback: Option<String>,
     task: usize,
+    /// Whether the last command was the MPC's own plan (not a fallback).
+    planned: bool,
+}
+
+impl PredictiveData {
+    /// Whether the last command was the MPC's own plan: then
+    /// [`Predictive::planned_feature`] reads that plan.
+    pub fn planned_now(&self) -> bool {
+        self.planned
+    }
 }
 
 fn joint_limits(world: &World) -> JointLimits {
@@ -121,6 +131,7 @@ impl Predictive {
             fallbacks: 0,
             first_fallback: None,
             task: 0,
+            planned: false,
         })
     }
 
@@ -150,6 +161,7 @@ impl Predictive {
         } else {
             *ibvs_twist
         };
+        d.planned = false;
         let c_v = match c_m_o_model {
             None => {
                 d.fallbacks += 1;
@@ -175,7 +187,10 @@ impl Predictive {
                 };
                 let out = self.mpc.control(&mut d.data, &input, &fallback);
                 match out.outcome {
-                    MpcOutcome::Solved(_) => d.solved += 1,
+                    MpcOutcome::Solved(_) => {
+                        d.solved += 1;
+                        d.planned = true;
+                    }
                     MpcOutcome::Fallback(e) => {
                         d.fallbacks += 1;
                         d.first_fallback.get_or_insert_with(|| e.to_string());

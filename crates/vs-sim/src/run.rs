@@ -287,6 +287,8 @@ impl Simulation {
         // the camera saw it on the first frame it hid
         let mut overlays = self.sensor.occluder_overlays();
         let mut sheet_seen = vec![false; self.sensor.n_sheets()];
+        // the predictive controller's plans asked for by `[output] mpc_horizons`
+        let mut horizons: Vec<crate::log::Horizon> = Vec::new();
         let mut k = 0usize;
         let ended = loop {
             let t = k as f64 * tau;
@@ -376,7 +378,7 @@ impl Simulation {
                             .task(out.task_index)
                             .map_or(&[][..], |t| t.s_star.as_slice());
                         let c_m_o_model = edata.c_m_o_model();
-                        p.command(
+                        let cmd = p.command(
                             d,
                             &mut world,
                             c_m_o_model,
@@ -384,7 +386,24 @@ impl Simulation {
                             &s_used,
                             out.task_index,
                             &out.twist,
-                        )
+                        );
+                        if self.scenario.output.mpc_horizons.contains(&k) && d.planned_now() {
+                            horizons.push(crate::log::Horizon {
+                                k,
+                                t,
+                                steps: (1..=p.horizon())
+                                    .map(|j| {
+                                        (0..n)
+                                            .map(|i| {
+                                                Predictive::planned_feature(d, j, i)
+                                                    .unwrap_or(ImagePoint::new(f64::NAN, f64::NAN))
+                                            })
+                                            .collect()
+                                    })
+                                    .collect(),
+                            });
+                        }
+                        cmd
                     }
                     _ if eye_to_hand => Command::Effector(out.twist),
                     _ => Command::Camera(out.twist),
@@ -543,7 +562,7 @@ impl Simulation {
             period: tau,
             joint_names: world.joint_names().to_vec(),
             overlays,
-            horizons: Vec::new(),
+            horizons,
         };
         let mpc = pdata.as_ref().map(Predictive::stats);
         Ok(RunOutput {

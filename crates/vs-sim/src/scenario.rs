@@ -64,6 +64,22 @@ pub struct Scenario {
     /// path (default), or rendered images, dot detection and tracking.
     #[serde(default)]
     pub measurement: MeasurementSpec,
+    /// What the run's outputs show beyond the defaults (`[output]`).
+    #[serde(default)]
+    pub output: OutputSpec,
+}
+
+/// `[output]`: what the run's outputs show beyond the defaults.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSpec {
+    /// The frames `k` at which the predictive controller's planned feature
+    /// trajectories (its `Np` predicted steps) are drawn in the image-plane
+    /// figure, e.g. `mpc_horizons = [0, 25, 50]`. Only with
+    /// `[control] law = "mpc"`; a frame the run does not reach, or on which
+    /// the controller fell back, draws nothing. Default: none.
+    #[serde(default)]
+    pub mpc_horizons: Vec<usize>,
 }
 
 fn default_period() -> f64 {
@@ -696,6 +712,19 @@ impl Scenario {
             return Err(bad("target.points", "no point".to_string()));
         }
         check_count(&bad, "target.points", self.target.points.len(), MAX_POINTS)?;
+        if !self.output.mpc_horizons.is_empty() && self.control.law != ControlLaw::Mpc {
+            return Err(bad(
+                "output.mpc_horizons",
+                "draws the predictive controller's plans: needs [control] law = \"mpc\""
+                    .to_string(),
+            ));
+        }
+        check_count(
+            &bad,
+            "output.mpc_horizons",
+            self.output.mpc_horizons.len(),
+            MAX_ITEMS,
+        )?;
         for (i, p) in self.target.points.iter().enumerate() {
             check_vec3(&bad, &format!("target.points[{i}]"), p, MAX_DISTANCE_M)?;
         }
