@@ -39,6 +39,23 @@ pub struct MpcRunStats {
     pub first_fallback: Option<String>,
 }
 
+/// What the predictive controller is given each frame.
+#[derive(Clone, Copy, Debug)]
+pub struct MpcFrame<'a> {
+    /// The estimator's pose model `cMo_m` (none: the scheme predicts in the
+    /// image, and the IBVS law drives).
+    pub c_m_o_model: Option<Pose>,
+    /// The running task's desired features.
+    pub s_star: &'a [ImagePoint],
+    /// The features the law used this frame.
+    pub s_current: &'a [ImagePoint],
+    /// The running task's index (a new task resets the warm start).
+    pub task: usize,
+    /// The IBVS law's twist of this frame, the fallback (`c_v` for the
+    /// cameras, `e_v` eye-to-hand).
+    pub ibvs_twist: &'a Twist,
+}
+
 /// The model of the predictive controller of a run.
 #[derive(Clone, Debug)]
 pub struct Predictive {
@@ -138,17 +155,19 @@ impl Predictive {
     /// The frame's command: the MPC's twist, or the IBVS law's
     /// (`ibvs_twist`: `c_v` for the cameras, `e_v` eye-to-hand) when the MPC
     /// falls back (no pose model, infeasible, solver failure).
-    #[allow(clippy::too_many_arguments)]
     pub fn command(
         &self,
         d: &mut PredictiveData,
         world: &mut World,
-        c_m_o_model: Option<Pose>,
-        s_star: &[ImagePoint],
-        s_current: &[ImagePoint],
-        task: usize,
-        ibvs_twist: &Twist,
+        frame: &MpcFrame<'_>,
     ) -> Command {
+        let MpcFrame {
+            c_m_o_model,
+            s_star,
+            s_current,
+            task,
+            ibvs_twist,
+        } = *frame;
         if task != d.task {
             d.task = task;
             d.data.reset();

@@ -15,7 +15,7 @@ use crate::log::{FrameRecord, RunLog, RunSummary};
 use crate::outcome::RunOutcome;
 use crate::predictive::{MpcRunStats, Predictive};
 use crate::scenario::{ControlLaw, MeasurementMode, RigSpec, Scenario};
-use crate::sensor::Sensor;
+use crate::sensor::{AnalyticSensor, FrameTruth, Observation, Sensor};
 use crate::vision::RenderedSensor;
 use crate::world::{Command, World};
 use nalgebra::Point3;
@@ -38,7 +38,7 @@ pub struct Simulation {
     pub name: String,
     scenario: Scenario,
     o_points: Vec<Point3<f64>>,
-    sensor: Sensor,
+    sensor: AnalyticSensor,
     estimator: Estimator,
     ibvs: Ibvs,
     desired: Vec<Pose>,
@@ -112,7 +112,7 @@ impl Simulation {
         let window = scenario
             .window()
             .map_err(|e| invalid(path, "visibility.window", e))?;
-        let sensor = Sensor::new(
+        let sensor = AnalyticSensor::new(
             cam,
             cam_model,
             window,
@@ -283,6 +283,12 @@ impl Simulation {
         let eye_to_hand = matches!(world, World::EyeToHand { .. });
         let velocity_sigma = self.scenario.noise.velocity_sigma;
         let mut rendered = self.rendered.clone();
+        let mut analytic = self.sensor.clone();
+        // the frame's sensor: the rendered one when the scenario asks for it
+        let sensor: &mut dyn Sensor = match rendered.as_mut() {
+            Some(r) => r,
+            None => &mut analytic,
+        };
         // occluders and sheets for the image-plane figure: each sheet where
         // the camera saw it on the first frame it hid
         let mut overlays = self.sensor.occluder_overlays();
@@ -302,40 +308,26 @@ impl Simulation {
                     }
                 }
             }
-            if let Some(r) = rendered.as_mut() {
-                if let Err(e) = r.observe(
-                    k,
-                    t,
-                    &c_m_o,
-                    &w_m_c,
-                    &self.o_points,
-                    &mut rng,
-                    &mut s_true,
-                    &mut z_true,
-                    edata.estimate(),
-                    &mut meas,
-                ) {
-                    break Ended::Failed(format!("vision: {e}"));
-                }
-            } else {
-                self.sensor.observe(
-                    t,
-                    &c_m_o,
-                    &w_m_c,
-                    &self.o_points,
-                    &mut rng,
-                    &mut s_true,
-                    &mut z_true,
-                    &mut meas,
-                );
+            let truth = FrameTruth {
+                k,
+                t,
+                c_m_o: &c_m_o,
+                w_m_c: &w_m_c,
+                o_points: &self.o_points,
+            };
+            let mut observation = Observation {
+                s_true: &mut s_true,
+                z_true: &mut z_true,
+                meas: &mut meas,
+            };
+            if let Err(e) = sensor.observe(&truth, edata.estimate(), &mut rng, &mut observation) {
+                break Ended::Failed(e);
             }
             let report = match self.estimator.correct(&mut edata, &meas) {
                 Ok(r) => r,
                 Err(e) => break Ended::Failed(e.to_string()),
             };
-            if let Some(r) = rendered.as_mut() {
-                r.after_correction(edata.estimate(), edata.c_m_o_model(), &self.o_points);
-            }
+            sensor.after_correction(edata.estimate(), edata.c_m_o_model(), &self.o_points);
             let e_v_c;
             let mount = if eye_to_hand {
                 e_v_c = world.e_v_c_model();
@@ -378,15 +370,14 @@ impl Simulation {
                             .task(out.task_index)
                             .map_or(&[][..], |t| t.s_star.as_slice());
                         let c_m_o_model = edata.c_m_o_model();
-                        let cmd = p.command(
-                            d,
-                            &mut world,
+                        let frame = crate::predictive::MpcFrame {
                             c_m_o_model,
                             s_star,
-                            &s_used,
-                            out.task_index,
-                            &out.twist,
-                        );
+                            s_current: &s_used,
+                            task: out.task_index,
+                            ibvs_twist: &out.twist,
+                        };
+                        let cmd = p.command(d, &mut world, &frame);
                         if self.scenario.output.mpc_horizons.contains(&k) && d.planned_now() {
                             horizons.push(crate::log::Horizon {
                                 k,

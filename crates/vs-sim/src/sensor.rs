@@ -11,7 +11,7 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use vs_geom::{CameraIntrinsics, ImagePoint, ImageWindow, Pixel, Pose, project_point};
-use vs_predict::Measurements;
+use vs_predict::{FeaturesRef, Measurements};
 
 /// Why a feature is not measured in a frame (first reason found, in this order).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -26,6 +26,81 @@ pub enum Hidden {
     BehindSheet,
     /// Dropped by the tracker at random.
     Dropout,
+}
+
+/// The truth of one frame, as a sensor is given it.
+#[derive(Clone, Copy, Debug)]
+pub struct FrameTruth<'a> {
+    /// Frame index.
+    pub k: usize,
+    /// Time, s.
+    pub t: f64,
+    /// True pose of the target in the camera.
+    pub c_m_o: &'a Pose,
+    /// True pose of the camera in the world (for the sheets fixed in it).
+    pub w_m_c: &'a Pose,
+    /// The target's points, object frame.
+    pub o_points: &'a [Point3<f64>],
+}
+
+/// What a sensor fills each frame: the truth of every feature (also when
+/// hidden) and the measurements the estimator sees.
+#[derive(Debug)]
+pub struct Observation<'a> {
+    /// True projections (NaN behind the camera).
+    pub s_true: &'a mut [ImagePoint],
+    /// True depths, m.
+    pub z_true: &'a mut [f64],
+    /// The measurements handed to `Estimator::correct`.
+    pub meas: &'a mut Measurements,
+}
+
+/// A simulated camera and tracker in the loop: the analytic sensor
+/// ([`AnalyticSensor`]) or the rendered one ([`crate::vision::RenderedSensor`]).
+pub trait Sensor {
+    /// Frame `truth.k`: fills `out`. `predicted` is the estimator's estimate
+    /// before this frame's correction (a tracker associates with it).
+    ///
+    /// # Errors
+    ///
+    /// Why the frame could not be measured (then the run fails there).
+    fn observe(
+        &mut self,
+        truth: &FrameTruth<'_>,
+        predicted: FeaturesRef<'_>,
+        rng: &mut ChaCha8Rng,
+        out: &mut Observation<'_>,
+    ) -> Result<(), String>;
+
+    /// After the estimator's correction of this frame (a tracker keeps where
+    /// the next prediction starts from). Default: nothing.
+    fn after_correction(
+        &mut self,
+        _estimate: FeaturesRef<'_>,
+        _c_m_o_model: Option<Pose>,
+        _o_points: &[Point3<f64>],
+    ) {
+    }
+}
+
+impl Sensor for AnalyticSensor {
+    fn observe(
+        &mut self,
+        truth: &FrameTruth<'_>,
+        _predicted: FeaturesRef<'_>,
+        rng: &mut ChaCha8Rng,
+        out: &mut Observation<'_>,
+    ) -> Result<(), String> {
+        AnalyticSensor::observe(self, truth, rng, out);
+        Ok(())
+    }
+}
+
+/// Where the camera and the target are, for [`AnalyticSensor::visibility`].
+struct Placement<'a> {
+    c_m_o: &'a Pose,
+    w_m_o: Pose,
+    w_c: Vector3<f64>,
 }
 
 /// A sheet: a rectangle `centre + a u + b v`, `|a|, |b| <= 1`, in the world frame.
@@ -76,7 +151,7 @@ impl Sheet {
 
 /// The simulated camera and tracker.
 #[derive(Clone, Debug)]
-pub struct Sensor {
+pub struct AnalyticSensor {
     /// True intrinsics (pixels are produced with these).
     pub camera: CameraIntrinsics,
     /// Intrinsics the estimator believes (pixels are converted back with these).
@@ -89,7 +164,7 @@ pub struct Sensor {
     pixel_sigma: f64,
 }
 
-impl Sensor {
+impl AnalyticSensor {
     /// A sensor from its parts.
     pub fn new(
         camera: CameraIntrinsics,
@@ -113,27 +188,20 @@ impl Sensor {
 
     /// Projects the target through the true `c_m_o` and fills the truth
     /// (`s_true`, `z_true`; NaN for points behind the camera) and the
-    /// measurements (visibility, noise). `w_m_c` places the camera in the world
-    /// for the sheets. Allocates nothing.
-    #[allow(clippy::too_many_arguments)]
-    pub fn observe(
-        &self,
-        t: f64,
-        c_m_o: &Pose,
-        w_m_c: &Pose,
-        o_points: &[Point3<f64>],
-        rng: &mut ChaCha8Rng,
-        s_true: &mut [ImagePoint],
-        z_true: &mut [f64],
-        meas: &mut Measurements,
-    ) {
-        let w_c = w_m_c.translation();
-        let w_m_o = w_m_c * c_m_o;
-        for (i, o_p) in o_points.iter().enumerate() {
-            match self.visibility(t, c_m_o, &w_m_o, &w_c, o_p, i, rng) {
+    /// measurements (visibility, noise). `w_m_c` places the camera in the
+    /// world for the sheets. Allocates nothing.
+    pub fn observe(&self, truth: &FrameTruth<'_>, rng: &mut ChaCha8Rng, out: &mut Observation<'_>) {
+        let w_c = truth.w_m_c.translation();
+        let at = Placement {
+            c_m_o: truth.c_m_o,
+            w_m_o: truth.w_m_c * truth.c_m_o,
+            w_c,
+        };
+        for (i, o_p) in truth.o_points.iter().enumerate() {
+            match self.visibility(truth.t, &at, o_p, i, rng) {
                 Ok((s, z, pixel)) => {
-                    s_true[i] = s;
-                    z_true[i] = z;
+                    out.s_true[i] = s;
+                    out.z_true[i] = z;
                     let noisy = if self.pixel_sigma > 0.0 {
                         let du: f64 = StandardNormal.sample(rng);
                         let dv: f64 = StandardNormal.sample(rng);
@@ -144,12 +212,12 @@ impl Sensor {
                     } else {
                         pixel
                     };
-                    meas.set(i, self.camera_model.to_normalized(&noisy));
+                    out.meas.set(i, self.camera_model.to_normalized(&noisy));
                 }
                 Err((s, z, _why)) => {
-                    s_true[i] = s;
-                    z_true[i] = z;
-                    meas.hide(i);
+                    out.s_true[i] = s;
+                    out.z_true[i] = z;
+                    out.meas.hide(i);
                 }
             }
         }
@@ -227,17 +295,16 @@ impl Sensor {
 
     /// Visible: `Ok((s, Z, pixel))`; hidden: `Err((s, Z, why))` with the true
     /// projection (NaN behind the camera).
-    #[allow(clippy::too_many_arguments, clippy::type_complexity)]
+    #[allow(clippy::type_complexity)]
     fn visibility(
         &self,
         t: f64,
-        c_m_o: &Pose,
-        w_m_o: &Pose,
-        w_c: &Vector3<f64>,
+        at: &Placement<'_>,
         o_p: &Point3<f64>,
         index: usize,
         rng: &mut ChaCha8Rng,
     ) -> Result<(ImagePoint, f64, Pixel), (ImagePoint, f64, Hidden)> {
+        let (c_m_o, w_m_o, w_c) = (at.c_m_o, &at.w_m_o, &at.w_c);
         let Ok((s, z)) = project_point(c_m_o, o_p, index) else {
             let c_p = c_m_o.transform_point(o_p);
             return Err((
@@ -314,33 +381,39 @@ mod tests {
             t_start: 1.0,
             t_end: 2.0,
         };
-        let sensor = Sensor::new(cam, cam, window, &[occ], &[], 0.0, 0.0);
+        let sensor = AnalyticSensor::new(cam, cam, window, &[occ], &[], 0.0, 0.0);
         let pts = [Point3::new(0.0, 0.0, 0.0), Point3::new(0.1, 0.0, 0.0)];
         let c_m_o = Pose::from_vector6(&[0.0, 0.0, 0.5, 0.0, 0.0, 0.0]).expect("finite");
         let mut rng = ChaCha8Rng::seed_from_u64(0);
         let mut s = [ImagePoint::default(); 2];
         let mut z = [0.0; 2];
         let mut m = Measurements::new(2);
+        let w_m_c = Pose::identity();
+        let truth = |t| FrameTruth {
+            k: 0,
+            t,
+            c_m_o: &c_m_o,
+            w_m_c: &w_m_c,
+            o_points: &pts,
+        };
         sensor.observe(
-            0.0,
-            &c_m_o,
-            &Pose::identity(),
-            &pts,
+            &truth(0.0),
             &mut rng,
-            &mut s,
-            &mut z,
-            &mut m,
+            &mut Observation {
+                s_true: &mut s,
+                z_true: &mut z,
+                meas: &mut m,
+            },
         );
         assert_eq!(m.visible(), [true, false], "x = 0.2 is outside +-0.12");
         sensor.observe(
-            1.5,
-            &c_m_o,
-            &Pose::identity(),
-            &pts,
+            &truth(1.5),
             &mut rng,
-            &mut s,
-            &mut z,
-            &mut m,
+            &mut Observation {
+                s_true: &mut s,
+                z_true: &mut z,
+                meas: &mut m,
+            },
         );
         assert_eq!(
             m.visible(),

@@ -5,7 +5,7 @@
 //! around where it last saw them). A feature is measured only when it is
 //! associated.
 //!
-//! The analytic [`Sensor`] still runs beside it, without drop-outs or noise,
+//! The analytic [`AnalyticSensor`] still runs beside it, without drop-outs or noise,
 //! as the reference: it gives the truth (`s_true`, `Z`) and says when a
 //! feature's centre is in view. From it come the metrics of
 //! [`VisionSummary`]: wrong associations (a feature given a detection that is
@@ -22,7 +22,7 @@ use crate::error::SimError;
 use crate::scenario::{
     MeasurementSpec, OccluderSpec, Scenario, SheetFrame, SheetSpec, TrackerKind,
 };
-use crate::sensor::Sensor;
+use crate::sensor::{AnalyticSensor, FrameTruth, Observation, Sensor};
 use nalgebra::{Point3, Vector3};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
@@ -220,7 +220,7 @@ fn gating(kind: TrackerKind) -> Gating {
 /// Built once per run; a frame allocates nothing but the sample image.
 #[derive(Clone, Debug)]
 pub struct RenderedSensor {
-    reference: Sensor,
+    reference: AnalyticSensor,
     camera_model: CameraIntrinsics,
     renderer: Renderer,
     detector: Detector,
@@ -257,7 +257,7 @@ impl RenderedSensor {
     /// `o_points`. Errors name `path` and the `measurement` key.
     pub fn new(
         scenario: &Scenario,
-        sensor: &Sensor,
+        sensor: &AnalyticSensor,
         o_points: &[Point3<f64>],
         path: &Path,
     ) -> Result<Self, SimError> {
@@ -315,7 +315,7 @@ impl RenderedSensor {
             .map_err(invalid)
         };
         // the reference: the same camera and visibility rules, no drop-out, no noise
-        let reference = Sensor::new(
+        let reference = AnalyticSensor::new(
             cam,
             sensor.camera_model,
             Some(sensor.window),
@@ -370,20 +370,27 @@ impl RenderedSensor {
     /// predicted positions, and the predicted motion since
     /// [`Self::after_correction`]) and fills `meas` with the associated ones
     /// (pixels back to normalized with the estimator's intrinsics).
-    #[allow(clippy::too_many_arguments)]
     pub fn observe(
         &mut self,
-        k: usize,
-        t: f64,
-        c_m_o: &Pose,
-        w_m_c: &Pose,
-        o_points: &[Point3<f64>],
-        rng: &mut ChaCha8Rng,
-        s_true: &mut [ImagePoint],
-        z_true: &mut [f64],
+        truth: &FrameTruth<'_>,
         predicted: FeaturesRef<'_>,
-        meas: &mut Measurements,
+        rng: &mut ChaCha8Rng,
+        out: &mut Observation<'_>,
     ) -> Result<(), VisionError> {
+        let FrameTruth {
+            k,
+            t,
+            c_m_o,
+            w_m_c,
+            o_points: _,
+        } = *truth;
+        let Observation {
+            s_true,
+            z_true,
+            meas,
+        } = out;
+        let (s_true, z_true, meas): (&mut [ImagePoint], &mut [f64], &mut Measurements) =
+            (s_true, z_true, meas);
         let n = self.n;
         if predicted.len() != n || meas.len() != n || s_true.len() != n || z_true.len() != n {
             return Err(VisionError::LengthMismatch {
@@ -397,14 +404,13 @@ impl RenderedSensor {
             });
         }
         self.reference.observe(
-            t,
-            c_m_o,
-            w_m_c,
-            o_points,
+            truth,
             rng,
-            s_true,
-            z_true,
-            &mut self.ref_meas,
+            &mut Observation {
+                s_true,
+                z_true,
+                meas: &mut self.ref_meas,
+            },
         );
         self.active_occluders(t, c_m_o, w_m_c);
         let scene = Scene {
@@ -615,4 +621,26 @@ pub fn write_sample_image(dir: &Path, image: &RgbImage) -> Result<(), SimError> 
         path,
         reason: e.to_string(),
     })
+}
+
+impl Sensor for RenderedSensor {
+    fn observe(
+        &mut self,
+        truth: &FrameTruth<'_>,
+        predicted: FeaturesRef<'_>,
+        rng: &mut ChaCha8Rng,
+        out: &mut Observation<'_>,
+    ) -> Result<(), String> {
+        RenderedSensor::observe(self, truth, predicted, rng, out)
+            .map_err(|e| format!("vision: {e}"))
+    }
+
+    fn after_correction(
+        &mut self,
+        estimate: FeaturesRef<'_>,
+        c_m_o_model: Option<Pose>,
+        o_points: &[Point3<f64>],
+    ) {
+        RenderedSensor::after_correction(self, estimate, c_m_o_model, o_points);
+    }
 }
