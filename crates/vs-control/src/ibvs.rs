@@ -23,7 +23,7 @@ pub(crate) struct TaskModel {
     /// `L*_i^T L*_i`, for the normal equations of `Drop` and `Weight`.
     pub(crate) gram: Vec<Matrix6<f64>>,
     /// `s*` and `1/Z*` as separate arrays, for
-    /// [`vs_geom::interaction_error_sums`].
+    /// `crate::sums::interaction_error_sums`.
     pub(crate) x_star: Vec<f64>,
     pub(crate) y_star: Vec<f64>,
     pub(crate) inv_z_star: Vec<f64>,
@@ -36,7 +36,7 @@ pub(crate) struct TaskModel {
     pub(crate) p: Matrix6<f64>,
     /// For fewer than [`PINV_COLUMNS_BELOW`] features: per feature `i`, the
     /// columns `2i` and `2i + 1` of `L*^+` (resp. of the damped inverse), as
-    /// [`vs_geom::column_pairs_error_product`] reads them (entries 0..6 the
+    /// `crate::sums::column_pairs_error_product` reads them (entries 0..6 the
     /// column of `e_ix`, 8..14 that of `e_iy`, zero padding); the law is then
     /// `sum_i K_i e_i` in one vectorised pass (empty otherwise).
     pub(crate) pinv_columns: Vec<[f64; 16]>,

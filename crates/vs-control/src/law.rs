@@ -20,7 +20,7 @@
 //!    are read in one pass over the features, `q = sum_i K_i e_i`; from 16,
 //!    `q = P L*^T e` with `P = (L*^T L*)^+` formed at construction and
 //!    `L*^T e` summed in one vectorised pass from `s*` and `1/Z*`
-//!    ([`vs_geom::interaction_error_sums`]), so that no `2N`-column matrix is
+//!    (`sums.rs`, on vs-geom's public kernels), so that no `2N`-column matrix is
 //!    read per frame. Both passes also give `|e|` and `|e|_inf`.
 //! 2. Otherwise the 6 x 6 normal equations `(A^T A) q = A^T b`, `A = W Lhat`,
 //!    `b = W e`, accumulated feature by feature (for `Desired` from the
@@ -44,12 +44,14 @@ use crate::data::{IbvsData, TaskStart};
 use crate::error::{ControlError, Result};
 use crate::ibvs::{Ibvs, TaskModel};
 use crate::mount::Mount;
+use crate::sums::{column_pairs_error_product, interaction_error_sums};
 use crate::task::{Status, StopOutcome};
 use crate::weight::visibility_weight;
 use nalgebra::{Matrix2x6, Matrix6, Vector2, Vector6};
 use vs_geom::{
     DEFAULT_RCOND, FAST_PATH_MIN_PIVOT_RATIO, FeaturesRef, ImagePoint, MIN_DEPTH, Twist,
-    column_pairs_error_product, interaction_error_sums, ldlt_solve6, point_interaction,
+    kernels::{Xy, Xyz},
+    ldlt_solve6, point_interaction,
 };
 
 /// How a frame's `Lhat^+ W e` was computed (see the module docs).
@@ -260,13 +262,15 @@ impl Ibvs {
     /// by the vectorised [`interaction_error_sums`] (both are `L*^+ e`: see
     /// `TaskModel::p`).
     fn desired_law(task: &TaskModel, f: &FeaturesRef<'_>) -> Result<DesiredLaw> {
-        let (x_star, y_star) = (&task.x_star, &task.y_star);
+        let features = Xy::new([f.x(), f.y()])?;
         let (q, sums) = if task.pinv_columns.is_empty() {
-            let sums = interaction_error_sums(x_star, y_star, &task.inv_z_star, f.x(), f.y())?;
+            let desired = Xyz::new([&task.x_star, &task.y_star, &task.inv_z_star])?;
+            let sums = interaction_error_sums(desired, features)?;
             (task.p * sums.l_t_e, sums)
         } else {
             // K e over the stored columns of L*^+ (its `l_t_e` is K e)
-            let k_e = column_pairs_error_product(&task.pinv_columns, x_star, y_star, f.x(), f.y())?;
+            let desired = Xy::new([&task.x_star, &task.y_star])?;
+            let k_e = column_pairs_error_product(&task.pinv_columns, desired, features)?;
             (k_e.l_t_e, k_e)
         };
         let law = DesiredLaw {

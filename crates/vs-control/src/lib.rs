@@ -75,6 +75,7 @@ mod gain;
 mod ibvs;
 mod law;
 mod mount;
+mod sums;
 mod task;
 mod weight;
 

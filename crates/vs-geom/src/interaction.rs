@@ -159,60 +159,6 @@ pub fn c_m_o_rate(c_m_o: &Pose, c_v: &Twist) -> Vector6<f64> {
     Vector6::new(dt.x, dt.y, dt.z, dr.x, dr.y, dr.z)
 }
 
-/// Eqs (4)(5) of the paper over features stored as x / y / Z arrays: one
-/// Euler step of length `tau` under the camera twist `c_v` (camera frame,
-/// target static),
-///
-/// `s_i <- s_i + tau L_s(s_i, Z_i) c_v`, `Z_i <- Z_i + tau L_Z(s_i, Z_i) c_v`
-///
-/// (eqs (3), (7)), written into `(out_x, out_y, out_z)`, vectorised
-/// ([`crate::kernels::interaction::euler_step`]). Returns `Ok(true)` when every new depth is above `min_depth`
-/// and every output finite; `Ok(false)` otherwise (the outputs are written and
-/// the caller locates the feature).
-///
-/// ```
-/// use vs_geom::{ImagePoint, Twist, euler_step_soa, point_interaction, depth_interaction};
-/// let (x, y, z) = ([0.1, -0.2], [0.0, 0.05], [1.0, 1.5]);
-/// let c_v = Twist::new([0.0, 0.01, 0.1], [0.02, 0.0, -0.1]);
-/// let (mut ox, mut oy, mut oz) = ([0.0; 2], [0.0; 2], [0.0; 2]);
-/// assert!(euler_step_soa(&x, &y, &z, &c_v, 0.01, &mut ox, &mut oy, &mut oz, 1e-6).unwrap());
-/// // the same as the interaction matrices of feature 1
-/// let s = ImagePoint::new(x[1], y[1]);
-/// let ds = point_interaction(&s, z[1]) * c_v.to_vector6() * 0.01;
-/// let dz = depth_interaction(&s, z[1]) * c_v.to_vector6() * 0.01;
-/// assert!((ox[1] - (x[1] + ds[0])).abs() < 1e-15 && (oz[1] - (z[1] + dz[0])).abs() < 1e-15);
-/// ```
-///
-/// # Errors
-///
-/// Slices of different lengths (`DimensionMismatch`).
-#[allow(clippy::too_many_arguments)]
-pub fn euler_step_soa(
-    x: &[f64],
-    y: &[f64],
-    z: &[f64],
-    c_v: &crate::Twist,
-    tau: f64,
-    out_x: &mut [f64],
-    out_y: &mut [f64],
-    out_z: &mut [f64],
-    min_depth: f64,
-) -> crate::Result<bool> {
-    check_lengths!(
-        x.len(),
-        [
-            ("features y", y.len()),
-            ("depths", z.len()),
-            ("output x", out_x.len()),
-            ("output y", out_y.len()),
-            ("output depths", out_z.len()),
-        ],
-    )?;
-    let features = crate::kernels::Xyz::truncated([x, y, z]);
-    let out = crate::kernels::XyzMut::truncated([out_x, out_y, out_z]);
-    crate::kernels::interaction::euler_step(features, c_v, tau, out, min_depth)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

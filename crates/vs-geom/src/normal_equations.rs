@@ -21,7 +21,7 @@
 use crate::camera::ImagePoint;
 use crate::error::Result;
 use crate::kernels::normal_equations::{N_SUMS, NormalSums, PointTermSums};
-use crate::kernels::{Xy, Xyz, dispatch};
+use crate::kernels::{Xy, Xyz};
 use crate::ldlt6::{IllConditioned, PACKED, packed_index, solve_packed};
 use nalgebra::{Matrix6, RowVector6, Vector6};
 
@@ -256,50 +256,6 @@ impl NormalEquations {
         }
     }
 
-    /// The normal equations of measured points `(x_i, y_i)` at inverse
-    /// depths `1/Z_i` with measurements `(sx_i, sy_i)` (an empty system plus
-    /// those points) and their solution by [`Self::try_solve`], in one
-    /// vectorised call: what one Gauss-Newton update of a pose from measured
-    /// points needs (eq (10)). The sums go from the vector kernel to the 6 x 6
-    /// solve without a round trip through memory, and the solve is compiled
-    /// for the same instruction set as the kernel.
-    ///
-    /// ```
-    /// use vs_geom::NormalEquations;
-    /// let (x, y) = ([-0.1, 0.1, 0.1, -0.1], [-0.1, -0.1, 0.1, 0.1]);
-    /// let (iz, sx, sy) = ([2.0, 2.0, 2.5, 2.5], [-0.09, 0.11, 0.11, -0.09], y);
-    /// let step = NormalEquations::solve_measured_points_inv_depth(&x, &y, &iz, &sx, &sy, 1e-8)?;
-    /// let mut ne = NormalEquations::new();
-    /// let z = iz.map(|iz| 1.0 / iz);
-    /// let sq = ne.add_measured_points(&x, &y, &z, &sx, &sy)?;
-    /// assert!((step.sum_sq - sq).abs() < 1e-18 && (step.normal_equations.jtj() - ne.jtj()).norm() < 1e-12);
-    /// assert!((step.solution.unwrap() - ne.try_solve(1e-8).unwrap()).norm() < 1e-12);
-    /// # Ok::<(), vs_geom::GeomError>(())
-    /// ```
-    ///
-    /// # Errors
-    ///
-    /// Slices of different lengths (`DimensionMismatch`). A refused solve is
-    /// not an error: it is in [`MeasuredSolve::solution`].
-    pub fn solve_measured_points_inv_depth(
-        x: &[f64],
-        y: &[f64],
-        inv_z: &[f64],
-        sx: &[f64],
-        sy: &[f64],
-        min_pivot_ratio: f64,
-    ) -> Result<MeasuredSolve> {
-        let (points, meas) = check_measured(x, y, ("inverse depths", inv_z), sx, sy)?;
-        let sums = NormalSums::measured_inv_depth(points, meas)?;
-        Ok(dispatch(
-            points.len(),
-            SolveMeasured {
-                sums,
-                min_pivot_ratio,
-            },
-        ))
-    }
-
     /// Solves by `L D L^T` when the pivot ratio exceeds `min_pivot_ratio`;
     /// `None` otherwise (fewer than 6 rows, rank deficiency, poor conditioning).
     pub fn solve(&self, min_pivot_ratio: f64) -> Option<Vector6<f64>> {
@@ -374,46 +330,12 @@ fn sums_update(k: &[f64; N_SUMS]) -> ([f64; PACKED], [f64; 6]) {
     (upd, [k[17], k[18], k[19], k[20], k[21], k[22]])
 }
 
-/// What [`NormalEquations::solve_measured_points_inv_depth`] returns.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct MeasuredSolve {
-    /// The normal equations of the points.
-    pub normal_equations: NormalEquations,
-    /// `sum_i |s_i - (x_i, y_i)|^2`, the squared norm of the residual.
-    pub sum_sq: f64,
-    /// Their solution, or why [`NormalEquations::try_solve`] refused it.
-    pub solution: core::result::Result<Vector6<f64>, IllConditioned>,
-}
-
-/// The kernel of [`NormalEquations::solve_measured_points_inv_depth`]: the
-/// sums, then the system and its solve, under one instruction set.
-struct SolveMeasured<'a> {
-    sums: NormalSums<'a, true, true>,
-    min_pivot_ratio: f64,
-}
-
-impl pulp::WithSimd for SolveMeasured<'_> {
-    type Output = MeasuredSolve;
-
-    #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, simd: S) -> MeasuredSolve {
-        let sums = self.sums.with_simd(simd);
-        let normal_equations = NormalEquations::from_point_sums(&sums);
-        MeasuredSolve {
-            normal_equations,
-            sum_sq: sums.sum_sq,
-            solution: normal_equations.try_solve(self.min_pivot_ratio),
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::GeomError;
     use crate::interaction::{point_interaction, stack_point_interaction};
     use crate::pinv::{DEFAULT_RCOND, pinv};
-    use crate::residual_sum_sq;
     use nalgebra::{DMatrix, DVector};
     use proptest::prelude::*;
 
@@ -501,9 +423,7 @@ mod tests {
 
         /// The measured form equals `add_points` with the residuals formed
         /// beforehand, and returns their squared norm (1e-12 relative, as
-        /// `batch_equals_point_by_point`); `residual_sum_sq` gives the same
-        /// norm; the fused solve equals the separate one (1e-12 relative:
-        /// `1/Z` given instead of divided, the same sums otherwise).
+        /// `batch_equals_point_by_point`).
         #[test]
         fn measured_equals_residual_form(pts in prop::collection::vec((-0.5..0.5f64, -0.5..0.5f64, 0.2..3.0f64, -0.1..0.1f64, -0.1..0.1f64), 0..23)) {
             let col = |k: usize| -> Vec<f64> {
@@ -520,17 +440,10 @@ mod tests {
             b.add_points(&x, &y, &z, &ex, &ey).expect("sizes");
             let expected: f64 = ex.iter().chain(&ey).map(|e| e * e).sum();
             prop_assert!((sq - expected).abs() <= 1e-12 * expected.max(1e-300));
-            let sq2 = residual_sum_sq(&x, &y, &sx, &sy).expect("sizes");
-            prop_assert!((sq2 - expected).abs() <= 1e-12 * expected.max(1e-300));
             prop_assert_eq!(a.rows(), b.rows());
             let scale = b.jtj().norm().max(1e-300);
             prop_assert!((a.jtj() - b.jtj()).norm() <= 1e-12 * scale);
             prop_assert!((a.jte() - b.jte()).norm() <= 1e-12 * (b.jte().norm() + 1e-300));
-            let iz: Vec<f64> = z.iter().map(|z| 1.0 / z).collect();
-            let step = NormalEquations::solve_measured_points_inv_depth(&x, &y, &iz, &sx, &sy, 1e-8).expect("sizes");
-            prop_assert!((step.sum_sq - sq).abs() <= 1e-15 * sq.max(1e-300));
-            prop_assert!((step.normal_equations.jtj() - a.jtj()).norm() <= 1e-15 * scale);
-            prop_assert_eq!(step.solution.is_ok(), a.try_solve(1e-8).is_ok());
         }
     }
 
@@ -579,20 +492,6 @@ mod tests {
                     what: "depths",
                     expected: 4,
                     got: 3
-                }
-            ),
-            "{e}"
-        );
-        let e = NormalEquations::solve_measured_points_inv_depth(
-            &[0.0; 4], &[0.0; 4], &[1.0; 4], &[0.0; 4], &[0.0; 5], 1e-8,
-        )
-        .unwrap_err();
-        assert!(
-            matches!(
-                e,
-                GeomError::DimensionMismatch {
-                    what: "measurements y",
-                    ..
                 }
             ),
             "{e}"

@@ -2,7 +2,7 @@
 
 use crate::camera::ImagePoint;
 use crate::error::{GeomError, Result};
-use crate::kernels::{self, Xy, Xyz, XyzMut, projection::ProjectionOut};
+use crate::kernels::{self, Xyz, XyzMut, projection::ProjectionOut};
 use crate::pose::Pose;
 use nalgebra::Point3;
 
@@ -128,78 +128,6 @@ pub fn project_points_soa(
     kernels::projection::project(c_m_o, o, out, None).map(|_| ())
 }
 
-/// As [`project_points_soa`], with the inverse depths `inv_z[i] = 1/Z_i` too
-/// (the reciprocal the projection computes anyway), for
-/// [`crate::NormalEquations::solve_measured_points_inv_depth`], which then
-/// needs no division.
-///
-/// ```
-/// use vs_geom::{Pose, project_points_soa_inv_depth};
-/// # fn main() -> Result<(), vs_geom::GeomError> {
-/// let c_m_o = Pose::from_vector6(&[0.0, 0.0, 0.5, 0.0, 0.0, 0.0])?;
-/// let (ox, oy, oz) = ([0.05, -0.05], [-0.05, 0.05], [0.0, 0.1]);
-/// let (mut sx, mut sy, mut z, mut iz) = ([0.0; 2], [0.0; 2], [0.0; 2], [0.0; 2]);
-/// project_points_soa_inv_depth(&c_m_o, &ox, &oy, &oz, &mut sx, &mut sy, &mut z, &mut iz)?;
-/// assert!((iz[1] - 1.0 / 0.6).abs() < 1e-15 && (z[1] - 0.6).abs() < 1e-15);
-/// # Ok(()) }
-/// ```
-#[allow(clippy::too_many_arguments)]
-pub fn project_points_soa_inv_depth(
-    c_m_o: &Pose,
-    o_x: &[f64],
-    o_y: &[f64],
-    o_z: &[f64],
-    s_x: &mut [f64],
-    s_y: &mut [f64],
-    z: &mut [f64],
-    inv_z: &mut [f64],
-) -> Result<()> {
-    let o = object_points(o_x, o_y, o_z)?;
-    check_lengths!(o.len(), [("inverse depths buffer", inv_z.len())])?;
-    let out = ProjectionOut::FeaturesInvDepth(features_buffer(o.len(), s_x, s_y, z)?, inv_z);
-    kernels::projection::project(c_m_o, o, out, None).map(|_| ())
-}
-
-/// The depths `z[i] = Z_i` of the points (object frame, x / y / z arrays)
-/// seen through `c_m_o` and, in the same pass, the squared norm of the
-/// residual of their features to measurements `(m_x, m_y)`, without storing
-/// the features: what the last Gauss-Newton update of a pose needs when
-/// every feature is measured. Errors as [`project_points_soa`].
-///
-/// ```
-/// use vs_geom::{Pose, project_depths_soa_measured};
-/// # fn main() -> Result<(), vs_geom::GeomError> {
-/// let c_m_o = Pose::from_vector6(&[0.0, 0.0, 0.5, 0.0, 0.0, 0.0])?;
-/// let (ox, oy, oz) = ([0.05, -0.05], [-0.05, 0.05], [0.0, 0.1]);
-/// let mut z = [0.0; 2];
-/// let (mx, my) = ([0.1, -0.05 / 0.6], [-0.1, 0.05 / 0.6]);
-/// let sq = project_depths_soa_measured(&c_m_o, &ox, &oy, &oz, &mut z, &mx, &my)?;
-/// assert!(sq < 1e-30 && (z[1] - 0.6).abs() < 1e-15);
-/// # Ok(()) }
-/// ```
-pub fn project_depths_soa_measured(
-    c_m_o: &Pose,
-    o_x: &[f64],
-    o_y: &[f64],
-    o_z: &[f64],
-    z: &mut [f64],
-    m_x: &[f64],
-    m_y: &[f64],
-) -> Result<f64> {
-    let o = object_points(o_x, o_y, o_z)?;
-    let n = o.len();
-    check_lengths!(
-        n,
-        [
-            ("depths buffer", z.len()),
-            ("measurements x", m_x.len()),
-            ("measurements y", m_y.len()),
-        ],
-    )?;
-    let m = Xy::truncated([m_x, m_y]);
-    kernels::projection::project(c_m_o, o, ProjectionOut::Depths(z), Some(m))
-}
-
 /// The view of the object points, named in a length error.
 #[inline(always)]
 fn object_points<'a>(o_x: &'a [f64], o_y: &'a [f64], o_z: &'a [f64]) -> Result<Xyz<'a>> {
@@ -251,24 +179,6 @@ mod tests {
             let n = pts.len();
             let (mut sx, mut sy, mut z) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
             project_points_soa(&c_m_o, &ox, &oy, &oz, &mut sx, &mut sy, &mut z).expect("in front");
-            // the inverse-depth form writes the same values and 1/Z
-            let (mut sx2, mut sy2, mut z2, mut iz) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-            project_points_soa_inv_depth(&c_m_o, &ox, &oy, &oz, &mut sx2, &mut sy2, &mut z2, &mut iz).expect("in front");
-            for i in 0..n {
-                prop_assert!((sx2[i] - sx[i]).abs() <= 0.0 && (sy2[i] - sy[i]).abs() <= 0.0 && (z2[i] - z[i]).abs() <= 0.0);
-                prop_assert!((iz[i] * z[i] - 1.0).abs() <= 2.0 * f64::EPSILON);
-            }
-            // the depth-only form with measurements: the same depths, and the
-            // residual of the features (1e-14 relative: the same squares
-            // summed in lanes)
-            let (mx, my): (Vec<f64>, Vec<f64>) = (0..n).map(|i| (sx[i] + 0.01 * (i as f64).sin(), sy[i] - 0.02)).unzip();
-            let expected = crate::residual_sum_sq(&sx, &sy, &mx, &my).expect("sizes");
-            let mut z3 = vec![0.0; n];
-            let sq3 = project_depths_soa_measured(&c_m_o, &ox, &oy, &oz, &mut z3, &mx, &my).expect("in front");
-            prop_assert!((sq3 - expected).abs() <= 1e-14 * expected);
-            for i in 0..n {
-                prop_assert!((z3[i] - z[i]).abs() <= 0.0);
-            }
             for i in 0..n {
                 let (s, zi) = project_point(&c_m_o, &Point3::new(ox[i], oy[i], oz[i]), i).expect("in front");
                 prop_assert!((sx[i] - s.x).abs() <= 1e-15 * (1.0 + s.x.abs()));

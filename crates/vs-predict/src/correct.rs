@@ -20,15 +20,17 @@
 use crate::error::{PredictError, Result};
 use crate::estimator::LINE_SEARCH_HALVINGS;
 use crate::estimator::{Estimator, EstimatorData, measured_buffer};
+use crate::fused::solve_measured;
 use crate::measurements::Measurements;
 use crate::recovery::Recovery;
 use crate::report::{CorrectionReport, FallbackReason};
 use crate::scheme::{Correction, Prediction};
 use crate::workspace::{MEASURED_SLOT, MeasuredRows};
 use nalgebra::Vector6;
+use vs_geom::kernels::reduce::residual_sum_sq;
+use vs_geom::kernels::{Xy, Xyz};
 use vs_geom::{
     GeomError, IllConditioned, MEstimator, NormalEquations, Pose, Twist, point_interaction,
-    residual_sum_sq,
 };
 
 impl Estimator {
@@ -207,7 +209,7 @@ impl Estimator {
                 solved = step;
                 Ok(wsq)
             } else if solve {
-                NormalEquations::solve_measured_points_inv_depth(x, y, iz, mx, my, ratio).map(
+                solve_measured(Xyz::truncated([x, y, iz]), Xy::truncated([mx, my]), ratio).map(
                     |step| {
                         solved = Some(step.solution);
                         step.sum_sq
@@ -216,7 +218,7 @@ impl Estimator {
             } else if let Some(sq) = fused_sq.take() {
                 Ok(sq)
             } else {
-                residual_sum_sq(x, y, mx, my)
+                residual_sum_sq(Xy::truncated([x, y]), Xy::truncated([mx, my]))
             }
             .map_err(|e| PredictError::geom("pose correction (10): normal equations", e))?;
             if it == 0 {
@@ -376,7 +378,9 @@ impl Estimator {
         }
         let sq = if m == n {
             // the measurement arrays are read as they are
-            residual_sum_sq(fx, fy, mx, my).map_err(|e| PredictError::geom("innovation", e))?
+            Xy::new([fx, fy])
+                .and_then(|f| residual_sum_sq(f, Xy::new([mx, my])?))
+                .map_err(|e| PredictError::geom("innovation", e))?
         } else {
             let mut sq = 0.0;
             let packed = (0..n).filter(|&i| visible[i]);

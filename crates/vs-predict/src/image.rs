@@ -3,6 +3,7 @@
 use crate::workspace::Projection;
 use nalgebra::Vector6;
 use vs_geom::ImagePoint;
+use vs_geom::kernels::{Xyz, XyzMut};
 
 /// Eqs (4)(5) of the paper for one feature: one Euler step of length `tau` of
 /// the feature `s` and its depth `Z` under the camera twist `c_v` (camera frame,
@@ -44,7 +45,7 @@ pub fn image_step(s: &ImagePoint, z: f64, c_v: &Vector6<f64>, tau: f64) -> (Imag
 const KERNEL_FROM: usize = 8;
 
 /// Eqs (4)(5) over all features: `out` receives one Euler step of every
-/// `(x_i, y_i, z_i)` ([`vs_geom::euler_step_soa`], vectorised, from
+/// `(x_i, y_i, z_i)` (`crate::fused::euler_step`, vectorised, from
 /// `KERNEL_FROM` features; [`image_step`] in a loop below). Returns the index
 /// of the first feature whose predicted depth is not above `min_depth` or
 /// whose prediction is not finite (searched only when the step's check fails).
@@ -69,9 +70,9 @@ pub(crate) fn image_step_all(
         }
         ok
     } else {
-        let c_v = vs_geom::Twist::from_vector6(c_v);
-        let (x, y, z) = (&x[..n], &y[..n], &z[..n]);
-        vs_geom::euler_step_soa(x, y, z, &c_v, tau, ox, oy, oz, min_depth) == Ok(true)
+        let features = Xyz::truncated([&x[..n], &y[..n], &z[..n]]);
+        let out = XyzMut::truncated([ox, oy, oz]);
+        crate::fused::euler_step(features, &(*c_v).into(), tau, out, min_depth) == Ok(true)
     };
     if ok {
         return Ok(());

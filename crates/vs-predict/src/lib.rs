@@ -71,6 +71,7 @@
 mod correct;
 mod error;
 mod estimator;
+mod fused;
 mod image;
 mod measurements;
 mod motion;

@@ -4,6 +4,8 @@
 use crate::error::{PredictError, Result};
 use crate::workspace::Projection;
 use nalgebra::Point3;
+use vs_geom::kernels::projection::{ProjectionOut, project};
+use vs_geom::kernels::{Xy, Xyz, XyzMut};
 use vs_geom::{FeatureEstimate, GeomError, ImagePoint, MIN_DEPTH, Pose};
 
 /// The N points of the target in the object frame, stored both as points and as
@@ -102,23 +104,23 @@ impl Target {
         Ok(())
     }
 
+    /// The object points as separate x / y / z arrays (one length by
+    /// construction).
+    #[inline(always)]
+    fn soa(&self) -> Xyz<'_> {
+        Xyz::truncated([&self.x, &self.y, &self.z])
+    }
+
     /// Eqs (1)(2) into separate arrays (the vectorised path of
-    /// [`vs_geom::project_points_soa`]), with the errors of [`Self::project`].
+    /// [`vs_geom::kernels::projection::project`], with the inverse depths), with the errors of [`Self::project`].
     pub(crate) fn project_soa(
         &self,
         c_m_o: &Pose,
         out: &mut Projection,
     ) -> core::result::Result<(), GeomError> {
-        vs_geom::project_points_soa_inv_depth(
-            c_m_o,
-            &self.x,
-            &self.y,
-            &self.z,
-            &mut out.x,
-            &mut out.y,
-            &mut out.z,
-            &mut out.iz,
-        )
+        let features = XyzMut::new([&mut out.x, &mut out.y, &mut out.z])?;
+        let out = ProjectionOut::FeaturesInvDepth(features, &mut out.iz);
+        project(c_m_o, self.soa(), out, None).map(|_| ())
     }
 
     /// The depths of [`Self::project_soa`] into `out.z` only, with the squared
@@ -131,7 +133,13 @@ impl Target {
         mx: &[f64],
         my: &[f64],
     ) -> core::result::Result<f64, GeomError> {
-        vs_geom::project_depths_soa_measured(c_m_o, &self.x, &self.y, &self.z, &mut out.z, mx, my)
+        let measurements = Xy::new([mx, my])?;
+        project(
+            c_m_o,
+            self.soa(),
+            ProjectionOut::Depths(&mut out.z),
+            Some(measurements),
+        )
     }
 
     /// Eq (2) for the depths only: writes `Z_i = f_Z(x)` into `out[i].z`, with

@@ -17,23 +17,10 @@ use vs_predict::{
 
 /// The paper's eye-in-hand target: a 10 cm square.
 fn square() -> Vec<Point3<f64>> {
-    vec![
-        Point3::new(-0.05, -0.05, 0.0),
-        Point3::new(0.05, -0.05, 0.0),
-        Point3::new(0.05, 0.05, 0.0),
-        Point3::new(-0.05, 0.05, 0.0),
-    ]
+    vs_testkit::fixtures::square().to_vec()
 }
 
-/// The paper's true initial pose x(t0).
-fn x_true() -> Pose {
-    Pose::from_vector6(&[-0.072, -0.035, 1.21, -0.35, 0.34, 0.050]).unwrap()
-}
-
-/// The paper's wrong initial model x_m(t0).
-fn x_wrong() -> Pose {
-    Pose::from_vector6(&[0.0, 0.0, 2.0, 0.0, 0.0, 0.79]).unwrap()
-}
+use vs_testkit::fixtures::{x_true, x_wrong};
 
 fn project(c_m_o: &Pose, pts: &[Point3<f64>]) -> (Vec<ImagePoint>, Vec<f64>) {
     let mut s = vec![ImagePoint::default(); pts.len()];

@@ -14,18 +14,10 @@ use vs_predict::{
 };
 
 fn square() -> Vec<Point3<f64>> {
-    vec![
-        Point3::new(-0.05, -0.05, 0.0),
-        Point3::new(0.05, -0.05, 0.0),
-        Point3::new(0.05, 0.05, 0.0),
-        Point3::new(-0.05, 0.05, 0.0),
-    ]
+    vs_testkit::fixtures::square().to_vec()
 }
 
-/// The paper's wrong initial model x_m(t0).
-fn x_wrong() -> Pose {
-    Pose::from_vector6(&[0.0, 0.0, 2.0, 0.0, 0.0, 0.79]).unwrap()
-}
+use vs_testkit::fixtures::x_wrong;
 
 /// The `[pose]` bounds of the bundled paper-conclusion campaign.
 const POSE_MIN: [f64; 6] = [-0.172, -0.135, 0.9, -0.5, 0.19, -0.1];
@@ -236,7 +228,7 @@ fn planar_ambiguity_resolved_by_the_motion() {
             continue;
         }
         found += 1;
-        let mut data = EstimatorData::new(&rec, &x_wrong_far()).unwrap();
+        let mut data = EstimatorData::new(&rec, &x_wrong()).unwrap();
         let r = rec.correct(&mut data, &meas).unwrap();
         assert!(r.reinitialised);
         let (_, dr0) = data.c_m_o_model().unwrap().distance(&truth0);
@@ -275,10 +267,6 @@ fn planar_ambiguity_resolved_by_the_motion() {
     assert!(found > 0, "no noise draw made the flip the better fit");
     // the case is a real trap: the plain step stays on the flip in some
     assert!(plain_lost > 0);
-}
-
-fn x_wrong_far() -> Pose {
-    Pose::from_vector6(&[0.0, 0.0, 2.0, 0.0, 0.0, 0.79]).unwrap()
 }
 
 /// A 4 x 4 grid of 16 points (30 cm), static camera, 20 % of the measurements

@@ -274,6 +274,9 @@ pub struct PyIbvs {
 impl PyIbvs {
     #[new]
     #[pyo3(signature = (tasks, *, gain=None, interaction="desired", missing="predict", rcond=None, mu=None, v_max=1.0, w_max=core::f64::consts::FRAC_PI_2, continuity_mu=None, min_points=3, camera=None, weight_window=None, weight_border=20.0, stop=None))]
+    // The Python constructor's keyword arguments: pyo3 maps each keyword to one
+    // parameter, so the signature is the Python API (a struct would hide the
+    // keywords from Python's help and from its error messages).
     #[allow(clippy::too_many_arguments)]
     fn new(
         tasks: &Bound<'_, PyAny>,

@@ -34,6 +34,9 @@ pub struct PyDetector {
 impl PyDetector {
     #[new]
     #[pyo3(signature = (width, height, *, threshold=130, background=40, min_area=3, max_area=20_000, max_detections=64, dark=false))]
+    // The Python constructor's keyword arguments: pyo3 maps each keyword to one
+    // parameter, so the signature is the Python API (a struct would hide the
+    // keywords from Python's help and from its error messages).
     #[allow(clippy::too_many_arguments)]
     fn new(
         width: u32,

@@ -6,25 +6,9 @@ use nalgebra::Point3;
 use vs_control::{ControlOutput, Ibvs, IbvsConfig, IbvsData, Mount, Status, StopRule, Task};
 use vs_geom::{FeatureState, ImagePoint, Pose, project_points};
 
-/// The paper's eye-in-hand target: a 10 cm square, object frame, metres.
-pub fn square() -> [Point3<f64>; 4] {
-    [
-        Point3::new(-0.05, -0.05, 0.0),
-        Point3::new(0.05, -0.05, 0.0),
-        Point3::new(0.05, 0.05, 0.0),
-        Point3::new(-0.05, 0.05, 0.0),
-    ]
-}
-
-/// The paper's initial pose x(t0) (cMo).
-pub fn c_m_o_initial() -> Pose {
-    Pose::from_vector6(&[-0.072, -0.035, 1.21, -0.35, 0.34, 0.050]).expect("finite")
-}
-
-/// The desired pose: target centred, parallel to the image plane, Z* = 0.5 m.
-pub fn c_m_o_desired() -> Pose {
-    Pose::from_vector6(&[0.0, 0.0, 0.5, 0.0, 0.0, 0.0]).expect("finite")
-}
+/// The paper's eye-in-hand target (a 10 cm square), its initial pose x(t0)
+/// and its desired pose (Z* = 0.5 m).
+pub use vs_testkit::fixtures::{square, x_desired as c_m_o_desired, x_true as c_m_o_initial};
 
 /// The features of arrays of structs, of one length by construction.
 pub fn features(s: &[ImagePoint], z: &[f64], measured: &[bool]) -> FeatureState {

@@ -1,11 +1,9 @@
-//! Eq (3) over points: its forward form, the Euler step (4)(5) of features
-//! and depths under a camera twist, and its transposed form,
-//! `L*^T (s - s*)` at the desired features.
+//! Eq (3) over points: the Euler step (4)(5) of features and depths under a
+//! camera twist, and its per-point terms for consumers' own loops.
 
 use super::dispatch;
 use super::pulp::{Scalar, Simd, WithSimd};
-use super::reduce::{ErrorProduct, PointSums, sum_points};
-use super::views::{Columns, Xy, Xyz, XyzMut};
+use super::views::{Xyz, XyzMut};
 use crate::error::Result;
 use crate::twist::Twist;
 
@@ -163,87 +161,11 @@ pub fn euler_step(
     Ok(dispatch(features.len(), op))
 }
 
-/// The terms of [`transpose_error_product`]: `acc[0..6]` the six sums,
-/// `acc[6]` the squared norm, `acc[7]` the running maximum of `|e|`.
-struct ErrorTerms;
-
-impl PointSums<5, 8> for ErrorTerms {
-    #[inline(always)]
-    fn add<S: Simd>(&self, simd: S, acc: &mut [S::f64s; 8], [xs, ys, iz, x, y]: [S::f64s; 5]) {
-        let fma = |p: S::f64s, q: S::f64s, r: S::f64s| simd.mul_add_e_f64s(p, q, r);
-        let one = simd.splat_f64s(1.0);
-        let (ex, ey) = (simd.sub_f64s(x, xs), simd.sub_f64s(y, ys));
-        let xy = simd.mul_f64s(xs, ys);
-        // a = -1/Z: accumulate +iz and negate at the end
-        acc[0] = fma(iz, ex, acc[0]);
-        acc[1] = fma(iz, ey, acc[1]);
-        // b ex + c ey = iz (xs ex + ys ey)
-        acc[2] = fma(iz, fma(xs, ex, simd.mul_f64s(ys, ey)), acc[2]);
-        // xy ex + (1 + ys^2) ey
-        acc[3] = fma(xy, ex, fma(fma(ys, ys, one), ey, acc[3]));
-        // -(1 + xs^2) ex - xy ey: accumulate the negation
-        acc[4] = fma(fma(xs, xs, one), ex, fma(xy, ey, acc[4]));
-        // ys ex - xs ey
-        acc[5] = fma(ys, ex, simd.neg_f64s(fma(xs, ey, simd.neg_f64s(acc[5]))));
-        acc[6] = fma(ex, ex, fma(ey, ey, acc[6]));
-        acc[7] = simd.max_f64s(acc[7], simd.max_f64s(simd.abs_f64s(ex), simd.abs_f64s(ey)));
-    }
-
-    #[inline(always)]
-    fn fold<S: Simd>(&self, simd: S, acc: [S::f64s; 8]) -> [f64; 8] {
-        let mut out = acc.map(|a| simd.reduce_sum_f64s(a));
-        out[7] = simd.reduce_max_f64s(acc[7]);
-        out
-    }
-}
-
-/// `L*^T (s - s*)` without forming `L*`: eq (3) evaluated at the desired
-/// features `(x*_i, y*_i)` and inverse depths `1/Z*_i` (the `desired` view,
-/// `z` holding `1/Z*`), transposed and applied to
-/// `e_i = (x_i - x*_i, y_i - y*_i)`, summed over the features, with the
-/// squared and the infinity norms of `e` in the same pass. Non-finite inputs
-/// give a non-finite `sum_sq` (the caller's check).
-///
-/// ```
-/// use nalgebra::DMatrix;
-/// use vs_geom::kernels::{Xy, Xyz, interaction::transpose_error_product};
-/// use vs_geom::{ImagePoint, stack_point_interaction};
-/// let (xs, ys, zs) = ([-0.1, 0.1, 0.1], [-0.1, -0.1, 0.1], [0.5, 0.6, 0.7]);
-/// let (x, y) = ([-0.09, 0.1, 0.12], [-0.1, -0.08, 0.1]);
-/// let izs = zs.map(|z| 1.0 / z);
-/// let p = transpose_error_product(Xyz::new([&xs, &ys, &izs])?, Xy::new([&x, &y])?)?;
-/// // the same as stacking L* and multiplying
-/// let s: Vec<ImagePoint> = (0..3).map(|i| ImagePoint::new(xs[i], ys[i])).collect();
-/// let mut l = DMatrix::zeros(6, 6);
-/// stack_point_interaction(&s, &zs, &mut l)?;
-/// let e = nalgebra::DVector::from_fn(6, |r, _| if r % 2 == 0 { x[r / 2] - xs[r / 2] } else { y[r / 2] - ys[r / 2] });
-/// let l_t_e = l.transpose() * &e;
-/// assert!((0..6).all(|k| (p.product[k] - l_t_e[k]).abs() < 1e-15));
-/// assert!((p.sum_sq - e.norm_squared()).abs() < 1e-18 && (p.max_abs - 0.02).abs() < 1e-15);
-/// # Ok::<(), vs_geom::GeomError>(())
-/// ```
-///
-/// # Errors
-///
-/// Views of different lengths (`DimensionMismatch`, "features").
-#[inline]
-pub fn transpose_error_product(desired: Xyz<'_>, features: Xy<'_>) -> Result<ErrorProduct> {
-    check_lengths!(desired.len(), [("features", features.len())])?;
-    let [xs, ys, izs] = desired.arrays();
-    let [x, y] = features.arrays();
-    let mut k = sum_points(&ErrorTerms, Columns::truncated([xs, ys, izs, x, y]));
-    k[0] = -k[0];
-    k[1] = -k[1];
-    k[4] = -k[4];
-    Ok(ErrorProduct::from_lanes(&k))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::camera::ImagePoint;
-    use crate::interaction::{depth_interaction, point_interaction, stack_point_interaction};
-    use nalgebra::{DMatrix, DVector};
+    use crate::interaction::{depth_interaction, point_interaction};
     use proptest::prelude::*;
 
     proptest! {
@@ -276,39 +198,6 @@ mod tests {
             }
             prop_assert_eq!(ok, all_valid);
         }
-
-        /// `L*^T e` equals the stacked (3) transposed times `e`, with the
-        /// squared and infinity norms of `e`, for every length from 0 to 40;
-        /// 1e-13 relative to `|L*| |e|` (sums of at most 40 products of terms
-        /// of order 10, reordered by the lanes).
-        #[test]
-        fn transpose_product_equals_the_stacked_product(pts in prop::collection::vec((-0.5..0.5f64, -0.5..0.5f64, 0.2..3.0f64, -0.1..0.1f64, -0.1..0.1f64), 0..41)) {
-            let col = |k: usize| -> Vec<f64> { pts.iter().map(|p| [p.0, p.1, p.2, p.3, p.4][k]).collect() };
-            let (xs, ys, zs) = (col(0), col(1), col(2));
-            let izs: Vec<f64> = zs.iter().map(|z| 1.0 / z).collect();
-            let x: Vec<f64> = xs.iter().zip(col(3)).map(|(a, e)| a + e).collect();
-            let y: Vec<f64> = ys.iter().zip(col(4)).map(|(a, e)| a + e).collect();
-            let p = transpose_error_product(Xyz::new([&xs, &ys, &izs]).expect("n"), Xy::new([&x, &y]).expect("n")).expect("n");
-            let n = pts.len();
-            if n == 0 {
-                prop_assert!(p.product.iter().all(|v| v.abs() <= 0.0) && p.sum_sq <= 0.0 && p.max_abs <= 0.0);
-                return Ok(());
-            }
-            let s: Vec<ImagePoint> = (0..n).map(|i| ImagePoint::new(xs[i], ys[i])).collect();
-            let mut l = DMatrix::zeros(2 * n, 6);
-            stack_point_interaction(&s, &zs, &mut l).expect("sizes");
-            let e = DVector::from_fn(2 * n, |r, _| {
-                if r % 2 == 0 { x[r / 2] - xs[r / 2] } else { y[r / 2] - ys[r / 2] }
-            });
-            let l_t_e = l.transpose() * &e;
-            let scale = (l.norm() * e.norm()).max(1e-300);
-            for k in 0..6 {
-                prop_assert!((p.product[k] - l_t_e[k]).abs() <= 1e-13 * scale);
-            }
-            prop_assert!((p.sum_sq - e.norm_squared()).abs() <= 1e-13 * e.norm_squared().max(1e-300));
-            let amax = e.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-            prop_assert!((p.max_abs - amax).abs() <= 1e-16);
-        }
     }
 
     /// A depth that crosses `min_depth`, or a NaN, in a lane group or in the
@@ -336,12 +225,5 @@ mod tests {
         let out = XyzMut::new([b0, b1, b2]).expect("n");
         let c_v = Twist::new([0.0; 3], [0.0; 3]);
         assert!(euler_step(Xyz::new([&a, &a, &a]).expect("n"), &c_v, 0.01, out, 1e-6).is_err());
-        assert!(
-            transpose_error_product(
-                Xyz::new([&a, &a, &a]).expect("n"),
-                Xy::new([&a[..2], &a[..2]]).expect("n")
-            )
-            .is_err()
-        );
     }
 }
