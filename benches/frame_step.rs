@@ -26,40 +26,16 @@
 #![allow(clippy::expect_used, clippy::unwrap_used, missing_docs)]
 
 use criterion::{BatchSize, BenchmarkId, Criterion, criterion_group, criterion_main};
-use nalgebra::Point3;
 use std::hint::black_box;
 use vs_control::{Ibvs, IbvsConfig, IbvsData, Mount, StopRule, Task};
 use vs_geom::{ImagePoint, Pose, project_points};
 use vs_predict::{Correction, Estimator, EstimatorData, Measurements, Motion, Scheme};
+use vs_testkit::fixtures;
 
 const SIZES: [usize; 5] = [4, 16, 64, 256, 1024];
 /// Frame period: short, so that the alternating twist keeps the models near
 /// their start.
 const TAU: f64 = 1e-3;
-
-/// A deterministic non-planar target of n points in a 0.3 x 0.3 x 0.1 m box.
-fn target(n: usize) -> Vec<Point3<f64>> {
-    // a fixed linear congruential sequence: reproducible without a RNG crate
-    let mut state = 0x2545_f491_4f6c_dd1d_u64 ^ n as u64;
-    let mut next = || {
-        state = state
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    };
-    if n == 4 {
-        // the paper's 10 cm square
-        return vec![
-            Point3::new(-0.05, -0.05, 0.0),
-            Point3::new(0.05, -0.05, 0.0),
-            Point3::new(0.05, 0.05, 0.0),
-            Point3::new(-0.05, 0.05, 0.0),
-        ];
-    }
-    (0..n)
-        .map(|_| Point3::new(0.3 * next(), 0.3 * next(), 0.1 * next()))
-        .collect()
-}
 
 struct Fixture {
     est: Estimator,
@@ -71,10 +47,8 @@ struct Fixture {
 }
 
 fn fixture(scheme: Scheme, n: usize, hidden: &[usize]) -> Fixture {
-    let o_points = target(n);
-    let c_m_o = Pose::from_vector6(&[0.01, -0.02, 1.0, 0.1, -0.1, 0.05]).expect("finite");
-    let c_m_o_model = Pose::from_vector6(&[0.02, -0.02, 1.0, 0.1, -0.08, 0.05]).expect("finite");
-    let c_m_o_star = Pose::from_vector6(&[0.0, 0.0, 0.8, 0.0, 0.0, 0.0]).expect("finite");
+    let o_points = fixtures::target(n);
+    let (c_m_o, c_m_o_model, c_m_o_star) = fixtures::frame_poses();
     let mut s = vec![ImagePoint::default(); n];
     let mut z = vec![0.0; n];
     project_points(&c_m_o, &o_points, &mut s, &mut z).expect("in front");

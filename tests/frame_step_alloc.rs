@@ -7,44 +7,20 @@
 // Fixtures are built from constants: a failure is a bug of the test itself.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use nalgebra::Point3;
 use vs_control::{Ibvs, IbvsConfig, IbvsData, Mount, StopRule, Task};
-use vs_geom::{ImagePoint, Pose, VelocityTwistMatrix, project_points};
+use vs_geom::{ImagePoint, VelocityTwistMatrix, project_points};
 use vs_predict::{Estimator, EstimatorData, Measurements, Motion, Scheme};
+use vs_testkit::fixtures;
 
 #[global_allocator]
 static GLOBAL: vs_testkit::CountingAllocator = vs_testkit::CountingAllocator;
-
-/// A non-planar target of n points (n = 4: the paper's square).
-fn target(n: usize) -> Vec<Point3<f64>> {
-    if n == 4 {
-        return vec![
-            Point3::new(-0.05, -0.05, 0.0),
-            Point3::new(0.05, -0.05, 0.0),
-            Point3::new(0.05, 0.05, 0.0),
-            Point3::new(-0.05, 0.05, 0.0),
-        ];
-    }
-    (0..n)
-        .map(|i| {
-            let a = i as f64 * 0.618_033_988_75;
-            Point3::new(
-                0.15 * (a * 6.1).sin(),
-                0.15 * (a * 4.3).cos(),
-                0.05 * (a * 2.7).sin(),
-            )
-        })
-        .collect()
-}
 
 #[test]
 fn whole_frame_step_does_not_allocate() {
     let tau = 1e-3;
     for n in [4usize, 1024] {
-        let o_points = target(n);
-        let truth = Pose::from_vector6(&[0.01, -0.02, 1.0, 0.1, -0.1, 0.05]).unwrap();
-        let model = Pose::from_vector6(&[0.02, -0.02, 1.0, 0.1, -0.08, 0.05]).unwrap();
-        let star = Pose::from_vector6(&[0.0, 0.0, 0.8, 0.0, 0.0, 0.0]).unwrap();
+        let o_points = fixtures::target(n);
+        let (truth, model, star) = fixtures::frame_poses();
         let mut s_true = vec![ImagePoint::default(); n];
         let mut z_true = vec![0.0; n];
         project_points(&truth, &o_points, &mut s_true, &mut z_true).unwrap();

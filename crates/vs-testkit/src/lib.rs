@@ -1,7 +1,8 @@
 //! # vs-testkit
 //!
 //! Test support shared by the workspace: a counting global allocator, so that
-//! a test can prove that a per-frame step allocates nothing.
+//! a test can prove that a per-frame step allocates nothing, and the shared
+//! fixtures ([`fixtures`]: the paper's square and poses, N-point targets).
 //!
 //! Only the allocations of the thread that asked for counting are counted (the
 //! test harness's own threads allocate at any time), and only while its
@@ -25,6 +26,8 @@
 // workspace that implements it, and it forwards to the system allocator
 // unchanged.
 #![allow(unsafe_code)]
+
+pub mod fixtures;
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
