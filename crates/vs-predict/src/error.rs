@@ -53,6 +53,25 @@ pub enum PredictError {
     /// The target has no point.
     #[error("the target model has no point")]
     EmptyTarget,
+    /// The image model is lost: an earlier image prediction (4)(5) (or the
+    /// pose model moved with it) put feature `index` at or behind the camera
+    /// plane or made it non-finite. The estimate stays the last consistent
+    /// one (the features measured since are still copied in by
+    /// [`crate::Estimator::correct`]), and every
+    /// [`crate::Estimator::predict`] is refused with this error until the
+    /// model is re-initialised by [`crate::EstimatorData::reset`] (from a pose
+    /// found by a closed-form PnP of the measured points, for example
+    /// `vs_geom::solve_pnp`).
+    #[error(
+        "image model lost (feature {index} reached {value} at the prediction that failed): \
+         re-initialise it with EstimatorData::reset"
+    )]
+    ModelLost {
+        /// The feature whose prediction failed first.
+        index: usize,
+        /// Its predicted depth (m), or the non-finite value.
+        value: f64,
+    },
     /// A scheme or threshold parameter out of its domain.
     #[error("invalid parameter {what} = {value}")]
     InvalidParameter {

@@ -232,6 +232,10 @@ pub struct EstimatorData {
     /// The state and scratch of step control, closed-form re-initialisation
     /// and robust weights (see `recovery.rs`).
     pub(crate) recovery: Recovery,
+    /// Set when an image prediction failed (the feature and its value):
+    /// predictions are then refused with [`PredictError::ModelLost`] until
+    /// [`Self::reset`].
+    pub(crate) lost: Option<(usize, f64)>,
 }
 
 impl PartialEq for EstimatorData {
@@ -240,6 +244,7 @@ impl PartialEq for EstimatorData {
             && self.c_m_o_m == other.c_m_o_m
             && self.has_pose == other.has_pose
             && self.last == other.last
+            && self.lost == other.lost
     }
 }
 
@@ -263,6 +268,7 @@ impl EstimatorData {
             has_pose: est.scheme().keeps_pose(),
             last: None,
             recovery: Recovery::new(n, est.thresholds().robust_min_scale),
+            lost: None,
         };
         data.reset(est, c_m_o_model)?;
         Ok(data)
@@ -279,7 +285,9 @@ impl EstimatorData {
     }
 
     /// Re-initialises the model from `x_m` as [`Self::new`] does, without
-    /// allocating. On error the data is unchanged.
+    /// allocating; this is also how a lost image model
+    /// ([`PredictError::ModelLost`]) is recovered. On error the data is
+    /// unchanged.
     pub fn reset(&mut self, est: &Estimator, c_m_o_model: &Pose) -> Result<()> {
         est.check_data(self)?;
         let t = c_m_o_model.translation();
@@ -300,6 +308,7 @@ impl EstimatorData {
         self.c_m_o_m = *c_m_o_model;
         self.last = None;
         self.recovery.restart();
+        self.lost = None;
         Ok(())
     }
 

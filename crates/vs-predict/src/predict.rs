@@ -32,10 +32,26 @@ impl Estimator {
     /// pose model that puts a point there ([`PredictError::Geom`] with
     /// [`GeomError::PointBehindCamera`] and the point's index), a non-finite
     /// prediction (Euler (4)(5) can blow up, for example after a long rotation
-    /// with all features missing). On error `data` is unchanged.
+    /// with all features missing). On error the estimate and the pose model
+    /// are unchanged.
+    ///
+    /// # Recovery of a lost image model
+    ///
+    /// When the image prediction (4)(5) fails (a feature at or behind the
+    /// camera plane, a non-finite value, or for a pose-correcting scheme the
+    /// pose model moved with it putting a point there), the estimate is the
+    /// last consistent one and the data records that its image model is
+    /// lost: every later `predict` returns [`PredictError::ModelLost`] and
+    /// changes nothing, so that a caller who ignores the error keeps finite
+    /// features (the last consistent ones, with the measurements copied in by
+    /// `correct`) instead of predicting from an inconsistent model, until
+    /// [`EstimatorData::reset`] re-initialises it from a pose.
     pub fn predict(&self, data: &mut EstimatorData, motion: &Motion) -> Result<()> {
         self.check_data(data)?;
         motion.validate()?;
+        if let Some((index, value)) = data.lost {
+            return Err(PredictError::ModelLost { index, value });
+        }
         match self.scheme().prediction {
             Prediction::Image => {
                 // the step goes into an image buffer that is not a source
@@ -53,6 +69,7 @@ impl Estimator {
                     data.proj[d] = out;
                     let f = data.estimate();
                     let (s, z) = image_step(&f.point(i), f.z()[i], &v6, tau);
+                    data.lost = Some((i, if z.is_finite() { z } else { s.x + s.y }));
                     return Err(if z.is_finite() && s.is_finite() {
                         PredictError::geom(
                             "image prediction (4)(5)",
@@ -80,11 +97,23 @@ impl Estimator {
                     // kept for the next pose correction (10)
                     let next = motion.move_target(&data.c_m_o_m);
                     let k = data.free_proj();
-                    self.target()
-                        .project_soa(&next, &mut data.proj[k])
-                        .map_err(|e| {
-                            PredictError::geom("pose model moved with the image prediction", e)
-                        })?;
+                    if let Err(e) = self.target().project_soa(&next, &mut data.proj[k]) {
+                        let value = match e {
+                            GeomError::PointBehindCamera { z, .. } => z,
+                            GeomError::NonFinite { value, .. } => value,
+                            _ => f64::NAN,
+                        };
+                        let index = match e {
+                            GeomError::PointBehindCamera { index, .. }
+                            | GeomError::NonFinite { index, .. } => index,
+                            _ => 0,
+                        };
+                        data.lost = Some((index, value));
+                        return Err(PredictError::geom(
+                            "pose model moved with the image prediction",
+                            e,
+                        ));
+                    }
                     data.c_m_o_m = next;
                     data.proj_valid = Some(k);
                 }
