@@ -28,7 +28,7 @@
 use criterion::{BatchSize, BenchmarkId, Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 use vs_control::{Ibvs, IbvsConfig, IbvsData, Mount, StopRule, Task};
-use vs_geom::{ImagePoint, Pose, project_points};
+use vs_geom::{ImagePoint, project_points};
 use vs_predict::{Correction, Estimator, EstimatorData, Measurements, Motion, Scheme};
 use vs_testkit::fixtures;
 
