@@ -49,7 +49,12 @@ pub struct MpcConfig {
     /// instead of `s*` itself: the convergence rate of the law (14) with the
     /// constraints of the horizon. 1/s, finite and > 0. Default `None`.
     pub reference_gain: Option<f64>,
-    /// At most this many SQP iterations per frame (1 to 50). Default 3.
+    /// At most this many SQP iterations per frame (1 to 50). Default 1: the
+    /// real-time iteration (Diehl, Bock and Schloeder, SIAM J. Control Optim.
+    /// 2005): one QP per frame at the shifted previous plan, the warm start
+    /// carrying the SQP across frames; each accepted step keeps the plan
+    /// feasible (the step acceptance of `solve`), so the plan is feasible at
+    /// every frame even though it is optimal only at convergence.
     pub sqp_iterations: usize,
     /// The SQP stops when a full step changes no twist component by more than
     /// this, m/s or rad/s (finite, > 0). Default 1e-5.
@@ -57,6 +62,19 @@ pub struct MpcConfig {
     /// At most this many interior-point iterations per QP (1 to 500).
     /// Default 50.
     pub qp_iterations: u32,
+    /// Screening of the visibility rows, pixels (finite, >= 0): a QP holds
+    /// only the rows whose feature, predicted at the SQP's current iterate,
+    /// lies within this band of the margin-narrowed window's border (or
+    /// beyond it); the rows its solution violates are added and the QP
+    /// solved again, so the QP's solution is the same as with every row
+    /// (constraint generation, `docs/vs-mpc.md`). `None`: every row in every
+    /// QP. Default 5 (only the features about to reach the border: the
+    /// band affects the time, not the solution).
+    pub screen_band_px: Option<f64>,
+    /// Dense rows of the screened QP (1 to 10000): when more visibility rows
+    /// are selected than this, the QP is solved with every row. Ignored when
+    /// not below the number of visibility rows. Default 24.
+    pub screen_slots: usize,
 }
 
 impl Default for MpcConfig {
@@ -72,9 +90,11 @@ impl Default for MpcConfig {
             w_max: 1.0,
             margin_px: 10.0,
             reference_gain: None,
-            sqp_iterations: 3,
+            sqp_iterations: 1,
             step_tolerance: 1e-5,
             qp_iterations: 50,
+            screen_band_px: Some(5.0),
+            screen_slots: 24,
         }
     }
 }
@@ -127,6 +147,18 @@ impl MpcConfig {
                 "sqp_iterations",
                 self.sqp_iterations as f64,
                 "must be in 1..=50",
+            ));
+        }
+        if let Some(b) = self.screen_band_px {
+            if !(b.is_finite() && b >= 0.0) {
+                return Err(bad("screen_band_px", b, "must be finite and >= 0"));
+            }
+        }
+        if !(1..=10000).contains(&self.screen_slots) {
+            return Err(bad(
+                "screen_slots",
+                self.screen_slots as f64,
+                "must be in 1..=10000",
             ));
         }
         if !(1..=500).contains(&self.qp_iterations) {

@@ -45,7 +45,13 @@ impl MpcData {
     pub fn new(mpc: &Mpc) -> Result<Self> {
         let (np, nc, n) = (mpc.config.np, mpc.config.nc, mpc.o_points.len());
         let nx = 6 * nc;
-        let qp = QpWorkspace::new(nx, &mpc.structure(), mpc.config.qp_iterations)?;
+        let qp = QpWorkspace::new(
+            nx,
+            &mpc.structure(),
+            mpc.config.qp_iterations,
+            mpc.screen_bands(),
+            mpc.config.screen_slots,
+        )?;
         Ok(Self {
             u: vec![0.0; nx],
             u_try: vec![0.0; nx],
@@ -145,6 +151,13 @@ pub struct MpcSolution {
     pub sqp_iterations: usize,
     /// Interior-point iterations, summed over the QPs.
     pub qp_iterations: u32,
+    /// Clarabel solves, summed over the QPs: one per QP, more when a
+    /// screened QP's solution violated a row left out and the rows were
+    /// added (see `screen_band_px` of [`crate::MpcConfig`]).
+    pub qp_solves: u32,
+    /// The most constraint rows a QP of this frame was solved with (all of
+    /// them, [`crate::Mpc::n_constraints`], without screening).
+    pub qp_rows: usize,
     /// The cost at the solution.
     pub cost: f64,
     /// The largest excursion of a predicted feature beyond the

@@ -172,6 +172,25 @@ impl Mpc {
     }
 
     /// How many steps `m < k` apply twist `j`.
+    /// The screening band of each visibility row, normalized units (the
+    /// band in pixels over the focal length of the row's axis); empty
+    /// without screening.
+    pub(crate) fn screen_bands(&self) -> Vec<f64> {
+        let Some(band) = self.config.screen_band_px else {
+            return Vec::new();
+        };
+        (0..self.n_visibility_rows())
+            .map(|r| {
+                // row 4 ((k - 1) n + i) + 2 a + side, a = 0 for x
+                if (r / 2) % 2 == 0 {
+                    band / self.camera.px
+                } else {
+                    band / self.camera.py
+                }
+            })
+            .collect()
+    }
+
     pub(crate) fn steps_applying(&self, k: usize, j: usize) -> usize {
         (0..k)
             .filter(|&m| twist_index(m, self.config.nc) == j)

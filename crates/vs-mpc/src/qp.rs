@@ -4,10 +4,27 @@
 //!
 //! (clarabel's `A x + s = b`, `s` in the nonnegative cone). `P` and `A` are
 //! filled dense here and copied into fixed sparsity patterns set once, so the
-//! solver is set up once (symbolic factorisation included) and each solve
-//! only overwrites its data (clarabel's data updates; presolve, equilibration
-//! and zero dropping are off, so that updates are always accepted and the
-//! problem keeps the scaling it is written in).
+//! solvers are set up once (symbolic factorisation included) and each solve
+//! only overwrites their data (clarabel's data updates; presolve,
+//! equilibration and zero dropping are off, so that updates are always
+//! accepted and the problem keeps the scaling it is written in).
+//!
+//! **Screening.** Most visibility rows are far from active: a feature in the
+//! middle of the image cannot reach the border in one SQP step. The first
+//! `n_screened` rows of `A` (the visibility rows) are therefore screened:
+//! only those whose slack `b_r - A_r u` at the current iterate `u` is below
+//! the row's band enter a second, smaller solver, whose pattern holds `slots`
+//! dense rows (filled with the selected rows, the unused ones `0 x <= 1`)
+//! and the other rows of `A` as they are. Its solution is then checked on
+//! every row of `A`: the rows it violates (by more than [`ADD_TOLERANCE`])
+//! join the selection and the reduced QP is solved again. When no row is
+//! violated, the reduced QP's optimum is feasible for the full QP, whose
+//! feasible set is a subset of the reduced one's, so it is the full QP's
+//! optimum (constraint generation): the multipliers of the unselected rows
+//! are zero and the KKT conditions of the full QP hold. A reduced QP that is
+//! infeasible proves the full one infeasible (fewer rows). When the selection
+//! outgrows the slots, after [`MAX_ROUNDS`] rounds, or when the reduced
+//! solver fails, the full QP is solved instead.
 
 use crate::error::{MpcError, Result};
 use clarabel::algebra::CscMatrix;
@@ -16,6 +33,18 @@ use clarabel::solver::{
     SolverStatus,
 };
 use nalgebra::DMatrix;
+
+/// A row of `A` the reduced QP's solution may exceed (`A_r x - b_r`) without
+/// the row joining the selection: normalized image units for the visibility
+/// rows, 1e-9 being 1e-6 px at 1000 px of focal length, far below the
+/// interior point's own feasibility tolerance on the rows it holds.
+pub(crate) const ADD_TOLERANCE: f64 = 1e-9;
+
+/// At most this many reduced solves per QP before the full QP is solved.
+pub(crate) const MAX_ROUNDS: u32 = 3;
+
+/// An unused slot of the reduced solver, or a row that is not there.
+const NONE: usize = usize::MAX;
 
 /// What became of one QP.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -28,7 +57,20 @@ pub(crate) enum QpOutcome {
     Failed(&'static str),
 }
 
-/// The QP's dense data, its sparsity patterns and the solver.
+/// One clarabel solver over a fixed pattern whose rows map to rows of the
+/// workspace's dense `A` (`rows[l]`, or [`NONE`] for an unused slot).
+struct Clarabel {
+    /// Global row of each local row.
+    rows: Vec<usize>,
+    p_nz: Vec<f64>,
+    a_nz: Vec<f64>,
+    /// `(local row, col)` of each stored entry of `A`, in CSC order.
+    a_entries: Vec<(usize, usize)>,
+    b: Vec<f64>,
+    solver: DefaultSolver<f64>,
+}
+
+/// The QP's dense data, the screening and the solvers.
 pub(crate) struct QpWorkspace {
     pub n: usize,
     pub m: usize,
@@ -39,15 +81,23 @@ pub(crate) struct QpWorkspace {
     pub b: Vec<f64>,
     /// Primal solution of the last solve.
     pub x: Vec<f64>,
-    /// Dual solution of the last solve (one per row of `A`, >= 0).
+    /// Dual solution of the last solve (one per row of `A`, >= 0; zero on
+    /// the rows screened out).
     pub z: Vec<f64>,
-    /// Interior-point iterations of the last solve.
+    /// Interior-point iterations of the last solve (summed over its rounds).
     pub iterations: u32,
-    p_nz: Vec<f64>,
-    a_nz: Vec<f64>,
-    /// `(row, col)` of each stored entry of `A`, in CSC order.
-    a_entries: Vec<(usize, usize)>,
-    solver: DefaultSolver<f64>,
+    /// Rows of `A` held by the solver that gave the last solution.
+    pub rows_solved: usize,
+    /// Clarabel solves made by the last solve (rounds, the full QP included).
+    pub solves: u32,
+    /// The first `n_screened` rows are screened.
+    n_screened: usize,
+    /// Band of each screened row (its units), below which its slack at the
+    /// current iterate selects it.
+    band: Vec<f64>,
+    selected: Vec<bool>,
+    full: Clarabel,
+    reduced: Option<Clarabel>,
 }
 
 impl core::fmt::Debug for QpWorkspace {
@@ -55,7 +105,15 @@ impl core::fmt::Debug for QpWorkspace {
         f.debug_struct("QpWorkspace")
             .field("n", &self.n)
             .field("m", &self.m)
-            .field("a_nnz", &self.a_entries.len())
+            .field("a_nnz", &self.full.a_entries.len())
+            .field("n_screened", &self.n_screened)
+            .field(
+                "slots",
+                &self
+                    .reduced
+                    .as_ref()
+                    .map(|r| r.rows.len() - (self.m - self.n_screened)),
+            )
             .field("iterations", &self.iterations)
             .finish_non_exhaustive()
     }
@@ -91,11 +149,26 @@ fn settings(max_iter: u32) -> Result<DefaultSettings<f64>> {
         })
 }
 
-impl QpWorkspace {
-    /// A workspace for `n` variables and the rows of `structure` (`m x n`,
-    /// true where an entry of `A` may be non-zero).
-    pub fn new(n: usize, structure: &DMatrix<bool>, max_iter: u32) -> Result<Self> {
-        let m = structure.nrows();
+/// `A_r x - b_r`.
+fn excess(a: &DMatrix<f64>, b: &[f64], r: usize, x: &[f64]) -> f64 {
+    let mut ax = 0.0;
+    for (c, xc) in x.iter().enumerate() {
+        ax += a[(r, c)] * xc;
+    }
+    ax - b[r]
+}
+
+fn setup_error(e: clarabel::solver::implementations::default::DataUpdateError) -> MpcError {
+    MpcError::Setup {
+        reason: e.to_string(),
+    }
+}
+
+impl Clarabel {
+    /// A solver over `n` variables and the local rows `rows` (global rows of
+    /// `structure`; [`NONE`] rows are dense slots).
+    fn new(n: usize, rows: Vec<usize>, structure: &DMatrix<bool>, max_iter: u32) -> Result<Self> {
+        let m = rows.len();
         // P: the full upper triangle, column by column
         let mut p_colptr = Vec::with_capacity(n + 1);
         let mut p_rowval = Vec::with_capacity(n * (n + 1) / 2);
@@ -110,10 +183,10 @@ impl QpWorkspace {
         let mut a_entries = Vec::new();
         a_colptr.push(0);
         for c in 0..n {
-            for r in 0..m {
-                if structure[(r, c)] {
-                    a_rowval.push(r);
-                    a_entries.push((r, c));
+            for (l, &g) in rows.iter().enumerate() {
+                if g == NONE || structure[(g, c)] {
+                    a_rowval.push(l);
+                    a_entries.push((l, c));
                 }
             }
             a_colptr.push(a_rowval.len());
@@ -129,46 +202,42 @@ impl QpWorkspace {
                 reason: e.to_string(),
             })?;
         Ok(Self {
-            n,
-            m,
-            p: DMatrix::zeros(n, n),
-            q,
-            a: DMatrix::zeros(m, n),
-            b,
-            x: vec![0.0; n],
-            z: vec![0.0; m],
-            iterations: 0,
+            rows,
             p_nz,
             a_nz,
             a_entries,
+            b,
             solver,
         })
     }
 
-    /// Solves the QP held in `p`, `q`, `a`, `b`; the solution lands in `x`
-    /// and `z`.
-    pub fn solve(&mut self) -> Result<QpOutcome> {
+    /// Copies the QP's data into the pattern (an unused slot: `0 x <= 1`)
+    /// and solves.
+    fn solve(&mut self, p: &DMatrix<f64>, q: &Vec<f64>, a: &DMatrix<f64>, b: &[f64]) -> Result<()> {
         let mut idx = 0;
-        for c in 0..self.n {
+        for c in 0..p.ncols() {
             for r in 0..=c {
-                self.p_nz[idx] = self.p[(r, c)];
+                self.p_nz[idx] = p[(r, c)];
                 idx += 1;
             }
         }
-        for (v, &(r, c)) in self.a_nz.iter_mut().zip(&self.a_entries) {
-            *v = self.a[(r, c)];
+        for (v, &(l, c)) in self.a_nz.iter_mut().zip(&self.a_entries) {
+            let g = self.rows[l];
+            *v = if g == NONE { 0.0 } else { a[(g, c)] };
         }
-        let setup =
-            |e: clarabel::solver::implementations::default::DataUpdateError| MpcError::Setup {
-                reason: e.to_string(),
-            };
-        self.solver.update_P(&self.p_nz).map_err(setup)?;
-        self.solver.update_q(&self.q).map_err(setup)?;
-        self.solver.update_A(&self.a_nz).map_err(setup)?;
-        self.solver.update_b(&self.b).map_err(setup)?;
+        for (v, &g) in self.b.iter_mut().zip(&self.rows) {
+            *v = if g == NONE { 1.0 } else { b[g] };
+        }
+        self.solver.update_P(&self.p_nz).map_err(setup_error)?;
+        self.solver.update_q(q).map_err(setup_error)?;
+        self.solver.update_A(&self.a_nz).map_err(setup_error)?;
+        self.solver.update_b(&self.b).map_err(setup_error)?;
         self.solver.solve();
+        Ok(())
+    }
+
+    fn outcome(&self) -> QpOutcome {
         let sol = &self.solver.solution;
-        self.iterations = sol.iterations;
         let outcome = match sol.status {
             SolverStatus::Solved | SolverStatus::AlmostSolved => QpOutcome::Solved,
             SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
@@ -176,12 +245,136 @@ impl QpWorkspace {
             }
             s => QpOutcome::Failed(status_name(s)),
         };
-        if outcome == QpOutcome::Solved {
-            if sol.x.iter().chain(&sol.z).any(|v| !v.is_finite()) {
-                return Ok(QpOutcome::Failed("non-finite solution"));
+        if outcome == QpOutcome::Solved && sol.x.iter().chain(&sol.z).any(|v| !v.is_finite()) {
+            return QpOutcome::Failed("non-finite solution");
+        }
+        outcome
+    }
+}
+
+impl QpWorkspace {
+    /// A workspace for `n` variables and the rows of `structure` (`m x n`,
+    /// true where an entry of `A` may be non-zero), whose first
+    /// `band.len()` rows are screened with these bands into `slots` dense
+    /// rows (no screening when `slots` is 0 or not below `band.len()`).
+    pub fn new(
+        n: usize,
+        structure: &DMatrix<bool>,
+        max_iter: u32,
+        band: Vec<f64>,
+        slots: usize,
+    ) -> Result<Self> {
+        let m = structure.nrows();
+        let n_screened = band.len().min(m);
+        let full = Clarabel::new(n, (0..m).collect(), structure, max_iter)?;
+        let reduced = if slots > 0 && slots < n_screened {
+            let rows = core::iter::repeat_n(NONE, slots)
+                .chain(n_screened..m)
+                .collect();
+            Some(Clarabel::new(n, rows, structure, max_iter)?)
+        } else {
+            None
+        };
+        Ok(Self {
+            n,
+            m,
+            p: DMatrix::zeros(n, n),
+            q: vec![0.0; n],
+            a: DMatrix::zeros(m, n),
+            b: vec![1.0; m],
+            x: vec![0.0; n],
+            z: vec![0.0; m],
+            iterations: 0,
+            rows_solved: 0,
+            solves: 0,
+            n_screened,
+            band,
+            selected: vec![false; n_screened],
+            full,
+            reduced,
+        })
+    }
+
+    /// Takes the solution of `which` (its local rows scattered into `z`).
+    fn take(&mut self, reduced: bool) {
+        let solver = if reduced {
+            self.reduced.as_ref()
+        } else {
+            Some(&self.full)
+        };
+        let Some(s) = solver else { return };
+        self.x.copy_from_slice(&s.solver.solution.x);
+        self.z.fill(0.0);
+        let mut held = 0;
+        for (&g, &zl) in s.rows.iter().zip(&s.solver.solution.z) {
+            if g != NONE {
+                self.z[g] = zl;
+                held += 1;
             }
-            self.x.copy_from_slice(&sol.x);
-            self.z.copy_from_slice(&sol.z);
+        }
+        self.rows_solved = held;
+    }
+
+    /// Solves the QP held in `p`, `q`, `a`, `b`, screening its rows at the
+    /// current iterate `u` (module docs); the solution lands in `x` and `z`.
+    pub fn solve(&mut self, u: &[f64]) -> Result<QpOutcome> {
+        self.iterations = 0;
+        self.solves = 0;
+        if self.reduced.is_some() {
+            let slots =
+                self.reduced.as_ref().map_or(0, |r| r.rows.len()) - (self.m - self.n_screened);
+            let mut count = 0;
+            for r in 0..self.n_screened {
+                let sel = -excess(&self.a, &self.b, r, u) < self.band[r];
+                self.selected[r] = sel;
+                count += usize::from(sel);
+            }
+            let mut rounds = 0;
+            while count <= slots && rounds < MAX_ROUNDS {
+                rounds += 1;
+                let Some(red) = self.reduced.as_mut() else {
+                    break;
+                };
+                let mut l = 0;
+                for (r, &sel) in self.selected.iter().enumerate() {
+                    if sel {
+                        red.rows[l] = r;
+                        l += 1;
+                    }
+                }
+                red.rows[l..slots].fill(NONE);
+                red.solve(&self.p, &self.q, &self.a, &self.b)?;
+                self.solves += 1;
+                self.iterations += red.solver.solution.iterations;
+                match red.outcome() {
+                    // fewer rows than the full QP: the full QP is infeasible too
+                    o @ QpOutcome::Infeasible(_) => return Ok(o),
+                    QpOutcome::Failed(_) => break,
+                    QpOutcome::Solved => {}
+                }
+                // the rows the reduced solution violates join the selection
+                let mut added = 0;
+                for r in 0..self.n_screened {
+                    if !self.selected[r]
+                        && excess(&self.a, &self.b, r, &red.solver.solution.x) > ADD_TOLERANCE
+                    {
+                        self.selected[r] = true;
+                        added += 1;
+                    }
+                }
+                if added == 0 {
+                    self.take(true);
+                    return Ok(QpOutcome::Solved);
+                }
+                count += added;
+            }
+        }
+        self.full.solve(&self.p, &self.q, &self.a, &self.b)?;
+        self.solves += 1;
+        self.iterations += self.full.solver.solution.iterations;
+        let outcome = self.full.outcome();
+        if outcome == QpOutcome::Solved {
+            self.take(false);
         }
         Ok(outcome)
     }
@@ -196,13 +389,13 @@ mod tests {
     #[test]
     fn small_qp_and_its_multiplier() {
         let structure = DMatrix::from_element(1, 2, true);
-        let mut qp = QpWorkspace::new(2, &structure, 50).expect("setup");
+        let mut qp = QpWorkspace::new(2, &structure, 50, Vec::new(), 0).expect("setup");
         qp.p = DMatrix::identity(2, 2) * 2.0;
         qp.q = vec![-2.0, -4.0];
         qp.a[(0, 0)] = 1.0;
         qp.a[(0, 1)] = 1.0;
         qp.b[0] = 1.0;
-        assert_eq!(qp.solve().expect("solves"), QpOutcome::Solved);
+        assert_eq!(qp.solve(&[0.0, 0.0]).expect("solves"), QpOutcome::Solved);
         // interior point to its tolerance 1e-8
         assert!(
             (qp.x[0]).abs() < 1e-7 && (qp.x[1] - 1.0).abs() < 1e-7,
@@ -212,7 +405,7 @@ mod tests {
         assert!((qp.z[0] - 2.0).abs() < 1e-6, "{:?}", qp.z);
         // the same workspace, new data: x0 + x1 <= -10 and x0 >= 0 ... infeasible
         let structure = DMatrix::from_element(2, 2, true);
-        let mut qp = QpWorkspace::new(2, &structure, 50).expect("setup");
+        let mut qp = QpWorkspace::new(2, &structure, 50, Vec::new(), 0).expect("setup");
         qp.p = DMatrix::identity(2, 2);
         qp.a[(0, 0)] = 1.0;
         qp.a[(0, 1)] = 1.0;
@@ -222,7 +415,7 @@ mod tests {
         qp.b[1] = -10.0;
         // x0 + x1 <= -10 and x0 + x1 >= 10
         assert!(matches!(
-            qp.solve().expect("runs"),
+            qp.solve(&[0.0, 0.0]).expect("runs"),
             QpOutcome::Infeasible(_)
         ));
     }

@@ -356,11 +356,15 @@ impl Mpc {
         let mut current = self.evaluate(data, &data.horizon, &data.u);
         let mut mu: f64 = 0.0;
         let mut qp_iterations = 0;
+        let mut qp_solves = 0;
+        let mut rows_max = 0;
         let mut sqp_iterations = 0;
         let mut converged = false;
         for it in 0..self.config.sqp_iterations {
             self.fill_linearisation(data);
-            let outcome = data.qp.solve()?;
+            let outcome = data.qp.solve(&data.u)?;
+            qp_solves += data.qp.solves;
+            rows_max = rows_max.max(data.qp.rows_solved);
             qp_iterations += data.qp.iterations;
             sqp_iterations += 1;
             match outcome {
@@ -435,6 +439,8 @@ impl Mpc {
             c_v,
             sqp_iterations,
             qp_iterations,
+            qp_solves,
+            qp_rows: rows_max,
             cost: current.cost,
             max_violation_px: self.max_violation_px(data),
             converged,
@@ -575,6 +581,63 @@ mod tests {
                     prop_assert!(outside, "infeasible with every feature inside");
                 }
                 Err(e) => prop_assert!(false, "{e}"),
+            }
+        }
+
+        /// Screening (the reduced QP over the rows near the border, rows it
+        /// violates added and the QP solved again) gives the full QP's
+        /// solution: the KKT conditions of the full QP hold (zero multipliers
+        /// on the rows left out; tolerances of `kkt_residuals_are_small`) and
+        /// the objective is the full QP's within 1e-6 relative (both stop at
+        /// a relative duality gap of 1e-8; the twists themselves are not
+        /// compared: along the weak direction of `P`, eigenvalue 2e-5 from the
+        /// effort weight, a gap of 1e-8 leaves them free to about 1e-5 or more). A band
+        /// of 0 px selects only the rows already violated, so that the
+        /// constraint generation must add the others itself.
+        #[test]
+        fn screening_gives_the_full_qp(x in prop::array::uniform6(-1.0..1.0f64),
+                                       d in prop::array::uniform6(-1.0..1.0f64),
+                                       np in 1usize..15, nc in 1usize..4,
+                                       band in prop::sample::select(vec![0.0, 5.0, 20.0, 80.0]),
+                                       slots in 1usize..40) {
+            let nc = nc.min(np);
+            let o = vec![
+                Point3::new(-0.05, -0.05, 0.0), Point3::new(0.05, -0.05, 0.0),
+                Point3::new(0.05, 0.05, 0.0), Point3::new(-0.05, 0.05, 0.0),
+            ];
+            let cam = CameraIntrinsics::default();
+            let window = ImageWindow::centered_normalized(&cam, 0.15, 0.15).expect("window");
+            let screened = MpcConfig { np, nc, sqp_iterations: 1, screen_band_px: Some(band), screen_slots: slots, ..Default::default() };
+            let full = MpcConfig { screen_band_px: None, ..screened };
+            let c_m_o = Pose::from_vector6(&[0.1 * x[0], 0.1 * x[1], 0.9 + 0.3 * x[2], 0.3 * x[3], 0.3 * x[4], 0.5 * x[5]]).expect("pose");
+            let desired = Pose::from_vector6(&[0.05 * d[0], 0.05 * d[1], 0.5 + 0.1 * d[2], 0.2 * d[3], 0.2 * d[4], 0.5 * d[5]]).expect("pose");
+            let (mut s_star, mut z) = ([ImagePoint::default(); 4], [0.0; 4]);
+            project_points(&desired, &o, &mut s_star, &mut z).expect("in front");
+            let input = MpcInput { c_m_o, s_star: &s_star, s_current: None, joints: None };
+            let mpc_s = Mpc::new(screened, o.clone(), cam, window, 0.04, JointLimits::default()).expect("model");
+            let mpc_f = Mpc::new(full, o, cam, window, 0.04, JointLimits::default()).expect("model");
+            let mut data_s = MpcData::new(&mpc_s).expect("data");
+            let mut data_f = MpcData::new(&mpc_f).expect("data");
+            let rs = mpc_s.solve(&mut data_s, &input);
+            let rf = mpc_f.solve(&mut data_f, &input);
+            match (rs, rf) {
+                (Ok(a), Ok(b)) => {
+                    let f = |d: &MpcData| {
+                        let x = nalgebra::DVector::from_column_slice(&d.qp.x);
+                        let q = nalgebra::DVector::from_column_slice(&d.qp.q);
+                        0.5 * x.dot(&(&d.qp.p * &x)) + q.dot(&x)
+                    };
+                    let (fs, ff) = (f(&data_s), f(&data_f));
+                    prop_assert!((fs - ff).abs() < 1e-6 * (1.0 + ff.abs()), "objective {fs} vs {ff}");
+                    prop_assert!(a.qp_rows <= b.qp_rows);
+                    let [stat, primal, dual, comp] = kkt(&data_s);
+                    prop_assert!(stat < 1e-6, "stationarity {stat}");
+                    prop_assert!(primal < 1e-7, "primal {primal}");
+                    prop_assert!(dual < 1e-7, "dual {dual}");
+                    prop_assert!(comp < 1e-6, "complementarity {comp}");
+                }
+                (Err(MpcError::Infeasible { .. }), Err(MpcError::Infeasible { .. })) => {}
+                (a, b) => prop_assert!(false, "screened {a:?}, full {b:?}"),
             }
         }
     }

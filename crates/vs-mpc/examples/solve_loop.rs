@@ -1,0 +1,85 @@
+//! The bench's workload as a plain program, for instruction counts
+//! (`valgrind --tool=callgrind`): the first 40 frames of the paper's B
+//! closed loop (free camera, window +-0.12, defaults otherwise), solved
+//! `REPEAT` times from rest. Arguments (all optional): `Np` (10), SQP
+//! iterations per frame (the default of `MpcConfig`), screening band in
+//! pixels or `none`, screening slots (the defaults). Prints the SQP and interior-point
+//! iterations, the clarabel solves and the rows per frame.
+#![allow(clippy::expect_used, clippy::print_stdout)]
+
+use nalgebra::Point3;
+use vs_geom::{CameraIntrinsics, ImagePoint, ImageWindow, Pose, project_points};
+use vs_mpc::{JointLimits, Mpc, MpcConfig, MpcData, MpcInput};
+
+const FRAMES: usize = 40;
+const REPEAT: usize = 5;
+
+fn main() {
+    let np: usize = std::env::args()
+        .nth(1)
+        .and_then(|a| a.parse().ok())
+        .unwrap_or(10);
+    let o = vec![
+        Point3::new(-0.05, -0.05, 0.0),
+        Point3::new(0.05, -0.05, 0.0),
+        Point3::new(0.05, 0.05, 0.0),
+        Point3::new(-0.05, 0.05, 0.0),
+    ];
+    let cam = CameraIntrinsics::default();
+    let window = ImageWindow::centered_normalized(&cam, 0.12, 0.12).expect("window");
+    let desired = Pose::from_vector6(&[0.0, 0.0, 0.5, 0.0, 0.0, 0.0]).expect("pose");
+    let (mut s_star, mut z_star) = ([ImagePoint::default(); 4], [0.0; 4]);
+    project_points(&desired, &o, &mut s_star, &mut z_star).expect("in front");
+    let x0 = Pose::from_vector6(&[-0.072, -0.035, 1.21, -0.35, 0.34, 0.05]).expect("pose");
+    let mut config = MpcConfig {
+        np,
+        ..Default::default()
+    };
+    if let Some(it) = std::env::args().nth(2).and_then(|a| a.parse().ok()) {
+        config.sqp_iterations = it;
+    }
+    if let Some(band) = std::env::args().nth(3) {
+        config.screen_band_px = band.parse().ok();
+    }
+    if let Some(slots) = std::env::args().nth(4).and_then(|a| a.parse().ok()) {
+        config.screen_slots = slots;
+    }
+    let mpc = Mpc::new(config, o, cam, window, 0.04, JointLimits::default()).expect("model");
+    let mut data = MpcData::new(&mpc).expect("data");
+    let (mut sqp, mut ipm, mut worst) = (0usize, 0u32, 0.0f64);
+    let (mut solves, mut rows) = (0u32, 0usize);
+    let mut last_error = f64::NAN;
+    let start = std::time::Instant::now();
+    for _ in 0..REPEAT {
+        data.reset();
+        let mut c_m_o = x0;
+        for _ in 0..FRAMES {
+            let input = MpcInput {
+                c_m_o,
+                s_star: &s_star,
+                s_current: None,
+                joints: None,
+            };
+            let sol = mpc.solve(&mut data, &input).expect("solves");
+            sqp += sol.sqp_iterations;
+            ipm += sol.qp_iterations;
+            worst = worst.max(sol.max_violation_px);
+            solves += sol.qp_solves;
+            rows += sol.qp_rows;
+            c_m_o = sol.c_v.exp(0.04).inverse() * c_m_o;
+        }
+        last_error = (c_m_o.translation() - desired.translation()).norm();
+    }
+    let frames = (REPEAT * FRAMES) as f64;
+    let per_frame = start.elapsed().as_secs_f64() / frames;
+    println!(
+        "{config:?}\n{frames} frames: {:.2} QPs, {:.2} clarabel solves, {:.1} interior-point iterations, {:.1} rows (of {}) per frame; worst violation {worst:.3} px; final pose error {:.2e}; {:.3} ms per frame (wall clock)",
+        sqp as f64 / frames,
+        f64::from(solves) / frames,
+        f64::from(ipm) / frames,
+        rows as f64 / frames,
+        mpc.n_constraints(),
+        last_error,
+        per_frame * 1e3
+    );
+}
