@@ -1,12 +1,12 @@
 //! Criterion benches of one frame of the predictive controller,
-//! `mpc/solve/<Np>` for Np = 5, 10, 20 (defaults otherwise: Nc = 2, three
-//! SQP iterations at most), beside the law (14) it replaces,
+//! `mpc/solve/<Np>` for Np = 5, 10, 20 (defaults otherwise: Nc = 2, one SQP
+//! iteration per frame, visibility rows screened), beside the law (14) it replaces,
 //! `mpc/ibvs_law/4`, on the paper's target and window (B, +-0.12).
 //!
 //! Each `solve` iteration is the next frame of a closed loop from the
 //! paper's x(t0) (warm-started from the previous frame's solution, as in a
 //! control loop), cycling through the first 40 frames of the transient (the
-//! expensive part: constraints active, several SQP iterations), restarted
+//! expensive part: features near the border, velocity bounds active), restarted
 //! from rest at each cycle. The states are computed outside the timed
 //! closure.
 #![allow(clippy::expect_used)]

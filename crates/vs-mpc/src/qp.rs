@@ -212,7 +212,9 @@ impl Clarabel {
     }
 
     /// Copies the QP's data into the pattern (an unused slot: `0 x <= 1`)
-    /// and solves.
+    /// and solves. (`q` is a `&Vec`: clarabel's `update_q` takes a sized
+    /// type, not a slice.)
+    #[allow(clippy::ptr_arg)]
     fn solve(&mut self, p: &DMatrix<f64>, q: &Vec<f64>, a: &DMatrix<f64>, b: &[f64]) -> Result<()> {
         let mut idx = 0;
         for c in 0..p.ncols() {
