@@ -25,6 +25,16 @@ pub enum RobotError {
         /// urdf-rs's message.
         reason: String,
     },
+    /// The URDF is refused before parsing: larger than [`crate::MAX_URDF_BYTES`]
+    /// or nested deeper than [`crate::MAX_URDF_DEPTH`] elements (the parser
+    /// recurses once per level, so a deep file would overflow the stack).
+    #[error("URDF {source_name} refused before parsing: {reason}")]
+    TooLarge {
+        /// The file (or `"<string>"`).
+        source_name: String,
+        /// Which bound is exceeded, with the value and the bound.
+        reason: String,
+    },
     /// A link named as base or tip is not declared in the URDF.
     #[error("unknown link '{link}' in {source_name} (declared links: {known})")]
     UnknownLink {

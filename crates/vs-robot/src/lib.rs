@@ -75,4 +75,6 @@ pub use eye_to_hand::EyeToHand;
 pub use kinematics::JacobianFrame;
 pub use rig::{JointVelocityReport, RigData};
 pub use robots::{BundledRobot, robots_dir};
-pub use urdf::{STRING_SOURCE, origin_to_isometry, rotation_from_rpy};
+pub use urdf::{
+    MAX_URDF_BYTES, MAX_URDF_DEPTH, STRING_SOURCE, origin_to_isometry, rotation_from_rpy,
+};

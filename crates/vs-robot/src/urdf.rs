@@ -20,6 +20,17 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use std::collections::HashMap;
 use std::path::Path;
 
+/// Largest URDF accepted, bytes (16 MiB). The bundled models are 13 to 22
+/// kB; a URDF references its meshes, it does not hold them. Checked before
+/// the file is read (and again on the text read, for a file that grows).
+pub const MAX_URDF_BYTES: u64 = 16 << 20;
+
+/// Deepest element nesting of a URDF accepted. A URDF is at most five levels
+/// deep (`robot/link/visual/geometry/mesh`); urdf-rs's XML reader recurses
+/// once per level, and 20,000 levels overflow an 8 MiB stack, so the text is
+/// scanned and refused above this depth before it reaches the parser.
+pub const MAX_URDF_DEPTH: usize = 64;
+
 /// The name reported for XML given as a string.
 pub const STRING_SOURCE: &str = "<string>";
 
@@ -43,6 +54,8 @@ impl Chain {
     /// Reads a URDF file and extracts the chain from `base_link` to `tip_link`.
     ///
     /// Errors name the file: [`RobotError::Io`] (missing or unreadable),
+    /// [`RobotError::TooLarge`] (above [`MAX_URDF_BYTES`] or
+    /// [`MAX_URDF_DEPTH`], refused before parsing),
     /// [`RobotError::Parse`] (malformed XML), [`RobotError::UnknownLink`],
     /// [`RobotError::NoPath`], [`RobotError::UnsupportedJoint`] (floating,
     /// planar, spherical or mimic joint on the path), [`RobotError::InvalidJoint`],
@@ -61,15 +74,34 @@ impl Chain {
         base_link: &str,
         tip_link: &str,
     ) -> Result<Chain> {
+        use std::io::Read as _;
         let path = path.as_ref();
-        let xml = std::fs::read_to_string(path).map_err(|e| RobotError::Io {
+        let io = |e: std::io::Error| RobotError::Io {
             path: path.to_path_buf(),
             reason: e.to_string(),
-        })?;
+        };
+        let file = std::fs::File::open(path).map_err(io)?;
+        let too_large = |bytes: u64| RobotError::TooLarge {
+            source_name: path.display().to_string(),
+            reason: format!("{bytes} bytes, more than the {MAX_URDF_BYTES} accepted"),
+        };
+        let len = file.metadata().map_err(io)?.len();
+        if len > MAX_URDF_BYTES {
+            return Err(too_large(len));
+        }
+        let mut xml = String::new();
+        file.take(MAX_URDF_BYTES + 1)
+            .read_to_string(&mut xml)
+            .map_err(io)?;
+        if xml.len() as u64 > MAX_URDF_BYTES {
+            return Err(too_large(xml.len() as u64));
+        }
         from_xml(&xml, &path.display().to_string(), base_link, tip_link)
     }
 
     /// Parses URDF XML held in memory (errors name the source `"<string>"`).
+    /// Text larger than [`MAX_URDF_BYTES`] or nested deeper than
+    /// [`MAX_URDF_DEPTH`] is refused before parsing ([`RobotError::TooLarge`]).
     ///
     /// ```
     /// use vs_robot::Chain;
@@ -95,11 +127,102 @@ pub(crate) fn from_xml(
     base_link: &str,
     tip_link: &str,
 ) -> Result<Chain> {
+    check_size_and_depth(xml).map_err(|reason| RobotError::TooLarge {
+        source_name: source_name.to_owned(),
+        reason,
+    })?;
     let robot = urdf_rs::read_from_string(xml).map_err(|e| RobotError::Parse {
         source_name: source_name.to_owned(),
         reason: e.to_string(),
     })?;
     build(&robot, source_name, base_link, tip_link)
+}
+
+/// Refuses XML text larger than [`MAX_URDF_BYTES`] or whose elements nest
+/// deeper than [`MAX_URDF_DEPTH`], in one pass over the bytes without
+/// recursion or allocation. The scan follows XML's lexical rules as far as
+/// depth needs them: comments, CDATA sections, processing instructions and
+/// declarations (`<!DOCTYPE ...>`, with an internal subset in brackets) open
+/// no element; quoted attribute values may hold `>` and `/`; `<a/>` opens and
+/// closes. It never under-counts the depth a conforming parser reaches before
+/// its first error: an end tag that does not match is an error to the parser
+/// at that point, so letting it close a level here cannot hide depth the
+/// parser would descend into. Malformed text within the bounds is left to the
+/// parser to report.
+pub(crate) fn check_size_and_depth(xml: &str) -> std::result::Result<(), String> {
+    if xml.len() as u64 > MAX_URDF_BYTES {
+        return Err(format!(
+            "{} bytes, more than the {MAX_URDF_BYTES} accepted",
+            xml.len()
+        ));
+    }
+    let b = xml.as_bytes();
+    let find = |from: usize, pat: &[u8]| -> usize {
+        b.get(from..)
+            .and_then(|rest| rest.windows(pat.len()).position(|w| w == pat))
+            .map_or(b.len(), |k| from + k + pat.len())
+    };
+    let (mut i, mut depth) = (0usize, 0usize);
+    while i < b.len() {
+        if b[i] != b'<' {
+            i += 1;
+            continue;
+        }
+        let rest = &b[i..];
+        if rest.starts_with(b"<!--") {
+            i = find(i + 4, b"-->");
+        } else if rest.starts_with(b"<![CDATA[") {
+            i = find(i + 9, b"]]>");
+        } else if rest.starts_with(b"<?") {
+            i = find(i + 2, b"?>");
+        } else if rest.starts_with(b"<!") {
+            // a declaration; its internal subset `[...]` may hold `>`
+            let mut brackets = 0usize;
+            i += 2;
+            while i < b.len() {
+                match b[i] {
+                    b'[' => brackets += 1,
+                    b']' => brackets = brackets.saturating_sub(1),
+                    b'>' if brackets == 0 => break,
+                    _ => {}
+                }
+                i += 1;
+            }
+            i += 1;
+        } else if rest.starts_with(b"</") {
+            depth = depth.saturating_sub(1);
+            i = find(i + 2, b">");
+        } else {
+            // a start tag: to its `>`, skipping quoted attribute values
+            let mut quote = None;
+            let mut last = 0u8;
+            i += 1;
+            while i < b.len() {
+                let c = b[i];
+                match quote {
+                    Some(q) if c == q => quote = None,
+                    Some(_) => {}
+                    None if c == b'"' || c == b'\'' => quote = Some(c),
+                    None if c == b'>' => break,
+                    None => {}
+                }
+                if !c.is_ascii_whitespace() {
+                    last = c;
+                }
+                i += 1;
+            }
+            i += 1;
+            if last != b'/' {
+                depth += 1;
+                if depth > MAX_URDF_DEPTH {
+                    return Err(format!(
+                        "elements nested more than {MAX_URDF_DEPTH} deep (a URDF needs about 5)"
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// One joint of the path and the direction it is walked in.
@@ -355,5 +478,28 @@ mod tests {
             let expected = rz(rpy[2]) * ry(rpy[1]) * rx(rpy[0]);
             assert!((r - expected).norm() < 1e-15, "{rpy:?}");
         }
+    }
+
+    /// What opens a level and what does not: comments, CDATA, processing
+    /// instructions, declarations with an internal subset, self-closing tags
+    /// and quoted `>` or `/` in attribute values.
+    #[test]
+    fn depth_scan_follows_xml_lexing() {
+        let deep = |n: usize, open: &str, close: &str| open.repeat(n) + &close.repeat(n);
+        let ok = |s: &str| check_size_and_depth(s).is_ok();
+        assert!(ok(&deep(64, "<a>", "</a>")));
+        assert!(!ok(&deep(65, "<a>", "</a>")));
+        assert!(!ok(&deep(65, "<a x='/'>", "</a>")));
+        assert!(!ok(&deep(65, "<a x=\"/>\">", "</a>")));
+        assert!(!ok(&deep(65, "<a\n>", "</a >")));
+        assert!(ok(&"<a/>".repeat(1000)));
+        assert!(ok(&"<a x='1' />".repeat(1000)));
+        assert!(ok(&"<!-- <a> -->".repeat(1000)));
+        assert!(ok(&"<![CDATA[ <a> ]]>".repeat(1000)));
+        assert!(ok(&"<?pi <a> ?>".repeat(1000)));
+        assert!(ok(&format!("<!DOCTYPE r [ <!ENTITY e '<a>'> ]>{}", "<a/>".repeat(100))));
+        // unterminated constructs end the scan, the parser reports them
+        assert!(ok("<!-- <a><a>"));
+        assert!(ok("<a x='>"));
     }
 }

@@ -286,3 +286,80 @@ fn compiled_in_urdfs_are_the_files() {
         .unwrap_err();
     assert!(e.to_string().contains("bundled ur5_robot.urdf"), "{e}");
 }
+
+/// `n` `<link>` elements nested inside `<robot>`: `n + 1` levels.
+fn nested(n: usize) -> String {
+    let mut s = String::from("<robot name=\"r\">");
+    for _ in 0..n {
+        s.push_str("<link name=\"a\">");
+    }
+    for _ in 0..n {
+        s.push_str("</link>");
+    }
+    s.push_str("</robot>");
+    s
+}
+
+/// 20,000 nested elements overflowed the stack inside urdf-rs's reader (the
+/// process aborted). They are refused before parsing, naming the source; this
+/// test thread has the default 2 MiB stack, so a file that reached the parser
+/// would abort the test binary.
+#[test]
+fn deep_nesting_is_refused_before_parsing() {
+    let xml = nested(20_000);
+    let e = Chain::from_urdf_str(&xml, "a", "a").unwrap_err();
+    assert!(
+        matches!(&e, RobotError::TooLarge { source_name, reason }
+            if source_name == "<string>" && reason.contains("64")),
+        "{e:?}"
+    );
+    let dir = std::env::temp_dir().join(format!("vs-robot-deep-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("deep.urdf");
+    std::fs::write(&path, &xml).unwrap();
+    let e = Chain::from_urdf_file(&path, "a", "a").unwrap_err();
+    assert!(e.to_string().contains("deep.urdf"), "{e}");
+    assert!(matches!(e, RobotError::TooLarge { .. }), "{e:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The depth bound is exact: 64 levels reach the parser (which reads the
+/// outer link and skips what it nests), 65 do not.
+#[test]
+fn depth_bound_is_exact() {
+    assert_eq!(vs_robot::MAX_URDF_DEPTH, 64);
+    let chain = Chain::from_urdf_str(&nested(63), "a", "a").unwrap();
+    assert_eq!(chain.dof(), 0);
+    let e = Chain::from_urdf_str(&nested(64), "a", "a").unwrap_err();
+    assert!(matches!(e, RobotError::TooLarge { .. }), "{e:?}");
+}
+
+/// A file above the size bound is refused from its metadata, before it is
+/// read (a sparse file: no 16 MiB written).
+#[test]
+fn oversized_file_is_refused_before_reading() {
+    let dir = std::env::temp_dir().join(format!("vs-robot-big-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("big.urdf");
+    let f = std::fs::File::create(&path).unwrap();
+    f.set_len(vs_robot::MAX_URDF_BYTES + 1).unwrap();
+    drop(f);
+    let e = Chain::from_urdf_file(&path, "a", "a").unwrap_err();
+    assert!(
+        matches!(&e, RobotError::TooLarge { source_name, reason }
+            if source_name.contains("big.urdf") && reason.contains("16777217")),
+        "{e:?}"
+    );
+    let text = " ".repeat(vs_robot::MAX_URDF_BYTES as usize + 1);
+    let e = Chain::from_urdf_str(&text, "a", "a").unwrap_err();
+    assert!(matches!(e, RobotError::TooLarge { .. }), "{e:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Every bundled URDF passes the guard.
+#[test]
+fn bundled_urdfs_pass_the_guard() {
+    for r in BundledRobot::ALL {
+        r.chain().unwrap();
+    }
+}
