@@ -180,3 +180,28 @@ proptest! {
         prop_assert!(!json.contains("NaN") && !json.contains("inf"), "{json}");
     }
 }
+
+/// A scenario whose robot is a URDF nested 20,000 elements deep (which
+/// overflowed the stack inside the URDF parser) is refused when the
+/// simulation is built, the error naming the URDF file and the key; this test
+/// thread's 2 MiB stack would have overflowed had the file reached the parser.
+#[test]
+fn a_deeply_nested_urdf_is_refused_naming_the_file() {
+    let dir = std::env::temp_dir().join(format!("vs-sim-deep-urdf-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut urdf = String::from("<robot name=\"r\">");
+    urdf.push_str(&"<link name=\"a\">".repeat(20_000));
+    urdf.push_str(&"</link>".repeat(20_000));
+    urdf.push_str("</robot>");
+    std::fs::write(dir.join("deep.urdf"), urdf).unwrap();
+    let text = format!(
+        "{GOOD}\n[rig]\nkind = \"eye_in_hand\"\nrobot = \"deep.urdf\"\nbase_link = \"a\"\ntip_link = \"a\"\nq0 = []\ne_m_c = [0.0, 0.0, 0.05, 0.0, 0.0, 0.0]\n"
+    );
+    let path = dir.join("s.toml");
+    std::fs::write(&path, &text).unwrap();
+    let result = Scenario::from_file(&path).and_then(|(scn, p)| Simulation::new(&scn, &p));
+    let e = result.err().expect("a 20,000-deep URDF is refused").to_string();
+    assert!(e.contains("deep.urdf") && e.contains("rig.robot"), "{e}");
+    assert!(e.contains("nested more than 64"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
