@@ -50,6 +50,18 @@ pub enum MissingPolicy {
 pub enum Inverse {
     /// Moore-Penrose pseudo-inverse: singular values `sigma_i <= rcond sigma_max`
     /// are dropped (`rcond` finite, in `[0, 1)`; ViSP's default 1e-6).
+    ///
+    /// Computed, except for the precomputed `L*^+` of an all-measured
+    /// `Desired` task, by solving the 6 x 6 normal equations
+    /// `(A^T A) q = A^T b` (`A = W Lhat`, `b = W e`) with an `L D L^T`
+    /// factorisation; that squares the conditioning, so `q` is accurate to
+    /// about `cond(A)^2 eps` relative (1e-8 at `cond(A)` = 1e4), not the
+    /// `cond(A) eps` of an SVD. When a pivot ratio falls below
+    /// `max(1e-8, rcond^2)` (`vs_geom::FAST_PATH_MIN_PIVOT_RATIO`, about
+    /// `cond(A)` = 1e4) it falls back to the SVD pseudo-inverse with threshold
+    /// `rcond` (the path taken is reported in `ControlOutput::solve`). A
+    /// singular value below `rcond sigma_max` whose pivots still pass is solved
+    /// as full rank, not dropped.
     Pinv {
         /// Relative singular-value threshold (no unit).
         rcond: f64,

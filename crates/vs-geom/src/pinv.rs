@@ -6,22 +6,35 @@
 //! so that inverses agree with ViSP's.
 //!
 //! Two implementations:
-//! - [`pinv_8x6`]: the 4-point case on nalgebra's fixed-size SVD (stack only);
+//! - [`pinv_8x6`]: the 4-point case on faer's SVD with its factors and scratch
+//!   on the stack (no allocation);
 //! - [`PinvWorkspace`]: any `m x n`, on faer's SVD with its scratch memory sized
 //!   once, so that [`PinvWorkspace::compute`] allocates nothing.
 
 use crate::error::{GeomError, Result, check_finite};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::svd::{self, ComputeSvdVectors};
-use faer::{Mat, MatRef, Par};
+use faer::{Mat, MatMut, MatRef, Par};
 use nalgebra::{DMatrix, SMatrix};
 
 /// Default relative threshold on singular values (ViSP's default).
 pub const DEFAULT_RCOND: f64 = 1e-6;
 
-/// Pseudo-inverse of an `8 x 6` matrix (4 points) on nalgebra's fixed-size SVD.
+/// Bytes of stack scratch [`pinv_8x6`] gives faer's SVD (with room for its
+/// alignment); a test checks faer asks for no more, else the call would fall
+/// back to a heap buffer (still correct, but allocating).
+const PINV_8X6_SCRATCH: usize = 16 * 1024;
+
+/// Pseudo-inverse of an `8 x 6` matrix (4 points) on faer's SVD, with the
+/// factors and the scratch memory on the stack (no allocation).
 ///
 /// Returns `(A^+, rank)`. Non-finite input is an error.
+///
+/// nalgebra's SVD (used here before) is not: with `eps = f64::EPSILON` it
+/// returns, for some rank-deficient 8 x 6 interaction matrices (4 coincident
+/// points, two coincident pairs), factors with `|U S V^T - A|` up to 0.3; the
+/// tests keep such matrices and check the four Penrose identities on ranks 1
+/// to 6.
 ///
 /// ```
 /// use nalgebra::SMatrix;
@@ -32,13 +45,37 @@ pub const DEFAULT_RCOND: f64 = 1e-6;
 /// ```
 pub fn pinv_8x6(a: &SMatrix<f64, 8, 6>, rcond: f64) -> Result<(SMatrix<f64, 6, 8>, usize)> {
     check_finite("matrix to invert", a.as_slice())?;
-    let svd = nalgebra::SVD::try_new(*a, true, true, f64::EPSILON, 10_000)
-        .ok_or(GeomError::SvdNoConvergence)?;
-    let (Some(u), Some(v_t)) = (svd.u, svd.v_t) else {
-        return Err(GeomError::SvdNoConvergence);
+    let mut u = [0.0_f64; 8 * 6];
+    let mut v = [0.0_f64; 6 * 6];
+    let mut s = [0.0_f64; 6];
+    let req = svd::svd_scratch::<f64>(
+        8,
+        6,
+        ComputeSvdVectors::Thin,
+        ComputeSvdVectors::Thin,
+        Par::Seq,
+        Default::default(),
+    );
+    let mut buf = [core::mem::MaybeUninit::<u8>::uninit(); PINV_8X6_SCRATCH];
+    let mut heap;
+    let stack = if req.unaligned_bytes_required() <= PINV_8X6_SCRATCH {
+        MemStack::new(&mut buf)
+    } else {
+        heap = MemBuffer::new(req);
+        MemStack::new(&mut heap)
     };
-    let s = svd.singular_values;
-    let smax = s.max();
+    // nalgebra and faer are both column-major
+    svd::svd(
+        MatRef::from_column_major_slice(a.as_slice(), 8, 6),
+        faer::diag::DiagMut::from_slice_mut(&mut s),
+        Some(MatMut::from_column_major_slice_mut(&mut u, 8, 6)),
+        Some(MatMut::from_column_major_slice_mut(&mut v, 6, 6)),
+        Par::Seq,
+        stack,
+        Default::default(),
+    )
+    .map_err(|_| GeomError::SvdNoConvergence)?;
+    let smax = s.iter().fold(0.0_f64, |m, &x| m.max(x));
     let mut out = SMatrix::<f64, 6, 8>::zeros();
     let mut rank = 0;
     for k in 0..6 {
@@ -46,7 +83,12 @@ pub fn pinv_8x6(a: &SMatrix<f64, 8, 6>, rcond: f64) -> Result<(SMatrix<f64, 6, 8
             rank += 1;
             let inv = 1.0 / s[k];
             // A^+ += v_k (1/s_k) u_k^T
-            out += v_t.row(k).transpose() * (u.column(k).transpose() * inv);
+            for i in 0..8 {
+                let ui = u[k * 8 + i] * inv;
+                for j in 0..6 {
+                    out[(j, i)] += v[k * 6 + j] * ui;
+                }
+            }
         }
     }
     Ok((out, rank))
@@ -235,6 +277,131 @@ mod tests {
             prop_assert_eq!(r8, r);
             let scale = p.norm().max(1.0);
             prop_assert!((DMatrix::from_iterator(6, 8, p8.iter().copied()) - p).norm() < 1e-9 * scale * scale);
+        }
+    }
+
+    /// The interaction matrix (3) of 4 points, stacked.
+    fn four_points(p: [[f64; 3]; 4]) -> SMatrix<f64, 8, 6> {
+        let mut a = SMatrix::<f64, 8, 6>::zeros();
+        for (k, p) in p.iter().enumerate() {
+            let s = crate::ImagePoint::new(p[0] / p[2], p[1] / p[2]);
+            let l = crate::point_interaction(&s, p[2]);
+            a.fixed_view_mut::<2, 6>(2 * k, 0).copy_from(&l);
+        }
+        a
+    }
+
+    fn to_dyn<const R: usize, const C: usize>(a: &SMatrix<f64, R, C>) -> DMatrix<f64> {
+        DMatrix::from_iterator(R, C, a.iter().copied())
+    }
+
+    /// 4-point matrices of every rank a 4-point task meets: 4 coincident points
+    /// (rank 2), two coincident pairs (rank 4), 4 collinear points (rank 5),
+    /// 4 points in general position (rank 6), and their translation columns
+    /// only (rank 3: a translation-only task). `d` is the direction along
+    /// which the points are spread.
+    fn four_point_cases(p0: [f64; 3], d: [f64; 3], t: [f64; 4]) -> Vec<(SMatrix<f64, 8, 6>, usize)> {
+        let at = |t: f64| [p0[0] + t * d[0], p0[1] + t * d[1], p0[2] + t * d[2]];
+        let coincident = four_points([at(0.0); 4]);
+        let pairs = four_points([at(0.0), at(0.0), at(0.1), at(0.1)]);
+        let collinear = four_points([at(t[0]), at(t[1]), at(t[2]), at(t[3])]);
+        let general = four_points([
+            at(0.0),
+            [p0[0] + 0.1, p0[1], p0[2]],
+            [p0[0], p0[1] + 0.1, p0[2] + 0.05],
+            [p0[0] + 0.1, p0[1] + 0.1, p0[2] - 0.05],
+        ]);
+        let mut translation = general;
+        translation.fixed_columns_mut::<3>(3).fill(0.0);
+        vec![
+            (coincident, 2),
+            (pairs, 4),
+            (collinear, 5),
+            (general, 6),
+            (translation, 3),
+        ]
+    }
+
+    /// The four Penrose identities of `pinv_8x6` on one matrix of known rank,
+    /// with the tolerance of [`check_penrose`].
+    fn check_fixed(a: &SMatrix<f64, 8, 6>, rank: usize) -> std::result::Result<(), TestCaseError> {
+        let (p, r) = pinv_8x6(a, DEFAULT_RCOND).expect("finite");
+        prop_assert_eq!(r, rank, "rank of {:?}", a.as_slice());
+        check_penrose(&to_dyn(a), &to_dyn(&p))
+    }
+
+    /// Matrices on which nalgebra's SVD with `eps = f64::EPSILON` (the former
+    /// implementation) returned `|U S V^T - A|` of 0.30, 0.24 (4 coincident
+    /// points, rank 2) and 0.061 (two coincident pairs, rank 4), and
+    /// `|A A^+ A - A|` of the same order: found by a search over 200,000
+    /// random 4-point configurations.
+    #[test]
+    fn former_svd_failures_satisfy_penrose() {
+        let cases = [
+            ([0.006280568246088625, 0.2274720001000906, 1.0954119827797808], [0.0; 3]),
+            ([0.28119563488300187, -0.004190300020511106, 1.341402819338374], [0.0; 3]),
+            (
+                [0.05116211000131763, 0.18873725714662556, 1.1559546344167477],
+                [0.6100219742511899, -0.1771437551439934, -0.1550268667922461],
+            ),
+        ];
+        for (p0, d) in cases {
+            let coincident = four_points([p0; 4]);
+            check_fixed(&coincident, 2).unwrap();
+            let at = |t: f64| [p0[0] + t * d[0], p0[1] + t * d[1], p0[2] + t * d[2]];
+            if d != [0.0; 3] {
+                check_fixed(&four_points([at(0.0), at(0.0), at(0.1), at(0.1)]), 4).unwrap();
+            }
+        }
+    }
+
+    /// faer asks for no more scratch than the stack buffer holds, so
+    /// `pinv_8x6` never takes its heap fall-back.
+    #[test]
+    fn scratch_fits_on_the_stack() {
+        let req = svd::svd_scratch::<f64>(
+            8,
+            6,
+            ComputeSvdVectors::Thin,
+            ComputeSvdVectors::Thin,
+            Par::Seq,
+            Default::default(),
+        );
+        assert!(req.unaligned_bytes_required() <= PINV_8X6_SCRATCH, "{req:?}");
+    }
+
+    proptest! {
+        /// Ranks 1 to 6 from random factors `B C` (8 x r times r x 6).
+        #[test]
+        fn penrose_8x6_ranks_1_to_6(seed in prop::collection::vec(-1.0..1.0f64, 16)) {
+            for r in 1..=6usize {
+                let a = rank_r(8, r, &seed);
+                let a8 = SMatrix::<f64, 8, 6>::from_iterator(a.iter().copied());
+                let (p, rank) = pinv_8x6(&a8, DEFAULT_RCOND).expect("finite");
+                // a degenerate draw can have a lower rank; skip it
+                prop_assume!(rank == r);
+                check_penrose(&a, &to_dyn(&p))?;
+            }
+        }
+
+        /// 4-point interaction matrices of ranks 2 to 6 (coincident, paired,
+        /// collinear, general points, translation only), at random positions in
+        /// front of the camera.
+        #[test]
+        fn penrose_8x6_four_points(
+            p0 in prop::array::uniform3(-0.3..0.3f64),
+            z in 0.5..2.0f64,
+            d in prop::array::uniform3(-1.0..1.0f64),
+            t in prop::array::uniform4(-0.2..0.2f64),
+        ) {
+            let d_norm = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            prop_assume!(d_norm > 0.2);
+            // distinct collinear points, none crossing the camera plane
+            prop_assume!((0..4).all(|i| (0..i).all(|j| (t[i] - t[j]).abs() > 0.02)));
+            let d = [d[0], d[1], d[2] * 0.5];
+            for (a, rank) in four_point_cases([p0[0], p0[1], z], d, t) {
+                check_fixed(&a, rank)?;
+            }
         }
     }
 

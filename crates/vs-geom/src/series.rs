@@ -1,8 +1,15 @@
 //! Scalar functions of an angle with their small-angle series.
 //!
 //! The thresholds are those of ViSP 3.5 (`vpMath::sinc`, `vpMath::mcosc`,
-//! `vpMath::msinc`), so that the exponential map of [`crate::Twist`] agrees with
-//! ViSP's `vpExponentialMap::direct` to rounding error.
+//! `vpMath::msinc`), but not the values below them: ViSP returns the
+//! constants 1/2 and 1/6 for `mcosc` and `msinc` below 2.5e-4 rad, this module
+//! keeps the next term of each series (`- x^2/24`, `- x^2/120`). So the
+//! exponential map of [`crate::Twist`] does not agree with ViSP's
+//! `vpExponentialMap::direct` to rounding there: it is within 2.2e-16 of the
+//! exact exponential (measured, unit translation), ViSP's form 4.1e-13 off
+//! just below the switch (its omitted terms are about `theta^3 |v| / 24`)
+//! (`tests/exp_accuracy.rs` measures both against a Taylor-series
+//! exponential). Above the thresholds both evaluate the same closed forms.
 
 /// Below this angle `sin(x)/x` is evaluated by its series (ViSP's threshold).
 pub const SINC_SERIES_BELOW: f64 = 1e-8;
@@ -31,8 +38,9 @@ pub fn sinc(x: f64) -> f64 {
 ///   first omitted terms, `x^6/5040` and `x^6/720`, are below 1e-25, far below
 ///   the rounding of the leading 1, so both are `sin(x)/x` and `cos(x)` to
 ///   rounding;
-/// - `mcosc(x) = 1/2 - x^2/24` and `msinc(x) = 1/6 - x^2/120` (ViSP's series;
-///   omitted terms `x^4/720 < 6e-18` and `x^4/5040`).
+/// - `mcosc(x) = 1/2 - x^2/24` and `msinc(x) = 1/6 - x^2/120` (ViSP stops at
+///   the constants 1/2 and 1/6; the omitted terms here, `x^4/720 < 6e-18` and
+///   `x^4/5040`, are below rounding).
 ///
 /// Larger `|x|` is the caller's error (the series is then simply less
 /// accurate).
