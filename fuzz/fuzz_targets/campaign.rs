@@ -9,10 +9,12 @@ use std::sync::OnceLock;
 
 fn base() -> &'static vs_sim::Scenario {
     static BASE: OnceLock<vs_sim::Scenario> = OnceLock::new();
-    BASE.get_or_init(|| match vs_sim::bundled::load_scenario("free-a-reference") {
-        Ok((scn, _)) => scn,
-        Err(e) => panic!("bundled base scenario: {e}"),
-    })
+    BASE.get_or_init(
+        || match vs_sim::bundled::load_scenario("free-a-reference") {
+            Ok((scn, _)) => scn,
+            Err(e) => panic!("bundled base scenario: {e}"),
+        },
+    )
 }
 
 fuzz_target!(|data: &[u8]| {

@@ -14,6 +14,9 @@ fuzz_target!(|data: &[u8]| {
         let _ = scn.run_name(path);
         let _ = scn.warnings();
         let floor = scn.noise_floor();
-        assert!(floor.is_finite(), "accepted scenario with noise floor {floor}");
+        assert!(
+            floor.is_finite(),
+            "accepted scenario with noise floor {floor}"
+        );
     }
 });

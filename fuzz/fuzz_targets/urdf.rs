@@ -9,7 +9,10 @@ use libfuzzer_sys::fuzz_target;
 /// The value of the first and last `<link name="...">` (a cheap scan; the
 /// loader itself decides what the file declares).
 fn first_and_last_link(text: &str) -> (&str, &str) {
-    let mut names = text.split("<link name=\"").skip(1).filter_map(|rest| rest.split('"').next());
+    let mut names = text
+        .split("<link name=\"")
+        .skip(1)
+        .filter_map(|rest| rest.split('"').next());
     let first = names.next().unwrap_or("base_link");
     let last = names.last().unwrap_or(first);
     (first, last)

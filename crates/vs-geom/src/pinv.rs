@@ -300,7 +300,11 @@ mod tests {
     /// 4 points in general position (rank 6), and their translation columns
     /// only (rank 3: a translation-only task). `d` is the direction along
     /// which the points are spread.
-    fn four_point_cases(p0: [f64; 3], d: [f64; 3], t: [f64; 4]) -> Vec<(SMatrix<f64, 8, 6>, usize)> {
+    fn four_point_cases(
+        p0: [f64; 3],
+        d: [f64; 3],
+        t: [f64; 4],
+    ) -> Vec<(SMatrix<f64, 8, 6>, usize)> {
         let at = |t: f64| [p0[0] + t * d[0], p0[1] + t * d[1], p0[2] + t * d[2]];
         let coincident = four_points([at(0.0); 4]);
         let pairs = four_points([at(0.0), at(0.0), at(0.1), at(0.1)]);
@@ -338,8 +342,18 @@ mod tests {
     #[test]
     fn former_svd_failures_satisfy_penrose() {
         let cases = [
-            ([0.006280568246088625, 0.2274720001000906, 1.0954119827797808], [0.0; 3]),
-            ([0.28119563488300187, -0.004190300020511106, 1.341402819338374], [0.0; 3]),
+            (
+                [0.006280568246088625, 0.2274720001000906, 1.0954119827797808],
+                [0.0; 3],
+            ),
+            (
+                [
+                    0.28119563488300187,
+                    -0.004190300020511106,
+                    1.341402819338374,
+                ],
+                [0.0; 3],
+            ),
             (
                 [0.05116211000131763, 0.18873725714662556, 1.1559546344167477],
                 [0.6100219742511899, -0.1771437551439934, -0.1550268667922461],
@@ -367,7 +381,10 @@ mod tests {
             Par::Seq,
             Default::default(),
         );
-        assert!(req.unaligned_bytes_required() <= PINV_8X6_SCRATCH, "{req:?}");
+        assert!(
+            req.unaligned_bytes_required() <= PINV_8X6_SCRATCH,
+            "{req:?}"
+        );
     }
 
     proptest! {

@@ -497,7 +497,10 @@ mod tests {
         assert!(ok(&"<!-- <a> -->".repeat(1000)));
         assert!(ok(&"<![CDATA[ <a> ]]>".repeat(1000)));
         assert!(ok(&"<?pi <a> ?>".repeat(1000)));
-        assert!(ok(&format!("<!DOCTYPE r [ <!ENTITY e '<a>'> ]>{}", "<a/>".repeat(100))));
+        assert!(ok(&format!(
+            "<!DOCTYPE r [ <!ENTITY e '<a>'> ]>{}",
+            "<a/>".repeat(100)
+        )));
         // unterminated constructs end the scan, the parser reports them
         assert!(ok("<!-- <a><a>"));
         assert!(ok("<a x='>"));
