@@ -39,6 +39,10 @@ struct Soak {
     refused: usize,
     /// Frames the law finished (converged) and was resumed.
     resumed: usize,
+    /// Frames where a true point was at or behind the camera (the camera
+    /// lost the target in the world): the episode restarts from the initial
+    /// pose, estimator re-initialised, as a new run would.
+    lost: usize,
     allocations: u64,
     largest_twist: f64,
 }
@@ -89,9 +93,13 @@ fn soak(scheme: Scheme, frames: usize) -> Soak {
     let mut soak = Soak::default();
     let tracking = vs_testkit::track();
     for k in 0..frames {
-        // the true features; a pose that puts a point behind the camera (it
-        // does not happen with this drift) would end the soak
-        project_points(&c_m_o, &o_points, &mut s, &mut z).expect("target in front");
+        // the true features; a point behind the camera restarts the episode
+        if project_points(&c_m_o, &o_points, &mut s, &mut z).is_err() {
+            soak.lost += 1;
+            c_m_o = c_m_o0;
+            data.reset(&est, &c_m_o).unwrap();
+            project_points(&c_m_o, &o_points, &mut s, &mut z).unwrap();
+        }
         meas.set_all(&s);
         match k % 600 {
             0..200 => {}
