@@ -200,10 +200,10 @@ fn a_deeply_nested_urdf_is_refused_naming_the_file() {
     let path = dir.join("s.toml");
     std::fs::write(&path, &text).unwrap();
     let result = Scenario::from_file(&path).and_then(|(scn, p)| Simulation::new(&scn, &p));
-    let e = result
-        .err()
-        .expect("a 20,000-deep URDF is refused")
-        .to_string();
+    let Err(e) = result else {
+        panic!("a 20,000-deep URDF is accepted");
+    };
+    let e = e.to_string();
     assert!(e.contains("deep.urdf") && e.contains("rig.robot"), "{e}");
     assert!(e.contains("nested more than 64"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
