@@ -8,6 +8,8 @@ use vs_geom::{FeatureState, ImagePoint, Pose, project_points};
 
 /// The paper's eye-in-hand target (a 10 cm square), its initial pose x(t0)
 /// and its desired pose (Z* = 0.5 m).
+// each test binary compiles this module and uses only part of it
+#[allow(unused_imports)]
 pub use vs_testkit::fixtures::{square, x_desired as c_m_o_desired, x_true as c_m_o_initial};
 
 /// The features of arrays of structs, of one length by construction.
