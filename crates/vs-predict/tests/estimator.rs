@@ -589,7 +589,10 @@ fn point_ending_behind_the_camera() {
             scheme.name()
         );
         assert!(e.point_behind_camera().is_some());
-        assert_eq!(data, before);
+        // the estimate and the pose model stay the last consistent ones (an
+        // image model is then marked lost until reset: image_model_recovery.rs)
+        assert_eq!(data.estimate(), before.estimate());
+        assert_eq!(data.c_m_o_model(), before.c_m_o_model());
     }
 }
 
