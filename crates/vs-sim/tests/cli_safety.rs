@@ -9,26 +9,15 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+mod common;
+use common::GOOD;
+
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("vs-sim-safety-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("temp dir");
     dir
 }
-
-const GOOD: &str = r#"
-[target]
-points = [[-0.05, -0.05, 0.0], [0.05, -0.05, 0.0], [0.05, 0.05, 0.0], [-0.05, 0.05, 0.0]]
-c_m_o = [0.0, 0.0, 0.6, 0.0, 0.0, 0.1]
-model_c_m_o = [0.0, 0.0, 0.6, 0.0, 0.0, 0.1]
-[[task]]
-desired_c_m_o = [0.0, 0.0, 0.5, 0.0, 0.0, 0.0]
-[scheme]
-prediction = "image"
-correction = "image"
-[stop]
-eps = 1e-4
-"#;
 
 fn vs_sim(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_vs-sim"))

@@ -7,19 +7,8 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-const GOOD: &str = r#"
-[target]
-points = [[-0.05, -0.05, 0.0], [0.05, -0.05, 0.0], [0.05, 0.05, 0.0], [-0.05, 0.05, 0.0]]
-c_m_o = [0.0, 0.0, 0.6, 0.0, 0.0, 0.1]
-model_c_m_o = [0.0, 0.0, 0.6, 0.0, 0.0, 0.1]
-[[task]]
-desired_c_m_o = [0.0, 0.0, 0.5, 0.0, 0.0, 0.0]
-[scheme]
-prediction = "image"
-correction = "image"
-[stop]
-eps = 1e-4
-"#;
+mod common;
+use common::GOOD;
 
 fn s(p: &Path) -> &str {
     p.to_str().expect("utf8")
