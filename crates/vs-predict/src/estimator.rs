@@ -331,6 +331,26 @@ impl EstimatorData {
     }
 }
 
+/// Buffer `d` to write beside the buffers `xy` and `z` to read (both other
+/// than `d`): the image step (4)(5) reads the features and writes the other
+/// image buffer in place, without moving a buffer out and back. `None` when
+/// `d` is out of range or is `xy` or `z`.
+pub(crate) fn split_step_buffers(
+    proj: &mut [Projection; N_SLOTS],
+    d: usize,
+    xy: usize,
+    z: usize,
+) -> Option<(&mut Projection, &Projection, &Projection)> {
+    if d == xy || d == z {
+        return None;
+    }
+    let (lo, rest) = proj.split_at_mut(d);
+    let (out, hi) = rest.split_first_mut()?;
+    let (lo, hi): (&[Projection], &[Projection]) = (lo, hi);
+    let get = |k: usize| if k < d { lo.get(k) } else { hi.get(k - d - 1) };
+    Some((out, get(xy)?, get(z)?))
+}
+
 /// Makes the measured buffer hold the `s_m` of buffer `from` (a copy, unless
 /// it is that buffer) and returns it, for measured values to be written into
 /// it; the caller points the features at it.

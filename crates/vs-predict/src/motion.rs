@@ -1,6 +1,7 @@
 //! The camera's motion over one frame period, as the prediction takes it.
 
 use crate::error::{PredictError, Result};
+use nalgebra::Vector6;
 use vs_geom::{Pose, Twist};
 
 /// How the camera moved between two frames: the input of
@@ -113,6 +114,37 @@ impl Motion {
             Self::Displacement { c0_m_c1 } => (Twist::log(c0_m_c1), 1.0),
         }
     }
+
+    /// [`Self::held_twist`] as the 6-vector `(v, w)` the Euler steps read,
+    /// with the checks of [`Self::validate`] (the same errors) made on it.
+    pub(crate) fn checked_held_twist(&self) -> Result<(Vector6<f64>, f64)> {
+        let (c_v, tau) = match self {
+            Self::Twist { c_v, tau } => {
+                if !(tau.is_finite() && *tau > 0.0) {
+                    return Err(PredictError::BadPeriod { tau: *tau });
+                }
+                (*c_v, *tau)
+            }
+            Self::Displacement { .. } => {
+                self.validate()?;
+                self.held_twist()
+            }
+        };
+        let v6 = c_v.to_vector6();
+        // `x * 0` is 0 for a finite x and NaN otherwise: one test for the six
+        if !v6.iter().fold(0.0, |a, x| a + x * 0.0).is_finite() {
+            // a twist names its bad component; a finite displacement whose
+            // logarithm is not finite is named as such
+            self.validate()?;
+            let index = v6.iter().position(|x| !x.is_finite()).unwrap_or(0);
+            return Err(PredictError::NonFinite {
+                what: "held twist log(c0Mc1)",
+                index,
+                value: v6[index],
+            });
+        }
+        Ok((v6, tau))
+    }
 }
 
 #[cfg(test)]
@@ -136,6 +168,40 @@ mod tests {
             let (a, ta) = twist.held_twist();
             let (b, tb) = disp.held_twist();
             prop_assert!((a.to_vector6() * ta - b.to_vector6() * tb).norm() < 1e-12);
+        }
+    }
+
+    proptest! {
+        /// The fused check of the image path gives the held twist's vector and
+        /// the error of `validate`, component for component: a finite twist
+        /// passes unchanged (compared exactly: a copy), one bad component or
+        /// period is refused as `validate` refuses it.
+        #[test]
+        fn checked_held_twist_is_validate_and_held_twist(v in prop::array::uniform6(-1.0..1.0f64),
+                                                         tau in 1e-3..0.5f64, bad in 0..7usize,
+                                                         which in 0..3usize) {
+            let value = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY][which];
+            let mut v = v;
+            let mut tau = tau;
+            if bad < 6 { v[bad] = value } else { tau = [0.0, -tau, value][which] }
+            let motion = Motion::Twist { c_v: Twist::new([v[0], v[1], v[2]], [v[3], v[4], v[5]]), tau };
+            match (motion.checked_held_twist(), motion.validate()) {
+                (Err(a), Err(b)) => prop_assert_eq!(format!("{a}"), format!("{b}")),
+                (a, b) => prop_assert!(false, "fused {a:?}, validate {b:?}"),
+            }
+        }
+
+        /// A finite motion passes: the held twist's vector itself for a twist
+        /// (bit for bit: a copy), the logarithm for a displacement.
+        #[test]
+        fn checked_held_twist_of_a_finite_motion(v in prop::array::uniform6(-1.0..1.0f64), tau in 1e-3..0.5f64) {
+            let c_v = Twist::new([v[0], v[1], v[2]], [v[3], v[4], v[5]]);
+            for motion in [Motion::Twist { c_v, tau }, Motion::Displacement { c0_m_c1: c_v.exp(tau) }] {
+                let (v6, t) = motion.checked_held_twist().expect("finite");
+                let (held, t0) = motion.held_twist();
+                let same = v6.iter().zip(held.to_vector6().iter()).all(|(a, b)| a.to_bits() == b.to_bits());
+                prop_assert!(same && t.to_bits() == t0.to_bits());
+            }
         }
     }
 

@@ -1,7 +1,7 @@
 //! The prediction step: (4)(5) or (8) over one frame period.
 
 use crate::error::{PredictError, Result};
-use crate::estimator::{Estimator, EstimatorData};
+use crate::estimator::{Estimator, EstimatorData, split_step_buffers};
 use crate::image::{image_step, image_step_all};
 use crate::motion::Motion;
 use crate::pose_model::integrate_pose;
@@ -48,25 +48,27 @@ impl Estimator {
     /// [`EstimatorData::reset`] re-initialises it from a pose.
     pub fn predict(&self, data: &mut EstimatorData, motion: &Motion) -> Result<()> {
         self.check_data(data)?;
-        motion.validate()?;
-        if let Some((index, value)) = data.lost {
-            return Err(PredictError::ModelLost { index, value });
-        }
         match self.scheme().prediction {
             Prediction::Image => {
+                // the motion is checked as its twist is formed
+                let (v6, tau) = motion.checked_held_twist()?;
+                refuse_lost(data)?;
                 // the step goes into an image buffer that is not a source
                 let d = if data.xy == IMAGE_SLOTS[0] || data.z == IMAGE_SLOTS[0] {
                     IMAGE_SLOTS[1]
                 } else {
                     IMAGE_SLOTS[0]
                 };
-                let (c_v, tau) = motion.held_twist();
-                let v6 = c_v.to_vector6();
-                let mut out = core::mem::take(&mut data.proj[d]);
-                let f = data.estimate();
-                let step = image_step_all(f.x(), f.y(), f.z(), &mut out, &v6, tau, MIN_DEPTH);
+                let Some((out, xy, z)) = split_step_buffers(&mut data.proj, d, data.xy, data.z)
+                else {
+                    return Err(PredictError::DimensionMismatch {
+                        what: "image step buffer (one of its sources)",
+                        expected: d,
+                        got: data.xy,
+                    });
+                };
+                let step = image_step_all(&xy.x, &xy.y, &z.z, out, &v6, tau, MIN_DEPTH);
                 if let Err(i) = step {
-                    data.proj[d] = out;
                     let f = data.estimate();
                     let (s, z) = image_step(&f.point(i), f.z()[i], &v6, tau);
                     data.lost = Some((i, if z.is_finite() { z } else { s.x + s.y }));
@@ -91,7 +93,6 @@ impl Estimator {
                         }
                     });
                 }
-                data.proj[d] = out;
                 if data.has_pose {
                     // the pose model moves by the exact motion; its projection is
                     // kept for the next pose correction (10)
@@ -122,6 +123,8 @@ impl Estimator {
                 data.measured.fill(false);
             }
             Prediction::Pose(integrator) => {
+                motion.validate()?;
+                refuse_lost(data)?;
                 let next = integrate_pose(&data.c_m_o_m, motion, integrator)?;
                 let k = data.free_proj();
                 self.target()
@@ -142,5 +145,13 @@ impl Estimator {
             });
         }
         Ok(())
+    }
+}
+
+/// [`PredictError::ModelLost`] once an image prediction has failed.
+fn refuse_lost(data: &EstimatorData) -> Result<()> {
+    match data.lost {
+        Some((index, value)) => Err(PredictError::ModelLost { index, value }),
+        None => Ok(()),
     }
 }
