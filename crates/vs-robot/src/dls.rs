@@ -6,8 +6,11 @@
 //! `J^+ x` when `mu = 0`, and otherwise `sum_i sigma_i / (sigma_i^2 + mu^2) v_i u_i^T x`:
 //! directions with a small singular value are attenuated instead of blowing
 //! up. For `n >= 6` the 6 x 6 `J J^T + mu^2 I` is factored, for `n < 6` the
-//! n x n `J^T J + mu^2 I`; both by a Cholesky factorisation on the stack
-//! (fixed 6 x 6 arrays).
+//! n x n `J^T J + mu^2 I`; both by nalgebra's Cholesky factorisation of a
+//! fixed-size matrix (on the stack), the one the rest of the workspace uses
+//! for small SPD systems besides the 6 x 6 block `L D L^T` of
+//! `vs_geom::ldlt_solve6` (one solve per factorisation; here the factor
+//! serves the inverse iteration's solves too).
 //!
 //! The damping is the variable one of Nakamura and Hanafusa as refined by
 //! Chiaverini (S. Chiaverini, "Singularity-robust task-priority redundancy
@@ -19,7 +22,7 @@
 //! by inverse iteration (see [`DlsWorkspace`]).
 
 use crate::error::{Result, RobotError};
-use nalgebra::{DMatrix, Vector6};
+use nalgebra::{Cholesky, Const, DMatrix, SMatrix, SVector, Vector6};
 use vs_geom::DEFAULT_RCOND;
 
 /// Parameters of the variable damping (see the module docs).
@@ -112,12 +115,12 @@ const TOLERANCE: f64 = 1e-2;
 /// and `v = y / |y|` is the next iterate. Its Rayleigh quotient comes without
 /// another solve, `lambda = v^T G v = x.y / y.y` (as `G y = x`), and so does
 /// its residual, `|G v - lambda v| = |x - lambda y| / |y|`. The iteration
-/// stops when that residual is below 1e-3 `lambda` (at most 60 iterations).
+/// stops when that residual is below 1e-2 `lambda` (at most 60 iterations).
 /// Then `lambda >= lambda_min(G)` (a Rayleigh quotient) and, by the
 /// Kato-Temple inequality, `lambda - lambda_min <= r^2 / (lambda_2 - lambda)`:
-/// a relative error of at most `1e-6 lambda / (lambda_2 - lambda)`, about
-/// 1e-6 when the smallest eigenvalue is well separated, and within the
-/// residual (1e-3 relative) of an eigenvalue of the cluster when it is not,
+/// a relative error of at most `1e-4 lambda / (lambda_2 - lambda)`, about
+/// 1e-4 when the smallest eigenvalue is well separated, and within the
+/// residual (1e-2 relative) of an eigenvalue of the cluster when it is not,
 /// which is immaterial for a damping schedule that varies smoothly with
 /// `sigma_min`. Warm-started, one or two solves usually suffice. When `G`
 /// cannot be factored it is singular to working precision and
@@ -144,75 +147,28 @@ impl DlsWorkspace {
     }
 }
 
-/// Cholesky `G = L L^T` of an `M x M` matrix (lower triangle of `g` read, `l`
-/// written, its diagonal holding `1 / L_jj`); false when a pivot is not
-/// positive. `M` a constant: the loops unroll.
+/// The Cholesky factor `G = L L^T` of an `M x M` Gram matrix, nalgebra's
+/// on the stack (`M` a constant).
+type Factor<const M: usize> = Cholesky<f64, Const<M>>;
+
+/// Factors `G` (its lower triangle read); `None` when a pivot is not
+/// positive.
 #[inline(always)]
-fn cholesky<const M: usize>(g: &[[f64; M]; M], l: &mut [[f64; M]; M]) -> bool {
-    for j in 0..M {
-        let mut d = g[j][j];
-        for k in 0..j {
-            d -= l[j][k] * l[j][k];
-        }
-        if !(d > 0.0) {
-            return false;
-        }
-        let inv = 1.0 / d.sqrt();
-        l[j][j] = inv;
-        for i in j + 1..M {
-            let mut v = g[i][j];
-            for k in 0..j {
-                v -= l[i][k] * l[j][k];
-            }
-            l[i][j] = v * inv;
-        }
-    }
-    true
+fn cholesky<const M: usize>(g: &[[f64; M]; M]) -> Option<Factor<M>> {
+    SMatrix::<f64, M, M>::from_fn(|i, j| if i >= j { g[i][j] } else { g[j][i] }).cholesky()
 }
 
-/// Solves `L L^T y = b` (`l` as [`cholesky`] left it).
+/// Solves `L L^T y = b`.
 #[inline(always)]
-fn chol_solve<const M: usize>(l: &[[f64; M]; M], b: &[f64; M]) -> [f64; M] {
-    let mut y = [0.0; M];
-    for i in 0..M {
-        let mut v = b[i];
-        for k in 0..i {
-            v -= l[i][k] * y[k];
-        }
-        y[i] = v * l[i][i];
-    }
-    for i in (0..M).rev() {
-        let mut v = y[i];
-        for k in i + 1..M {
-            v -= l[k][i] * y[k];
-        }
-        y[i] = v * l[i][i];
-    }
-    y
+fn chol_solve<const M: usize>(l: &Factor<M>, b: &[f64; M]) -> [f64; M] {
+    l.solve(&SVector::<f64, M>::from(*b)).into()
 }
 
-/// [`chol_solve`] for two right-hand sides at once (the same operations side
-/// by side, which the compiler pairs in SIMD registers).
+/// [`chol_solve`] for two right-hand sides at once.
 #[inline(always)]
-fn chol_solve_pair<const M: usize>(l: &[[f64; M]; M], b: &[[f64; 2]; M]) -> [[f64; 2]; M] {
-    let mut y = [[0.0; 2]; M];
-    for i in 0..M {
-        let mut v = b[i];
-        for k in 0..i {
-            v[0] -= l[i][k] * y[k][0];
-            v[1] -= l[i][k] * y[k][1];
-        }
-        y[i] = [v[0] * l[i][i], v[1] * l[i][i]];
-    }
-    for i in (0..M).rev() {
-        let mut v = y[i];
-        for k in i + 1..M {
-            v[0] -= l[k][i] * y[k][0];
-            v[1] -= l[k][i] * y[k][1];
-        }
-        y[i] = [v[0] * l[i][i], v[1] * l[i][i]];
-    }
-    y
+fn chol_solve_pair<const M: usize>(l: &Factor<M>, b: &[[f64; 2]; M]) -> [[f64; 2]; M] {
+    let y = l.solve(&SMatrix::<f64, M, 2>::from_fn(|i, k| b[i][k]));
+    core::array::from_fn(|i| [y[(i, 0)], y[(i, 1)]])
 }
 
 #[inline(always)]
@@ -230,7 +186,7 @@ fn dot<const M: usize>(a: &[f64; M], b: &[f64; M]) -> f64 {
 #[inline(always)]
 fn min_eigenvalue<const M: usize>(
     ws: &mut DlsWorkspace,
-    l: &[[f64; M]; M],
+    l: &Factor<M>,
     rhs: &[f64; M],
 ) -> (f64, usize, [f64; M]) {
     let mut x = [0.0; M];
@@ -456,8 +412,7 @@ fn factor_and_solve<const M: usize>(
             value: trace,
         });
     }
-    let mut l = [[0.0f64; M]; M];
-    let (min_singular_value, iterations, undamped) = if cholesky(g, &mut l) {
+    let (min_singular_value, iterations, undamped) = if let Some(l) = cholesky(g) {
         let (lambda, it, y) = min_eigenvalue(ws, &l, rhs);
         (lambda.max(0.0).sqrt(), it, y)
     } else {
@@ -473,9 +428,9 @@ fn factor_and_solve<const M: usize>(
         for k in 0..M {
             g[k][k] += mu * mu;
         }
-        if !cholesky(g, &mut l) {
+        let Some(l) = cholesky(g) else {
             return Err(RobotError::Singular { min_singular_value });
-        }
+        };
         chol_solve(&l, rhs)
     } else {
         undamped
