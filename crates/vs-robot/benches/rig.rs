@@ -1,11 +1,13 @@
-//! Criterion benches of the UR5 kinematics and rig maps (group `rig`).
-//! Inputs are built outside the timed closures.
+//! Criterion benches of the UR5 kinematics and rig maps (group `rig`), and
+//! of the eight-lane `sin_cos` the kinematics use against the library's
+//! (group `trig`). Inputs are built outside the timed closures.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 use vs_geom::{Pose, Twist};
+use vs_robot::trig::{LANES, sin_cos_lanes};
 use vs_robot::{
     BundledRobot, ChainData, DlsWorkspace, EyeInHand, EyeToHand, JacobianFrame, RigData,
 };
@@ -78,5 +80,24 @@ fn rig(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, rig);
+/// Eight sines and cosines: [`sin_cos_lanes`] against `f64::sin_cos` per
+/// lane, on the half angles of a UR5 configuration.
+fn trig(c: &mut Criterion) {
+    let x: [f64; LANES] = core::array::from_fn(|i| 0.35 * i as f64 - 1.2);
+    let mut g = c.benchmark_group("trig");
+    g.bench_function("sin_cos_lanes", |b| b.iter(|| sin_cos_lanes(black_box(&x))));
+    g.bench_function("std_sin_cos", |b| {
+        b.iter(|| {
+            let x = black_box(&x);
+            let mut out = ([0.0; LANES], [0.0; LANES]);
+            for (k, h) in x.iter().enumerate() {
+                (out.0[k], out.1[k]) = h.sin_cos();
+            }
+            out
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, rig, trig);
 criterion_main!(benches);

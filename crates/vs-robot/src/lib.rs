@@ -62,7 +62,7 @@ mod eye_to_hand;
 mod kinematics;
 mod rig;
 mod robots;
-mod trig;
+pub mod trig;
 mod urdf;
 
 pub use calibration::{perturb_pose, perturb_pose_by};

@@ -1,5 +1,20 @@
 //! `sin` and `cos` together, branch-free, for the kinematics' hot loop.
 //!
+//! Forward kinematics evaluates the half angles of up to [`LANES`] joints at
+//! once; what this buys over `f64::sin_cos` per joint is the `trig` group of
+//! `benches/rig.rs` (and `rig/fk_ur5` against a build on the library's
+//! `sin_cos`, in `docs/performance-log.md`).
+//!
+//! ```
+//! use vs_robot::trig::{LANES, sin_cos_lanes};
+//! let x: [f64; LANES] = core::array::from_fn(|i| 0.7 * i as f64 - 2.0);
+//! let (s, c) = sin_cos_lanes(&x);
+//! for i in 0..LANES {
+//!     // within 2 ulp of the library (tested bit for bit against the scalar form)
+//!     assert!((s[i] - x[i].sin()).abs() < 1e-15 && (c[i] - x[i].cos()).abs() < 1e-15);
+//! }
+//! ```
+//!
 //! Cody-Waite reduction by pi/2 (fdlibm's two-part constant, exact products
 //! for `|k| < 2^20`) and fdlibm's minimax kernels on `[-pi/4, pi/4]`; the
 //! quadrant picks signs and order. Within 2 ulp of `f64::sin_cos` over
@@ -51,7 +66,7 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
 }
 
 /// Lanes of [`sin_cos_lanes`].
-pub(crate) const LANES: usize = 8;
+pub const LANES: usize = 8;
 
 /// `(sin x_i, cos x_i)` for eight arguments at once, each within
 /// `|x_i| <= 1e5` (the caller checks; `f64::sin_cos` handles the rest). The
@@ -61,7 +76,7 @@ pub(crate) const LANES: usize = 8;
 /// so that the compiler evaluates the lanes two by two in SIMD registers.
 /// Bit for bit equal to [`sin_cos`] (tested).
 #[inline(always)]
-pub(crate) fn sin_cos_lanes(x: &[f64; LANES]) -> ([f64; LANES], [f64; LANES]) {
+pub fn sin_cos_lanes(x: &[f64; LANES]) -> ([f64; LANES], [f64; LANES]) {
     let mut sin = [0.0; LANES];
     let mut cos = [0.0; LANES];
     for i in 0..LANES {
