@@ -377,9 +377,9 @@ impl Estimator {
             return Ok((m, None));
         }
         let sq = if m == n {
-            // the measurement arrays are read as they are
-            Xy::new([fx, fy])
-                .and_then(|f| residual_sum_sq(f, Xy::new([mx, my])?))
+            // the measurement arrays are read as they are (both of length N:
+            // the measurements' checked above, the features' by construction)
+            residual_sum_sq(Xy::truncated([fx, fy]), Xy::truncated([mx, my]))
                 .map_err(|e| PredictError::geom("innovation", e))?
         } else {
             let mut sq = 0.0;

@@ -72,6 +72,7 @@ impl VisibleRows {
     /// `(x, y, 1/Z)` of the model and `(mx, my)` of the measurements, packed
     /// when `m < N` (with every feature visible the projection and the
     /// measurements are read as they are).
+    #[inline(always)]
     pub(crate) fn packed<'a>(
         &'a mut self,
         p: &'a Projection,
