@@ -9,25 +9,16 @@ use nalgebra::Point3;
 use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use vs_geom::{GeomError, ImagePoint, Pose, Twist, project_points};
+use vs_geom::{GeomError, ImagePoint, Pose, Twist};
+mod common;
+
+use common::{measured_all, project, square};
 use vs_predict::{
     Correction, Estimator, EstimatorData, FallbackReason, Measurements, Motion, PoseIntegrator,
     PredictError, Prediction, Scheme,
 };
 
-/// The paper's eye-in-hand target: a 10 cm square.
-fn square() -> Vec<Point3<f64>> {
-    vs_testkit::fixtures::square().to_vec()
-}
-
 use vs_testkit::fixtures::{x_true, x_wrong};
-
-fn project(c_m_o: &Pose, pts: &[Point3<f64>]) -> (Vec<ImagePoint>, Vec<f64>) {
-    let mut s = vec![ImagePoint::default(); pts.len()];
-    let mut z = vec![0.0; pts.len()];
-    project_points(c_m_o, pts, &mut s, &mut z).unwrap();
-    (s, z)
-}
 
 fn max_feature_error(data: &EstimatorData, s: &[ImagePoint], z: &[f64]) -> (f64, f64) {
     let mut es: f64 = 0.0;
@@ -174,9 +165,7 @@ fn euler_integrators_are_first_order() {
 #[test]
 fn wrong_model_converges_under_11() {
     let pts = square();
-    let (s, z) = project(&x_true(), &pts);
-    let mut meas = Measurements::new(4);
-    meas.set_all(&s);
+    let (meas, s, z) = measured_all(&x_true(), &pts);
     for scheme in [Scheme::POSE_PRED_POSE_CORR, Scheme::IMAGE_PRED_POSE_CORR] {
         let est = Estimator::new(pts.clone(), scheme).unwrap();
         let mut data = EstimatorData::new(&est, &x_wrong()).unwrap();
@@ -220,9 +209,7 @@ fn wrong_model_converges_under_11() {
 #[test]
 fn iterated_11_converges_in_one_frame() {
     let pts = square();
-    let (s, _) = project(&x_true(), &pts);
-    let mut meas = Measurements::new(4);
-    meas.set_all(&s);
+    let (meas, _, _) = measured_all(&x_true(), &pts);
     let scheme = Scheme {
         prediction: Prediction::Pose(PoseIntegrator::Exact),
         correction: Correction::ImagePose {
@@ -250,9 +237,7 @@ fn iterated_11_converges_in_one_frame() {
 #[test]
 fn correction_9_leaves_depth_errors() {
     let pts = square();
-    let (s, z) = project(&x_true(), &pts);
-    let mut meas = Measurements::new(4);
-    meas.set_all(&s);
+    let (meas, s, z) = measured_all(&x_true(), &pts);
     for scheme in [Scheme::IMAGE_PRED_IMAGE_CORR, Scheme::POSE_PRED_IMAGE_CORR] {
         let est = Estimator::new(pts.clone(), scheme).unwrap();
         let mut data = EstimatorData::new(&est, &x_wrong()).unwrap();
@@ -288,9 +273,7 @@ fn correction_9_leaves_depth_errors() {
 #[test]
 fn pose_update_sign() {
     let pts = cloud();
-    let (s, _) = project(&x_true(), &pts);
-    let mut meas = Measurements::new(pts.len());
-    meas.set_all(&s);
+    let (meas, _, _) = measured_all(&x_true(), &pts);
     let est = Estimator::new(pts, Scheme::POSE_PRED_POSE_CORR).unwrap();
     let off = Twist::new([0.01, -0.005, 0.02], [0.01, -0.02, 0.005]).exp(1.0);
     let model = off.inverse() * x_true();
@@ -673,9 +656,7 @@ proptest! {
                           x in prop::array::uniform6(-0.3..0.3f64)) {
         let pts = cloud();
         let truth = Pose::from_vector6(&[x[0] * 0.3, x[1] * 0.3, 1.0 + x[2], x[3], x[4], x[5]]).unwrap();
-        let (s, _) = project(&truth, &pts);
-        let mut meas = Measurements::new(pts.len());
-        meas.set_all(&s);
+        let (meas, _, _) = measured_all(&truth, &pts);
         let off = Twist::new([d[0], d[1], d[2]], [d[3] * 3.0, d[4] * 3.0, d[5] * 3.0]).exp(1.0);
         let model = off.inverse() * truth;
         let est = Estimator::new(pts, Scheme::POSE_PRED_POSE_CORR).unwrap();

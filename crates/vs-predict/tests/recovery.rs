@@ -8,14 +8,13 @@
 use nalgebra::Point3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use vs_geom::{ImagePoint, MEstimator, Pose, Twist, project_points, solve_pnp};
+use vs_geom::{ImagePoint, MEstimator, Pose, Twist, solve_pnp};
+mod common;
+
+use common::{measure, square};
 use vs_predict::{
     Correction, Estimator, EstimatorData, Measurements, Motion, PoseIntegrator, Prediction, Scheme,
 };
-
-fn square() -> Vec<Point3<f64>> {
-    vs_testkit::fixtures::square().to_vec()
-}
 
 use vs_testkit::fixtures::x_wrong;
 
@@ -33,13 +32,6 @@ fn scheme(correction: Correction) -> Scheme {
         prediction: Prediction::Pose(PoseIntegrator::Exact),
         correction,
     }
-}
-
-fn measure(c_m_o: &Pose, pts: &[Point3<f64>], meas: &mut Measurements) {
-    let mut s = vec![ImagePoint::default(); pts.len()];
-    let mut z = vec![0.0; pts.len()];
-    project_points(c_m_o, pts, &mut s, &mut z).unwrap();
-    assert!(meas.set_all(&s));
 }
 
 /// A static camera, every point measured each frame: the frame (0-based) from
