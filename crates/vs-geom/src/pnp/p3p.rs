@@ -26,7 +26,7 @@ use crate::pose::Pose;
 use nalgebra::{Matrix3, Matrix4, Point3, Rotation3, UnitQuaternion, Vector3};
 
 /// A polynomial `c[0] + c[1] t + ...` of degree at most 4.
-type Poly = [f64; 5];
+pub(crate) type Poly = [f64; 5];
 
 fn mul(a: &Poly, b: &Poly) -> Poly {
     let mut r = [0.0; 5];
@@ -38,11 +38,11 @@ fn mul(a: &Poly, b: &Poly) -> Poly {
     r
 }
 
-fn eval(p: &Poly, t: f64) -> f64 {
+pub(crate) fn eval(p: &Poly, t: f64) -> f64 {
     p.iter().rev().fold(0.0, |acc, &c| acc * t + c)
 }
 
-fn deriv(p: &Poly, t: f64) -> f64 {
+pub(crate) fn deriv(p: &Poly, t: f64) -> f64 {
     (1..5).rev().fold(0.0, |acc, k| acc * t + k as f64 * p[k])
 }
 
@@ -64,17 +64,7 @@ pub(crate) fn real_roots(p: &Poly, out: &mut [f64; 4]) -> usize {
         if r.is_finite() && *n < 4 {
             // Newton polish (the companion eigenvalues are accurate to a few
             // ulps of the largest root only)
-            let mut t = r;
-            for _ in 0..4 {
-                let d = deriv(p, t);
-                if d.abs() > 0.0 {
-                    let nt = t - eval(p, t) / d;
-                    if nt.is_finite() {
-                        t = nt;
-                    }
-                }
-            }
-            out[*n] = t;
+            out[*n] = polish(p, r);
             *n += 1;
         }
     };
@@ -119,11 +109,44 @@ pub(crate) fn real_roots(p: &Poly, out: &mut [f64; 4]) -> usize {
             for z in m.complex_eigenvalues().iter() {
                 if z.im.abs() <= 1e-6 * z.norm().max(1.0) {
                     push(z.re, &mut n);
+                } else if z.im > 0.0 && z.im <= 1e-5 * z.norm().max(1.0) {
+                    // a near-double real root can come out of the eigenvalue
+                    // solver as a complex pair whose imaginary part is the
+                    // square root of the rounding (about 1e-8 relative, up to
+                    // ~1e-6 as the conditioning worsens; a genuinely complex
+                    // pair is far wider): its real part, polished, is kept
+                    // when the quartic vanishes there to rounding
+                    let t = polish(p, z.re);
+                    let size = p.iter().rev().fold(0.0, |acc, c| acc * t.abs() + c.abs());
+                    if eval(p, t).abs() <= 1e-12 * size {
+                        push(t, &mut n);
+                    }
                 }
             }
         }
     }
     n
+}
+
+/// Up to four Newton steps on `p` from `t`, each kept only if it lowers
+/// `|p|` (near a double root the derivative vanishes and a step can jump
+/// away).
+fn polish(p: &Poly, t: f64) -> f64 {
+    let mut t = t;
+    let mut r = eval(p, t).abs();
+    for _ in 0..4 {
+        let d = deriv(p, t);
+        if !(d.abs() > 0.0) {
+            break;
+        }
+        let nt = t - eval(p, t) / d;
+        let nr = eval(p, nt).abs();
+        if !(nt.is_finite() && nr < r) {
+            break;
+        }
+        (t, r) = (nt, nr);
+    }
+    t
 }
 
 /// The orthonormal frame of a triangle: first axis along `p1 - p0`, third
@@ -138,6 +161,29 @@ fn triangle_frame(p0: &Vector3<f64>, p1: &Vector3<f64>, p2: &Vector3<f64>) -> Op
     let e3 = n.normalize();
     let e2 = e3.cross(&e1);
     Some(Matrix3::from_columns(&[e1, e2, e3]))
+}
+
+/// Grunert's quartic in `v = s3 / s1` (module docs) for the object points
+/// and the unit bearings `j`.
+pub(crate) fn grunert_quartic(o_p: &[Point3<f64>; 3], j: &[Vector3<f64>; 3]) -> Poly {
+    let p = o_p.map(|q| q.coords);
+    let a2 = (p[1] - p[2]).norm_squared();
+    let b2 = (p[0] - p[2]).norm_squared();
+    let c2 = (p[0] - p[1]).norm_squared();
+    let (ca, cb, cg) = (j[1].dot(&j[2]), j[0].dot(&j[2]), j[1].dot(&j[0]));
+    let k = (a2 - c2) / b2;
+    let np: Poly = [1.0 + k, -2.0 * k * cb, k - 1.0, 0.0, 0.0];
+    let dp: Poly = [2.0 * cg, -2.0 * ca, 0.0, 0.0, 0.0];
+    let b_v: Poly = [1.0, -2.0 * cb, 1.0, 0.0, 0.0];
+    let d2 = mul(&dp, &dp);
+    let n2 = mul(&np, &np);
+    let nd = mul(&np, &dp);
+    let bd2 = mul(&b_v, &d2);
+    let mut quartic = [0.0; 5];
+    for i in 0..5 {
+        quartic[i] = d2[i] + n2[i] - 2.0 * cg * nd[i] - (c2 / b2) * bd2[i];
+    }
+    quartic
 }
 
 /// The poses `cMo` with `cMo P_i` on the ray of `(x_i, y_i)`, i = 0, 1, 2, in
@@ -156,30 +202,51 @@ pub(crate) fn p3p(o_p: &[Point3<f64>; 3], s: &[[f64; 2]; 3], out: &mut [Pose; 4]
     let k = (a2 - c2) / b2;
     let np: Poly = [1.0 + k, -2.0 * k * cb, k - 1.0, 0.0, 0.0];
     let dp: Poly = [2.0 * cg, -2.0 * ca, 0.0, 0.0, 0.0];
-    let b_v: Poly = [1.0, -2.0 * cb, 1.0, 0.0, 0.0];
-    let d2 = mul(&dp, &dp);
-    let n2 = mul(&np, &np);
-    let nd = mul(&np, &dp);
-    let bd2 = mul(&b_v, &d2);
-    let mut quartic = [0.0; 5];
-    for i in 0..5 {
-        quartic[i] = d2[i] + n2[i] - 2.0 * cg * nd[i] - (c2 / b2) * bd2[i];
-    }
+    let quartic = grunert_quartic(o_p, &j);
     let mut roots = [0.0; 4];
     let nr = real_roots(&quartic, &mut roots);
     let mut count = 0;
     for &v in &roots[..nr] {
-        let d = eval(&dp, v);
-        if !(v > 0.0) || !(d.abs() > 1e-14) {
-            continue;
-        }
-        let u = eval(&np, v) / d;
         let den = 1.0 + v * v - 2.0 * v * cb;
-        if !(u > 0.0) || !(den > 0.0) {
+        if !(v > 0.0) || !(den > 0.0) {
             continue;
         }
         let s1 = (b2 / den).sqrt();
+        // u: N(v) / D(v) loses its digits where D(v) nears 0 (there N(v) does
+        // too, and the quotient is undetermined). The law of cosines of side
+        // c, `c^2 = s1^2 (1 + u^2 - 2 u c_gamma)`, gives the two candidates
+        // `u = c_gamma +- sqrt(c_gamma^2 - 1 + c^2 / s1^2)` without a
+        // division by D; the one kept is the candidate (of these and N / D)
+        // that best satisfies the law of side a,
+        // `a^2 = s1^2 (u^2 + v^2 - 2 u v c_alpha)`.
+        let side_a = |u: f64| (s1 * s1 * (u * u + v * v - 2.0 * u * v * ca) - a2).abs();
+        let disc = cg * cg - 1.0 + c2 / (s1 * s1);
+        let root = disc.max(0.0).sqrt();
+        let d = eval(&dp, v);
+        let quotient = if d.abs() > 1e-14 {
+            eval(&np, v) / d
+        } else {
+            f64::NAN
+        };
+        let Some(u) = [cg + root, cg - root, quotient]
+            .into_iter()
+            .filter(|u| u.is_finite() && *u > 0.0)
+            .min_by(|x, y| side_a(*x).total_cmp(&side_a(*y)))
+        else {
+            continue;
+        };
         let q = [j[0] * s1, j[1] * (u * s1), j[2] * (v * s1)];
+        // the camera triangle must have the object triangle's sides: to
+        // rounding for a simple root, to ~sqrt(eps) for a near-double one
+        // taken from a complex pair (a genuinely complex pair's real part
+        // is no solution, and fails this by orders of magnitude)
+        let sides = [(0, 1, c2), (1, 2, a2), (0, 2, b2)];
+        if !sides
+            .iter()
+            .all(|&(i, k, d2)| ((q[i] - q[k]).norm_squared() - d2).abs() <= 1e-6 * d2)
+        {
+            continue;
+        }
         let Some(f_c) = triangle_frame(&q[0], &q[1], &q[2]) else {
             continue;
         };

@@ -79,7 +79,7 @@ proptest! {
     }
 
     /// Three points: one of the (at most 4) candidates is the true pose, and
-    /// every candidate reprojects the three points exactly.
+    /// every candidate reprojects the three points.
     #[test]
     fn three_points_oracle(c_m_o in target_pose(),
                            pts in prop::array::uniform3(prop::array::uniform3(-0.2..0.2f64))) {
@@ -92,10 +92,26 @@ proptest! {
         let area = (o[1] - o[0]).cross(&(o[2] - o[0])).norm();
         prop_assume!(area > 0.2 * s0.max(s1).max(s2).powi(2));
         let Some((x, y)) = images(&c_m_o, &o) else { return Ok(()) };
+        // the true root v = s3 / s1 of Grunert's quartic must be a simple
+        // one: near the triangle's "danger cylinder" two solutions merge into
+        // a near-double root, determined only to about sqrt(eps |p| / |p''|)
+        // (the pose with it), or lost to a complex pair; such draws are the
+        // unit test `near_double_root_is_found`'s subject, not this oracle's
+        let tri: [Point3<f64>; 3] = [o[0], o[1], o[2]];
+        let j = [0, 1, 2].map(|i| nalgebra::Vector3::new(x[i], y[i], 1.0).normalize());
+        let quartic = p3p::grunert_quartic(&tri, &j);
+        let range = |i: usize| c_m_o.transform_point(&o[i]).coords.norm();
+        let v = range(2) / range(0);
+        let size = quartic.iter().rev().fold(0.0, |acc: f64, c| acc * v.abs() + c.abs());
+        prop_assume!(p3p::deriv(&quartic, v).abs() > 1e-4 * size);
         let sol = solve_pnp(&o, &x, &y).expect("solvable");
         let (dt, dr) = nearest(&sol, &c_m_o);
         prop_assert!(dt < 1e-7 && dr < 1e-7, "{dt} {dr} {:?}", sol.as_slice());
-        prop_assert!(sol.as_slice().iter().all(|s| s.rms < 1e-9));
+        // every candidate reprojects the points: to rounding from a simple
+        // root; 1e-6 for the other candidates, one of which may come from a
+        // near-double root (a complex pair's real part), found to about
+        // sqrt(eps) = 1.5e-8 in v and magnified by the geometry
+        prop_assert!(sol.as_slice().iter().all(|s| s.rms < 1e-6), "{:?}", sol.as_slice());
     }
 
     /// Arbitrary input never panics: a pose or an error.
@@ -204,4 +220,45 @@ fn degenerate_inputs_are_errors() {
     // every image point the same: no pose explains it; an error, not a panic
     let r = solve_pnp(&sq, &[0.1; 4], &[0.1; 4]);
     assert!(r.is_err() || r.is_ok_and(|s| s.best().rms.is_finite()));
+}
+
+/// A camera near the danger cylinder of the triangle (found by the oracle
+/// above): the true solution is a near-double root of the quartic, which the
+/// eigenvalue solver returns as a complex pair (imaginary part 1.2e-6 of its
+/// modulus). It is kept, and the pose is found to the root's conditioning:
+/// 1.3e-6 m and 1.2e-5 rad measured, bound 1e-4 (sqrt(eps) = 1.5e-8 magnified
+/// by `|p| / |p''|`). Before, it was dropped and the nearest candidate was
+/// 6 cm and 0.28 rad away.
+#[test]
+fn near_double_root_is_found() {
+    let c_m_o = Pose::from_parts(
+        nalgebra::Vector3::new(
+            -0.2668107680079893,
+            -0.13206456172042041,
+            1.3686423690909448,
+        ),
+        nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            0.7637695695947885,
+            0.3513672319668615,
+            -0.2931189532612031,
+            0.45527836770485164,
+        )),
+    );
+    let o = [
+        Point3::new(-0.06557067526640116, 0.1945318724471256, -0.138473034139507),
+        Point3::new(
+            0.046976705321072544,
+            0.09140272462613283,
+            -0.19906969290218046,
+        ),
+        Point3::new(
+            0.06109644321444424,
+            -0.08967326540742607,
+            -0.0732485745475656,
+        ),
+    ];
+    let (x, y) = images(&c_m_o, &o).expect("in front");
+    let sol = solve_pnp(&o, &x, &y).expect("solvable");
+    let (dt, dr) = nearest(&sol, &c_m_o);
+    assert!(dt < 1e-4 && dr < 1e-4, "{dt} {dr} {:?}", sol.as_slice());
 }
