@@ -175,7 +175,7 @@ fn osa_distance(a: &str, b: &str) -> usize {
 /// # Errors
 ///
 /// As [`Scenario::from_file`] and [`load_scenario`].
-pub fn resolve_scenario(arg: &Path) -> Result<(Scenario, PathBuf), SimError> {
+pub(crate) fn resolve_scenario(arg: &Path) -> Result<(Scenario, PathBuf), SimError> {
     if arg.is_file() {
         return Scenario::from_file(arg);
     }

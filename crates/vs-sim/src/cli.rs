@@ -22,7 +22,7 @@ use std::path::{Path, PathBuf};
     after_help = EXIT_CODES,
     args_conflicts_with_subcommands = true
 )]
-pub struct Cli {
+pub(crate) struct Cli {
     /// Where and how the suite writes (without a command).
     #[command(flatten)]
     pub output: RunOutputArgs,
@@ -33,7 +33,7 @@ pub struct Cli {
 
 /// The outputs of `run` and of the suite.
 #[derive(Debug, Args)]
-pub struct RunOutputArgs {
+pub(crate) struct RunOutputArgs {
     /// Output directory.
     #[arg(long, default_value = "vs-sim-out")]
     pub out: PathBuf,
@@ -58,7 +58,7 @@ pub struct RunOutputArgs {
 
 /// The outputs of `campaign` and `merge`.
 #[derive(Debug, Args)]
-pub struct CampaignOutputArgs {
+pub(crate) struct CampaignOutputArgs {
     /// Output directory [default: vs-sim-out/campaign-<name>, with
     /// -shard-<i>-of-<n> for a slice].
     #[arg(long)]
@@ -73,7 +73,7 @@ pub struct CampaignOutputArgs {
 
 /// Subcommands.
 #[derive(Debug, Subcommand)]
-pub enum Command {
+pub(crate) enum Command {
     /// Run scenarios: files, or names of bundled scenarios.
     Run {
         /// Scenario files (TOML) or bundled names (`vs-sim list`).
@@ -132,14 +132,14 @@ pub enum Command {
 }
 
 /// The exit codes, as `--help` prints them.
-pub const EXIT_CODES: &str = "Exit codes:
+pub(crate) const EXIT_CODES: &str = "Exit codes:
   0  every run converged with the real camera on target (campaign, merge, check, list, show: done)
   1  some run did not converge (the table shows its outcome and why)
   2  bad input or an I/O error (nothing is written when an input is bad)";
 
 /// What a command ended with, as the process's exit code ([`EXIT_CODES`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Verdict {
+pub(crate) enum Verdict {
     /// Exit code 0.
     Done,
     /// Exit code 1: some run did not converge.
@@ -148,7 +148,7 @@ pub enum Verdict {
 
 impl Verdict {
     /// The exit code.
-    pub fn code(self) -> i32 {
+    pub(crate) fn code(self) -> u8 {
         match self {
             Verdict::Done => 0,
             Verdict::NotConverged => 1,
@@ -163,7 +163,7 @@ const COMMANDS: [&str; 6] = ["run", "list", "show", "check", "campaign", "merge"
 /// mistyped subcommand that clap's own similarity test misses (`rnu` for
 /// `run`: a swap of two letters); `--help` and `--version` print and exit 0,
 /// errors exit 2.
-pub fn parse() -> Cli {
+pub(crate) fn parse() -> Cli {
     use clap::error::{ContextKind, ContextValue, ErrorKind};
     match Cli::try_parse() {
         Ok(cli) => cli,
@@ -185,8 +185,21 @@ pub fn parse() -> Cli {
     }
 }
 
-/// Parses the arguments and runs; the error is printed by `main` (exit code 2).
-pub fn try_main() -> Result<Verdict, SimError> {
+/// The `vs-sim` program: parses the arguments, runs, prints an error to
+/// stderr; the exit code is 0 when done, 1 when some run did not converge, 2
+/// for bad input or an I/O error (`vs-sim --help`).
+pub fn main() -> std::process::ExitCode {
+    match try_main() {
+        Ok(verdict) => std::process::ExitCode::from(verdict.code()),
+        Err(e) => {
+            eprintln!("vs-sim: error: {e}");
+            std::process::ExitCode::from(2)
+        }
+    }
+}
+
+/// Parses the arguments and runs; the error is printed by [`main`] (exit code 2).
+fn try_main() -> Result<Verdict, SimError> {
     let cli = parse();
     let done = |r: Result<(), SimError>| r.map(|()| Verdict::Done);
     match &cli.command {
@@ -253,7 +266,7 @@ pub fn try_main() -> Result<Verdict, SimError> {
 
 /// The text of `vs-sim list`: every bundled scenario and campaign, its source
 /// file and the first line of its description, in lines of at most 100 columns.
-pub fn list_text() -> String {
+pub(crate) fn list_text() -> String {
     let mut out = String::new();
     let width = SCENARIOS
         .iter()

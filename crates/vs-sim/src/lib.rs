@@ -18,6 +18,32 @@
 //! `vs-sim campaign FILE|NAME`. The bundled scenarios, campaigns and robots
 //! are compiled into it ([`bundled`]).
 //!
+//! # Public API
+//!
+//! The crate root holds what a program that runs scenarios needs; the
+//! modules that build the loop (the sensor, the world, the predictive
+//! controller's adapter, the frame sinks, the input bounds) are private.
+//!
+//! - Input: [`Scenario`] (`Scenario::from_file`, `Scenario::from_str_at`) and
+//!   its parts ([`TargetSpec`], [`TaskSpec`], [`RigSpec`], [`VisibilitySpec`]
+//!   with [`OccluderSpec`], [`SheetSpec`] and [`SheetFrame`], [`NoiseSpec`],
+//!   [`CalibrationSpec`] with [`PoseError`], [`ControlSpec`] with
+//!   [`ControlLaw`], [`StopSpec`], [`MeasurementSpec`] with
+//!   [`MeasurementMode`] and [`TrackerKind`], [`OutputSpec`]).
+//! - Running: [`Simulation`]: [`Simulation::run`] and [`Simulation::run_with`]
+//!   run to the stop rule, handing the frames to a [`FrameSink`].
+//! - Results: [`RunOutput`] with the per-frame [`RunLog`] ([`FrameRecord`],
+//!   [`Overlay`] of [`OverlayKind`], [`Horizon`]), the [`RunSummary`] and its
+//!   [`RunOutcome`], the rendered path's [`VisionSummary`] ([`TrackerMetrics`],
+//!   [`FeatureReacquisition`]) and the predictive controller's
+//!   [`MpcRunStats`]; every error is a [`SimError`].
+//! - Outputs: [`write_run`] (a run's directory), [`comparison_table`] and
+//!   [`write_index`] (the suite's table and HTML index), [`figures`] (the
+//!   paper's figures).
+//! - [`campaign`]: comparison campaigns over randomized episodes;
+//!   [`bundled`]: the scenarios and campaigns compiled in; [`cli`]: the
+//!   `vs-sim` program.
+//!
 //! # Example
 //!
 //! ```
@@ -49,21 +75,30 @@ pub mod cli;
 mod error;
 mod exact;
 pub mod figures;
-pub mod limits;
-pub mod log;
+mod limits;
+mod log;
 mod outcome;
-pub mod output;
-pub mod predictive;
-pub mod report;
-pub mod run;
-pub mod scenario;
-pub mod sensor;
-pub mod sink;
-pub mod vision;
-pub mod world;
+mod output;
+mod predictive;
+mod report;
+mod run;
+mod scenario;
+mod sensor;
+mod sink;
+mod vision;
+mod world;
 
 pub use error::SimError;
 pub use log::{FrameRecord, Horizon, Overlay, OverlayKind, RunLog, RunSummary};
 pub use outcome::RunOutcome;
+pub use output::write_run;
+pub use predictive::MpcRunStats;
+pub use report::{comparison_table, write_index};
 pub use run::{RunOutput, Simulation};
-pub use scenario::Scenario;
+pub use scenario::{
+    CalibrationSpec, ControlLaw, ControlSpec, MeasurementMode, MeasurementSpec, NoiseSpec,
+    OccluderSpec, OutputSpec, PoseError, RigSpec, Scenario, SheetFrame, SheetSpec, StopSpec,
+    TargetSpec, TaskSpec, TrackerKind, VisibilitySpec,
+};
+pub use sink::FrameSink;
+pub use vision::{FeatureReacquisition, TrackerMetrics, VisionSummary};

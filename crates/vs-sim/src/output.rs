@@ -32,14 +32,6 @@ pub const MAX_NAME_BYTES: usize = 128;
 /// `.`, `..` nor a hidden name, which the temporary directories use), without
 /// `/`, `\`, `:` or control characters (so not an absolute path nor a path of
 /// several components). Returns why not.
-///
-/// ```
-/// use vs_sim::output::check_name;
-/// assert!(check_name("paper-a reference_2").is_ok());
-/// for bad in ["", ".", "..", "../escaped", "/tmp/x", "a/b", ".hidden"] {
-///     assert!(check_name(bad).is_err(), "{bad}");
-/// }
-/// ```
 pub fn check_name(name: &str) -> Result<(), String> {
     if name.is_empty() {
         return Err("the name is empty".to_string());
@@ -235,12 +227,14 @@ pub fn write_file_atomic_with(
 }
 
 /// Writes one run into `out/<name>/`: `log.csv`, `summary.json`, `scenario.toml` and the
-/// figures, built in a [`Staging`] directory and moved into place at the end,
+/// figures, built in a staging directory and moved into place at the end,
 /// so that a failure leaves the older output of that name intact.
 ///
 /// # Errors
 ///
-/// As [`Staging::new`] and [`Staging::commit`]; write errors naming the file.
+/// [`SimError::Output`] when the run's name is not one plain path component
+/// or `out/<name>` exists and is not an earlier output of vs-sim;
+/// [`SimError::Io`] and write errors naming the file.
 pub fn write_run(
     out: &Path,
     run: &RunOutput,
@@ -337,6 +331,26 @@ pub fn write_suite(out: &Path, runs: &[RunSummary]) -> Result<(), SimError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn names_are_one_plain_component() {
+        assert!(check_name("paper-a reference_2").is_ok());
+        for bad in [
+            "",
+            ".",
+            "..",
+            "../escaped",
+            "/tmp/x",
+            "a/b",
+            ".hidden",
+            "a\\b",
+            "c:x",
+        ] {
+            assert!(check_name(bad).is_err(), "{bad}");
+        }
+        assert!(check_name(&"a".repeat(MAX_NAME_BYTES)).is_ok());
+        assert!(check_name(&"a".repeat(MAX_NAME_BYTES + 1)).is_err());
+    }
 
     fn scratch(name: &str) -> PathBuf {
         let d = std::env::temp_dir().join(format!("vs-sim-output-{}-{name}", std::process::id()));

@@ -115,10 +115,10 @@ pub(crate) fn wrap(text: &str, width: usize, indent: usize) -> String {
     out
 }
 
-/// The terminal report of a suite: one row per run, columns [`TABLE_COLUMNS`]
-/// (name, `prediction/correction` ([`scheme_label`]), outcome, frames, final
+/// The terminal report of a suite: one row per run, columns `TABLE_COLUMNS`
+/// (name, `prediction/correction` (`scheme_label`), outcome, frames, final
 /// `||s - s*||`, final pose error in m, largest prediction error in px, frames
-/// with a predicted feature), padded to fit [`TABLE_WIDTH`] columns (a long
+/// with a predicted feature), padded to fit 100 columns (`TABLE_WIDTH`) (a long
 /// name is cut with an ellipsis), then one line per run that did not converge
 /// with its outcome's message, wrapped to the same width. Missing values are `-`.
 ///
@@ -136,13 +136,13 @@ pub(crate) fn wrap(text: &str, width: usize, indent: usize) -> String {
 ///     tasks_completed: 0,
 ///     vision: None,
 /// };
-/// let table = vs_sim::report::comparison_table(&[run]);
+/// let table = vs_sim::comparison_table(&[run]);
 /// let lines: Vec<&str> = table.lines().collect();
 /// assert_eq!(lines.len(), 3); // header, one run, its outcome's message
 /// assert!(lines[0].starts_with("name"));
 /// assert!(lines[1].contains("pose/pose") && lines[1].contains("iteration_limit"));
 /// assert!(lines[2].starts_with("fig3: iteration_limit: "));
-/// assert!(lines.iter().all(|l| l.chars().count() <= vs_sim::report::TABLE_WIDTH));
+/// assert!(lines.iter().all(|l| l.chars().count() <= 100)); // the table's width
 /// ```
 pub fn comparison_table(runs: &[RunSummary]) -> String {
     let rows: Vec<[String; 8]> = runs.iter().map(table_row).collect();
@@ -278,7 +278,7 @@ const INDEX_COLUMNS: [(&str, &str); 13] = [
 /// Writes `out_dir/index.html` (creating `out_dir` if needed): a table of the
 /// runs (13 columns that fit a 1400 px window; missing values are `-`), then
 /// for each run every field of its [`RunSummary`], the outcome's message, its
-/// figures ([`FIGURES`], those present in `out_dir/<run>/`, each linked),
+/// figures (those present in `out_dir/<run>/`, each linked),
 /// links to `<run>/log.csv`, `<run>/summary.json` and `<run>/scenario.toml`, and
 /// the scenario's text when `<run>/scenario.toml` exists. Links are relative,
 /// so the directory can be moved or served as it is. Returns the path written.
@@ -292,7 +292,7 @@ const INDEX_COLUMNS: [(&str, &str); 13] = [
 /// ```
 /// # fn main() -> Result<(), vs_sim::SimError> {
 /// let dir = std::env::temp_dir().join(format!("vs-sim-doc-index-{}", std::process::id()));
-/// let index = vs_sim::report::write_index(&dir, &[])?;
+/// let index = vs_sim::write_index(&dir, &[])?;
 /// assert!(std::fs::read_to_string(&index).map_or(false, |s| s.contains("<table")));
 /// # std::fs::remove_dir_all(&dir).ok();
 /// # Ok(()) }

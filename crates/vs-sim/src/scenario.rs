@@ -89,13 +89,7 @@ fn default_period() -> f64 {
 /// `P(X < x)` for `X` chi-square with `2 k` degrees of freedom (`k >= 1`):
 /// `P(Poisson(x / 2) >= k)`, summed from the tail in log space so that small
 /// probabilities keep their digits (`1 - P(Poisson <= k - 1)` would cancel).
-///
-/// ```
-/// // 8 degrees of freedom: 1 - e^-1 (1 + 1 + 1/2 + 1/6) at x = 2
-/// let p = vs_sim::scenario::chi_square_below(2.0, 4);
-/// assert!((p - (1.0 - (-1.0f64).exp() * (8.0 / 3.0))).abs() < 1e-14);
-/// ```
-pub fn chi_square_below(x: f64, k: usize) -> f64 {
+pub(crate) fn chi_square_below(x: f64, k: usize) -> f64 {
     if !(x > 0.0) {
         return 0.0;
     }
@@ -583,7 +577,7 @@ impl Scenario {
     ///
     /// Each frame draws new noise that the camera cannot follow, so the
     /// measured `||s - s*||` stays near this value at the goal; the chance that
-    /// one frame's noise alone is below `eps` is [`chi_square_below`] and the
+    /// one frame's noise alone is below `eps` is `chi_square_below` and the
     /// stop rule needs it `frames` times in a row. 0 without pixel noise.
     ///
     /// ```
@@ -1031,4 +1025,31 @@ fn check_times(bad: &Bad<'_>, key: &str, t_start: f64, t_end: f64) -> Result<(),
         ));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::chi_square_below;
+
+    #[test]
+    fn chi_square_below_matches_closed_forms() {
+        // 8 degrees of freedom: 1 - e^-1 (1 + 1 + 1/2 + 1/6) at x = 2; the
+        // tail sum and the closed form differ by rounding only (1e-14)
+        let p = chi_square_below(2.0, 4);
+        assert!((p - (1.0 - (-1.0f64).exp() * (8.0 / 3.0))).abs() < 1e-14);
+        // 2 degrees of freedom: the exponential law, 1 - e^(-x/2)
+        for x in [1e-3, 0.5, 3.0, 20.0] {
+            let p = chi_square_below(x, 1);
+            assert!((p - (-(-x / 2.0f64).exp_m1())).abs() < 1e-14, "{x}: {p}");
+        }
+        // a small probability keeps its digits: P(X < 1e-3), 4 dof, is
+        // e^-l l^2 / 2 (1 + l / 3 + ...) with l = x / 2, i.e. 1.25e-7 to a
+        // relative 2 l / 3 = 3.3e-4 (hence the tolerance 1e-3)
+        let p = chi_square_below(1e-3, 2);
+        assert!((p / 1.25e-7 - 1.0).abs() < 1e-3, "{p}");
+        // no mass below 0, and NaN is no probability
+        for x in [0.0, -1.0, f64::NAN] {
+            assert!(chi_square_below(x, 3).abs() < f64::MIN_POSITIVE, "{x}");
+        }
+    }
 }

@@ -387,7 +387,7 @@ proptest! {
             prop_assert!(c.z > 0.0);
             let px = base.camera.to_pixel(&vs_geom::ImagePoint::new(c.x / c.z, c.y / c.z));
             prop_assert!(base.camera.full_window().contains_pixel(&px));
-            prop_assert!(model.transform_point(&p).z >= vs_sim::campaign::sample::MODEL_MIN_DEPTH);
+            prop_assert!(model.transform_point(&p).z >= vs_sim::campaign::MODEL_MIN_DEPTH);
         }
     }
 }

@@ -14,8 +14,8 @@ use vs_sim::figures::{
     FIGURE_STEMS, OCCLUDER, SHEET, TIME_PLOT_SIZE, WINDOW, feature_color, image_figure_size,
     true_path_color, write_figures,
 };
-use vs_sim::report::{comparison_table, write_index};
 use vs_sim::{FrameRecord, RunLog, RunSummary, SimError};
+use vs_sim::{comparison_table, write_index};
 
 /// A fresh directory under the system temp dir, removed on drop.
 struct TempDir(PathBuf);

@@ -229,7 +229,7 @@ fn joints_are_logged_limited_and_checked() {
     );
     std::fs::write(dir.join("tight.urdf"), urdf).expect("write");
     let mut tight = scn.clone();
-    if let vs_sim::scenario::RigSpec::EyeInHand { robot, .. } = &mut tight.rig {
+    if let vs_sim::RigSpec::EyeInHand { robot, .. } = &mut tight.rig {
         *robot = "tight.urdf".to_string();
     }
     let file = dir.join("tight.toml");

@@ -5,7 +5,7 @@
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
 use std::path::Path;
-use vs_sim::log::FrameRecord;
+use vs_sim::FrameRecord;
 use vs_sim::{Scenario, Simulation};
 
 const BASE: &str = r#"

@@ -5,9 +5,9 @@
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
 use std::path::Path;
+use vs_sim::TrackerMetrics;
 use vs_sim::bundled::source_path as bundled_path;
-use vs_sim::scenario::{MeasurementMode, TrackerKind};
-use vs_sim::vision::TrackerMetrics;
+use vs_sim::{MeasurementMode, TrackerKind};
 use vs_sim::{RunOutput, Scenario, Simulation};
 
 fn scenario(name: &str) -> (Scenario, std::path::PathBuf) {
@@ -144,7 +144,7 @@ fn scenario_option_parses_validates_and_writes_a_sample() {
     let img = out.sample_image.as_ref().expect("asked for");
     assert_eq!((img.width(), img.height()), (640, 480));
     let dir = std::env::temp_dir().join(format!("vs-sim-vision-{}", std::process::id()));
-    let run_dir = vs_sim::output::write_run(&dir, &out, &scn, None).unwrap();
+    let run_dir = vs_sim::write_run(&dir, &out, &scn, None).unwrap();
     let png = std::fs::read(run_dir.join("sample.png")).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     let json = std::fs::read_to_string(run_dir.join("summary.json")).unwrap();

@@ -63,7 +63,7 @@ pub struct Spread {
 }
 
 impl Spread {
-    /// Median and 90th percentile by [`quantile`] (NaN values count as the
+    /// Median and 90th percentile by `quantile` (NaN values count as the
     /// largest).
     pub fn of(values: Vec<f64>) -> Self {
         let v = sorted(values);

@@ -9,8 +9,8 @@
 //! same episodes, so the comparison is paired.
 //!
 //! Episode `k` draws everything from a ChaCha8 stream keyed by the campaign
-//! seed and `k` ([`sample::episode_rng`]), so its rows do not depend on the
-//! number of threads nor on the slicing (`--shard i/n`); [`output::merge`]
+//! seed and `k` ([`episode_rng`]), so its rows do not depend on the
+//! number of threads nor on the slicing (`--shard i/n`); [`merge`]
 //! recombines slices and the aggregate is recomputed from the rows alone.
 //!
 //! ```no_run
@@ -26,22 +26,25 @@
 //! # Ok(()) }
 //! ```
 
-pub mod aggregate;
-pub mod output;
-pub mod plots;
-pub mod rows;
-pub mod runner;
-pub mod sample;
-pub mod spec;
-pub mod stats;
-pub mod strategy;
+mod aggregate;
+mod output;
+mod plots;
+mod rows;
+mod runner;
+mod sample;
+mod spec;
+mod stats;
+mod strategy;
 
-pub use aggregate::{Aggregate, Comparison, Rate, Spread, StrategyStats, aggregate};
+pub use aggregate::{Aggregate, Comparison, DurationBin, Rate, Spread, StrategyStats};
 pub use output::{CampaignMeta, merge, write_outputs};
-pub use rows::{EpisodeRow, OutageCounter, OutageStats, read_rows, rows_to_csv};
+pub use rows::{EpisodeRow, read_rows, rows_to_csv};
 pub use runner::{Campaign, RunOptions, Shard};
-pub use sample::{Episode, sample_episode};
-pub use spec::CampaignSpec;
+pub use sample::{Episode, MODEL_MIN_DEPTH, Occlusion, Side, episode_rng, sample_episode};
+pub use spec::{
+    CampaignSpec, CompareSpec, Coverage, ModelErrorSpec, NoiseRangeSpec, OcclusionSpec,
+    PoseRangeSpec, Range, Subset, SuccessSpec, VvsSpec, WindowSpec,
+};
 pub use strategy::Strategy;
 
 use crate::error::SimError;
@@ -49,7 +52,7 @@ use std::path::{Path, PathBuf};
 
 /// The default output directory of a campaign: `vs-sim-out/campaign-<name>`,
 /// with `-shard-<i>-of-<n>` for a slice.
-pub fn default_out_dir(name: &str, shard: Shard) -> PathBuf {
+pub(crate) fn default_out_dir(name: &str, shard: Shard) -> PathBuf {
     let mut dir = format!("campaign-{name}");
     if shard.count > 1 {
         dir.push_str(&format!("-shard-{}-of-{}", shard.index, shard.count));
@@ -60,7 +63,7 @@ pub fn default_out_dir(name: &str, shard: Shard) -> PathBuf {
 /// `vs-sim campaign FILE|NAME`: runs the campaign (or one slice), writes its
 /// outputs into `out` (default [`default_out_dir`]), and returns the aggregate
 /// and the directory.
-pub fn run_command(
+pub(crate) fn run_command(
     campaign: &Campaign,
     out: Option<&Path>,
     options: &RunOptions,
@@ -78,7 +81,7 @@ pub fn run_command(
 
 /// `vs-sim merge FILE...`: combines shards ([`merge`]) and writes the whole
 /// campaign's outputs into `out` (default [`default_out_dir`]).
-pub fn merge_command(
+pub(crate) fn merge_command(
     inputs: &[PathBuf],
     out: Option<&Path>,
     plots: bool,
@@ -130,7 +133,7 @@ fn refuse_out_onto_input(dir: &Path, inputs: &[PathBuf]) -> Result<(), SimError>
 
 /// The arguments of `vs-sim campaign`.
 #[derive(Clone, Copy, Debug)]
-pub struct CampaignArgs<'a> {
+pub(crate) struct CampaignArgs<'a> {
     /// A campaign file, or the name of a bundled campaign.
     pub campaign: &'a Path,
     /// `--episodes`: replaces the file's `episodes`.
@@ -146,7 +149,7 @@ pub struct CampaignArgs<'a> {
 /// The `campaign` subcommand: reads the campaign ([`Campaign::resolve`]),
 /// parses `--shard`, runs, prints the table (unless `quiet`) and where the
 /// outputs are (`out`, default [`default_out_dir`]).
-pub fn cli_campaign(
+pub(crate) fn cli_campaign(
     args: &CampaignArgs<'_>,
     out: Option<&Path>,
     quiet: bool,
@@ -188,7 +191,7 @@ pub fn cli_campaign(
 
 /// The `merge` subcommand: combines the shards, prints the table (unless
 /// `quiet`) and where the outputs are.
-pub fn cli_merge(
+pub(crate) fn cli_merge(
     inputs: &[PathBuf],
     out: Option<&Path>,
     quiet: bool,

@@ -37,7 +37,7 @@ pub struct CampaignMeta {
     pub comparisons: Vec<CompareSpec>,
     /// This directory's slice, `[i, n]` (`[1, 1]`: the whole campaign).
     pub shard: [usize; 2],
-    /// The hash of the whole resolved definition ([`definition_hash`]): the
+    /// The hash of the whole resolved definition (`definition_hash`): the
     /// campaign file's every key and the base scenario's content. Shards merge
     /// only when it agrees.
     pub definition: String,

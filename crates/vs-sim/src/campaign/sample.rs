@@ -128,7 +128,7 @@ fn uniform(rng: &mut ChaCha8Rng, r: Range) -> f64 {
 ///
 /// # Errors
 ///
-/// [`SimError::Invalid`] naming `pose` or `model` when [`MAX_POSE_DRAWS`] draws
+/// [`SimError::Invalid`] naming `pose` or `model` when `MAX_POSE_DRAWS` (1000) draws
 /// in a row were rejected (the ranges leave the target out of view).
 pub fn sample_episode(
     spec: &CampaignSpec,
