@@ -54,6 +54,13 @@ pub enum SimError {
     /// Control error during the run.
     #[error("control: {0}")]
     Control(#[from] vs_control::ControlError),
+    /// A run's state handed to a simulation other than the one that made it
+    /// (`Simulation::step`, `Simulation::finish`).
+    #[error("simulation `{simulation}`: the run's data was made by another simulation")]
+    ForeignData {
+        /// The simulation it was handed to.
+        simulation: String,
+    },
 }
 
 impl SimError {

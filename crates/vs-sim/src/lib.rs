@@ -30,8 +30,12 @@
 //!   [`CalibrationSpec`] with [`PoseError`], [`ControlSpec`] with
 //!   [`ControlLaw`], [`StopSpec`], [`MeasurementSpec`] with
 //!   [`MeasurementMode`] and [`TrackerKind`], [`OutputSpec`]).
-//! - Running: [`Simulation`]: [`Simulation::run`] and [`Simulation::run_with`]
-//!   run to the stop rule, handing the frames to a [`FrameSink`].
+//! - Running: [`Simulation`] (the model: the scenario built) and
+//!   [`SimulationData`] (one run's state): [`Simulation::step`] simulates one
+//!   video frame, for a caller that drives the loop itself;
+//!   [`Simulation::run`] and [`Simulation::run_with`] step to the stop rule,
+//!   handing the frames to a [`FrameSink`]; [`Simulation::finish`] gives the
+//!   [`RunOutput`].
 //! - Results: [`RunOutput`] with the per-frame [`RunLog`] ([`FrameRecord`],
 //!   [`Overlay`] of [`OverlayKind`], [`Horizon`]), the [`RunSummary`] and its
 //!   [`RunOutcome`], the rendered path's [`VisionSummary`] ([`TrackerMetrics`],
@@ -94,7 +98,7 @@ pub use outcome::RunOutcome;
 pub use output::write_run;
 pub use predictive::MpcRunStats;
 pub use report::{comparison_table, write_index};
-pub use run::{RunOutput, Simulation};
+pub use run::{RunOutput, Simulation, SimulationData};
 pub use scenario::{
     CalibrationSpec, ControlLaw, ControlSpec, MeasurementMode, MeasurementSpec, NoiseSpec,
     OccluderSpec, OutputSpec, PoseError, RigSpec, Scenario, SheetFrame, SheetSpec, StopSpec,

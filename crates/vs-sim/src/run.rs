@@ -1,4 +1,7 @@
 //! One simulated run: the loop of DESIGN section 5 with the truth owned here.
+//! [`Simulation`] is the model (the scenario built), [`SimulationData`] one
+//! run's state; [`Simulation::step`] is one frame, [`Simulation::run`] steps
+//! to the stop rule.
 //!
 //! Per frame `k` (time `t = k tau`):
 //! 1. the sensor projects the true target and fills the measurements;
@@ -13,9 +16,10 @@
 use crate::error::SimError;
 use crate::log::{FrameRecord, RunLog, RunSummary};
 use crate::outcome::RunOutcome;
-use crate::predictive::{MpcRunStats, Predictive};
+use crate::predictive::{MpcRunStats, Predictive, PredictiveData};
 use crate::scenario::{ControlLaw, MeasurementMode, RigSpec, Scenario};
 use crate::sensor::{AnalyticSensor, FrameTruth, Observation, Sensor};
+use crate::sink::FrameSink;
 use crate::vision::RenderedSensor;
 use crate::world::{Command, World};
 use nalgebra::Point3;
@@ -23,6 +27,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use std::path::Path;
+use std::sync::atomic::{AtomicU64, Ordering};
 use vs_control::{Ibvs, IbvsData, Mount, Status, StopOutcome, Task};
 use vs_geom::{CameraIntrinsics, ImagePoint, Pose, Twist};
 use vs_predict::{Estimator, EstimatorData, Measurements, Motion, Prediction};
@@ -31,11 +36,17 @@ use vs_robot::{BundledRobot, Chain, EyeInHand, EyeToHand, RigData, perturb_pose}
 /// Seed offsets so that each use of the run's seed draws its own stream.
 const SEED_CALIBRATION: u64 = 0x0C41_1B8A;
 
-/// A scenario made ready to run: everything built, nothing run yet.
+/// Tells simulations apart, so that a run's data is only ever stepped by
+/// the simulation that made it.
+static NEXT_ID: AtomicU64 = AtomicU64::new(0);
+
+/// A scenario made ready to run: everything built, nothing run yet (the
+/// model; each run's state is a [`SimulationData`]).
 #[derive(Debug)]
 pub struct Simulation {
     /// Run name.
     pub name: String,
+    id: u64,
     scenario: Scenario,
     o_points: Vec<Point3<f64>>,
     sensor: AnalyticSensor,
@@ -172,6 +183,7 @@ impl Simulation {
         };
         Ok(Self {
             name,
+            id: NEXT_ID.fetch_add(1, Ordering::Relaxed),
             scenario: scenario.clone(),
             o_points,
             sensor,
@@ -234,7 +246,8 @@ impl Simulation {
     }
 
     /// Runs to the stop rule, handing each frame to `sink` as soon as it is
-    /// simulated (the returned log has no frames). The frames counted in the
+    /// simulated (the returned log has no frames): [`Self::step`] until it
+    /// returns `None`, then [`Self::finish`]. The frames counted in the
     /// summary are the frames handed to the sink: a frame that fails (in the
     /// correction, the law or the world step) ends the run and is neither.
     ///
@@ -243,218 +256,296 @@ impl Simulation {
     /// The estimator refusing the initial model, or the sink's error (a
     /// write error naming the file). Failures inside the loop end the run
     /// with [`RunOutcome::Failed`], not an error.
-    pub fn run_with(&self, sink: &mut dyn crate::sink::FrameSink) -> Result<RunOutput, SimError> {
-        let mut world = self.world.clone();
+    pub fn run_with(&self, sink: &mut dyn FrameSink) -> Result<RunOutput, SimError> {
+        let mut data = SimulationData::new(self)?;
+        while let Some(frame) = self.step(&mut data)? {
+            sink.frame(frame)?;
+        }
+        self.finish(data)
+    }
+
+    /// Simulates one video frame `k` (time `t = k tau`) of the run `data`
+    /// holds, the loop of the module's docs: the sensor observes the true
+    /// target (the analytic or the rendered sensor), `Estimator::correct` (9)-(11), the
+    /// law (14) (eye-to-hand (15)) or the predictive controller, the rig's
+    /// joints, the world's motion over `tau`, and `Estimator::predict` (4)(5)
+    /// or (8) with the motion reported as applied.
+    ///
+    /// Returns the frame as logged, or `None` once the run has ended: the
+    /// frame that meets the stop rule or leaves a joint limit is returned and
+    /// ends the run; a frame that fails (the correction, the law or the world
+    /// step refusing) ends it without being returned. After `None`,
+    /// [`Self::finish`] gives the run's outputs. A frame allocates nothing
+    /// once the run's buffers are warm (but for the predictive controller's
+    /// plans asked for in `[output] mpc_horizons` and the outline of a sheet
+    /// on the frame it is first seen).
+    ///
+    /// ```
+    /// use std::path::Path;
+    /// use vs_sim::{Scenario, Simulation, SimulationData};
+    /// # fn main() -> Result<(), vs_sim::SimError> {
+    /// let (scenario, path) = vs_sim::bundled::load_scenario("free-a-reference")?;
+    /// let sim = Simulation::new(&scenario, &path)?;
+    /// let mut data = SimulationData::new(&sim)?;
+    /// let mut frames = 0;
+    /// while let Some(frame) = sim.step(&mut data)? {
+    ///     // a control loop or a notebook reads the frame here
+    ///     assert_eq!(frame.k, frames);
+    ///     frames += 1;
+    /// }
+    /// let out = sim.finish(data)?;
+    /// assert!(out.summary.converged && out.summary.frames == frames);
+    /// # Ok(()) }
+    /// ```
+    ///
+    /// # Errors
+    ///
+    /// [`SimError::ForeignData`] when `data` was made for another simulation.
+    pub fn step<'d>(
+        &self,
+        data: &'d mut SimulationData,
+    ) -> Result<Option<&'d FrameRecord>, SimError> {
+        self.check_data(data)?;
+        if data.ended.is_some() {
+            return Ok(None);
+        }
+        let SimulationData {
+            id: _,
+            world,
+            rng,
+            edata,
+            cdata,
+            pdata,
+            meas,
+            s_true,
+            z_true,
+            s_used,
+            z_used,
+            measured,
+            rec,
+            logged,
+            stats,
+            analytic,
+            rendered,
+            overlays,
+            sheet_seen,
+            horizons,
+            k,
+            ended,
+        } = data;
+        let k_now = *k;
         let n = self.o_points.len();
         let tau = self.scenario.period;
         let cam = self.sensor.camera;
-        let mut rng = ChaCha8Rng::seed_from_u64(self.scenario.noise.seed);
-        let mut edata = EstimatorData::new(&self.estimator, &self.c_m_o_model0)?;
-        let mut cdata = IbvsData::new(&self.ibvs);
-        let mut pdata = match &self.predictive {
-            Some(p) => Some(p.data()?),
-            None => None,
-        };
-        let mut meas = Measurements::new(n);
-        let mut s_true = vec![ImagePoint::default(); n];
-        let mut z_true = vec![0.0; n];
-        let mut s_used = vec![ImagePoint::default(); n];
-        let mut z_used = vec![0.0; n];
-        let mut measured = vec![false; n];
-        // the frame handed to the sink, sized once and refilled in place
-        let mut rec = FrameRecord {
-            k: 0,
-            t: 0.0,
-            s: vec![ImagePoint::default(); n],
-            measured: vec![false; n],
-            s_true: vec![ImagePoint::default(); n],
-            z_true: vec![0.0; n],
-            z_model: vec![0.0; n],
-            c_v: Twist::zero(),
-            c_m_o: [0.0; 6],
-            err_norm: 0.0,
-            task: 0,
-            pose_corrected: false,
-            q: Vec::new(),
-            q_dot: Vec::new(),
-        };
-        let mut logged = 0usize;
-        let mut stats = Stats::default();
         let eye_to_hand = matches!(world, World::EyeToHand { .. });
-        let velocity_sigma = self.scenario.noise.velocity_sigma;
-        let mut rendered = self.rendered.clone();
-        let mut analytic = self.sensor.clone();
         // the frame's sensor: the rendered one when the scenario asks for it
         let sensor: &mut dyn Sensor = match rendered.as_mut() {
             Some(r) => r,
-            None => &mut analytic,
+            None => analytic,
         };
+        let t = k_now as f64 * tau;
+        let c_m_o = world.c_m_o();
+        let w_m_c = world.w_m_c();
         // occluders and sheets for the image-plane figure: each sheet where
         // the camera saw it on the first frame it hid
-        let mut overlays = self.sensor.occluder_overlays();
-        let mut sheet_seen = vec![false; self.sensor.n_sheets()];
-        // the predictive controller's plans asked for by `[output] mpc_horizons`
-        let mut horizons: Vec<crate::log::Horizon> = Vec::new();
-        let mut k = 0usize;
-        let ended = loop {
-            let t = k as f64 * tau;
-            let c_m_o = world.c_m_o();
-            let w_m_c = world.w_m_c();
-            for (j, seen) in sheet_seen.iter_mut().enumerate() {
-                if !*seen {
-                    if let Some(o) = self.sensor.sheet_overlay(j, t, &c_m_o, &w_m_c) {
-                        overlays.push(o);
-                        *seen = true;
-                    }
+        for (j, seen) in sheet_seen.iter_mut().enumerate() {
+            if !*seen {
+                if let Some(o) = self.sensor.sheet_overlay(j, t, &c_m_o, &w_m_c) {
+                    overlays.push(o);
+                    *seen = true;
                 }
             }
-            let truth = FrameTruth {
-                k,
-                t,
-                c_m_o: &c_m_o,
-                w_m_c: &w_m_c,
-                o_points: &self.o_points,
-            };
-            let mut observation = Observation {
-                s_true: &mut s_true,
-                z_true: &mut z_true,
-                meas: &mut meas,
-            };
-            if let Err(e) = sensor.observe(&truth, edata.estimate(), &mut rng, &mut observation) {
-                break Ended::Failed(e);
+        }
+        let truth = FrameTruth {
+            k: k_now,
+            t,
+            c_m_o: &c_m_o,
+            w_m_c: &w_m_c,
+            o_points: &self.o_points,
+        };
+        let mut observation = Observation {
+            s_true,
+            z_true,
+            meas,
+        };
+        if let Err(e) = sensor.observe(&truth, edata.estimate(), rng, &mut observation) {
+            *ended = Some(Ended::Failed(e));
+            return Ok(None);
+        }
+        let report = match self.estimator.correct(edata, meas) {
+            Ok(r) => r,
+            Err(e) => {
+                *ended = Some(Ended::Failed(e.to_string()));
+                return Ok(None);
             }
-            let report = match self.estimator.correct(&mut edata, &meas) {
-                Ok(r) => r,
-                Err(e) => break Ended::Failed(e.to_string()),
-            };
-            sensor.after_correction(edata.estimate(), edata.c_m_o_model(), &self.o_points);
-            let e_v_c;
-            let mount = if eye_to_hand {
-                e_v_c = world.e_v_c_model();
-                Mount::EyeToHand { e_v_c: &e_v_c }
-            } else {
-                Mount::EyeInHand
-            };
-            let out = self.ibvs.control(&mut cdata, edata.estimate(), t, mount);
-            // the log's and the statistics' copy of what the law used
-            for (i, f) in edata.estimate().iter().enumerate() {
-                s_used[i] = f.s;
-                z_used[i] = f.z;
-                measured[i] = f.measured;
+        };
+        sensor.after_correction(edata.estimate(), edata.c_m_o_model(), &self.o_points);
+        let e_v_c;
+        let mount = if eye_to_hand {
+            e_v_c = world.e_v_c_model();
+            Mount::EyeToHand { e_v_c: &e_v_c }
+        } else {
+            Mount::EyeInHand
+        };
+        let out = self.ibvs.control(cdata, edata.estimate(), t, mount);
+        // the log's and the statistics' copy of what the law used
+        for (i, f) in edata.estimate().iter().enumerate() {
+            s_used[i] = f.s;
+            z_used[i] = f.z;
+            measured[i] = f.measured;
+        }
+        let out = match out {
+            Ok(o) => o,
+            Err(e) => {
+                *ended = Some(Ended::Failed(e.to_string()));
+                return Ok(None);
             }
-            let out = match out {
-                Ok(o) => o,
-                Err(e) => break Ended::Failed(e.to_string()),
+        };
+        if let Status::TaskSwitched { .. } = out.status {
+            stats.tasks_completed += 1;
+        }
+        let finished = match out.status {
+            Status::Finished(o) => Some(o),
+            _ => None,
+        };
+        // the joints at the start of the frame (no allocation after the
+        // first frame: the buffer keeps its capacity)
+        rec.q.clear();
+        rec.q.extend_from_slice(world.q());
+        let applied = if finished.is_some() {
+            Motion::Twist {
+                c_v: Twist::zero(),
+                tau,
+            }
+        } else {
+            let cmd = match (&self.predictive, pdata.as_mut()) {
+                (Some(p), Some(d)) => {
+                    let s_star = self
+                        .ibvs
+                        .task(out.task_index)
+                        .map_or(&[][..], |t| t.s_star.as_slice());
+                    let c_m_o_model = edata.c_m_o_model();
+                    let frame = crate::predictive::MpcFrame {
+                        c_m_o_model,
+                        s_star,
+                        s_current: s_used,
+                        task: out.task_index,
+                        ibvs_twist: &out.twist,
+                    };
+                    let cmd = p.command(d, world, &frame);
+                    if self.scenario.output.mpc_horizons.contains(&k_now) && d.planned_now() {
+                        horizons.push(crate::log::Horizon {
+                            k: k_now,
+                            t,
+                            steps: (1..=p.horizon())
+                                .map(|j| {
+                                    (0..n)
+                                        .map(|i| {
+                                            Predictive::planned_feature(d, j, i)
+                                                .unwrap_or(ImagePoint::new(f64::NAN, f64::NAN))
+                                        })
+                                        .collect()
+                                })
+                                .collect(),
+                        });
+                    }
+                    cmd
+                }
+                _ if eye_to_hand => Command::Effector(out.twist),
+                _ => Command::Camera(out.twist),
             };
-            if let Status::TaskSwitched { .. } = out.status {
+            match world.step(&cmd, tau) {
+                Ok(v) => v,
+                Err(e) => {
+                    *ended = Some(Ended::Failed(e.to_string()));
+                    return Ok(None);
+                }
+            }
+        };
+        stats.last_error = out.error_norm;
+        stats.last_task = out.task_index;
+        stats.frame(&cam, s_used, measured, s_true, report.pose_corrected);
+        rec.k = k_now;
+        rec.t = t;
+        rec.s.copy_from_slice(s_used);
+        rec.measured.copy_from_slice(measured);
+        rec.s_true.copy_from_slice(s_true);
+        rec.z_true.copy_from_slice(z_true);
+        rec.z_model.copy_from_slice(z_used);
+        rec.c_v = held_twist(&applied, tau);
+        rec.c_m_o = vec6(&c_m_o);
+        rec.err_norm = out.error_norm;
+        rec.task = out.task_index;
+        rec.pose_corrected = report.pose_corrected;
+        rec.q_dot.clear();
+        if finished.is_some() {
+            rec.q_dot.resize(rec.q.len(), 0.0);
+        } else {
+            rec.q_dot.extend_from_slice(world.q_dot());
+        }
+        *logged += 1;
+        // the joints are checked every frame, after they moved: a joint
+        // outside its range ends the run there (not clamped: a clamp would
+        // move the camera other than the law asked, silently)
+        if let Some(v) = world.limit_violation() {
+            *ended = Some(Ended::JointLimit(v));
+            return Ok(Some(rec));
+        }
+        stats.last_depth_error = z_used
+            .iter()
+            .zip(z_true.iter())
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        if let Some(o) = finished {
+            if o == StopOutcome::Converged {
                 stats.tasks_completed += 1;
             }
-            let finished = match out.status {
-                Status::Finished(o) => Some(o),
-                _ => None,
-            };
-            // the joints at the start of the frame (no allocation after the
-            // first frame: the buffer keeps its capacity)
-            rec.q.clear();
-            rec.q.extend_from_slice(world.q());
-            let applied = if finished.is_some() {
-                Motion::Twist {
-                    c_v: Twist::zero(),
-                    tau,
-                }
-            } else {
-                let cmd = match (&self.predictive, pdata.as_mut()) {
-                    (Some(p), Some(d)) => {
-                        let s_star = self
-                            .ibvs
-                            .task(out.task_index)
-                            .map_or(&[][..], |t| t.s_star.as_slice());
-                        let c_m_o_model = edata.c_m_o_model();
-                        let frame = crate::predictive::MpcFrame {
-                            c_m_o_model,
-                            s_star,
-                            s_current: &s_used,
-                            task: out.task_index,
-                            ibvs_twist: &out.twist,
-                        };
-                        let cmd = p.command(d, &mut world, &frame);
-                        if self.scenario.output.mpc_horizons.contains(&k) && d.planned_now() {
-                            horizons.push(crate::log::Horizon {
-                                k,
-                                t,
-                                steps: (1..=p.horizon())
-                                    .map(|j| {
-                                        (0..n)
-                                            .map(|i| {
-                                                Predictive::planned_feature(d, j, i)
-                                                    .unwrap_or(ImagePoint::new(f64::NAN, f64::NAN))
-                                            })
-                                            .collect()
-                                    })
-                                    .collect(),
-                            });
-                        }
-                        cmd
-                    }
-                    _ if eye_to_hand => Command::Effector(out.twist),
-                    _ => Command::Camera(out.twist),
-                };
-                match world.step(&cmd, tau) {
-                    Ok(v) => v,
-                    Err(e) => break Ended::Failed(e.to_string()),
-                }
-            };
-            stats.last_error = out.error_norm;
-            stats.last_task = out.task_index;
-            stats.frame(&cam, &s_used, &measured, &s_true, report.pose_corrected);
-            rec.k = k;
-            rec.t = t;
-            rec.s.copy_from_slice(&s_used);
-            rec.measured.copy_from_slice(&measured);
-            rec.s_true.copy_from_slice(&s_true);
-            rec.z_true.copy_from_slice(&z_true);
-            rec.z_model.copy_from_slice(&z_used);
-            rec.c_v = held_twist(&applied, tau);
-            rec.c_m_o = vec6(&c_m_o);
-            rec.err_norm = out.error_norm;
-            rec.task = out.task_index;
-            rec.pose_corrected = report.pose_corrected;
-            rec.q_dot.clear();
-            if finished.is_some() {
-                rec.q_dot.resize(rec.q.len(), 0.0);
-            } else {
-                rec.q_dot.extend_from_slice(world.q_dot());
-            }
-            sink.frame(&rec)?;
-            logged += 1;
-            // the joints are checked every frame, after they moved: a joint
-            // outside its range ends the run there (not clamped: a clamp would
-            // move the camera other than the law asked, silently)
-            if let Some(v) = world.limit_violation() {
-                break Ended::JointLimit(v);
-            }
-            stats.last_depth_error = z_used
-                .iter()
-                .zip(&z_true)
-                .map(|(a, b)| (a - b).abs())
-                .fold(0.0, f64::max);
-            if let Some(o) = finished {
-                if o == StopOutcome::Converged {
-                    stats.tasks_completed += 1;
-                }
-                break Ended::Stop(o);
-            }
-            let reported = if velocity_sigma > 0.0 {
-                let c_v = noisy(&held_twist(&applied, tau), velocity_sigma, &mut rng);
-                Motion::Twist { c_v, tau }
-            } else {
-                applied
-            };
-            if let Err(e) = self.estimator.predict(&mut edata, &reported) {
-                break Ended::Failed(e.to_string());
-            }
-            k += 1;
+            *ended = Some(Ended::Stop(o));
+            return Ok(Some(rec));
+        }
+        let velocity_sigma = self.scenario.noise.velocity_sigma;
+        let reported = if velocity_sigma > 0.0 {
+            let c_v = noisy(&held_twist(&applied, tau), velocity_sigma, rng);
+            Motion::Twist { c_v, tau }
+        } else {
+            applied
         };
+        if let Err(e) = self.estimator.predict(edata, &reported) {
+            // the frame was simulated and is logged; the next one cannot be
+            *ended = Some(Ended::Failed(e.to_string()));
+            return Ok(Some(rec));
+        }
+        *k += 1;
+        Ok(Some(rec))
+    }
+
+    /// The outputs of the run `data` holds: its summary (the outcome judged
+    /// against the truth), its log's header (without frames: [`Self::run`]
+    /// and the caller's [`FrameSink`] keep those), the rendered path's
+    /// metrics and sample image, the predictive controller's counters. A run
+    /// not yet ended (the caller stopped stepping) is judged where it stands,
+    /// with the outcome of a run cut by the iteration limit.
+    ///
+    /// # Errors
+    ///
+    /// [`SimError::ForeignData`] when `data` was made for another simulation.
+    pub fn finish(&self, data: SimulationData) -> Result<RunOutput, SimError> {
+        self.check_data(&data)?;
+        let SimulationData {
+            world,
+            pdata,
+            s_true,
+            logged,
+            stats,
+            rendered,
+            overlays,
+            horizons,
+            ended,
+            ..
+        } = data;
+        let tau = self.scenario.period;
+        let cam = self.sensor.camera;
+        let ended = ended.unwrap_or(Ended::Stop(StopOutcome::IterationLimit));
         let c_m_o = world.c_m_o();
         let task = stats.last_task.min(self.desired.len() - 1);
         let (dt, dr) = c_m_o.distance(&self.desired[task]);
@@ -563,6 +654,118 @@ impl Simulation {
             sample_image,
         })
     }
+
+    fn check_data(&self, data: &SimulationData) -> Result<(), SimError> {
+        if data.id == self.id {
+            Ok(())
+        } else {
+            Err(SimError::ForeignData {
+                simulation: self.name.clone(),
+            })
+        }
+    }
+}
+
+/// The state of one run of a [`Simulation`] (its model: the scenario
+/// built): the true world, the estimator's, the law's and the predictive
+/// controller's data, the sensor's state, the frame being recorded and the
+/// running statistics. Made by [`SimulationData::new`], advanced by
+/// [`Simulation::step`], read out by [`Simulation::finish`]; sized once,
+/// refilled in place every frame.
+#[derive(Debug)]
+pub struct SimulationData {
+    /// The simulation it belongs to.
+    id: u64,
+    world: World,
+    rng: ChaCha8Rng,
+    edata: EstimatorData,
+    cdata: IbvsData,
+    pdata: Option<PredictiveData>,
+    meas: Measurements,
+    s_true: Vec<ImagePoint>,
+    z_true: Vec<f64>,
+    s_used: Vec<ImagePoint>,
+    z_used: Vec<f64>,
+    measured: Vec<bool>,
+    /// The frame handed out, sized once and refilled in place.
+    rec: FrameRecord,
+    logged: usize,
+    stats: Stats,
+    analytic: AnalyticSensor,
+    rendered: Option<RenderedSensor>,
+    overlays: Vec<crate::log::Overlay>,
+    sheet_seen: Vec<bool>,
+    /// The predictive controller's plans asked for by `[output] mpc_horizons`.
+    horizons: Vec<crate::log::Horizon>,
+    /// The next frame's index.
+    k: usize,
+    /// Why the run ended, once it has.
+    ended: Option<Ended>,
+}
+
+impl SimulationData {
+    /// A fresh run of `sim`: the world at its initial pose, the estimator at
+    /// the initial model, the noise stream at the scenario's seed.
+    ///
+    /// # Errors
+    ///
+    /// The estimator refusing the initial model (a model point at or behind
+    /// the camera), or the predictive controller's workspace.
+    pub fn new(sim: &Simulation) -> Result<Self, SimError> {
+        let n = sim.o_points.len();
+        Ok(Self {
+            id: sim.id,
+            world: sim.world.clone(),
+            rng: ChaCha8Rng::seed_from_u64(sim.scenario.noise.seed),
+            edata: EstimatorData::new(&sim.estimator, &sim.c_m_o_model0)?,
+            cdata: IbvsData::new(&sim.ibvs),
+            pdata: match &sim.predictive {
+                Some(p) => Some(p.data()?),
+                None => None,
+            },
+            meas: Measurements::new(n),
+            s_true: vec![ImagePoint::default(); n],
+            z_true: vec![0.0; n],
+            s_used: vec![ImagePoint::default(); n],
+            z_used: vec![0.0; n],
+            measured: vec![false; n],
+            rec: FrameRecord {
+                k: 0,
+                t: 0.0,
+                s: vec![ImagePoint::default(); n],
+                measured: vec![false; n],
+                s_true: vec![ImagePoint::default(); n],
+                z_true: vec![0.0; n],
+                z_model: vec![0.0; n],
+                c_v: Twist::zero(),
+                c_m_o: [0.0; 6],
+                err_norm: 0.0,
+                task: 0,
+                pose_corrected: false,
+                q: Vec::with_capacity(sim.world.q().len()),
+                q_dot: Vec::with_capacity(sim.world.q().len()),
+            },
+            logged: 0,
+            stats: Stats::default(),
+            analytic: sim.sensor.clone(),
+            rendered: sim.rendered.clone(),
+            overlays: sim.sensor.occluder_overlays(),
+            sheet_seen: vec![false; sim.sensor.n_sheets()],
+            horizons: Vec::new(),
+            k: 0,
+            ended: None,
+        })
+    }
+
+    /// Whether the run has ended ([`Simulation::step`] returns `None`).
+    pub fn is_finished(&self) -> bool {
+        self.ended.is_some()
+    }
+
+    /// Frames simulated and handed out so far.
+    pub fn frames(&self) -> usize {
+        self.logged
+    }
 }
 
 /// Running statistics of a run (kept also when frames are not recorded).
@@ -613,6 +816,7 @@ impl Stats {
 }
 
 /// Why the loop ended, before the truth is consulted.
+#[derive(Debug)]
 enum Ended {
     /// The law's stop rule.
     Stop(StopOutcome),
