@@ -5,38 +5,30 @@
 
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
-use std::path::PathBuf;
-use std::process::Command;
 use vs_sim::bundled::source_path as bundled_path;
 use vs_sim::campaign::{Campaign, CampaignMeta, RunOptions, Shard, merge, write_outputs};
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("vs-sim-bounds-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
-}
+mod common;
+use common::vs_sim;
 
 /// 20,000 threads (which did not finish in 120 s on 2 cores) are refused at
 /// once, naming `--threads` and the cap; nothing is written.
 #[test]
 fn threads_above_the_cap_are_refused() {
-    let dir = scratch("threads");
+    let dir = common::scratch("bounds", "threads");
     let out = dir.join("c");
-    let o = Command::new(env!("CARGO_BIN_EXE_vs-sim"))
-        .args([
-            "campaign",
-            "paper-conclusion",
-            "--episodes",
-            "2",
-            "--threads",
-            "20000",
-        ])
-        .arg("--out")
-        .arg(&out)
-        .args(["--quiet", "--no-figures"])
-        .output()
-        .expect("runs");
+    let o = vs_sim([
+        "campaign",
+        "paper-conclusion",
+        "--episodes",
+        "2",
+        "--threads",
+        "20000",
+        "--out",
+        out.to_str().expect("utf-8"),
+        "--quiet",
+        "--no-figures",
+    ]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success(), "{err}");
     assert!(
@@ -51,7 +43,7 @@ fn threads_above_the_cap_are_refused() {
 /// allocation) is refused naming the file and the key.
 #[test]
 fn merge_bounds_what_campaign_json_claims() {
-    let dir = scratch("merge");
+    let dir = common::scratch("bounds", "merge");
     let path = dir.join("mini.toml");
     std::fs::write(
         &path,

@@ -6,19 +6,14 @@
 
 use proptest::prelude::*;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use vs_sim::campaign::{
     Campaign, CampaignMeta, CampaignSpec, EpisodeRow, RunOptions, Shard, merge, read_rows,
     rows_to_csv, sample_episode, write_outputs,
 };
 use vs_sim::{SimError, bundled::source_path as bundled_path};
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("vs-sim-campaign-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
-}
+mod common;
+use common::vs_sim;
 
 /// A tiny campaign: every strategy, 24 episodes of at most 600 frames, with
 /// windows, full occlusions of 0 to 4 s, noise and calibration errors, so that
@@ -83,7 +78,7 @@ fn run(c: &Campaign, threads: usize, shard: Shard) -> Vec<EpisodeRow> {
 
 #[test]
 fn rows_do_not_depend_on_threads_or_shards() {
-    let dir = scratch("determinism");
+    let dir = common::scratch("campaign", "determinism");
     let c = Campaign::from_file(&tiny(&dir, 16)).expect("campaign");
     let one = rows_to_csv(&run(&c, 1, Shard::ALL)).expect("csv");
     let two = rows_to_csv(&run(&c, 2, Shard::ALL)).expect("csv");
@@ -126,7 +121,7 @@ fn rows_do_not_depend_on_threads_or_shards() {
 
 #[test]
 fn merge_refuses_missing_and_duplicated_shards() {
-    let dir = scratch("merge-bad");
+    let dir = common::scratch("campaign", "merge-bad");
     let c = Campaign::from_file(&tiny(&dir, 6)).expect("campaign");
     let shard = Shard { index: 1, count: 3 };
     let out = dir.join("s1");
@@ -204,7 +199,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 #[test]
 fn aggregate_matches_its_rows() {
-    let dir = scratch("aggregate");
+    let dir = common::scratch("campaign", "aggregate");
     let c = Campaign::from_file(&tiny(&dir, 24)).expect("campaign");
     let rows = run(&c, 2, Shard::ALL);
     let out = dir.join("out");
@@ -323,7 +318,7 @@ fn aggregate_matches_its_rows() {
 
 #[test]
 fn strategies_share_each_episode() {
-    let dir = scratch("paired");
+    let dir = common::scratch("campaign", "paired");
     let c = Campaign::from_file(&tiny(&dir, 5)).expect("campaign");
     let rows = run(&c, 1, Shard::ALL);
     for chunk in rows.chunks(7) {
@@ -353,8 +348,7 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
     #[test]
     fn episodes_are_drawn_inside_their_ranges(seed in any::<u64>(), index in 0usize..100_000) {
-        let dir = std::env::temp_dir().join(format!("vs-sim-campaign-{}-prop", std::process::id()));
-        std::fs::create_dir_all(&dir).expect("dir");
+        let dir = common::scratch("campaign", "prop");
         let (mut spec, base, _) = spec_and_base(&dir);
         spec.seed = seed;
         let path = dir.join("tiny.toml");
@@ -393,7 +387,7 @@ proptest! {
 }
 
 fn bad_campaign(name: &str, from: &str, to: &str) -> String {
-    let dir = scratch(name);
+    let dir = common::scratch("campaign", name);
     let path = dir.join(format!("{name}.toml"));
     let text = tiny_text(4);
     assert!(text.contains(from), "{from}");
@@ -447,16 +441,9 @@ fn shard_and_thread_arguments_are_checked() {
     }
 }
 
-fn vs_sim(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_vs-sim"))
-        .args(args)
-        .output()
-        .expect("runs")
-}
-
 #[test]
 fn campaign_and_merge_subcommands() {
-    let dir = scratch("cli");
+    let dir = common::scratch("campaign", "cli");
     let file = tiny(&dir, 4);
     let f = file.to_str().expect("utf-8");
     let mut outs = Vec::new();

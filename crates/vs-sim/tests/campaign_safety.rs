@@ -5,16 +5,11 @@
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use vs_sim::bundled::source_path as bundled_path;
 use vs_sim::campaign::{Campaign, CampaignMeta, RunOptions, Shard, merge, write_outputs};
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("vs-sim-csafety-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
-}
+mod common;
+use common::vs_sim;
 
 fn text(max_frames: usize) -> String {
     format!(
@@ -44,7 +39,7 @@ fn shard_dir(dir: &Path, file: &str, max_frames: usize, index: usize) -> PathBuf
 /// older check compared) are refused by the definition hash.
 #[test]
 fn merge_compares_the_whole_definition() {
-    let dir = scratch("definition");
+    let dir = common::scratch("csafety", "definition");
     let a = shard_dir(&dir, "a.toml", 50, 1);
     let b = shard_dir(&dir, "b.toml", 60, 2);
     let err = merge(&[a.clone(), b]).expect_err("differ").to_string();
@@ -61,19 +56,20 @@ fn merge_compares_the_whole_definition() {
 /// no temporary file is left in a campaign directory.
 #[test]
 fn merge_out_onto_an_input_is_refused() {
-    let dir = scratch("onto");
+    let dir = common::scratch("csafety", "onto");
     let a = shard_dir(&dir, "a.toml", 50, 1);
     let b = shard_dir(&dir, "a.toml", 50, 2);
     let before = std::fs::read(a.join("episodes.csv")).expect("read");
     for target in [a.clone(), a.join(".")] {
-        let o = Command::new(env!("CARGO_BIN_EXE_vs-sim"))
-            .arg("merge")
-            .arg(&a)
-            .arg(b.join("episodes.csv"))
-            .args(["--quiet", "--no-figures", "--out"])
-            .arg(&target)
-            .output()
-            .expect("runs");
+        let o = vs_sim([
+            "merge".as_ref(),
+            a.as_os_str(),
+            b.join("episodes.csv").as_os_str(),
+            "--quiet".as_ref(),
+            "--no-figures".as_ref(),
+            "--out".as_ref(),
+            target.as_os_str(),
+        ]);
         assert!(!o.status.success());
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(

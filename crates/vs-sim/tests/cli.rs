@@ -7,25 +7,14 @@ use std::path::PathBuf;
 use std::process::Command;
 
 mod common;
-use common::GOOD;
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("vs-sim-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
-}
-
-fn vs_sim(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_vs-sim"))
-        .args(args)
-        .output()
-        .expect("runs")
-}
+#[path = "common/good.rs"]
+mod good;
+use common::vs_sim;
+use good::GOOD;
 
 /// Writes a scenario and runs `vs-sim run` on it; returns (status ok, stderr, out dir).
 fn run_bad(name: &str, text: &str) -> (bool, String, PathBuf) {
-    let dir = scratch(name);
+    let dir = common::scratch("cli", name);
     let file = dir.join(format!("{name}.toml"));
     std::fs::write(&file, text).expect("write");
     let out = dir.join("out");
@@ -123,7 +112,7 @@ fn list_and_check() {
     assert!(text.contains("from crates/vs-sim/scenarios/paper-a-reference.toml"));
     assert!(text.contains("paper-conclusion") && text.contains("from crates/vs-sim/campaigns/"));
     assert!(text.lines().all(|l| l.chars().count() <= 100), "{text}");
-    let dir = scratch("check");
+    let dir = common::scratch("cli", "check");
     let file = dir.join("c.toml");
     std::fs::write(&file, GOOD).expect("write");
     let o = vs_sim(&["check", file.to_str().expect("utf8")]);
@@ -146,7 +135,7 @@ fn off_target() -> String {
 
 #[test]
 fn exit_codes_and_outcomes() {
-    let dir = scratch("exit");
+    let dir = common::scratch("cli", "exit");
     let good = dir.join("good.toml");
     let off = dir.join("off.toml");
     std::fs::write(&good, GOOD).expect("write");
@@ -218,7 +207,7 @@ fn exit_codes_and_outcomes() {
 /// must come from inside it.
 #[test]
 fn installed_binary_works_from_any_directory() {
-    let dir = scratch("installed");
+    let dir = common::scratch("cli", "installed");
     let bin = dir.join("vs-sim");
     std::fs::copy(env!("CARGO_BIN_EXE_vs-sim"), &bin).expect("copy");
     let run = |args: &[&str]| {
@@ -330,7 +319,7 @@ fn help_texts_and_suggestions() {
 
 #[test]
 fn eps_below_the_noise_floor_is_warned_with_the_number() {
-    let dir = scratch("eps");
+    let dir = common::scratch("cli", "eps");
     let file = dir.join("noisy.toml");
     let noisy = GOOD.replace("eps = 1e-4", "eps = 1e-5\nmax_iterations = 50")
         + "[noise]\npixel_sigma = 0.2\n";
@@ -366,7 +355,7 @@ fn png_size(path: &std::path::Path) -> (u32, u32) {
 
 #[test]
 fn figure_options_give_files_of_the_asked_size() {
-    let dir = scratch("figsize");
+    let dir = common::scratch("cli", "figsize");
     let file = dir.join("good.toml");
     std::fs::write(&file, GOOD).expect("write");
     let f = file.to_str().expect("utf8");

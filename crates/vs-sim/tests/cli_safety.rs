@@ -7,24 +7,12 @@
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 mod common;
-use common::GOOD;
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("vs-sim-safety-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("temp dir");
-    dir
-}
-
-fn vs_sim(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_vs-sim"))
-        .args(args)
-        .output()
-        .expect("runs")
-}
+#[path = "common/good.rs"]
+mod good;
+use common::vs_sim;
+use good::GOOD;
 
 fn s(p: &Path) -> &str {
     p.to_str().expect("utf8")
@@ -55,7 +43,7 @@ fn snapshot(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
 /// A root holding `keep/` (files beside `--out`), `out/` with an older run
 /// `old` and a file, and the scenario file.
 fn layout(name: &str) -> (PathBuf, PathBuf, PathBuf) {
-    let root = scratch(name);
+    let root = common::scratch("safety", name);
     std::fs::create_dir_all(root.join("keep/sub")).expect("mkdir");
     std::fs::write(root.join("keep/a.txt"), "precious").expect("write");
     std::fs::write(root.join("keep/sub/b.txt"), "precious too").expect("write");
@@ -72,7 +60,7 @@ fn layout(name: &str) -> (PathBuf, PathBuf, PathBuf) {
 /// unchanged.
 #[test]
 fn unsafe_run_names_are_refused_and_touch_nothing() {
-    let victim = scratch("victim");
+    let victim = common::scratch("safety", "victim");
     std::fs::write(victim.join("data.txt"), "someone's data").expect("write");
     let names = [
         victim.to_str().expect("utf8").to_string(),
@@ -104,7 +92,7 @@ fn unsafe_run_names_are_refused_and_touch_nothing() {
         let _ = std::fs::remove_dir_all(&root);
     }
     // a file stem that is not a safe name (no `name` key) is refused too
-    let root = scratch("stem");
+    let root = common::scratch("safety", "stem");
     let file = root.join(".hidden.toml");
     std::fs::write(&file, GOOD).expect("write");
     let o = vs_sim(&["check", s(&file)]);

@@ -5,10 +5,12 @@
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 mod common;
-use common::GOOD;
+#[path = "common/good.rs"]
+mod good;
+use common::vs_sim;
+use good::GOOD;
 
 fn s(p: &Path) -> &str {
     p.to_str().expect("utf8")
@@ -34,18 +36,10 @@ fn snapshot(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
 
 #[test]
 fn an_invalid_second_scenario_stops_the_first_from_writing() {
-    let root = std::env::temp_dir().join(format!("vs-sim-run-order-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&root);
-    std::fs::create_dir_all(&root).unwrap();
+    let root = common::scratch("run-order", "second-invalid");
     let a = root.join("a.toml");
     std::fs::write(&a, GOOD).unwrap();
     let out = root.join("out");
-    let vs_sim = |args: &[&str]| {
-        Command::new(env!("CARGO_BIN_EXE_vs-sim"))
-            .args(args)
-            .output()
-            .expect("runs")
-    };
     // A's older results
     let first = vs_sim(&["run", s(&a), "--out", s(&out), "--no-figures", "--quiet"]);
     assert!(

@@ -8,6 +8,9 @@ use std::path::Path;
 use vs_sim::FrameRecord;
 use vs_sim::{Scenario, Simulation};
 
+mod common;
+use common::vs_sim;
+
 const BASE: &str = r#"
 [target]
 points = [[-0.05, -0.05, 0.0], [0.05, -0.05, 0.0], [0.05, 0.05, 0.0], [-0.05, 0.05, 0.0]]
@@ -70,19 +73,18 @@ fn frames_counted_are_frames_logged() {
 
 #[test]
 fn the_cli_streams_one_row_per_counted_frame() {
-    let dir = std::env::temp_dir().join(format!("vs-sim-stream-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("dir");
+    let dir = common::scratch("stream", "cli");
     let file = dir.join("drop.toml");
     std::fs::write(&file, format!("{BASE}[visibility]\ndropout = 0.99\n")).expect("write");
     let out = dir.join("out");
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_vs-sim"))
-        .arg("run")
-        .arg(&file)
-        .args(["--quiet", "--no-figures", "--out"])
-        .arg(&out)
-        .output()
-        .expect("runs");
+    let o = vs_sim([
+        "run".as_ref(),
+        file.as_os_str(),
+        "--quiet".as_ref(),
+        "--no-figures".as_ref(),
+        "--out".as_ref(),
+        out.as_os_str(),
+    ]);
     assert!(
         o.status.code().is_some_and(|c| c <= 1),
         "{}",
