@@ -121,3 +121,40 @@ fn a_frame_allocates_nothing() {
         );
     }
 }
+
+/// With the predictive controller, the only allocations of a frame are
+/// clarabel's buffers of its QP solve (vs-mpc `tests/alloc.rs` bounds them
+/// at 2 per QP, docs/vs-mpc.md); the loop around it adds none.
+#[test]
+fn an_mpc_frame_allocates_only_the_qp_solvers_buffers() {
+    for name in ["mpc-b-free", "mpc-b-eye-in-hand"] {
+        let (mut scn, path) = load_scenario(name).unwrap();
+        scn.stop.eps = 1e-300;
+        scn.stop.max_iterations = 1000;
+        let sim = Simulation::new(&scn, &path).unwrap();
+        let mut data = SimulationData::new(&sim).unwrap();
+        for _ in 0..2 {
+            assert!(sim.step(&mut data).unwrap().is_some(), "{name}");
+        }
+        let tracking = vs_testkit::track();
+        let mut stepped = 0;
+        while sim.step(&mut data).unwrap().is_some() {
+            stepped += 1;
+            if stepped == 200 {
+                break;
+            }
+        }
+        let allocations = tracking.count();
+        drop(tracking);
+        let out = sim.finish(data).unwrap();
+        let solved = out.mpc.map_or(0, |m| m.solved_frames);
+        assert!(
+            stepped == 200 && solved >= 200,
+            "{name}: {stepped} frames, {solved} solved"
+        );
+        assert!(
+            allocations <= 2 * stepped,
+            "{name}: {allocations} allocations in {stepped} frames"
+        );
+    }
+}
