@@ -35,8 +35,14 @@ fn stepping_by_hand_is_the_run() {
         // the end is final: no more frames, nothing changes
         assert!(sim.step(&mut data).unwrap().is_none(), "{name}");
         let out = sim.finish(data).unwrap();
-        // the same loop on the same seed: the same numbers to the bit
-        assert_eq!(frames, run.log.frames, "{name}");
+        // the same loop on the same seed: the same numbers to the bit (the
+        // Debug text of an f64 is its shortest round-trip decimal, so equal
+        // texts are equal values, -0 and NaN included)
+        assert_eq!(
+            format!("{frames:?}"),
+            format!("{:?}", run.log.frames),
+            "{name}"
+        );
         assert_eq!(
             serde_json::to_string(&out.summary).unwrap(),
             serde_json::to_string(&run.summary).unwrap(),
@@ -72,7 +78,10 @@ fn a_run_cut_short_is_judged_where_it_stands() {
     assert!(!data.is_finished());
     let out = sim.finish(data).unwrap();
     assert_eq!(out.summary.frames, 10);
-    assert_eq!(out.summary.outcome, vs_sim::RunOutcome::IterationLimit);
+    assert!(matches!(
+        out.summary.outcome,
+        vs_sim::RunOutcome::IterationLimit
+    ));
 }
 
 #[test]
