@@ -44,6 +44,7 @@ fn bench(c: &mut Criterion) {
         frames: 1,
         max_iterations: usize::MAX,
         diverge_above: f64::INFINITY,
+        require_measured: false,
     };
     for n in [4usize, 64, 1024] {
         let o_points = target(n);

@@ -456,7 +456,8 @@ impl Ibvs {
             return Ok(Self::stop(data, StopOutcome::Diverged, error_norm, used));
         }
         let mut status = Status::Running;
-        if error_norm < sw.eps {
+        // with `require_measured`, a frame with a predicted feature does not count
+        if error_norm < sw.eps && (!sw.require_measured || f.measured().iter().all(|&m| m)) {
             data.below += 1;
         } else {
             data.below = 0;

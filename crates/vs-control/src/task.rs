@@ -89,8 +89,9 @@ impl Task {
 /// When a task is done, and when the run stops.
 ///
 /// A task is done when `||e|| < eps` for `frames` frames in a row (`||e||` is
-/// [`crate::ControlOutput::error_norm`]); the sequence then moves to the next
-/// task, or finishes with [`StopOutcome::Converged`] after the last one.
+/// [`crate::ControlOutput::error_norm`]; with `require_measured`, only frames
+/// whose features are all measured count); the sequence then moves to the
+/// next task, or finishes with [`StopOutcome::Converged`] after the last one.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct StopRule {
@@ -107,6 +108,13 @@ pub struct StopRule {
     /// (normalized coordinates, > `eps`; infinity disables it). Default 10
     /// (8000 pixels at px = 800: features far outside any image).
     pub diverge_above: f64,
+    /// When true, a frame counts towards convergence only if every feature of
+    /// the frame is measured (none predicted): a servo on predicted features
+    /// (10)(11) whose model is still wrong reaches the *model's* `s*`, and
+    /// converging there would stop the camera at a wrong pose before the
+    /// measurements return. A frame with a predicted feature resets the count,
+    /// as a frame above `eps` does. Default false (any frame counts).
+    pub require_measured: bool,
 }
 
 impl Default for StopRule {
@@ -116,6 +124,7 @@ impl Default for StopRule {
             frames: 5,
             max_iterations: 10_000,
             diverge_above: 10.0,
+            require_measured: false,
         }
     }
 }

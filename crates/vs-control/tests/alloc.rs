@@ -76,6 +76,7 @@ fn no_allocation_per_frame() {
                         frames: 2,
                         max_iterations: 150,
                         diverge_above: 10.0,
+                        require_measured: false,
                     };
                     let ibvs = Ibvs::new(config, tasks.clone(), sw).expect("valid");
                     let data = IbvsData::new(&ibvs);

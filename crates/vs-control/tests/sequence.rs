@@ -54,6 +54,7 @@ fn switches_at_the_right_frame() {
         frames: 3,
         max_iterations: 1000,
         diverge_above: 1.0,
+        require_measured: false,
     };
     let ibvs = Ibvs::new(IbvsConfig::default(), tasks.clone(), sw).expect("valid");
     let mut data = IbvsData::new(&ibvs);
@@ -119,6 +120,42 @@ fn a_frame_above_eps_restarts_the_count() {
     }
 }
 
+/// `require_measured`: a frame below eps with a predicted feature does not
+/// count and restarts the count (as a frame above eps does); without the
+/// option the same frames switch at the third.
+#[test]
+fn require_measured_counts_only_measured_frames() {
+    let tasks = two_tasks();
+    let z = [0.5; 4];
+    let s = offset(&tasks[0], 1e-6);
+    // measured, predicted (point 2), measured, measured, measured
+    let flags = [[true; 4], [true, true, false, true], [true; 4], [true; 4], [true; 4]];
+    for (require, switch_at) in [(true, 4), (false, 2)] {
+        let sw = StopRule {
+            eps: 1e-5,
+            frames: 3,
+            require_measured: require,
+            ..Default::default()
+        };
+        let ibvs = Ibvs::new(IbvsConfig::default(), tasks.clone(), sw).expect("valid");
+        let mut data = IbvsData::new(&ibvs);
+        for (k, m) in flags.iter().enumerate() {
+            let out = ibvs
+                .control(&mut data, features(&s, &z, m).view(), k as f64 * 0.04, Mount::EyeInHand)
+                .expect("valid");
+            let expected = if k == switch_at {
+                Status::TaskSwitched { from: 0, to: 1 }
+            } else {
+                Status::Running
+            };
+            assert_eq!(out.status, expected, "require_measured {require}, frame {k}");
+            if k == switch_at {
+                break;
+            }
+        }
+    }
+}
+
 /// The frame numbered `max_iterations` stops the run; a huge error stops it
 /// as diverged; both latch.
 #[test]
@@ -129,6 +166,7 @@ fn iteration_limit_and_divergence() {
         frames: 3,
         max_iterations: 7,
         diverge_above: 0.5,
+        require_measured: false,
     };
     let ibvs = Ibvs::new(IbvsConfig::default(), tasks.clone(), sw).expect("valid");
     let mut data = IbvsData::new(&ibvs);

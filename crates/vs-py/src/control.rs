@@ -74,7 +74,8 @@ impl PyTask {
 }
 
 /// When a task is done and when the run stops: `||e|| < eps` for `frames`
-/// frames in a row ends a task; `max_iterations` frames or `||e||` above
+/// frames in a row ends a task (with `require_measured`, only frames whose
+/// features are all measured count); `max_iterations` frames or `||e||` above
 /// `diverge_above` end the run.
 #[pyclass(module = "vservo", frozen, name = "StopRule")]
 #[derive(Clone, Copy, Debug)]
@@ -85,13 +86,20 @@ pub struct PyStopRule {
 #[pymethods]
 impl PyStopRule {
     #[new]
-    #[pyo3(signature = (eps=1e-5, frames=5, max_iterations=10_000, diverge_above=10.0))]
-    fn new(eps: f64, frames: usize, max_iterations: usize, diverge_above: f64) -> PyResult<Self> {
+    #[pyo3(signature = (eps=1e-5, frames=5, max_iterations=10_000, diverge_above=10.0, require_measured=false))]
+    fn new(
+        eps: f64,
+        frames: usize,
+        max_iterations: usize,
+        diverge_above: f64,
+        require_measured: bool,
+    ) -> PyResult<Self> {
         let inner = StopRule {
             eps,
             frames,
             max_iterations,
             diverge_above,
+            require_measured,
         };
         inner.validate().py_err()?;
         Ok(Self { inner })
@@ -115,6 +123,12 @@ impl PyStopRule {
     #[getter]
     fn diverge_above(&self) -> f64 {
         self.inner.diverge_above
+    }
+    /// Whether only frames with every feature measured count towards
+    /// convergence.
+    #[getter]
+    fn require_measured(&self) -> bool {
+        self.inner.require_measured
     }
 }
 

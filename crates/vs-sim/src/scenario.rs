@@ -179,6 +179,12 @@ pub struct StopSpec {
     pub pose_m: f64,
     /// Largest true rotation error of a convergence, rad (> 0). Default 0.02.
     pub pose_rad: f64,
+    /// When true, only frames whose features are all measured count towards
+    /// convergence (vs-control's `StopRule::require_measured`): no convergence
+    /// on predicted features. Default false. (Not written when false, so that
+    /// the hash of a definition that leaves it out does not change.)
+    #[serde(skip_serializing_if = "core::ops::Not::not")]
+    pub require_measured: bool,
 }
 
 impl Default for StopSpec {
@@ -192,18 +198,20 @@ impl Default for StopSpec {
             true_error: 1e-2,
             pose_m: 0.01,
             pose_rad: 0.02,
+            require_measured: rule.require_measured,
         }
     }
 }
 
 impl StopSpec {
-    /// The law's stop rule (the first four keys).
+    /// The law's stop rule (the first four keys and `require_measured`).
     pub fn rule(&self) -> StopRule {
         StopRule {
             eps: self.eps,
             frames: self.frames,
             max_iterations: self.max_iterations,
             diverge_above: self.diverge_above,
+            require_measured: self.require_measured,
         }
     }
 

@@ -72,5 +72,6 @@ pub fn stop_rule(eps: f64) -> StopRule {
         frames: 1,
         max_iterations: 100_000,
         diverge_above: 10.0,
+        require_measured: false,
     }
 }

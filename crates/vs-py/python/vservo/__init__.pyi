@@ -172,11 +172,17 @@ class Task:
     def __len__(self) -> int: ...
 
 class StopRule:
-    """||e|| < eps for `frames` frames ends a task; max_iterations or ||e|| >
+    """||e|| < eps for `frames` frames ends a task (with require_measured, only
+    frames whose features are all measured count); max_iterations or ||e|| >
     diverge_above end the run."""
 
     def __init__(
-        self, eps: float = 1e-5, frames: int = 5, max_iterations: int = 10000, diverge_above: float = 10.0
+        self,
+        eps: float = 1e-5,
+        frames: int = 5,
+        max_iterations: int = 10000,
+        diverge_above: float = 10.0,
+        require_measured: bool = False,
     ) -> None: ...
     @property
     def eps(self) -> float: ...
@@ -186,6 +192,8 @@ class StopRule:
     def max_iterations(self) -> int: ...
     @property
     def diverge_above(self) -> float: ...
+    @property
+    def require_measured(self) -> bool: ...
 
 Outcome: TypeAlias = Literal["converged", "iteration_limit", "diverged", "too_few_features"]
 

@@ -259,6 +259,9 @@ pub fn episode_scenario(
     if let Some(eps) = spec.eps {
         scn.stop.eps = eps;
     }
+    if let Some(r) = spec.stop.require_measured {
+        scn.stop.require_measured = r;
+    }
     scn.visibility.window = None;
     scn.visibility.window_normalized = episode.window_half.map(|h| [h, h]);
     scn.visibility.sheets.clear();

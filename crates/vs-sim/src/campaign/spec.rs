@@ -45,6 +45,9 @@ pub struct CampaignSpec {
     /// `stop.eps`.
     #[serde(default)]
     pub eps: Option<f64>,
+    /// The stop rule's options applied to every strategy's run (`[stop]`).
+    #[serde(default, skip_serializing_if = "CampaignStopSpec::is_default")]
+    pub stop: CampaignStopSpec,
     /// Iterated virtual visual servoing (the `pose_pred_vvs_corr` strategy).
     #[serde(default)]
     pub vvs: VvsSpec,
@@ -100,6 +103,27 @@ impl Default for VvsSpec {
             iterations: 5,
             tolerance: 1e-12,
         }
+    }
+}
+
+/// The campaign's `[stop]` table: stop-rule options that replace the base
+/// scenario's in every run of every strategy, so that the strategies are
+/// compared under one rule.
+#[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CampaignStopSpec {
+    /// Replaces the base's `stop.require_measured` when given: only frames
+    /// whose features are all measured count towards convergence. Default:
+    /// the base's.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub require_measured: Option<bool>,
+}
+
+impl CampaignStopSpec {
+    /// True when nothing is set (the table is then not written, and the
+    /// definition's hash is that of a file without it).
+    pub fn is_default(&self) -> bool {
+        *self == Self::default()
     }
 }
 
