@@ -129,7 +129,13 @@ fn require_measured_counts_only_measured_frames() {
     let z = [0.5; 4];
     let s = offset(&tasks[0], 1e-6);
     // measured, predicted (point 2), measured, measured, measured
-    let flags = [[true; 4], [true, true, false, true], [true; 4], [true; 4], [true; 4]];
+    let flags = [
+        [true; 4],
+        [true, true, false, true],
+        [true; 4],
+        [true; 4],
+        [true; 4],
+    ];
     for (require, switch_at) in [(true, 4), (false, 2)] {
         let sw = StopRule {
             eps: 1e-5,
@@ -141,14 +147,22 @@ fn require_measured_counts_only_measured_frames() {
         let mut data = IbvsData::new(&ibvs);
         for (k, m) in flags.iter().enumerate() {
             let out = ibvs
-                .control(&mut data, features(&s, &z, m).view(), k as f64 * 0.04, Mount::EyeInHand)
+                .control(
+                    &mut data,
+                    features(&s, &z, m).view(),
+                    k as f64 * 0.04,
+                    Mount::EyeInHand,
+                )
                 .expect("valid");
             let expected = if k == switch_at {
                 Status::TaskSwitched { from: 0, to: 1 }
             } else {
                 Status::Running
             };
-            assert_eq!(out.status, expected, "require_measured {require}, frame {k}");
+            assert_eq!(
+                out.status, expected,
+                "require_measured {require}, frame {k}"
+            );
             if k == switch_at {
                 break;
             }

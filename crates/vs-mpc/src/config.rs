@@ -42,8 +42,35 @@ pub struct MpcConfig {
     /// Default 1.
     pub w_max: f64,
     /// Margin kept between every predicted feature and the window's border,
-    /// pixels (finite, >= 0, less than half the window). Default 10.
+    /// pixels (finite, >= 0, less than half the window), capped at
+    /// `margin_fraction` of the window's half-size. Default 10.
     pub margin_px: f64,
+    /// The margin is at most this fraction of the window's smaller half-size
+    /// (finite, in `[0, 1)`): the margin actually used is
+    /// `min(margin_px, margin_fraction min(width, height) / 2)`, so that a
+    /// narrow window is not narrowed out of proportion (10 px of an 80 px
+    /// half-window is an eighth of it). Default 0.1 (the paper's B, half-size
+    /// 96 px: 9.6 px).
+    pub margin_fraction: f64,
+    /// Soft visibility constraints: when `Some(rho)`, each horizon step `k`
+    /// has a slack `sigma_k >= 0` (normalized units) by which every
+    /// visibility row of that step may be exceeded, at the cost
+    /// `rho sigma_k + slack_quadratic sigma_k^2`. The QP is then feasible
+    /// whatever the features' positions (the velocity and joint rows stay
+    /// hard), and a start with features outside the window is pulled back by
+    /// the MPC itself. The L1 term makes the penalty exact: when the hard
+    /// problem is feasible and `rho` exceeds the sum of its optimal
+    /// multipliers of every step's visibility rows, the soft problem has the
+    /// hard one's solution with zero slacks (`docs/vs-mpc.md`). Finite and
+    /// positive. `None`: hard rows, an infeasible first QP is
+    /// [`crate::MpcError::Infeasible`]. Default `Some(1e3)`: the sums of the
+    /// multipliers per step stayed below 260 over 1336 random feasible
+    /// problems (`docs/vs-mpc.md`).
+    pub slack_weight: Option<f64>,
+    /// The quadratic weight of the slacks (finite, >= 0; see `slack_weight`):
+    /// a small strictly convex term, so that the slacks of an infeasible
+    /// problem are unique. Default 1.
+    pub slack_quadratic: f64,
     /// When `Some(lambda)`, the features track the reference trajectory
     /// `r_k = s* + exp(-lambda k tau) (s - s*)` (from the current features `s`)
     /// instead of `s*` itself: the convergence rate of the law (14) with the
@@ -89,6 +116,9 @@ impl Default for MpcConfig {
             v_max: 0.5,
             w_max: 1.0,
             margin_px: 10.0,
+            margin_fraction: 0.1,
+            slack_weight: Some(1e3),
+            slack_quadratic: 1.0,
             reference_gain: None,
             sqp_iterations: 1,
             step_tolerance: 1e-5,
@@ -123,6 +153,7 @@ impl MpcConfig {
             ("effort_v", self.effort_v),
             ("effort_w", self.effort_w),
             ("margin_px", self.margin_px),
+            ("slack_quadratic", self.slack_quadratic),
         ] {
             if !(value.is_finite() && value >= 0.0) {
                 return Err(bad(what, value, "must be finite and >= 0"));
@@ -135,6 +166,18 @@ impl MpcConfig {
         ] {
             if !(value.is_finite() && value > 0.0) {
                 return Err(bad(what, value, "must be finite and > 0"));
+            }
+        }
+        if !(self.margin_fraction.is_finite() && (0.0..1.0).contains(&self.margin_fraction)) {
+            return Err(bad(
+                "margin_fraction",
+                self.margin_fraction,
+                "must be finite and in [0, 1)",
+            ));
+        }
+        if let Some(rho) = self.slack_weight {
+            if !(rho.is_finite() && rho > 0.0) {
+                return Err(bad("slack_weight", rho, "must be finite and > 0"));
             }
         }
         if let Some(l) = self.reference_gain {
@@ -267,6 +310,49 @@ mod tests {
         .validate()
         .unwrap_err();
         assert!(e.to_string().contains("reference_gain"));
+        for (c, what) in [
+            (
+                MpcConfig {
+                    margin_fraction: 1.0,
+                    ..Default::default()
+                },
+                "margin_fraction",
+            ),
+            (
+                MpcConfig {
+                    margin_fraction: -0.1,
+                    ..Default::default()
+                },
+                "margin_fraction",
+            ),
+            (
+                MpcConfig {
+                    slack_weight: Some(0.0),
+                    ..Default::default()
+                },
+                "slack_weight",
+            ),
+            (
+                MpcConfig {
+                    slack_weight: Some(f64::INFINITY),
+                    ..Default::default()
+                },
+                "slack_weight",
+            ),
+            (
+                MpcConfig {
+                    slack_quadratic: f64::NAN,
+                    ..Default::default()
+                },
+                "slack_quadratic",
+            ),
+        ] {
+            let e = c.validate().unwrap_err();
+            assert!(
+                matches!(e, MpcError::InvalidParameter { what: w, .. } if w == what),
+                "{e}"
+            );
+        }
     }
 
     #[test]

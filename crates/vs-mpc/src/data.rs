@@ -27,6 +27,10 @@ pub struct MpcData {
     pub(crate) horizon_try: Horizon,
     /// The output offset `d_i = s_i - s_model,i(0)` (x then y per point).
     pub(crate) offset: Vec<f64>,
+    /// The bounds of each feature this frame, normalized `(x_min, x_max,
+    /// y_min, y_max)`: the margin-narrowed window, widened where needed to
+    /// hold the feature's desired position (up to the window itself).
+    pub(crate) bounds: Vec<[f64; 4]>,
     /// The tracked reference at steps `1..=Np`: row layout of `Horizon::g`.
     pub(crate) reference: Vec<f64>,
     /// The weighted residuals and Jacobian of the cost.
@@ -46,7 +50,7 @@ impl MpcData {
         let (np, nc, n) = (mpc.config.np, mpc.config.nc, mpc.o_points.len());
         let nx = 6 * nc;
         let qp = QpWorkspace::new(
-            nx,
+            mpc.n_qp_variables(),
             &mpc.structure(),
             mpc.config.qp_iterations,
             mpc.screen_bands(),
@@ -59,6 +63,7 @@ impl MpcData {
             horizon: Horizon::new(np, nc, n),
             horizon_try: Horizon::new(np, nc, n),
             offset: vec![0.0; 2 * n],
+            bounds: vec![mpc.bounds; n],
             reference: vec![0.0; 2 * n * np],
             e_w: nalgebra::DVector::zeros(2 * n * np),
             g_w: DMatrix::zeros(2 * n * np, nx),
@@ -162,8 +167,14 @@ pub struct MpcSolution {
     pub cost: f64,
     /// The largest excursion of a predicted feature beyond the
     /// margin-narrowed window at the solution (nonlinear prediction, not the
-    /// linearised one), pixels; 0 when every feature is inside.
+    /// linearised one), pixels; 0 when every feature is inside. (Where a
+    /// desired feature lies in the margin, that feature's bound is widened
+    /// to hold it.)
     pub max_violation_px: f64,
+    /// The largest slack of the last QP (soft visibility constraints), pixels
+    /// (the larger focal length); 0 with hard constraints, and to the QP's
+    /// tolerance whenever the hard QP is feasible.
+    pub slack_px: f64,
     /// True when the last full SQP step was below `step_tolerance`.
     pub converged: bool,
 }

@@ -27,7 +27,11 @@ pub(crate) struct JointRow {
 /// - `12 Nc` velocity rows: `+-u_j,c <= v_max` (or `w_max`);
 /// - `2 nq Nc` joint-velocity rows: `+-(M u_j)_l <= q_dot_max_l`;
 /// - one row per finite joint-position bound and step `k = 1..Np`:
-///   `+-(q + tau M sum_{m<k} u(m))_l <= +-q_max_l` (or `q_min_l`).
+///   `+-(q + tau M sum_{m<k} u(m))_l <= +-q_max_l` (or `q_min_l`);
+/// - with soft visibility constraints (`slack_weight`), `Np` rows
+///   `-sigma_k <= 0`, the visibility rows of step `k` reading
+///   `x - sigma_k <= x_max` and so on (the slacks are the QP's variables
+///   after the `6 Nc` twist components).
 #[derive(Clone, Debug)]
 pub struct Mpc {
     pub(crate) config: MpcConfig,
@@ -37,6 +41,10 @@ pub struct Mpc {
     pub(crate) window: ImageWindow,
     /// The margin-narrowed window, normalized: `(x_min, x_max, y_min, y_max)`.
     pub(crate) bounds: [f64; 4],
+    /// The window itself, normalized, same order.
+    pub(crate) window_bounds: [f64; 4],
+    /// The margin used, pixels (`margin_px` capped by `margin_fraction`).
+    pub(crate) margin_px: f64,
     pub(crate) joints: JointLimits,
     pub(crate) joint_rows: Vec<JointRow>,
 }
@@ -79,7 +87,8 @@ impl Mpc {
                 reason: "the frame period must be finite and > 0 (s)",
             });
         }
-        let m = config.margin_px;
+        let half = 0.5 * window.width().min(window.height());
+        let m = config.margin_px.min(config.margin_fraction * half);
         if 2.0 * m >= window.width() || 2.0 * m >= window.height() {
             return Err(MpcError::InvalidParameter {
                 what: "margin_px",
@@ -87,6 +96,12 @@ impl Mpc {
                 reason: "must be less than half the window's width and height",
             });
         }
+        let window_bounds = [
+            (window.u_min - camera.u0) / camera.px,
+            (window.u_max - camera.u0) / camera.px,
+            (window.v_min - camera.v0) / camera.py,
+            (window.v_max - camera.v0) / camera.py,
+        ];
         let bounds = [
             (window.u_min + m - camera.u0) / camera.px,
             (window.u_max - m - camera.u0) / camera.px,
@@ -119,6 +134,8 @@ impl Mpc {
             camera,
             window,
             bounds,
+            window_bounds,
+            margin_px: m,
             joints,
             joint_rows,
         })
@@ -154,9 +171,32 @@ impl Mpc {
         &self.camera
     }
 
-    /// The number of decision variables, `6 Nc`.
+    /// The margin kept between the features and the window's border, pixels:
+    /// `margin_px` capped at `margin_fraction` of the window's smaller
+    /// half-size.
+    pub fn margin_px(&self) -> f64 {
+        self.margin_px
+    }
+
+    /// The number of decision variables, `6 Nc` twist components (the QP
+    /// has `Np` slack variables more with soft visibility constraints).
     pub fn n_variables(&self) -> usize {
         6 * self.config.nc
+    }
+
+    /// The slack variables of the QP: one per horizon step with soft
+    /// visibility constraints, none with hard ones.
+    pub(crate) fn n_slacks(&self) -> usize {
+        if self.config.slack_weight.is_some() {
+            self.config.np
+        } else {
+            0
+        }
+    }
+
+    /// The QP's variables: the twists, then the slacks.
+    pub(crate) fn n_qp_variables(&self) -> usize {
+        self.n_variables() + self.n_slacks()
     }
 
     pub(crate) fn n_visibility_rows(&self) -> usize {
@@ -169,6 +209,7 @@ impl Mpc {
             + 12 * self.config.nc
             + 2 * self.joints.len() * self.config.nc
             + self.joint_rows.len()
+            + self.n_slacks()
     }
 
     /// How many steps `m < k` apply twist `j`.
@@ -205,7 +246,8 @@ impl Mpc {
             self.config.nc,
             self.joints.len(),
         );
-        let mut s = DMatrix::from_element(self.n_constraints(), 6 * nc, false);
+        let soft = self.n_slacks() > 0;
+        let mut s = DMatrix::from_element(self.n_constraints(), self.n_qp_variables(), false);
         for k in 1..=np {
             let last = twist_index(k - 1, nc);
             for i in 0..n {
@@ -213,6 +255,9 @@ impl Mpc {
                 for r in row..row + 4 {
                     for c in 0..6 * (last + 1) {
                         s[(r, c)] = true;
+                    }
+                    if soft {
+                        s[(r, 6 * nc + k - 1)] = true;
                     }
                 }
             }
@@ -239,6 +284,11 @@ impl Mpc {
                     }
                 }
             }
+            row += 1;
+        }
+        // the slacks' rows, -sigma_k <= 0
+        for k in 0..self.n_slacks() {
+            s[(row, 6 * nc + k)] = true;
             row += 1;
         }
         s

@@ -44,8 +44,15 @@ const VIOLATION_TOLERANCE: f64 = 0.1;
 /// The cost, L1 violation and largest violation of one iterate.
 #[derive(Clone, Copy, Debug)]
 struct Evaluation {
+    /// `J`.
     cost: f64,
+    /// The soft visibility penalty `sum_k rho v_k + beta v_k^2`, `v_k` the
+    /// largest excursion at step `k` (the slack the step needs); 0 with hard
+    /// constraints.
+    penalty: f64,
+    /// The L1 violation of the hard rows.
     viol: f64,
+    /// The largest violation (pixels for the features).
     worst: f64,
 }
 
@@ -135,14 +142,18 @@ impl Mpc {
     /// at `u`.
     fn evaluate(&self, data: &MpcData, h: &Horizon, u: &[f64]) -> Evaluation {
         let n = self.o_points.len();
-        let [x_lo, x_hi, y_lo, y_hi] = self.bounds;
         let (px, py) = (self.camera.px, self.camera.py);
+        let soft = self.config.slack_weight;
         let mut cost = 0.0;
         let mut viol = 0.0;
+        let mut penalty = 0.0;
         let mut worst: f64 = 0.0;
         for k in 1..=self.config.np {
             let w = self.step_weight(k);
+            // the largest excursion of step k, the slack it needs
+            let mut step_max: f64 = 0.0;
             for i in 0..n {
+                let [x_lo, x_hi, y_lo, y_hi] = data.bounds[i];
                 let p = h.point(k, i);
                 let x = p.x + data.offset[2 * i];
                 let y = p.y + data.offset[2 * i + 1];
@@ -154,8 +165,14 @@ impl Mpc {
                     (x - x_hi).max(x_lo - x).max(0.0),
                     (y - y_hi).max(y_lo - y).max(0.0),
                 );
-                viol += vx + vy;
+                step_max = step_max.max(vx).max(vy);
+                if soft.is_none() {
+                    viol += vx + vy;
+                }
                 worst = worst.max(px * vx).max(py * vy);
+            }
+            if let Some(rho) = soft {
+                penalty += rho * step_max + self.config.slack_quadratic * step_max * step_max;
             }
         }
         for j in 0..self.config.nc {
@@ -163,18 +180,43 @@ impl Mpc {
             cost += self.config.effort_v * t.v.norm_squared()
                 + self.config.effort_w * t.w.norm_squared();
         }
-        // the linear rows (velocity, joints), constant over the frame
+        // the linear rows (velocity, joints), constant over the frame; the
+        // slacks' rows are not the iterate's (its slacks are the excursions)
         let qp = &data.qp;
-        for r in self.n_visibility_rows()..qp.m {
+        for r in self.n_visibility_rows()..qp.m - self.n_slacks() {
             let mut ax = 0.0;
-            for c in 0..qp.n {
-                ax += qp.a[(r, c)] * u[c];
+            for (c, uc) in u.iter().enumerate() {
+                ax += qp.a[(r, c)] * uc;
             }
             let v = (ax - qp.b[r]).max(0.0);
             viol += v;
             worst = worst.max(v);
         }
-        Evaluation { cost, viol, worst }
+        Evaluation {
+            cost,
+            penalty,
+            viol,
+            worst,
+        }
+    }
+
+    /// The bounds of each feature this frame: the margin-narrowed window,
+    /// widened where the feature's desired position lies in the margin (up
+    /// to the window itself), so that the goal is always admissible: a
+    /// margin that excluded `s*` would hold the servo away from it (the
+    /// campaign's windows of half-size 0.10 have the paper's `s*` on their
+    /// border).
+    fn feature_bounds(&self, data: &mut MpcData, s_star: &[vs_geom::ImagePoint]) {
+        let [x_lo, x_hi, y_lo, y_hi] = self.bounds;
+        let [wx_lo, wx_hi, wy_lo, wy_hi] = self.window_bounds;
+        for (b, s) in data.bounds.iter_mut().zip(s_star) {
+            *b = [
+                x_lo.min(s.x.max(wx_lo)),
+                x_hi.max(s.x.min(wx_hi)),
+                y_lo.min(s.y.max(wy_lo)),
+                y_hi.max(s.y.min(wy_hi)),
+            ];
+        }
     }
 
     /// Fills the rows that do not depend on the linearisation (velocity and
@@ -229,6 +271,12 @@ impl Mpc {
             qp.b[row] = jr.side * (bound - data.q[l]);
             row += 1;
         }
+        // -sigma_k <= 0
+        for k in 0..self.n_slacks() {
+            qp.a[(row, 6 * nc + k)] = -1.0;
+            qp.b[row] = 0.0;
+            row += 1;
+        }
     }
 
     /// Fills `P`, `q` and the visibility rows from the prediction at
@@ -236,12 +284,13 @@ impl Mpc {
     fn fill_linearisation(&self, data: &mut MpcData) {
         let n = self.o_points.len();
         let nx = 6 * self.config.nc;
-        let [x_lo, x_hi, y_lo, y_hi] = self.bounds;
+        let soft = self.n_slacks() > 0;
         let h = &data.horizon;
         // e_w = sqrt(w) (e - G U), g_w = sqrt(w) G
         for k in 1..=self.config.np {
             let sw = self.step_weight(k).sqrt();
             for i in 0..n {
+                let [x_lo, x_hi, y_lo, y_hi] = data.bounds[i];
                 let row = 2 * ((k - 1) * n + i);
                 let p = h.point(k, i);
                 let s = [p.x + data.offset[2 * i], p.y + data.offset[2 * i + 1]];
@@ -264,10 +313,18 @@ impl Mpc {
                     }
                     data.qp.b[vr] = hi - c0;
                     data.qp.b[vr + 1] = c0 - lo;
+                    if soft {
+                        // x - sigma_k <= x_max, -x - sigma_k <= -x_min
+                        data.qp.a[(vr, nx + k - 1)] = -1.0;
+                        data.qp.a[(vr + 1, nx + k - 1)] = -1.0;
+                    }
                 }
             }
         }
-        data.qp.p.gemm_tr(2.0, &data.g_w, &data.g_w, 0.0);
+        data.qp
+            .p
+            .view_mut((0, 0), (nx, nx))
+            .gemm_tr(2.0, &data.g_w, &data.g_w, 0.0);
         for c in 0..nx {
             let r = if c % 6 < 3 {
                 self.config.effort_v
@@ -277,7 +334,15 @@ impl Mpc {
             data.qp.p[(c, c)] += 2.0 * r;
         }
         data.q_vec.gemv_tr(2.0, &data.g_w, &data.e_w, 0.0);
-        data.qp.q.copy_from_slice(data.q_vec.as_slice());
+        data.qp.q[..nx].copy_from_slice(data.q_vec.as_slice());
+        // the slacks' cost rho sigma + beta sigma^2 (P holds 2 beta; the
+        // slacks' off-diagonal entries stay zero)
+        if let Some(rho) = self.config.slack_weight {
+            for k in 0..self.n_slacks() {
+                data.qp.p[(nx + k, nx + k)] = 2.0 * self.config.slack_quadratic;
+                data.qp.q[nx + k] = rho;
+            }
+        }
     }
 
     fn clip_to_bounds(&self, u: &mut [f64]) {
@@ -306,6 +371,7 @@ impl Mpc {
     /// the last accepted iterate. On error the warm start is kept.
     pub fn solve(&self, data: &mut MpcData, input: &MpcInput<'_>) -> Result<MpcSolution> {
         self.check_input(data, input)?;
+        self.feature_bounds(data, input.s_star);
         let n = self.o_points.len();
         let (np, nc) = (self.config.np, self.config.nc);
         // the first iterate: the shifted warm start, clipped to the bounds
@@ -353,7 +419,9 @@ impl Mpc {
             }
         }
         self.fill_linear_rows(data);
+        let soft = self.n_slacks() > 0;
         let mut current = self.evaluate(data, &data.horizon, &data.u);
+        let mut slack_px: f64 = 0.0;
         let mut mu: f64 = 0.0;
         let mut qp_iterations = 0;
         let mut qp_solves = 0;
@@ -380,10 +448,17 @@ impl Mpc {
                 }
                 _ => break,
             }
-            // the exact-penalty weight: above every multiplier
-            let z_max = data.qp.z.iter().fold(0.0f64, |a, &b| a.max(b));
+            // the exact-penalty weight of the hard rows: above each of their
+            // multipliers (with soft visibility the visibility rows are in
+            // the merit through their own exact penalty, `penalty`)
+            let hard = if soft {
+                self.n_visibility_rows()..data.qp.m - self.n_slacks()
+            } else {
+                0..data.qp.m
+            };
+            let z_max = data.qp.z[hard].iter().fold(0.0f64, |a, &b| a.max(b));
             mu = mu.max(2.0 * z_max + 1e-6);
-            let merit = current.cost + mu * current.viol;
+            let merit = current.cost + current.penalty + mu * current.viol;
             let worst_allowed = current.worst.max(VIOLATION_TOLERANCE);
             let mut accepted = None;
             for &alpha in &STEP_FRACTIONS {
@@ -400,7 +475,9 @@ impl Mpc {
                 let t = self.evaluate(data, &data.horizon_try, &data.u_try);
                 // any decrease of the merit (rounding slack 1e-12 relative)
                 // that does not worsen the feasibility
-                if t.cost + mu * t.viol <= merit + 1e-12 * merit.abs() && t.worst <= worst_allowed {
+                if t.cost + t.penalty + mu * t.viol <= merit + 1e-12 * merit.abs()
+                    && t.worst <= worst_allowed
+                {
                     accepted = Some((alpha, t));
                     break;
                 }
@@ -408,6 +485,10 @@ impl Mpc {
             let Some((alpha, t)) = accepted else {
                 break;
             };
+            let scale = self.camera.px.max(self.camera.py);
+            slack_px = data.qp.x[6 * nc..]
+                .iter()
+                .fold(0.0f64, |a, &s| a.max(scale * s));
             let step = data
                 .u
                 .iter()
@@ -443,6 +524,7 @@ impl Mpc {
             qp_rows: rows_max,
             cost: current.cost,
             max_violation_px: self.max_violation_px(data),
+            slack_px,
             converged,
         })
     }
@@ -450,10 +532,10 @@ impl Mpc {
     /// The largest excursion, in pixels, of a predicted feature (with the
     /// offset) beyond the margin-narrowed window, over steps `1..=Np`.
     pub(crate) fn max_violation_px(&self, data: &MpcData) -> f64 {
-        let [x_lo, x_hi, y_lo, y_hi] = self.bounds;
         let mut worst: f64 = 0.0;
         for k in 1..=self.config.np {
             for i in 0..self.o_points.len() {
+                let [x_lo, x_hi, y_lo, y_hi] = data.bounds[i];
                 let p = data.horizon.point(k, i);
                 let x = p.x + data.offset[2 * i];
                 let y = p.y + data.offset[2 * i + 1];
@@ -537,6 +619,7 @@ mod tests {
         fn kkt_residuals_are_small(x in prop::array::uniform6(-1.0..1.0f64),
                                    d in prop::array::uniform6(-1.0..1.0f64),
                                    np in 1usize..15, nc in 1usize..4, arm in any::<bool>(),
+                                   soft in any::<bool>(),
                                    m_entries in prop::collection::vec(-1.0..1.0f64, 36)) {
             let nc = nc.min(np);
             let o = vec![
@@ -550,7 +633,8 @@ mod tests {
             } else {
                 JointLimits::default()
             };
-            let config = MpcConfig { np, nc, sqp_iterations: 1, ..Default::default() };
+            let slack_weight = soft.then_some(1e3);
+            let config = MpcConfig { np, nc, sqp_iterations: 1, slack_weight, ..Default::default() };
             let mpc = Mpc::new(config, o.clone(), cam, window, 0.04, limits).expect("model");
             let mut data = MpcData::new(&mpc).expect("data");
             let c_m_o = Pose::from_vector6(&[0.1 * x[0], 0.1 * x[1], 0.9 + 0.3 * x[2], 0.3 * x[3], 0.3 * x[4], 0.5 * x[5]]).expect("pose");
@@ -569,8 +653,10 @@ mod tests {
                     prop_assert!(dual < 1e-7, "dual {dual}");
                     prop_assert!(comp < 1e-6, "complementarity {comp}");
                 }
-                // a start with a feature outside the window: infeasible, said so
-                Err(MpcError::Infeasible { .. }) => {
+                // hard rows and a start with a feature outside the window:
+                // infeasible, said so (soft rows are always feasible here: the
+                // joints start within their limits and u = 0 meets the rest)
+                Err(MpcError::Infeasible { .. }) if !soft => {
                     let [x_lo, x_hi, y_lo, y_hi] = mpc.bounds;
                     let outside = (0..4).any(|i| {
                         let p = data.horizon.point(0, i);
@@ -581,6 +667,68 @@ mod tests {
                     prop_assert!(outside, "infeasible with every feature inside");
                 }
                 Err(e) => prop_assert!(false, "{e}"),
+            }
+        }
+
+        /// Soft visibility constraints are an exact penalty: on random
+        /// problems (starts partly outside windows of half-size 0.08 to 0.25,
+        /// random goals, `Np` 1..14, `Nc` 1..3, screened), when the hard QP is
+        /// feasible the sum of its multipliers over each step's visibility
+        /// rows is below the default weight `rho = 1e3` (the condition of
+        /// exactness), the soft QP's slacks are zero (below 1e-3 px: the
+        /// interior point stops with `sigma_k (rho - sum lambda)` of the order
+        /// of its gap tolerance 1e-8, so `sigma_k` below 1e-8 normalized,
+        /// 1e-5 px) and its objective is the hard QP's (1e-6 relative, as for
+        /// the screening); when the hard QP is infeasible the soft one still
+        /// solves, with a positive slack, and its twist is finite.
+        #[test]
+        fn slacks_are_zero_when_the_hard_problem_is_feasible(
+            x in prop::array::uniform6(-1.0..1.0f64),
+            d in prop::array::uniform6(-1.0..1.0f64),
+            np in 1usize..15, nc in 1usize..4, half in 0.08..0.25f64) {
+            let nc = nc.min(np);
+            let o = vec![
+                Point3::new(-0.05, -0.05, 0.0), Point3::new(0.05, -0.05, 0.0),
+                Point3::new(0.05, 0.05, 0.0), Point3::new(-0.05, 0.05, 0.0),
+            ];
+            let cam = CameraIntrinsics::default();
+            let window = ImageWindow::centered_normalized(&cam, half, half).expect("window");
+            let soft = MpcConfig { np, nc, ..Default::default() };
+            let hard = MpcConfig { slack_weight: None, ..soft };
+            let rho = soft.slack_weight.expect("soft by default");
+            let c_m_o = Pose::from_vector6(&[0.15 * x[0], 0.15 * x[1], 0.9 + 0.3 * x[2], 0.3 * x[3], 0.3 * x[4], 0.5 * x[5]]).expect("pose");
+            let desired = Pose::from_vector6(&[0.05 * d[0], 0.05 * d[1], 0.5 + 0.1 * d[2], 0.2 * d[3], 0.2 * d[4], 0.5 * d[5]]).expect("pose");
+            let (mut s_star, mut z) = ([ImagePoint::default(); 4], [0.0; 4]);
+            project_points(&desired, &o, &mut s_star, &mut z).expect("in front");
+            let input = MpcInput { c_m_o, s_star: &s_star, s_current: None, joints: None };
+            let mpc_s = Mpc::new(soft, o.clone(), cam, window, 0.04, JointLimits::default()).expect("model");
+            let mpc_h = Mpc::new(hard, o, cam, window, 0.04, JointLimits::default()).expect("model");
+            let mut data_s = MpcData::new(&mpc_s).expect("data");
+            let mut data_h = MpcData::new(&mpc_h).expect("data");
+            let rs = mpc_s.solve(&mut data_s, &input);
+            let rh = mpc_h.solve(&mut data_h, &input);
+            let objective = |d: &MpcData| {
+                let x = nalgebra::DVector::from_column_slice(&d.qp.x);
+                let q = nalgebra::DVector::from_column_slice(&d.qp.q);
+                0.5 * x.dot(&(&d.qp.p * &x)) + q.dot(&x)
+            };
+            match (rs, rh) {
+                (Ok(a), Ok(_)) => {
+                    let per_step = 4 * 4;
+                    let largest = data_h.qp.z[..mpc_h.n_visibility_rows()]
+                        .chunks(per_step)
+                        .map(|c| c.iter().sum::<f64>())
+                        .fold(0.0f64, f64::max);
+                    prop_assert!(largest < rho, "multipliers of a step sum to {largest}");
+                    prop_assert!(a.slack_px < 1e-3, "slack {} px", a.slack_px);
+                    let (fs, fh) = (objective(&data_s), objective(&data_h));
+                    prop_assert!((fs - fh).abs() < 1e-6 * (1.0 + fh.abs()), "objective {fs} vs {fh}");
+                }
+                (Ok(a), Err(MpcError::Infeasible { .. })) => {
+                    prop_assert!(a.slack_px > 0.0);
+                    prop_assert!(a.c_v.check_finite().is_ok());
+                }
+                (a, b) => prop_assert!(false, "soft {a:?}, hard {b:?}"),
             }
         }
 

@@ -123,28 +123,81 @@ fn closed_loop_paper_b_converges_inside_the_window() {
     assert!(dt < 1e-3 && dr < 1e-2, "{dt} {dr} after {frames} frames");
 }
 
+/// The largest excursion of the features beyond the window narrowed by
+/// `margin` pixels, pixels (0 inside).
+fn excursion_px(
+    cam: &CameraIntrinsics,
+    window: &ImageWindow,
+    margin: f64,
+    s: &[ImagePoint],
+) -> f64 {
+    s.iter()
+        .map(|p| {
+            let q = cam.to_pixel(p);
+            (window.u_min + margin - q.u)
+                .max(q.u - window.u_max + margin)
+                .max(window.v_min + margin - q.v)
+                .max(q.v - window.v_max + margin)
+                .max(0.0)
+        })
+        .fold(0.0, f64::max)
+}
+
 /// A feature already far outside the window cannot be brought back within
-/// one step at the velocity bounds: the first QP is infeasible, `solve`
-/// says so and `control` applies the fallback (saturated to the bounds, its
-/// direction kept), which becomes the warm start.
+/// one step at the velocity bounds. With hard visibility rows
+/// (`slack_weight = None`) the first QP is infeasible: `solve` says so and
+/// `control` applies the fallback (saturated to the bounds, its direction
+/// kept), which becomes the warm start. With the default soft rows the same
+/// problem solves: a finite twist, a positive slack, and the features it
+/// predicts one step ahead are nearer the window than they are now (the
+/// exact penalty pulls them in as fast as the bounds allow).
 #[test]
-fn infeasible_problem_gives_the_fallback() {
-    let (mpc, _, _) = paper_b(MpcConfig {
+fn infeasible_problem_gives_the_documented_behaviour() {
+    let slow = MpcConfig {
         v_max: 0.01,
         w_max: 0.01,
         ..Default::default()
-    });
+    };
     let o = square();
     let (s_star, _) = project(&pose([0.0, 0.0, 0.5, 0.0, 0.0, 0.0]), &o);
     // the target off to the side: x ~ 0.3, far beyond 0.12
     let c_m_o = pose([0.35, 0.0, 1.0, 0.0, 0.0, 0.0]);
-    let mut data = MpcData::new(&mpc).expect("data");
     let input = MpcInput {
         c_m_o,
         s_star: &s_star,
         s_current: None,
         joints: None,
     };
+    // soft (the default): solved, the violation reduced
+    let (mpc, cam, window) = paper_b(slow);
+    let mut data = MpcData::new(&mpc).expect("data");
+    let sol = mpc
+        .solve(&mut data, &input)
+        .expect("soft rows are always feasible");
+    assert!(sol.c_v.check_finite().is_ok());
+    let (s0, _) = project(&c_m_o, &o);
+    let before = excursion_px(&cam, &window, mpc.margin_px(), &s0);
+    assert!(before > 100.0, "{before}");
+    // more than 1 px of slack, hundreds of pixels in fact
+    assert!(sol.slack_px > 1.0, "{}", sol.slack_px);
+    let s1: Vec<ImagePoint> = (0..4)
+        .map(|i| data.predicted_feature(1, i).expect("in range"))
+        .collect();
+    let predicted = excursion_px(&cam, &window, mpc.margin_px(), &s1);
+    // the exact motion of the camera by that twist gives the same features
+    let (s1_true, _) = project(&(sol.c_v.exp(0.04).inverse() * c_m_o), &o);
+    let moved = excursion_px(&cam, &window, mpc.margin_px(), &s1_true);
+    assert!((predicted - moved).abs() < 1e-9, "{predicted} vs {moved}");
+    // at 0.01 rad/s about y for 0.04 s the features move by about 0.3 px
+    // (x^2 + 1 times px tau w_max); translation adds a little: the step
+    // must take most of it
+    assert!(moved < before - 0.2, "{before} -> {moved}");
+    // hard rows: Infeasible and the fallback, as before
+    let (mpc, _, _) = paper_b(MpcConfig {
+        slack_weight: None,
+        ..slow
+    });
+    let mut data = MpcData::new(&mpc).expect("data");
     let e = mpc.solve(&mut data, &input).unwrap_err();
     assert!(matches!(e, MpcError::Infeasible { .. }), "{e}");
     let ibvs_twist = Twist::new([0.2, 0.0, 0.1], [0.0, 0.05, 0.0]);
@@ -164,6 +217,99 @@ fn infeasible_problem_gives_the_fallback() {
         &Twist::new([f64::NAN, 0.0, 0.0], [0.0; 3]),
     );
     assert_eq!(out.c_v, Twist::zero());
+}
+
+/// Soft rows still report what no twist can fix: joints beyond their
+/// limits make the first QP infeasible, and `control` falls back.
+#[test]
+fn joints_beyond_their_limits_are_infeasible_with_soft_rows() {
+    let cam = CameraIntrinsics::default();
+    let window = ImageWindow::centered_normalized(&cam, 0.3, 0.3).expect("window");
+    let limits = JointLimits {
+        q_min: vec![-1.0],
+        q_max: vec![0.01],
+        q_dot_max: vec![0.2],
+    };
+    let mpc = Mpc::new(MpcConfig::default(), square(), cam, window, 0.04, limits).expect("model");
+    let (s_star, _) = project(&pose([0.0, 0.0, 0.5, 0.0, 0.0, 0.0]), &square());
+    let mut m = DMatrix::zeros(1, 6);
+    m[(0, 2)] = 1.0;
+    // 0.5 beyond q_max: at 0.2 per second, 0.004 per step, not back in one
+    let q = [0.51];
+    let input = MpcInput {
+        c_m_o: pose([0.0, 0.0, 0.8, 0.0, 0.0, 0.0]),
+        s_star: &s_star,
+        s_current: None,
+        joints: Some(JointState {
+            q: &q,
+            q_dot_from_c_v: &m,
+        }),
+    };
+    let mut data = MpcData::new(&mpc).expect("data");
+    let out = mpc.control(&mut data, &input, &Twist::zero());
+    assert!(
+        matches!(
+            out.outcome,
+            MpcOutcome::Fallback(MpcError::Infeasible { .. })
+        ),
+        "{:?}",
+        out.outcome
+    );
+    assert_eq!(out.c_v, Twist::zero());
+}
+
+/// From a start with every feature outside the narrowed window (the target
+/// off to the side, beyond the +-0.12 window), the closed loop on the exact
+/// model with the default soft rows brings the features into the narrowed
+/// window by itself (the excursion never grows, and is 0 within 2 s) and
+/// then converges to the desired pose inside it.
+#[test]
+fn closed_loop_from_outside_the_window_comes_in_and_converges() {
+    let (mpc, cam, window) = paper_b(MpcConfig::default());
+    let o = square();
+    let desired = pose([0.0, 0.0, 0.5, 0.0, 0.0, 0.0]);
+    let (s_star, _) = project(&desired, &o);
+    let mut data = MpcData::new(&mpc).expect("data");
+    let mut c_m_o = pose([0.25, 0.0, 1.0, 0.0, 0.0, 0.0]);
+    let (s, _) = project(&c_m_o, &o);
+    let mut last = excursion_px(&cam, &window, mpc.margin_px(), &s);
+    assert!(last > 50.0, "{last}");
+    let mut inside_at = None;
+    for k in 0..600 {
+        let (s, _) = project(&c_m_o, &o);
+        let now = excursion_px(&cam, &window, mpc.margin_px(), &s);
+        // never grows (0.1 px: the step acceptance's tolerance)
+        assert!(now <= last + 0.1, "frame {k}: {last} -> {now}");
+        last = now;
+        if now == 0.0 && inside_at.is_none() {
+            inside_at = Some(k);
+        }
+        if inside_at.is_some() {
+            assert!(
+                s.iter().all(|p| window.contains(&cam, p)),
+                "frame {k}: {s:?}"
+            );
+        }
+        let input = MpcInput {
+            c_m_o,
+            s_star: &s_star,
+            s_current: Some(&s),
+            joints: None,
+        };
+        let sol = mpc
+            .solve(&mut data, &input)
+            .expect("soft rows: always solved");
+        c_m_o = sol.c_v.exp(0.04).inverse() * c_m_o;
+        let (dt, dr) = c_m_o.distance(&desired);
+        if dt < 1e-4 && dr < 1e-3 {
+            break;
+        }
+    }
+    let inside_at = inside_at.expect("the features come in");
+    assert!(inside_at <= 50, "inside at frame {inside_at}");
+    let (dt, dr) = c_m_o.distance(&desired);
+    println!("inside at frame {inside_at}; final {dt} m, {dr} rad");
+    assert!(dt < 1e-3 && dr < 1e-2, "{dt} {dr}");
 }
 
 /// With `Np = Nc = 1`, no effort weight and constraints far away, one SQP
@@ -338,11 +484,14 @@ fn bad_inputs_are_named_errors() {
         mpc.solve(&mut data, &input),
         Err(MpcError::PointBehindCamera { step: 0, .. })
     ));
-    // a margin that leaves no window
+    // a bad margin fraction is named
     let cam = CameraIntrinsics::default();
-    let window = ImageWindow::centered_normalized(&cam, 0.01, 0.01).expect("window");
+    let window = ImageWindow::centered_normalized(&cam, 0.12, 0.12).expect("window");
     let e = Mpc::new(
-        MpcConfig::default(),
+        MpcConfig {
+            margin_fraction: 1.5,
+            ..Default::default()
+        },
         square(),
         cam,
         window,
@@ -353,8 +502,41 @@ fn bad_inputs_are_named_errors() {
     assert!(matches!(
         e,
         MpcError::InvalidParameter {
-            what: "margin_px",
+            what: "margin_fraction",
             ..
         }
     ));
+}
+
+/// The margin scales with the window: `min(margin_px, margin_fraction *
+/// half-size)`, the half-size the window's smaller one in pixels.
+#[test]
+fn margin_is_capped_by_the_window() {
+    let cam = CameraIntrinsics::default();
+    for (half, margin_px, fraction, expected) in [
+        // the paper's B: 96 px half-size, 10 % of it below 10 px
+        (0.12, 10.0, 0.1, 9.6),
+        // 8 px of half-size (once "a margin that leaves no window")
+        (0.01, 10.0, 0.1, 0.8),
+        // a wide window: the configured margin
+        (0.3, 10.0, 0.1, 10.0),
+        // no cap
+        (0.12, 10.0, 0.0, 0.0),
+        (0.12, 0.0, 0.5, 0.0),
+    ] {
+        let window = ImageWindow::centered_normalized(&cam, half, half).expect("window");
+        let config = MpcConfig {
+            margin_px,
+            margin_fraction: fraction,
+            ..Default::default()
+        };
+        let mpc =
+            Mpc::new(config, square(), cam, window, 0.04, JointLimits::default()).expect("model");
+        // 1e-12 px: one product and one min of numbers of order 100
+        assert!(
+            (mpc.margin_px() - expected).abs() < 1e-12,
+            "{half} {margin_px} {fraction}: {}",
+            mpc.margin_px()
+        );
+    }
 }
