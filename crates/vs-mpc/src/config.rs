@@ -26,15 +26,17 @@ pub struct MpcConfig {
     /// (finite, >= 0; the terminal weight). Default 10.
     pub terminal_weight: f64,
     /// Weight of the squared linear velocity of each twist, (s/m)^2
-    /// (finite, >= 0). Default 1e-5: small, because the feature errors hardly tell a
+    /// (finite, >= 0). Default 1e-6: small, because the feature errors hardly tell a
     /// translation along x (y) from a rotation about y (x) for a small
-    /// target (their difference moves the features by ~x^2), and a larger
-    /// effort weight on that weak direction slows the end of the servo to a
-    /// crawl (1e-3: 0.1 rad left after 40 frames of the paper's B; 1e-5:
-    /// 1e-9 m).
+    /// target (their difference, an orbit about the target, moves the
+    /// features by ~x^2), and a larger effort weight on that weak direction
+    /// slows the end of the servo to a crawl (1e-3: 0.1 rad left after 40
+    /// frames of the paper's B; 1e-5: the paper-conclusion campaign's stop
+    /// rule, `eps = 1e-3`, fired with 0.022 to 0.027 rad of orbit left in 4
+    /// of its first 100 episodes; 1e-6: 0.002 to 0.006 rad in those four).
     pub effort_v: f64,
     /// Weight of the squared angular velocity of each twist, (s/rad)^2
-    /// (finite, >= 0). Default 1e-5 (see `effort_v`).
+    /// (finite, >= 0). Default 1e-6 (see `effort_v`).
     pub effort_w: f64,
     /// Bound on each linear velocity component, m/s (finite, > 0). Default 0.5.
     pub v_max: f64,
@@ -111,8 +113,8 @@ impl Default for MpcConfig {
             nc: 2,
             feature_weight: 1.0,
             terminal_weight: 10.0,
-            effort_v: 1e-5,
-            effort_w: 1e-5,
+            effort_v: 1e-6,
+            effort_w: 1e-6,
             v_max: 0.5,
             w_max: 1.0,
             margin_px: 10.0,

@@ -738,7 +738,7 @@ mod tests {
         /// on the rows left out; tolerances of `kkt_residuals_are_small`) and
         /// the objective is the full QP's within 1e-6 relative (both stop at
         /// a relative duality gap of 1e-8; the twists themselves are not
-        /// compared: along the weak direction of `P`, eigenvalue 2e-5 from the
+        /// compared: along the weak direction of `P`, eigenvalue 2e-6 from the
         /// effort weight, a gap of 1e-8 leaves them free to about 1e-5 or more). A band
         /// of 0 px selects only the rows already violated, so that the
         /// constraint generation must add the others itself.
