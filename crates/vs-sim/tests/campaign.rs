@@ -436,6 +436,55 @@ fn bad_campaigns_are_refused_by_key() {
     assert!(e.contains("pose.c_m_o_min[0]"), "{e}");
 }
 
+/// The campaign's `[stop] require_measured` replaces the base's in every
+/// strategy's scenario (one rule for all); without the table the base's
+/// (false) stays, and the definition's hash is that of a file without the
+/// key; an unknown key of the table is refused by name.
+#[test]
+fn stop_table_applies_to_every_strategy() {
+    let dir = scratch("stop");
+    let plain = dir.join("plain.toml");
+    let with = dir.join("with.toml");
+    let text = tiny_text(4);
+    std::fs::write(&plain, &text).expect("write");
+    std::fs::write(&with, format!("{text}\n[stop]\nrequire_measured = true\n")).expect("write");
+    let c_plain = Campaign::from_file(&plain).expect("plain");
+    let c_with = Campaign::from_file(&with).expect("with");
+    let ep = sample_episode(&c_with.spec, &c_with.base, &c_with.path, 0).expect("samples");
+    for (c, expected) in [(&c_plain, false), (&c_with, true)] {
+        for s in vs_sim::campaign::Strategy::ALL {
+            let scn = vs_sim::campaign::sample::episode_scenario(&c.spec, &c.base, &c.path, &ep, s)
+                .expect("scenario");
+            assert_eq!(scn.stop.require_measured, expected, "{}", s.name());
+            assert_eq!(scn.stop.rule().require_measured, expected);
+        }
+    }
+    let mut explicit_none = c_with.spec.clone();
+    explicit_none.stop = Default::default();
+    let hash_of = |spec: CampaignSpec| {
+        let mut c = Campaign::from_file(&plain).expect("plain");
+        c.spec = spec;
+        vs_sim::campaign::output::definition_hash(&c)
+    };
+    assert_eq!(
+        hash_of(explicit_none),
+        vs_sim::campaign::output::definition_hash(&c_plain)
+    );
+    assert_ne!(
+        vs_sim::campaign::output::definition_hash(&c_with),
+        vs_sim::campaign::output::definition_hash(&c_plain)
+    );
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, format!("{text}\n[stop]\nrequire_measure = true\n")).expect("write");
+    let e = Campaign::from_file(&bad)
+        .expect_err("unknown key")
+        .to_string();
+    assert!(
+        e.contains("require_measure") && e.contains("bad.toml"),
+        "{e}"
+    );
+}
+
 #[test]
 fn shard_and_thread_arguments_are_checked() {
     for bad in ["0/2", "3/2", "2", "x/y"] {
