@@ -3,7 +3,8 @@
 //! closed loop (free camera, window +-0.12, defaults otherwise), solved
 //! `REPEAT` times from rest. Arguments (all optional): `Np` (10), SQP
 //! iterations per frame (the default of `MpcConfig`), screening band in
-//! pixels or `none`, screening slots (the defaults). Prints the SQP and interior-point
+//! pixels or `none`, screening slots, the slacks' weight or `hard` (hard
+//! visibility rows), the effort weights (the defaults). Prints the SQP and interior-point
 //! iterations, the clarabel solves and the rows per frame.
 #![allow(clippy::expect_used, clippy::print_stdout)]
 
@@ -43,6 +44,13 @@ fn main() {
     }
     if let Some(slots) = std::env::args().nth(4).and_then(|a| a.parse().ok()) {
         config.screen_slots = slots;
+    }
+    if let Some(slack) = std::env::args().nth(5) {
+        config.slack_weight = slack.parse().ok();
+    }
+    if let Some(effort) = std::env::args().nth(6).and_then(|a| a.parse().ok()) {
+        config.effort_v = effort;
+        config.effort_w = effort;
     }
     let mpc = Mpc::new(config, o, cam, window, 0.04, JointLimits::default()).expect("model");
     let mut data = MpcData::new(&mpc).expect("data");

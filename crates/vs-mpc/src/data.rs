@@ -37,7 +37,13 @@ pub struct MpcData {
     pub(crate) e_w: nalgebra::DVector<f64>,
     pub(crate) g_w: DMatrix<f64>,
     pub(crate) q_vec: nalgebra::DVector<f64>,
+    /// The QP with hard visibility rows.
     pub(crate) qp: QpWorkspace,
+    /// The QP with soft visibility rows (`slack_weight`), solved when the
+    /// hard one is infeasible.
+    pub(crate) qp_soft: Option<QpWorkspace>,
+    /// True when the last QP solved was the soft one.
+    pub(crate) soft_active: bool,
     /// Per-frame joint data copied from the input: `q` and `M` (nq x 6).
     pub(crate) q: Vec<f64>,
     pub(crate) m: DMatrix<f64>,
@@ -50,12 +56,22 @@ impl MpcData {
         let (np, nc, n) = (mpc.config.np, mpc.config.nc, mpc.o_points.len());
         let nx = 6 * nc;
         let qp = QpWorkspace::new(
-            mpc.n_qp_variables(),
-            &mpc.structure(),
+            nx,
+            &mpc.structure(false),
             mpc.config.qp_iterations,
             mpc.screen_bands(),
             mpc.config.screen_slots,
         )?;
+        let qp_soft = match mpc.config.slack_weight {
+            Some(_) => Some(QpWorkspace::new(
+                nx + mpc.n_slacks(),
+                &mpc.structure(true),
+                mpc.config.qp_iterations,
+                mpc.screen_bands(),
+                mpc.config.screen_slots,
+            )?),
+            None => None,
+        };
         Ok(Self {
             u: vec![0.0; nx],
             u_try: vec![0.0; nx],
@@ -69,9 +85,20 @@ impl MpcData {
             g_w: DMatrix::zeros(2 * n * np, nx),
             q_vec: nalgebra::DVector::zeros(nx),
             qp,
+            qp_soft,
+            soft_active: false,
             q: vec![0.0; mpc.joints.len()],
             m: DMatrix::zeros(mpc.joints.len(), 6),
         })
+    }
+
+    /// The QP solved last: the hard one, or the soft one when the hard one
+    /// was infeasible.
+    pub(crate) fn active_qp(&self) -> &QpWorkspace {
+        match (&self.qp_soft, self.soft_active) {
+            (Some(soft), true) => soft,
+            _ => &self.qp,
+        }
     }
 
     /// Forgets the warm start (the next solve starts from zero twists), as
@@ -171,9 +198,9 @@ pub struct MpcSolution {
     /// desired feature lies in the margin, that feature's bound is widened
     /// to hold it.)
     pub max_violation_px: f64,
-    /// The largest slack of the last QP (soft visibility constraints), pixels
-    /// (the larger focal length); 0 with hard constraints, and to the QP's
-    /// tolerance whenever the hard QP is feasible.
+    /// The largest slack of the last QP, pixels (the larger focal length):
+    /// positive only when the hard QP was infeasible and the soft one
+    /// (`slack_weight`) was solved; 0 otherwise.
     pub slack_px: f64,
     /// True when the last full SQP step was below `step_tolerance`.
     pub converged: bool,

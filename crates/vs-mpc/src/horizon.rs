@@ -216,7 +216,9 @@ mod tests {
             let c_m_o = Pose::from_vector6(&[x[0], x[1], 1.0 + x[2], x[3], x[4], x[5]]).expect("finite");
             let u = &u[..6 * nc];
             let mut h = Horizon::new(np, nc, 4);
-            h.predict(&c_m_o, &o, u, tau, true).expect("in front");
+            // up to 1 m/s over 7 steps of 0.1 s can carry the camera past the
+            // target (a named error, tested below): such draws are skipped
+            prop_assume!(h.predict(&c_m_o, &o, u, tau, true).is_ok());
             let g = h.g.clone();
             let mut hp = Horizon::new(np, nc, 4);
             let mut hm = Horizon::new(np, nc, 4);

@@ -28,9 +28,9 @@ pub(crate) struct JointRow {
 /// - `2 nq Nc` joint-velocity rows: `+-(M u_j)_l <= q_dot_max_l`;
 /// - one row per finite joint-position bound and step `k = 1..Np`:
 ///   `+-(q + tau M sum_{m<k} u(m))_l <= +-q_max_l` (or `q_min_l`);
-/// - with soft visibility constraints (`slack_weight`), `Np` rows
-///   `-sigma_k <= 0`, the visibility rows of step `k` reading
-///   `x - sigma_k <= x_max` and so on (the slacks are the QP's variables
+/// - in the soft QP (`slack_weight`, solved when the hard one is
+///   infeasible), `Np` rows `-sigma_k <= 0`, the visibility rows of step `k`
+///   reading `x - sigma_k <= x_max` and so on (the slacks are its variables
 ///   after the `6 Nc` twist components).
 #[derive(Clone, Debug)]
 pub struct Mpc {
@@ -184,32 +184,22 @@ impl Mpc {
         6 * self.config.nc
     }
 
-    /// The slack variables of the QP: one per horizon step with soft
-    /// visibility constraints, none with hard ones.
+    /// The slack variables of the soft QP: one per horizon step.
     pub(crate) fn n_slacks(&self) -> usize {
-        if self.config.slack_weight.is_some() {
-            self.config.np
-        } else {
-            0
-        }
-    }
-
-    /// The QP's variables: the twists, then the slacks.
-    pub(crate) fn n_qp_variables(&self) -> usize {
-        self.n_variables() + self.n_slacks()
+        self.config.np
     }
 
     pub(crate) fn n_visibility_rows(&self) -> usize {
         4 * self.o_points.len() * self.config.np
     }
 
-    /// The number of constraint rows of the QP (see the type's docs).
+    /// The number of constraint rows of the QP (see the type's docs; the
+    /// soft QP has `Np` rows more, its slacks' bounds).
     pub fn n_constraints(&self) -> usize {
         self.n_visibility_rows()
             + 12 * self.config.nc
             + 2 * self.joints.len() * self.config.nc
             + self.joint_rows.len()
-            + self.n_slacks()
     }
 
     /// How many steps `m < k` apply twist `j`.
@@ -238,16 +228,18 @@ impl Mpc {
             .count()
     }
 
-    /// The structural non-zeros of the constraint matrix.
-    pub(crate) fn structure(&self) -> DMatrix<bool> {
+    /// The structural non-zeros of the constraint matrix: of the hard QP
+    /// (`6 Nc` columns), or of the soft one (`Np` slack columns and rows
+    /// more).
+    pub(crate) fn structure(&self, soft: bool) -> DMatrix<bool> {
         let (n, np, nc, nq) = (
             self.o_points.len(),
             self.config.np,
             self.config.nc,
             self.joints.len(),
         );
-        let soft = self.n_slacks() > 0;
-        let mut s = DMatrix::from_element(self.n_constraints(), self.n_qp_variables(), false);
+        let extra = if soft { self.n_slacks() } else { 0 };
+        let mut s = DMatrix::from_element(self.n_constraints() + extra, 6 * nc + extra, false);
         for k in 1..=np {
             let last = twist_index(k - 1, nc);
             for i in 0..n {
@@ -287,7 +279,7 @@ impl Mpc {
             row += 1;
         }
         // the slacks' rows, -sigma_k <= 0
-        for k in 0..self.n_slacks() {
+        for k in 0..extra {
             s[(row, 6 * nc + k)] = true;
             row += 1;
         }

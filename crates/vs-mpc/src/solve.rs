@@ -27,7 +27,7 @@ use crate::data::{MpcData, MpcInput, MpcOutcome, MpcOutput, MpcSolution};
 use crate::error::{MpcError, Result, check_finite};
 use crate::horizon::{Horizon, twist_of};
 use crate::mpc::Mpc;
-use crate::qp::QpOutcome;
+use crate::qp::{QpOutcome, QpWorkspace};
 use vs_geom::Twist;
 
 /// Backtracking factors tried on an SQP step.
@@ -180,10 +180,10 @@ impl Mpc {
             cost += self.config.effort_v * t.v.norm_squared()
                 + self.config.effort_w * t.w.norm_squared();
         }
-        // the linear rows (velocity, joints), constant over the frame; the
-        // slacks' rows are not the iterate's (its slacks are the excursions)
+        // the linear rows (velocity, joints) of the hard QP, constant over
+        // the frame
         let qp = &data.qp;
-        for r in self.n_visibility_rows()..qp.m - self.n_slacks() {
+        for r in self.n_visibility_rows()..qp.m {
             let mut ax = 0.0;
             for (c, uc) in u.iter().enumerate() {
                 ax += qp.a[(r, c)] * uc;
@@ -271,11 +271,28 @@ impl Mpc {
             qp.b[row] = jr.side * (bound - data.q[l]);
             row += 1;
         }
-        // -sigma_k <= 0
-        for k in 0..self.n_slacks() {
-            qp.a[(row, 6 * nc + k)] = -1.0;
-            qp.b[row] = 0.0;
-            row += 1;
+    }
+
+    /// The soft QP from the hard one (its data at the same linearisation):
+    /// the same `P`, `q`, rows and bounds on the twists, a slack `sigma_k`
+    /// per step in every visibility row of the step
+    /// (`x - sigma_k <= x_max`, ...), the rows `-sigma_k <= 0`, and the cost
+    /// `rho sigma_k + beta sigma_k^2` (`P` holds `2 beta`).
+    pub(crate) fn fill_soft(&self, hard: &QpWorkspace, soft: &mut QpWorkspace, rho: f64) {
+        let (nx, n, np) = (hard.n, self.o_points.len(), self.config.np);
+        soft.p.view_mut((0, 0), (nx, nx)).copy_from(&hard.p);
+        soft.q[..nx].copy_from_slice(&hard.q);
+        soft.a.view_mut((0, 0), (hard.m, nx)).copy_from(&hard.a);
+        soft.b[..hard.m].copy_from_slice(&hard.b);
+        for k in 0..np {
+            let c = nx + k;
+            soft.p[(c, c)] = 2.0 * self.config.slack_quadratic;
+            soft.q[c] = rho;
+            for r in 4 * k * n..4 * (k + 1) * n {
+                soft.a[(r, c)] = -1.0;
+            }
+            soft.a[(hard.m + k, c)] = -1.0;
+            soft.b[hard.m + k] = 0.0;
         }
     }
 
@@ -284,7 +301,6 @@ impl Mpc {
     fn fill_linearisation(&self, data: &mut MpcData) {
         let n = self.o_points.len();
         let nx = 6 * self.config.nc;
-        let soft = self.n_slacks() > 0;
         let h = &data.horizon;
         // e_w = sqrt(w) (e - G U), g_w = sqrt(w) G
         for k in 1..=self.config.np {
@@ -313,18 +329,10 @@ impl Mpc {
                     }
                     data.qp.b[vr] = hi - c0;
                     data.qp.b[vr + 1] = c0 - lo;
-                    if soft {
-                        // x - sigma_k <= x_max, -x - sigma_k <= -x_min
-                        data.qp.a[(vr, nx + k - 1)] = -1.0;
-                        data.qp.a[(vr + 1, nx + k - 1)] = -1.0;
-                    }
                 }
             }
         }
-        data.qp
-            .p
-            .view_mut((0, 0), (nx, nx))
-            .gemm_tr(2.0, &data.g_w, &data.g_w, 0.0);
+        data.qp.p.gemm_tr(2.0, &data.g_w, &data.g_w, 0.0);
         for c in 0..nx {
             let r = if c % 6 < 3 {
                 self.config.effort_v
@@ -334,15 +342,7 @@ impl Mpc {
             data.qp.p[(c, c)] += 2.0 * r;
         }
         data.q_vec.gemv_tr(2.0, &data.g_w, &data.e_w, 0.0);
-        data.qp.q[..nx].copy_from_slice(data.q_vec.as_slice());
-        // the slacks' cost rho sigma + beta sigma^2 (P holds 2 beta; the
-        // slacks' off-diagonal entries stay zero)
-        if let Some(rho) = self.config.slack_weight {
-            for k in 0..self.n_slacks() {
-                data.qp.p[(nx + k, nx + k)] = 2.0 * self.config.slack_quadratic;
-                data.qp.q[nx + k] = rho;
-            }
-        }
+        data.qp.q.copy_from_slice(data.q_vec.as_slice());
     }
 
     fn clip_to_bounds(&self, u: &mut [f64]) {
@@ -419,7 +419,7 @@ impl Mpc {
             }
         }
         self.fill_linear_rows(data);
-        let soft = self.n_slacks() > 0;
+        let soft = self.config.slack_weight.is_some();
         let mut current = self.evaluate(data, &data.horizon, &data.u);
         let mut slack_px: f64 = 0.0;
         let mut mu: f64 = 0.0;
@@ -430,10 +430,24 @@ impl Mpc {
         let mut converged = false;
         for it in 0..self.config.sqp_iterations {
             self.fill_linearisation(data);
-            let outcome = data.qp.solve(&data.u)?;
+            let mut outcome = data.qp.solve(&data.u)?;
             qp_solves += data.qp.solves;
             rows_max = rows_max.max(data.qp.rows_solved);
             qp_iterations += data.qp.iterations;
+            data.soft_active = false;
+            // exact penalty: where the hard QP is feasible the soft one has
+            // its solution, so the soft QP (twice the interior-point
+            // iterations) is solved only when the hard one is infeasible
+            if let (QpOutcome::Infeasible(_), Some(rho), Some(soft_qp)) =
+                (outcome, self.config.slack_weight, data.qp_soft.as_mut())
+            {
+                self.fill_soft(&data.qp, soft_qp, rho);
+                outcome = soft_qp.solve(&data.u)?;
+                qp_solves += soft_qp.solves;
+                rows_max = rows_max.max(soft_qp.rows_solved);
+                qp_iterations += soft_qp.iterations;
+                data.soft_active = true;
+            }
             sqp_iterations += 1;
             match outcome {
                 QpOutcome::Solved => {}
@@ -452,18 +466,21 @@ impl Mpc {
             // multipliers (with soft visibility the visibility rows are in
             // the merit through their own exact penalty, `penalty`)
             let hard = if soft {
-                self.n_visibility_rows()..data.qp.m - self.n_slacks()
+                self.n_visibility_rows()..data.qp.m
             } else {
                 0..data.qp.m
             };
-            let z_max = data.qp.z[hard].iter().fold(0.0f64, |a, &b| a.max(b));
+            let z_max = data.active_qp().z[hard]
+                .iter()
+                .fold(0.0f64, |a, &b| a.max(b));
             mu = mu.max(2.0 * z_max + 1e-6);
             let merit = current.cost + current.penalty + mu * current.viol;
             let worst_allowed = current.worst.max(VIOLATION_TOLERANCE);
             let mut accepted = None;
             for &alpha in &STEP_FRACTIONS {
                 for c in 0..data.u.len() {
-                    data.u_try[c] = data.u[c] + alpha * (data.qp.x[c] - data.u[c]);
+                    let x = data.active_qp().x[c];
+                    data.u_try[c] = data.u[c] + alpha * (x - data.u[c]);
                 }
                 if data
                     .horizon_try
@@ -486,7 +503,7 @@ impl Mpc {
                 break;
             };
             let scale = self.camera.px.max(self.camera.py);
-            slack_px = data.qp.x[6 * nc..]
+            slack_px = data.active_qp().x[6 * nc..]
                 .iter()
                 .fold(0.0f64, |a, &s| a.max(scale * s));
             let step = data
@@ -582,6 +599,7 @@ mod tests {
     use super::*;
     use crate::config::{JointLimits, MpcConfig};
     use crate::data::{JointState, MpcData, MpcInput};
+    use crate::qp::{QpOutcome, QpWorkspace};
     use nalgebra::{DMatrix, Point3};
     use proptest::prelude::*;
     use vs_geom::{CameraIntrinsics, ImagePoint, ImageWindow, Pose, project_points};
@@ -590,7 +608,10 @@ mod tests {
     /// `|P x + q + A^T z|_inf`, primal feasibility `max (A x - b)`, dual
     /// feasibility `-min z`, complementarity `max |z_i (b - A x)_i|`.
     fn kkt(data: &MpcData) -> [f64; 4] {
-        let qp = &data.qp;
+        kkt_of(data.active_qp())
+    }
+
+    fn kkt_of(qp: &crate::qp::QpWorkspace) -> [f64; 4] {
         let x = nalgebra::DVector::from_column_slice(&qp.x);
         let z = nalgebra::DVector::from_column_slice(&qp.z);
         let q = nalgebra::DVector::from_column_slice(&qp.q);
@@ -675,12 +696,16 @@ mod tests {
         /// random goals, `Np` 1..14, `Nc` 1..3, screened), when the hard QP is
         /// feasible the sum of its multipliers over each step's visibility
         /// rows is below the default weight `rho = 1e3` (the condition of
-        /// exactness), the soft QP's slacks are zero (below 1e-3 px: the
-        /// interior point stops with `sigma_k (rho - sum lambda)` of the order
-        /// of its gap tolerance 1e-8, so `sigma_k` below 1e-8 normalized,
-        /// 1e-5 px) and its objective is the hard QP's (1e-6 relative, as for
-        /// the screening); when the hard QP is infeasible the soft one still
-        /// solves, with a positive slack, and its twist is finite.
+        /// exactness), and the soft QP built from it at the same
+        /// linearisation has zero slacks (below 1e-3 px: the interior point
+        /// stops with `sigma_k (rho - sum lambda)` of the order of its gap
+        /// tolerance 1e-8, so `sigma_k` below 1e-8 normalized, 1e-5 px), the
+        /// hard QP's objective (1e-6 relative, as for the screening) and
+        /// small KKT residuals (the tolerances of `kkt_residuals_are_small`):
+        /// solving the hard QP first, and the soft one only when it is
+        /// infeasible, changes nothing but the time. When the hard QP is
+        /// infeasible, `solve` solves the soft one: a positive slack, a
+        /// finite twist, small KKT residuals.
         #[test]
         fn slacks_are_zero_when_the_hard_problem_is_feasible(
             x in prop::array::uniform6(-1.0..1.0f64),
@@ -707,26 +732,44 @@ mod tests {
             let mut data_h = MpcData::new(&mpc_h).expect("data");
             let rs = mpc_s.solve(&mut data_s, &input);
             let rh = mpc_h.solve(&mut data_h, &input);
-            let objective = |d: &MpcData| {
-                let x = nalgebra::DVector::from_column_slice(&d.qp.x);
-                let q = nalgebra::DVector::from_column_slice(&d.qp.q);
-                0.5 * x.dot(&(&d.qp.p * &x)) + q.dot(&x)
+            let objective = |qp: &QpWorkspace| {
+                let x = nalgebra::DVector::from_column_slice(&qp.x);
+                let q = nalgebra::DVector::from_column_slice(&qp.q);
+                0.5 * x.dot(&(&qp.p * &x)) + q.dot(&x)
+            };
+            // complementarity relative to the objective: clarabel's duality
+            // gap tolerance (1e-8) is relative to the objective, which the
+            // slacks' cost `rho sigma` raises to tens or hundreds when the
+            // hard QP is infeasible (multipliers up to rho = 1e3)
+            let small = |r: [f64; 4], f: f64| {
+                r[0] < 1e-6 && r[1] < 1e-7 && r[2] < 1e-7 && r[3] < 1e-6 * (1.0 + f.abs())
             };
             match (rs, rh) {
                 (Ok(a), Ok(_)) => {
+                    prop_assert!(!data_s.soft_active && a.slack_px == 0.0);
                     let per_step = 4 * 4;
                     let largest = data_h.qp.z[..mpc_h.n_visibility_rows()]
                         .chunks(per_step)
                         .map(|c| c.iter().sum::<f64>())
                         .fold(0.0f64, f64::max);
                     prop_assert!(largest < rho, "multipliers of a step sum to {largest}");
-                    prop_assert!(a.slack_px < 1e-3, "slack {} px", a.slack_px);
-                    let (fs, fh) = (objective(&data_s), objective(&data_h));
+                    // the soft QP at the hard QP's linearisation
+                    let soft_qp = data_s.qp_soft.as_mut().expect("soft workspace");
+                    mpc_s.fill_soft(&data_h.qp, soft_qp, rho);
+                    prop_assert_eq!(soft_qp.solve(&data_h.u).expect("runs"), QpOutcome::Solved);
+                    let slack_px = soft_qp.x[6 * nc..].iter().fold(0.0f64, |m, &s| m.max(800.0 * s));
+                    prop_assert!(slack_px < 1e-3, "slack {slack_px} px");
+                    let (fs, fh) = (objective(soft_qp), objective(&data_h.qp));
                     prop_assert!((fs - fh).abs() < 1e-6 * (1.0 + fh.abs()), "objective {fs} vs {fh}");
+                    let r = kkt_of(soft_qp);
+                    prop_assert!(small(r, fs), "{r:?}");
                 }
                 (Ok(a), Err(MpcError::Infeasible { .. })) => {
-                    prop_assert!(a.slack_px > 0.0);
+                    prop_assert!(data_s.soft_active && a.slack_px > 0.0);
                     prop_assert!(a.c_v.check_finite().is_ok());
+                    let r = kkt(&data_s);
+                    let f = objective(data_s.active_qp());
+                    prop_assert!(small(r, f), "{r:?}, objective {f}");
                 }
                 (a, b) => prop_assert!(false, "soft {a:?}, hard {b:?}"),
             }
