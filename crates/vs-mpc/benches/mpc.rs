@@ -12,27 +12,23 @@
 #![allow(clippy::expect_used)]
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use nalgebra::Point3;
 use std::hint::black_box;
 use vs_control::{Ibvs, IbvsConfig, IbvsData, Mount, StopRule, Task};
-use vs_geom::{CameraIntrinsics, FeatureState, ImagePoint, ImageWindow, Pose, project_points};
+use vs_geom::{FeatureState, ImagePoint, project_points};
 use vs_mpc::{JointLimits, Mpc, MpcConfig, MpcData, MpcInput};
+use vs_testkit::fixtures::{self, PaperB};
 
 const FRAMES: usize = 40;
 
 fn bench(c: &mut Criterion) {
-    let o = vec![
-        Point3::new(-0.05, -0.05, 0.0),
-        Point3::new(0.05, -0.05, 0.0),
-        Point3::new(0.05, 0.05, 0.0),
-        Point3::new(-0.05, 0.05, 0.0),
-    ];
-    let cam = CameraIntrinsics::default();
-    let window = ImageWindow::centered_normalized(&cam, 0.12, 0.12).expect("window");
-    let desired = Pose::from_vector6(&[0.0, 0.0, 0.5, 0.0, 0.0, 0.0]).expect("pose");
-    let (mut s_star, mut z_star) = ([ImagePoint::default(); 4], [0.0; 4]);
-    project_points(&desired, &o, &mut s_star, &mut z_star).expect("in front");
-    let x0 = Pose::from_vector6(&[-0.072, -0.035, 1.21, -0.35, 0.34, 0.05]).expect("pose");
+    let PaperB {
+        o_points: o,
+        camera: cam,
+        window,
+        s_star,
+        c_m_o_start: x0,
+    } = fixtures::paper_b();
+    let desired = fixtures::x_desired();
     let mut group = c.benchmark_group("mpc");
     for np in [5usize, 10, 20] {
         let config = MpcConfig {

@@ -8,9 +8,8 @@
 //! iterations, the clarabel solves and the rows per frame.
 #![allow(clippy::expect_used, clippy::print_stdout)]
 
-use nalgebra::Point3;
-use vs_geom::{CameraIntrinsics, ImagePoint, ImageWindow, Pose, project_points};
 use vs_mpc::{JointLimits, Mpc, MpcConfig, MpcData, MpcInput};
+use vs_testkit::fixtures::{self, PaperB};
 
 const FRAMES: usize = 40;
 const REPEAT: usize = 5;
@@ -20,18 +19,14 @@ fn main() {
         .nth(1)
         .and_then(|a| a.parse().ok())
         .unwrap_or(10);
-    let o = vec![
-        Point3::new(-0.05, -0.05, 0.0),
-        Point3::new(0.05, -0.05, 0.0),
-        Point3::new(0.05, 0.05, 0.0),
-        Point3::new(-0.05, 0.05, 0.0),
-    ];
-    let cam = CameraIntrinsics::default();
-    let window = ImageWindow::centered_normalized(&cam, 0.12, 0.12).expect("window");
-    let desired = Pose::from_vector6(&[0.0, 0.0, 0.5, 0.0, 0.0, 0.0]).expect("pose");
-    let (mut s_star, mut z_star) = ([ImagePoint::default(); 4], [0.0; 4]);
-    project_points(&desired, &o, &mut s_star, &mut z_star).expect("in front");
-    let x0 = Pose::from_vector6(&[-0.072, -0.035, 1.21, -0.35, 0.34, 0.05]).expect("pose");
+    let PaperB {
+        o_points: o,
+        camera: cam,
+        window,
+        s_star,
+        c_m_o_start: x0,
+    } = fixtures::paper_b();
+    let desired = fixtures::x_desired();
     let mut config = MpcConfig {
         np,
         ..Default::default()

@@ -1,5 +1,5 @@
 //! The fixtures the tests and benches share: the paper's target and poses,
-//! and deterministic N-point targets.
+//! its experiment B's window, and deterministic N-point targets.
 //!
 //! ```
 //! use vs_testkit::fixtures;
@@ -12,7 +12,7 @@
 //! ```
 
 use nalgebra::Point3;
-use vs_geom::Pose;
+use vs_geom::{CameraIntrinsics, ImagePoint, ImageWindow, Pose, project_points};
 
 /// The paper's eye-in-hand target: a 10 cm square in the plane `oZ = 0`,
 /// object frame, metres.
@@ -89,4 +89,55 @@ pub fn frame_poses() -> (Pose, Pose, Pose) {
         pose(&[0.02, -0.02, 1.0, 0.1, -0.08, 0.05]),
         pose(&[0.0, 0.0, 0.8, 0.0, 0.0, 0.0]),
     )
+}
+
+/// The half-size of the paper's reduced field of view in experiment B,
+/// normalized coordinates (the window +-0.12 about the principal point).
+pub const B_WINDOW_HALF: f64 = 0.12;
+
+/// The paper's experiment B as the predictive controller's benches and
+/// examples set it up: the [`square`], the default intrinsics, the window
+/// [`B_WINDOW_HALF`], the desired features at [`X_DESIRED`] and the start
+/// [`x_true`].
+#[derive(Clone, Debug)]
+pub struct PaperB {
+    /// The target's points, object frame.
+    pub o_points: Vec<Point3<f64>>,
+    /// The camera's intrinsics (the defaults: 800 px, 640 x 480).
+    pub camera: CameraIntrinsics,
+    /// The window +-0.12 normalized, pixels.
+    pub window: ImageWindow,
+    /// The desired features `s*` at [`X_DESIRED`].
+    pub s_star: [ImagePoint; 4],
+    /// The initial pose `x(t0)` ([`X_TRUE`]).
+    pub c_m_o_start: Pose,
+}
+
+/// The paper's experiment B ([`PaperB`]).
+///
+/// ```
+/// let b = vs_testkit::fixtures::paper_b();
+/// // s* (the square at 0.5 m) lies inside the +-0.12 window
+/// assert!(b.s_star.iter().all(|s| b.window.contains(&b.camera, s)));
+/// ```
+pub fn paper_b() -> PaperB {
+    let o_points = square().to_vec();
+    let camera = CameraIntrinsics::default();
+    let window = match ImageWindow::centered_normalized(&camera, B_WINDOW_HALF, B_WINDOW_HALF) {
+        Ok(w) => w,
+        // a valid window of the default intrinsics: unreachable
+        Err(e) => panic!("fixture window: {e}"),
+    };
+    let (mut s_star, mut z_star) = ([ImagePoint::default(); 4], [0.0; 4]);
+    if let Err(e) = project_points(&x_desired(), &o_points, &mut s_star, &mut z_star) {
+        // the square is 0.5 m in front of the camera: unreachable
+        panic!("fixture s*: {e}");
+    }
+    PaperB {
+        o_points,
+        camera,
+        window,
+        s_star,
+        c_m_o_start: x_true(),
+    }
 }
