@@ -73,9 +73,12 @@ pub enum MpcError {
         /// The horizon step (0 is the current frame).
         step: usize,
     },
-    /// The first QP was infeasible: no twist sequence within the bounds keeps
-    /// every linearised predicted feature in the window (for example a
-    /// feature already outside it, or joints already beyond their limits).
+    /// The first QP was infeasible: no twist sequence within the bounds meets
+    /// the hard rows (joints already beyond what their velocity limits can
+    /// bring back within the horizon; with `slack_weight = None` also a
+    /// feature already outside the narrowed window). With the default soft
+    /// visibility rows a feature outside the window is not infeasible: the
+    /// soft QP is solved instead.
     #[error("the MPC problem is infeasible (QP status {status})")]
     Infeasible {
         /// The QP solver's status.

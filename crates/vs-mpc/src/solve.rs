@@ -366,7 +366,8 @@ impl Mpc {
     /// Errors: inputs of the wrong size or not finite; a model point at or
     /// behind the camera over the horizon even for zero twists
     /// ([`MpcError::PointBehindCamera`]); an infeasible first QP
-    /// ([`MpcError::Infeasible`]); a solver failure at the first QP
+    /// ([`MpcError::Infeasible`]: the hard QP infeasible and, with
+    /// `slack_weight`, the soft one too); a solver failure at the first QP
     /// ([`MpcError::SolverFailed`]). A later QP that fails ends the SQP at
     /// the last accepted iterate. On error the warm start is kept.
     pub fn solve(&self, data: &mut MpcData, input: &MpcInput<'_>) -> Result<MpcSolution> {
