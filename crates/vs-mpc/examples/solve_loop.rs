@@ -3,13 +3,13 @@
 //! closed loop (free camera, window +-0.12, defaults otherwise), solved
 //! `REPEAT` times from rest. Arguments (all optional): `Np` (10), SQP
 //! iterations per frame (the default of `MpcConfig`), screening band in
-//! pixels or `none`, screening slots (the defaults). Prints the SQP and interior-point
+//! pixels or `none`, screening slots, the slacks' weight or `hard` (hard
+//! visibility rows), the effort weights (the defaults). Prints the SQP and interior-point
 //! iterations, the clarabel solves and the rows per frame.
 #![allow(clippy::expect_used, clippy::print_stdout)]
 
-use nalgebra::Point3;
-use vs_geom::{CameraIntrinsics, ImagePoint, ImageWindow, Pose, project_points};
 use vs_mpc::{JointLimits, Mpc, MpcConfig, MpcData, MpcInput};
+use vs_testkit::fixtures::{self, PaperB};
 
 const FRAMES: usize = 40;
 const REPEAT: usize = 5;
@@ -19,18 +19,14 @@ fn main() {
         .nth(1)
         .and_then(|a| a.parse().ok())
         .unwrap_or(10);
-    let o = vec![
-        Point3::new(-0.05, -0.05, 0.0),
-        Point3::new(0.05, -0.05, 0.0),
-        Point3::new(0.05, 0.05, 0.0),
-        Point3::new(-0.05, 0.05, 0.0),
-    ];
-    let cam = CameraIntrinsics::default();
-    let window = ImageWindow::centered_normalized(&cam, 0.12, 0.12).expect("window");
-    let desired = Pose::from_vector6(&[0.0, 0.0, 0.5, 0.0, 0.0, 0.0]).expect("pose");
-    let (mut s_star, mut z_star) = ([ImagePoint::default(); 4], [0.0; 4]);
-    project_points(&desired, &o, &mut s_star, &mut z_star).expect("in front");
-    let x0 = Pose::from_vector6(&[-0.072, -0.035, 1.21, -0.35, 0.34, 0.05]).expect("pose");
+    let PaperB {
+        o_points: o,
+        camera: cam,
+        window,
+        s_star,
+        c_m_o_start: x0,
+    } = fixtures::paper_b();
+    let desired = fixtures::x_desired();
     let mut config = MpcConfig {
         np,
         ..Default::default()
@@ -43,6 +39,13 @@ fn main() {
     }
     if let Some(slots) = std::env::args().nth(4).and_then(|a| a.parse().ok()) {
         config.screen_slots = slots;
+    }
+    if let Some(slack) = std::env::args().nth(5) {
+        config.slack_weight = slack.parse().ok();
+    }
+    if let Some(effort) = std::env::args().nth(6).and_then(|a| a.parse().ok()) {
+        config.effort_v = effort;
+        config.effort_w = effort;
     }
     let mpc = Mpc::new(config, o, cam, window, 0.04, JointLimits::default()).expect("model");
     let mut data = MpcData::new(&mpc).expect("data");

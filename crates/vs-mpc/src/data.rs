@@ -27,13 +27,23 @@ pub struct MpcData {
     pub(crate) horizon_try: Horizon,
     /// The output offset `d_i = s_i - s_model,i(0)` (x then y per point).
     pub(crate) offset: Vec<f64>,
+    /// The bounds of each feature this frame, normalized `(x_min, x_max,
+    /// y_min, y_max)`: the margin-narrowed window, widened where needed to
+    /// hold the feature's desired position (up to the window itself).
+    pub(crate) bounds: Vec<[f64; 4]>,
     /// The tracked reference at steps `1..=Np`: row layout of `Horizon::g`.
     pub(crate) reference: Vec<f64>,
     /// The weighted residuals and Jacobian of the cost.
     pub(crate) e_w: nalgebra::DVector<f64>,
     pub(crate) g_w: DMatrix<f64>,
     pub(crate) q_vec: nalgebra::DVector<f64>,
+    /// The QP with hard visibility rows.
     pub(crate) qp: QpWorkspace,
+    /// The QP with soft visibility rows (`slack_weight`), solved when the
+    /// hard one is infeasible.
+    pub(crate) qp_soft: Option<QpWorkspace>,
+    /// True when the last QP solved was the soft one.
+    pub(crate) soft_active: bool,
     /// Per-frame joint data copied from the input: `q` and `M` (nq x 6).
     pub(crate) q: Vec<f64>,
     pub(crate) m: DMatrix<f64>,
@@ -47,11 +57,21 @@ impl MpcData {
         let nx = 6 * nc;
         let qp = QpWorkspace::new(
             nx,
-            &mpc.structure(),
+            &mpc.structure(false),
             mpc.config.qp_iterations,
             mpc.screen_bands(),
             mpc.config.screen_slots,
         )?;
+        let qp_soft = match mpc.config.slack_weight {
+            Some(_) => Some(QpWorkspace::new(
+                nx + mpc.n_slacks(),
+                &mpc.structure(true),
+                mpc.config.qp_iterations,
+                mpc.screen_bands(),
+                mpc.config.screen_slots,
+            )?),
+            None => None,
+        };
         Ok(Self {
             u: vec![0.0; nx],
             u_try: vec![0.0; nx],
@@ -59,14 +79,26 @@ impl MpcData {
             horizon: Horizon::new(np, nc, n),
             horizon_try: Horizon::new(np, nc, n),
             offset: vec![0.0; 2 * n],
+            bounds: vec![mpc.bounds; n],
             reference: vec![0.0; 2 * n * np],
             e_w: nalgebra::DVector::zeros(2 * n * np),
             g_w: DMatrix::zeros(2 * n * np, nx),
             q_vec: nalgebra::DVector::zeros(nx),
             qp,
+            qp_soft,
+            soft_active: false,
             q: vec![0.0; mpc.joints.len()],
             m: DMatrix::zeros(mpc.joints.len(), 6),
         })
+    }
+
+    /// The QP solved last: the hard one, or the soft one when the hard one
+    /// was infeasible.
+    pub(crate) fn active_qp(&self) -> &QpWorkspace {
+        match (&self.qp_soft, self.soft_active) {
+            (Some(soft), true) => soft,
+            _ => &self.qp,
+        }
     }
 
     /// Forgets the warm start (the next solve starts from zero twists), as
@@ -162,8 +194,14 @@ pub struct MpcSolution {
     pub cost: f64,
     /// The largest excursion of a predicted feature beyond the
     /// margin-narrowed window at the solution (nonlinear prediction, not the
-    /// linearised one), pixels; 0 when every feature is inside.
+    /// linearised one), pixels; 0 when every feature is inside. (Where a
+    /// desired feature lies in the margin, that feature's bound is widened
+    /// to hold it.)
     pub max_violation_px: f64,
+    /// The largest slack of the last QP, pixels (the larger focal length):
+    /// positive only when the hard QP was infeasible and the soft one
+    /// (`slack_weight`) was solved; 0 otherwise.
+    pub slack_px: f64,
     /// True when the last full SQP step was below `step_tolerance`.
     pub converged: bool,
 }

@@ -27,7 +27,11 @@ pub(crate) struct JointRow {
 /// - `12 Nc` velocity rows: `+-u_j,c <= v_max` (or `w_max`);
 /// - `2 nq Nc` joint-velocity rows: `+-(M u_j)_l <= q_dot_max_l`;
 /// - one row per finite joint-position bound and step `k = 1..Np`:
-///   `+-(q + tau M sum_{m<k} u(m))_l <= +-q_max_l` (or `q_min_l`).
+///   `+-(q + tau M sum_{m<k} u(m))_l <= +-q_max_l` (or `q_min_l`);
+/// - in the soft QP (`slack_weight`, solved when the hard one is
+///   infeasible), `Np` rows `-sigma_k <= 0`, the visibility rows of step `k`
+///   reading `x - sigma_k <= x_max` and so on (the slacks are its variables
+///   after the `6 Nc` twist components).
 #[derive(Clone, Debug)]
 pub struct Mpc {
     pub(crate) config: MpcConfig,
@@ -37,6 +41,10 @@ pub struct Mpc {
     pub(crate) window: ImageWindow,
     /// The margin-narrowed window, normalized: `(x_min, x_max, y_min, y_max)`.
     pub(crate) bounds: [f64; 4],
+    /// The window itself, normalized, same order.
+    pub(crate) window_bounds: [f64; 4],
+    /// The margin used, pixels (`margin_px` capped by `margin_fraction`).
+    pub(crate) margin_px: f64,
     pub(crate) joints: JointLimits,
     pub(crate) joint_rows: Vec<JointRow>,
 }
@@ -79,7 +87,8 @@ impl Mpc {
                 reason: "the frame period must be finite and > 0 (s)",
             });
         }
-        let m = config.margin_px;
+        let half = 0.5 * window.width().min(window.height());
+        let m = config.margin_px.min(config.margin_fraction * half);
         if 2.0 * m >= window.width() || 2.0 * m >= window.height() {
             return Err(MpcError::InvalidParameter {
                 what: "margin_px",
@@ -87,6 +96,12 @@ impl Mpc {
                 reason: "must be less than half the window's width and height",
             });
         }
+        let window_bounds = [
+            (window.u_min - camera.u0) / camera.px,
+            (window.u_max - camera.u0) / camera.px,
+            (window.v_min - camera.v0) / camera.py,
+            (window.v_max - camera.v0) / camera.py,
+        ];
         let bounds = [
             (window.u_min + m - camera.u0) / camera.px,
             (window.u_max - m - camera.u0) / camera.px,
@@ -119,6 +134,8 @@ impl Mpc {
             camera,
             window,
             bounds,
+            window_bounds,
+            margin_px: m,
             joints,
             joint_rows,
         })
@@ -154,16 +171,30 @@ impl Mpc {
         &self.camera
     }
 
-    /// The number of decision variables, `6 Nc`.
+    /// The margin kept between the features and the window's border, pixels:
+    /// `margin_px` capped at `margin_fraction` of the window's smaller
+    /// half-size.
+    pub fn margin_px(&self) -> f64 {
+        self.margin_px
+    }
+
+    /// The number of decision variables, `6 Nc` twist components (the QP
+    /// has `Np` slack variables more with soft visibility constraints).
     pub fn n_variables(&self) -> usize {
         6 * self.config.nc
+    }
+
+    /// The slack variables of the soft QP: one per horizon step.
+    pub(crate) fn n_slacks(&self) -> usize {
+        self.config.np
     }
 
     pub(crate) fn n_visibility_rows(&self) -> usize {
         4 * self.o_points.len() * self.config.np
     }
 
-    /// The number of constraint rows of the QP (see the type's docs).
+    /// The number of constraint rows of the QP (see the type's docs; the
+    /// soft QP has `Np` rows more, its slacks' bounds).
     pub fn n_constraints(&self) -> usize {
         self.n_visibility_rows()
             + 12 * self.config.nc
@@ -197,15 +228,18 @@ impl Mpc {
             .count()
     }
 
-    /// The structural non-zeros of the constraint matrix.
-    pub(crate) fn structure(&self) -> DMatrix<bool> {
+    /// The structural non-zeros of the constraint matrix: of the hard QP
+    /// (`6 Nc` columns), or of the soft one (`Np` slack columns and rows
+    /// more).
+    pub(crate) fn structure(&self, soft: bool) -> DMatrix<bool> {
         let (n, np, nc, nq) = (
             self.o_points.len(),
             self.config.np,
             self.config.nc,
             self.joints.len(),
         );
-        let mut s = DMatrix::from_element(self.n_constraints(), 6 * nc, false);
+        let extra = if soft { self.n_slacks() } else { 0 };
+        let mut s = DMatrix::from_element(self.n_constraints() + extra, 6 * nc + extra, false);
         for k in 1..=np {
             let last = twist_index(k - 1, nc);
             for i in 0..n {
@@ -213,6 +247,9 @@ impl Mpc {
                 for r in row..row + 4 {
                     for c in 0..6 * (last + 1) {
                         s[(r, c)] = true;
+                    }
+                    if soft {
+                        s[(r, 6 * nc + k - 1)] = true;
                     }
                 }
             }
@@ -239,6 +276,11 @@ impl Mpc {
                     }
                 }
             }
+            row += 1;
+        }
+        // the slacks' rows, -sigma_k <= 0
+        for k in 0..extra {
+            s[(row, 6 * nc + k)] = true;
             row += 1;
         }
         s
