@@ -436,7 +436,7 @@ fn bad_campaigns_are_refused_by_key() {
 /// key; an unknown key of the table is refused by name.
 #[test]
 fn stop_table_applies_to_every_strategy() {
-    let dir = scratch("stop");
+    let dir = common::scratch("campaign", "stop");
     let plain = dir.join("plain.toml");
     let with = dir.join("with.toml");
     let text = tiny_text(4);
@@ -447,7 +447,7 @@ fn stop_table_applies_to_every_strategy() {
     let ep = sample_episode(&c_with.spec, &c_with.base, &c_with.path, 0).expect("samples");
     for (c, expected) in [(&c_plain, false), (&c_with, true)] {
         for s in vs_sim::campaign::Strategy::ALL {
-            let scn = vs_sim::campaign::sample::episode_scenario(&c.spec, &c.base, &c.path, &ep, s)
+            let scn = vs_sim::campaign::episode_scenario(&c.spec, &c.base, &c.path, &ep, s)
                 .expect("scenario");
             assert_eq!(scn.stop.require_measured, expected, "{}", s.name());
             assert_eq!(scn.stop.rule().require_measured, expected);
@@ -458,15 +458,15 @@ fn stop_table_applies_to_every_strategy() {
     let hash_of = |spec: CampaignSpec| {
         let mut c = Campaign::from_file(&plain).expect("plain");
         c.spec = spec;
-        vs_sim::campaign::output::definition_hash(&c)
+        vs_sim::campaign::definition_hash(&c)
     };
     assert_eq!(
         hash_of(explicit_none),
-        vs_sim::campaign::output::definition_hash(&c_plain)
+        vs_sim::campaign::definition_hash(&c_plain)
     );
     assert_ne!(
-        vs_sim::campaign::output::definition_hash(&c_with),
-        vs_sim::campaign::output::definition_hash(&c_plain)
+        vs_sim::campaign::definition_hash(&c_with),
+        vs_sim::campaign::definition_hash(&c_plain)
     );
     let bad = dir.join("bad.toml");
     std::fs::write(&bad, format!("{text}\n[stop]\nrequire_measure = true\n")).expect("write");

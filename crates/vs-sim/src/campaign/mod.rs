@@ -37,10 +37,12 @@ mod stats;
 mod strategy;
 
 pub use aggregate::{Aggregate, Comparison, DurationBin, Rate, Spread, StrategyStats};
-pub use output::{CampaignMeta, merge, write_outputs};
+pub use output::{CampaignMeta, definition_hash, merge, write_outputs};
 pub use rows::{EpisodeRow, read_rows, rows_to_csv};
 pub use runner::{Campaign, RunOptions, Shard};
-pub use sample::{Episode, MODEL_MIN_DEPTH, Occlusion, Side, episode_rng, sample_episode};
+pub use sample::{
+    Episode, MODEL_MIN_DEPTH, Occlusion, Side, episode_rng, episode_scenario, sample_episode,
+};
 pub use spec::{
     CampaignSpec, CompareSpec, Coverage, ModelErrorSpec, NoiseRangeSpec, OcclusionSpec,
     PoseRangeSpec, Range, Subset, SuccessSpec, VvsSpec, WindowSpec,
