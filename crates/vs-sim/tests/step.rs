@@ -157,9 +157,13 @@ fn an_mpc_frame_allocates_only_the_qp_solvers_buffers() {
         drop(tracking);
         let out = sim.finish(data).unwrap();
         let solved = out.mpc.map_or(0, |m| m.solved_frames);
+        // the free camera's MPC reaches `s*` to the last bit (the error 0,
+        // below any eps) in about 120 frames: at least 100 frames are counted,
+        // each one a solved MPC frame
         assert!(
-            stepped == 200 && solved >= 200,
-            "{name}: {stepped} frames, {solved} solved"
+            stepped >= 100 && solved >= stepped,
+            "{name}: {stepped} frames, {solved} solved ({:?})",
+            out.summary.outcome
         );
         assert!(
             allocations <= 2 * stepped,
