@@ -163,27 +163,56 @@ fn triangle_frame(p0: &Vector3<f64>, p1: &Vector3<f64>, p2: &Vector3<f64>) -> Op
     Some(Matrix3::from_columns(&[e1, e2, e3]))
 }
 
-/// Grunert's quartic in `v = s3 / s1` (module docs) for the object points
-/// and the unit bearings `j`.
-pub(crate) fn grunert_quartic(o_p: &[Point3<f64>; 3], j: &[Vector3<f64>; 3]) -> Poly {
-    let p = o_p.map(|q| q.coords);
-    let a2 = (p[1] - p[2]).norm_squared();
-    let b2 = (p[0] - p[2]).norm_squared();
-    let c2 = (p[0] - p[1]).norm_squared();
-    let (ca, cb, cg) = (j[1].dot(&j[2]), j[0].dot(&j[2]), j[1].dot(&j[0]));
-    let k = (a2 - c2) / b2;
-    let np: Poly = [1.0 + k, -2.0 * k * cb, k - 1.0, 0.0, 0.0];
-    let dp: Poly = [2.0 * cg, -2.0 * ca, 0.0, 0.0, 0.0];
-    let b_v: Poly = [1.0, -2.0 * cb, 1.0, 0.0, 0.0];
-    let d2 = mul(&dp, &dp);
-    let n2 = mul(&np, &np);
-    let nd = mul(&np, &dp);
-    let bd2 = mul(&b_v, &d2);
-    let mut quartic = [0.0; 5];
-    for i in 0..5 {
-        quartic[i] = d2[i] + n2[i] - 2.0 * cg * nd[i] - (c2 / b2) * bd2[i];
+/// Grunert's system (module docs) for the object points and the unit
+/// bearings `j`: the squared sides, the cosines of the rays, `N(v)`, `D(v)`
+/// and the quartic in `v = s3 / s1`.
+pub(crate) struct Grunert {
+    /// `a^2 = |P2 P3|^2`, `b^2 = |P1 P3|^2`, `c^2 = |P1 P2|^2`.
+    pub(crate) a2: f64,
+    pub(crate) b2: f64,
+    pub(crate) c2: f64,
+    /// `c_alpha = j2.j3`, `c_beta = j1.j3`, `c_gamma = j1.j2`.
+    pub(crate) ca: f64,
+    pub(crate) cb: f64,
+    pub(crate) cg: f64,
+    /// `u = N(v) / D(v)`.
+    pub(crate) np: Poly,
+    pub(crate) dp: Poly,
+    /// The quartic whose positive roots are the solutions' `v`.
+    pub(crate) quartic: Poly,
+}
+
+impl Grunert {
+    pub(crate) fn new(o_p: &[Point3<f64>; 3], j: &[Vector3<f64>; 3]) -> Self {
+        let p = o_p.map(|q| q.coords);
+        let a2 = (p[1] - p[2]).norm_squared();
+        let b2 = (p[0] - p[2]).norm_squared();
+        let c2 = (p[0] - p[1]).norm_squared();
+        let (ca, cb, cg) = (j[1].dot(&j[2]), j[0].dot(&j[2]), j[1].dot(&j[0]));
+        let k = (a2 - c2) / b2;
+        let np: Poly = [1.0 + k, -2.0 * k * cb, k - 1.0, 0.0, 0.0];
+        let dp: Poly = [2.0 * cg, -2.0 * ca, 0.0, 0.0, 0.0];
+        let b_v: Poly = [1.0, -2.0 * cb, 1.0, 0.0, 0.0];
+        let d2 = mul(&dp, &dp);
+        let n2 = mul(&np, &np);
+        let nd = mul(&np, &dp);
+        let bd2 = mul(&b_v, &d2);
+        let mut quartic = [0.0; 5];
+        for i in 0..5 {
+            quartic[i] = d2[i] + n2[i] - 2.0 * cg * nd[i] - (c2 / b2) * bd2[i];
+        }
+        Self {
+            a2,
+            b2,
+            c2,
+            ca,
+            cb,
+            cg,
+            np,
+            dp,
+            quartic,
+        }
     }
-    quartic
 }
 
 /// The poses `cMo` with `cMo P_i` on the ray of `(x_i, y_i)`, i = 0, 1, 2, in
@@ -195,14 +224,17 @@ pub(crate) fn p3p(o_p: &[Point3<f64>; 3], s: &[[f64; 2]; 3], out: &mut [Pose; 4]
     let Some(f_o) = triangle_frame(&p[0], &p[1], &p[2]) else {
         return 0;
     };
-    let a2 = (p[1] - p[2]).norm_squared();
-    let b2 = (p[0] - p[2]).norm_squared();
-    let c2 = (p[0] - p[1]).norm_squared();
-    let (ca, cb, cg) = (j[1].dot(&j[2]), j[0].dot(&j[2]), j[1].dot(&j[0]));
-    let k = (a2 - c2) / b2;
-    let np: Poly = [1.0 + k, -2.0 * k * cb, k - 1.0, 0.0, 0.0];
-    let dp: Poly = [2.0 * cg, -2.0 * ca, 0.0, 0.0, 0.0];
-    let quartic = grunert_quartic(o_p, &j);
+    let Grunert {
+        a2,
+        b2,
+        c2,
+        ca,
+        cb,
+        cg,
+        np,
+        dp,
+        quartic,
+    } = Grunert::new(o_p, &j);
     let mut roots = [0.0; 4];
     let nr = real_roots(&quartic, &mut roots);
     let mut count = 0;

@@ -99,7 +99,7 @@ proptest! {
         // unit test `near_double_root_is_found`'s subject, not this oracle's
         let tri: [Point3<f64>; 3] = [o[0], o[1], o[2]];
         let j = [0, 1, 2].map(|i| nalgebra::Vector3::new(x[i], y[i], 1.0).normalize());
-        let quartic = p3p::grunert_quartic(&tri, &j);
+        let quartic = p3p::Grunert::new(&tri, &j).quartic;
         let range = |i: usize| c_m_o.transform_point(&o[i]).coords.norm();
         let v = range(2) / range(0);
         let size = quartic.iter().rev().fold(0.0, |acc: f64, c| acc * v.abs() + c.abs());
