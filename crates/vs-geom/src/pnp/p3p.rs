@@ -164,17 +164,16 @@ fn triangle_frame(p0: &Vector3<f64>, p1: &Vector3<f64>, p2: &Vector3<f64>) -> Op
 }
 
 /// Grunert's system (module docs) for the object points and the unit
-/// bearings `j`: the squared sides, the cosines of the rays, `N(v)`, `D(v)`
+/// bearings `j`: the squared sides, `c_beta`, `N(v)`, `D(v)`
 /// and the quartic in `v = s3 / s1`.
 pub(crate) struct Grunert {
     /// `a^2 = |P2 P3|^2`, `b^2 = |P1 P3|^2`, `c^2 = |P1 P2|^2`.
     pub(crate) a2: f64,
     pub(crate) b2: f64,
     pub(crate) c2: f64,
-    /// `c_alpha = j2.j3`, `c_beta = j1.j3`, `c_gamma = j1.j2`.
-    pub(crate) ca: f64,
+    /// `c_beta = j1.j3` (`c_alpha` and `c_gamma` enter `N`, `D` and the
+    /// quartic only).
     pub(crate) cb: f64,
-    pub(crate) cg: f64,
     /// `u = N(v) / D(v)`.
     pub(crate) np: Poly,
     pub(crate) dp: Poly,
@@ -205,9 +204,7 @@ impl Grunert {
             a2,
             b2,
             c2,
-            ca,
             cb,
-            cg,
             np,
             dp,
             quartic,
@@ -224,55 +221,30 @@ pub(crate) fn p3p(o_p: &[Point3<f64>; 3], s: &[[f64; 2]; 3], out: &mut [Pose; 4]
     let Some(f_o) = triangle_frame(&p[0], &p[1], &p[2]) else {
         return 0;
     };
-    let Grunert {
-        a2,
-        b2,
-        c2,
-        ca,
-        cb,
-        cg,
-        np,
-        dp,
-        quartic,
-    } = Grunert::new(o_p, &j);
+    let g = Grunert::new(o_p, &j);
     let mut roots = [0.0; 4];
-    let nr = real_roots(&quartic, &mut roots);
+    let nr = real_roots(&g.quartic, &mut roots);
     let mut count = 0;
     for &v in &roots[..nr] {
-        let den = 1.0 + v * v - 2.0 * v * cb;
+        let den = 1.0 + v * v - 2.0 * v * g.cb;
         if !(v > 0.0) || !(den > 0.0) {
             continue;
         }
-        let s1 = (b2 / den).sqrt();
-        // u: N(v) / D(v) loses its digits where D(v) nears 0 (there N(v) does
-        // too, and the quotient is undetermined). The law of cosines of side
-        // c, `c^2 = s1^2 (1 + u^2 - 2 u c_gamma)`, gives the two candidates
-        // `u = c_gamma +- sqrt(c_gamma^2 - 1 + c^2 / s1^2)` without a
-        // division by D; the one kept is the candidate (of these and N / D)
-        // that best satisfies the law of side a,
-        // `a^2 = s1^2 (u^2 + v^2 - 2 u v c_alpha)`.
-        let side_a = |u: f64| (s1 * s1 * (u * u + v * v - 2.0 * u * v * ca) - a2).abs();
-        let disc = cg * cg - 1.0 + c2 / (s1 * s1);
-        let root = disc.max(0.0).sqrt();
-        let d = eval(&dp, v);
-        let quotient = if d.abs() > 1e-14 {
-            eval(&np, v) / d
-        } else {
-            f64::NAN
-        };
-        let Some(u) = [cg + root, cg - root, quotient]
-            .into_iter()
-            .filter(|u| u.is_finite() && *u > 0.0)
-            .min_by(|x, y| side_a(*x).total_cmp(&side_a(*y)))
-        else {
+        let d = eval(&g.dp, v);
+        if !(d.abs() > 1e-14) {
             continue;
-        };
+        }
+        let u = eval(&g.np, v) / d;
+        if !(u > 0.0) {
+            continue;
+        }
+        let s1 = (g.b2 / den).sqrt();
         let q = [j[0] * s1, j[1] * (u * s1), j[2] * (v * s1)];
         // the camera triangle must have the object triangle's sides: to
         // rounding for a simple root, to ~sqrt(eps) for a near-double one
         // taken from a complex pair (a genuinely complex pair's real part
         // is no solution, and fails this by orders of magnitude)
-        let sides = [(0, 1, c2), (1, 2, a2), (0, 2, b2)];
+        let sides = [(0, 1, g.c2), (1, 2, g.a2), (0, 2, g.b2)];
         if !sides
             .iter()
             .all(|&(i, k, d2)| ((q[i] - q[k]).norm_squared() - d2).abs() <= 1e-6 * d2)
