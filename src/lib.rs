@@ -13,6 +13,8 @@
 //! - [`control`] (`vs-control`): IBVS control laws (14)(15);
 //! - [`vision`] (`vs-vision`): dot detection, tracking and feature
 //!   assignment on camera images;
+//! - `mpc` (`vs-mpc`, with the cargo feature `mpc`): the visibility-constrained
+//!   predictive controller, an SQP over the horizon's small QPs;
 //! - `sim` (`vs-sim`, with the cargo feature `sim`): scenarios, the
 //!   simulation loop, logs and figures (it brings plotting, parallelism and
 //!   the CLI's dependencies, which a control loop does not need).
@@ -25,6 +27,8 @@
 
 pub use vs_control as control;
 pub use vs_geom as geom;
+#[cfg(feature = "mpc")]
+pub use vs_mpc as mpc;
 pub use vs_predict as predict;
 pub use vs_robot as robot;
 #[cfg(feature = "sim")]
