@@ -78,12 +78,13 @@ pub use interaction::{
     c_m_o_rate, depth_interaction, l_omega, l_x_c_m_o, l_x_o_m_c, o_m_c_rate, point_interaction,
     stack_depth_interaction, stack_point_interaction,
 };
+pub use kernels::projection::MIN_DEPTH;
 pub use ldlt6::{IllConditioned, ldlt_solve6};
 pub use normal_equations::{FAST_PATH_MIN_PIVOT_RATIO, NormalEquations};
 pub use pinv::{DEFAULT_RCOND, PinvWorkspace, pinv, pinv_8x6};
 pub use pnp::{MAX_PNP_SOLUTIONS, PnpSolution, PnpSolutions, Refined, refine_pose, solve_pnp};
 pub use pose::Pose;
-pub use projection::{MIN_DEPTH, project_point, project_points, project_points_soa};
+pub use projection::{project_point, project_points, project_points_soa};
 pub use robust::{DEFAULT_MIN_SCALE, HUBER_C, MAD_TO_SIGMA, MEstimator, RobustWeights, TUKEY_C};
 pub use theta_u::{
     quaternion_from_theta_u, rotation_from_theta_u, theta_u_from_quaternion, theta_u_from_rotation,

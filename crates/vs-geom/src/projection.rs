@@ -2,14 +2,10 @@
 
 use crate::camera::ImagePoint;
 use crate::error::{GeomError, Result};
-use crate::kernels::{self, Xyz, XyzMut, projection::ProjectionOut};
+use crate::kernels::projection::{MIN_DEPTH, ProjectionOut};
+use crate::kernels::{self, Xyz, XyzMut};
 use crate::pose::Pose;
 use nalgebra::Point3;
-
-/// A point is "at or behind the camera plane" when its depth is at most this
-/// (metres). 1 micrometre: far below any real working distance, far above the
-/// depths at which `1/Z` in the interaction matrix overflows the error budget.
-pub const MIN_DEPTH: f64 = 1e-6;
 
 /// `Err` when a camera-frame point is non-finite or at or behind the camera plane.
 #[inline]

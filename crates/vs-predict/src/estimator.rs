@@ -70,11 +70,6 @@ impl Default for PoseCorrectionThresholds {
     }
 }
 
-/// With step control, the most halvings of a Gauss-Newton step before the
-/// update is refused ([`crate::FallbackReason::NoDescent`]): the last step
-/// tried is `2^-10` of the full one.
-pub const LINE_SEARCH_HALVINGS: usize = 10;
-
 impl PoseCorrectionThresholds {
     /// Checks `min_points >= 3` and `0 < min_pivot_ratio < 1`.
     pub fn validate(&self) -> Result<()> {
@@ -230,7 +225,7 @@ pub struct EstimatorData {
     pub(crate) has_pose: bool,
     pub(crate) last: Option<CorrectionReport>,
     /// The state and scratch of step control, closed-form re-initialisation
-    /// and robust weights (see `recovery.rs`).
+    /// and robust weights (see `recovery.rs` and `correct/reinit.rs`).
     pub(crate) recovery: Recovery,
     /// Set when an image prediction failed (the feature and its value):
     /// predictions are then refused with [`PredictError::ModelLost`] until

@@ -83,8 +83,9 @@ mod scheme;
 mod target;
 mod workspace;
 
+pub use correct::LINE_SEARCH_HALVINGS;
 pub use error::{PredictError, Result};
-pub use estimator::{Estimator, EstimatorData, LINE_SEARCH_HALVINGS, PoseCorrectionThresholds};
+pub use estimator::{Estimator, EstimatorData, PoseCorrectionThresholds};
 pub use image::image_step;
 pub use measurements::Measurements;
 pub use motion::Motion;

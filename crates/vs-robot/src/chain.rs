@@ -1,27 +1,10 @@
 //! The immutable serial chain: the joints on the base-to-tip path, with the
 //! constant transforms between them folded, their axes and their limits.
 
+use crate::compiled::FastChain;
 use crate::error::{Result, RobotError};
+use crate::joint::JointType;
 use nalgebra::{Isometry3, Vector3};
-
-/// The type of a moving joint on the chain.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum JointType {
-    /// Rotation about the axis, `q` in rad, with position limits.
-    Revolute,
-    /// Rotation about the axis, `q` in rad, without position limits (URDF
-    /// `continuous`: whatever `<limit>` the file declares, no position limit).
-    Continuous,
-    /// Translation along the axis, `q` in m.
-    Prismatic,
-}
-
-impl JointType {
-    /// True for revolute and continuous joints.
-    pub fn is_rotational(self) -> bool {
-        !matches!(self, JointType::Prismatic)
-    }
-}
 
 /// A serial kinematic chain from a base link to a tip link (the model, in
 /// Pinocchio's model/data split; its workspace is [`crate::ChainData`]).
@@ -61,7 +44,7 @@ pub struct Chain {
     pub(crate) position_limits: Vec<Option<(f64, f64)>>,
     pub(crate) velocity_limits: Vec<f64>,
     /// The same joints, compiled for the hot loop.
-    pub(crate) fast: crate::kinematics::FastChain,
+    pub(crate) fast: FastChain,
 }
 
 /// One joint outside its position limits.

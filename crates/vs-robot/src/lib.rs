@@ -54,11 +54,13 @@
 
 mod calibration;
 mod chain;
+mod compiled;
 mod data;
 mod dls;
 mod error;
 mod eye_in_hand;
 mod eye_to_hand;
+mod joint;
 mod kinematics;
 mod rig;
 mod robots;
@@ -66,12 +68,13 @@ pub mod trig;
 mod urdf;
 
 pub use calibration::{perturb_pose, perturb_pose_by};
-pub use chain::{Chain, JointType, LimitReport, LimitViolation};
+pub use chain::{Chain, LimitReport, LimitViolation};
 pub use data::ChainData;
 pub use dls::{Damping, DlsInfo, DlsWorkspace, dls_solve, scale_to_velocity_limits};
 pub use error::{Result, RobotError};
 pub use eye_in_hand::EyeInHand;
 pub use eye_to_hand::EyeToHand;
+pub use joint::JointType;
 pub use kinematics::JacobianFrame;
 pub use rig::{JointVelocityReport, RigData};
 pub use robots::{BundledRobot, robots_dir};

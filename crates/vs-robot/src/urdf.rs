@@ -13,9 +13,10 @@
 //! or non-finite one is an error); fixed joints' axes are ignored, never
 //! normalised (`kinova.urdf` gives them `0 0 0`).
 
-use crate::chain::{Chain, JointType};
+use crate::chain::Chain;
+use crate::compiled::FastChain;
 use crate::error::{Result, RobotError};
-use crate::kinematics::FastChain;
+use crate::joint::JointType;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use std::collections::HashMap;
 use std::path::Path;
@@ -443,7 +444,7 @@ fn fold(steps: Vec<Step>, src: &str, base_link: &str, tip_link: &str) -> Result<
         });
     }
     chain.last_m_tip = pending;
-    chain.fast = FastChain::compile(&chain);
+    chain.fast = FastChain::compile(&chain.types, &chain.pre, &chain.axes, &chain.last_m_tip);
     Ok(chain)
 }
 

@@ -7,7 +7,11 @@ use super::views::{Xy, Xyz, XyzMut};
 use super::{WIDE_FROM, dispatch};
 use crate::error::{GeomError, Result};
 use crate::pose::Pose;
-use crate::projection::MIN_DEPTH;
+
+/// A point is "at or behind the camera plane" when its depth is at most this
+/// (metres). 1 micrometre: far below any real working distance, far above the
+/// depths at which `1/Z` in the interaction matrix overflows the error budget.
+pub const MIN_DEPTH: f64 = 1e-6;
 
 /// How a projection kernel forms `1/Z`.
 trait Reciprocal<S: Simd>: Copy {

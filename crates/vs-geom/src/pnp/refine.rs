@@ -15,8 +15,8 @@
 use crate::camera::ImagePoint;
 use crate::error::{GeomError, Result};
 use crate::interaction::point_interaction;
+use crate::kernels::projection::MIN_DEPTH;
 use crate::pose::Pose;
-use crate::projection::MIN_DEPTH;
 use crate::twist::Twist;
 use nalgebra::{Matrix6, Point3, Vector6};
 
