@@ -6,7 +6,7 @@ use crate::recovery::Recovery;
 use crate::report::CorrectionReport;
 use crate::scheme::Scheme;
 use crate::target::Target;
-use crate::workspace::{MEASURED_SLOT, N_SLOTS, Projection, VisibleRows};
+use crate::workspace::{Buffers, VisibleRows};
 use nalgebra::Point3;
 use vs_geom::{FAST_PATH_MIN_PIVOT_RATIO, FeaturesRef, Pose};
 
@@ -177,11 +177,11 @@ impl Estimator {
 
     pub(crate) fn check_data(&self, data: &EstimatorData) -> Result<()> {
         let n = self.n_features();
-        if data.measured.len() != n || data.has_pose != self.scheme.keeps_pose() {
+        if data.bufs.flags.len() != n || data.has_pose != self.scheme.keeps_pose() {
             return Err(PredictError::DimensionMismatch {
                 what: "estimator data (built for another estimator)",
                 expected: n,
-                got: data.measured.len(),
+                got: data.bufs.flags.len(),
             });
         }
         Ok(())
@@ -194,8 +194,9 @@ impl Estimator {
 /// steps allocate nothing.
 ///
 /// The features are kept as separate x / y / Z / flag arrays, in whichever
-/// buffer the last step wrote them (a projection, an image step, the copied
-/// measurements: the steps switch buffers instead of copying);
+/// buffer the last step wrote them (the projection of the pose model, an image
+/// step, the copied measurements: the steps switch buffers instead of
+/// copying);
 /// [`Self::estimate`] lends them to the control law
 /// (`vs_control::Ibvs::control`) without a copy.
 ///
@@ -203,20 +204,14 @@ impl Estimator {
 /// report), not the scratch buffers.
 #[derive(Clone, Debug)]
 pub struct EstimatorData {
-    /// The buffers (see `workspace.rs`): 0 and 1 projections of the target
-    /// (the pose iterate and the next one), 2 and 3 the image steps (4)(5),
-    /// 4 the measured features.
-    pub(crate) proj: [Projection; N_SLOTS],
-    /// Which buffer holds the `s_m` (x, y) of the features, and which their
-    /// `Z_m`.
-    pub(crate) xy: usize,
-    pub(crate) z: usize,
-    /// The measured flags.
-    pub(crate) measured: Vec<bool>,
-    /// Which of `proj[0..2]` holds `f_s(x_m)`, `f_Z(x_m)` of the current `cMo_m`.
-    pub(crate) proj_valid: Option<usize>,
+    /// The buffers by role (see `workspace.rs`): `current` and `next`
+    /// projections of the target (the pose model or iterate, and a pose
+    /// tried), `image` and `image_next` the image steps (4)(5), `measured`
+    /// the measured features; which of them the features are read from, and
+    /// their measured flags.
+    pub(crate) bufs: Buffers,
     /// Set by a pose correction whose last update projected the depths only
-    /// (every feature measured): its buffer then holds `f_Z(x_m)` but no
+    /// (every feature measured): `bufs.current` then holds `f_Z(x_m)` but no
     /// `f_s(x_m)`, and nothing is cached.
     pub(crate) depths_only: bool,
     /// The measured rows of the current frame.
@@ -252,11 +247,7 @@ impl EstimatorData {
     pub fn new(est: &Estimator, c_m_o_model: &Pose) -> Result<Self> {
         let n = est.n_features();
         let mut data = Self {
-            proj: core::array::from_fn(|_| Projection::new(n)),
-            xy: 0,
-            z: 0,
-            measured: vec![false; n],
-            proj_valid: None,
+            bufs: Buffers::new(n),
             depths_only: false,
             rows: VisibleRows::new(n),
             c_m_o_m: Pose::identity(),
@@ -267,16 +258,6 @@ impl EstimatorData {
         };
         data.reset(est, c_m_o_model)?;
         Ok(data)
-    }
-
-    /// The projection buffer that does not hold the current pose's projection
-    /// (written by a step that may still fail).
-    pub(crate) fn free_proj(&self) -> usize {
-        match self.proj_valid {
-            Some(k) => 1 - k,
-            // none cached: not the one the features read their values from
-            None => usize::from(self.z == 0 || self.xy == 0),
-        }
     }
 
     /// Re-initialises the model from `x_m` as [`Self::new`] does, without
@@ -295,11 +276,10 @@ impl EstimatorData {
                 value: comps[index],
             });
         }
-        let k = self.free_proj();
         est.target()
-            .project_soa(c_m_o_model, &mut self.proj[k])
+            .project_soa(c_m_o_model, self.bufs.free_next())
             .map_err(|e| PredictError::geom("initial model f_s(x_m)", e))?;
-        self.show_projection(k);
+        self.bufs.show_next();
         self.c_m_o_m = *c_m_o_model;
         self.last = None;
         self.recovery.restart();
@@ -312,54 +292,7 @@ impl EstimatorData {
     /// prediction `s_m`), the depth model `Z_m` and the measured flag. A view
     /// of the estimator's arrays, no copy: hand it to `vs_control::Ibvs::control`.
     pub fn estimate(&self) -> FeaturesRef<'_> {
-        let (xy, z) = (&self.proj[self.xy], &self.proj[self.z]);
-        FeaturesRef::truncated(&xy.x, &xy.y, &z.z, &self.measured)
-    }
-
-    /// After a projection into `proj[k]` of the pose model: it is the cached
-    /// projection and the features are its values, all predicted.
-    pub(crate) fn show_projection(&mut self, k: usize) {
-        self.proj_valid = Some(k);
-        self.xy = k;
-        self.z = k;
-        self.measured.fill(false);
-    }
-}
-
-/// Buffer `d` to write beside the buffers `xy` and `z` to read (both other
-/// than `d`): the image step (4)(5) reads the features and writes the other
-/// image buffer in place, without moving a buffer out and back. `None` when
-/// `d` is out of range or is `xy` or `z`.
-pub(crate) fn split_step_buffers(
-    proj: &mut [Projection; N_SLOTS],
-    d: usize,
-    xy: usize,
-    z: usize,
-) -> Option<(&mut Projection, &Projection, &Projection)> {
-    if d == xy || d == z {
-        return None;
-    }
-    let (lo, rest) = proj.split_at_mut(d);
-    let (out, hi) = rest.split_first_mut()?;
-    let (lo, hi): (&[Projection], &[Projection]) = (lo, hi);
-    let get = |k: usize| if k < d { lo.get(k) } else { hi.get(k - d - 1) };
-    Some((out, get(xy)?, get(z)?))
-}
-
-/// Makes the measured buffer hold the `s_m` of buffer `from` (a copy, unless
-/// it is that buffer) and returns it, for measured values to be written into
-/// it; the caller points the features at it.
-pub(crate) fn measured_buffer(proj: &mut [Projection; N_SLOTS], from: usize) -> &mut Projection {
-    // MEASURED_SLOT is the last buffer: every other one is in `head`
-    let (head, tail) = proj.split_at_mut(MEASURED_SLOT);
-    match (head.get(from), tail.first_mut()) {
-        (Some(a), Some(b)) => {
-            b.x.copy_from_slice(&a.x);
-            b.y.copy_from_slice(&a.y);
-            b
-        }
-        (_, Some(b)) => b,
-        (_, None) => &mut head[0],
+        self.bufs.estimate()
     }
 }
 

@@ -1,12 +1,11 @@
 //! The prediction step: (4)(5) or (8) over one frame period.
 
 use crate::error::{PredictError, Result};
-use crate::estimator::{Estimator, EstimatorData, split_step_buffers};
+use crate::estimator::{Estimator, EstimatorData};
 use crate::image::{image_step, image_step_all};
 use crate::motion::Motion;
 use crate::pose_model::integrate_pose;
 use crate::scheme::Prediction;
-use crate::workspace::IMAGE_SLOTS;
 use vs_geom::{GeomError, MIN_DEPTH};
 
 impl Estimator {
@@ -53,20 +52,8 @@ impl Estimator {
                 // the motion is checked as its twist is formed
                 let (v6, tau) = motion.checked_held_twist()?;
                 refuse_lost(data)?;
-                // the step goes into an image buffer that is not a source
-                let d = if data.xy == IMAGE_SLOTS[0] || data.z == IMAGE_SLOTS[0] {
-                    IMAGE_SLOTS[1]
-                } else {
-                    IMAGE_SLOTS[0]
-                };
-                let Some((out, xy, z)) = split_step_buffers(&mut data.proj, d, data.xy, data.z)
-                else {
-                    return Err(PredictError::DimensionMismatch {
-                        what: "image step buffer (one of its sources)",
-                        expected: d,
-                        got: data.xy,
-                    });
-                };
+                // the step goes into `image_next`, never a source
+                let (out, xy, z) = data.bufs.image_step_buffers();
                 let step = image_step_all(&xy.x, &xy.y, &z.z, out, &v6, tau, MIN_DEPTH);
                 if let Err(i) = step {
                     let f = data.estimate();
@@ -97,8 +84,7 @@ impl Estimator {
                     // the pose model moves by the exact motion; its projection is
                     // kept for the next pose correction (10)
                     let next = motion.move_target(&data.c_m_o_m);
-                    let k = data.free_proj();
-                    if let Err(e) = self.target().project_soa(&next, &mut data.proj[k]) {
+                    if let Err(e) = self.target().project_soa(&next, data.bufs.free_next()) {
                         let value = match e {
                             GeomError::PointBehindCamera { z, .. } => z,
                             GeomError::NonFinite { value, .. } => value,
@@ -116,22 +102,20 @@ impl Estimator {
                         ));
                     }
                     data.c_m_o_m = next;
-                    data.proj_valid = Some(k);
+                    data.bufs.swap_pose();
+                    data.bufs.current_valid = true;
                 }
-                data.xy = d;
-                data.z = d;
-                data.measured.fill(false);
+                data.bufs.show_image_step();
             }
             Prediction::Pose(integrator) => {
                 motion.validate()?;
                 refuse_lost(data)?;
                 let next = integrate_pose(&data.c_m_o_m, motion, integrator)?;
-                let k = data.free_proj();
                 self.target()
-                    .project_soa(&next, &mut data.proj[k])
+                    .project_soa(&next, data.bufs.free_next())
                     .map_err(|e| PredictError::geom("pose prediction (8)", e))?;
                 data.c_m_o_m = next;
-                data.show_projection(k);
+                data.bufs.show_next();
             }
         }
         if let Some(alt) = data.recovery.alt {

@@ -3,9 +3,9 @@
 //! measured.
 
 use crate::error::{PredictError, Result};
-use crate::estimator::{Estimator, EstimatorData, measured_buffer};
+use crate::estimator::{Estimator, EstimatorData};
 use crate::measurements::Measurements;
-use crate::workspace::MEASURED_SLOT;
+use crate::workspace::Source;
 use vs_geom::kernels::Xy;
 use vs_geom::kernels::reduce::residual_sum_sq;
 
@@ -20,7 +20,7 @@ impl Estimator {
         defer: bool,
     ) -> Result<(usize, Option<f64>)> {
         let n = meas.len();
-        let f = &data.proj[data.xy];
+        let f = data.bufs.get(data.bufs.xy);
         let (fx, fy) = (&f.x, &f.y);
         let rows = &mut data.rows;
         let (mx, my, visible) = (meas.x(), meas.y(), meas.visible());
@@ -78,19 +78,19 @@ impl Estimator {
 /// measurements where visible and the `s_m` of buffer `from` elsewhere (with
 /// every feature visible, the measurements alone: two copies), and sets the
 /// measured flags. The visible rows are those packed by the frame's gather.
-pub(super) fn show_measurements(data: &mut EstimatorData, meas: &Measurements, from: usize) {
+pub(super) fn show_measurements(data: &mut EstimatorData, meas: &Measurements, from: Source) {
     let m = data.rows.measured;
     if m == meas.len() {
-        let b = &mut data.proj[MEASURED_SLOT];
+        let b = &mut data.bufs.measured;
         b.x.copy_from_slice(meas.x());
         b.y.copy_from_slice(meas.y());
     } else {
-        let b = measured_buffer(&mut data.proj, from);
+        let b = data.bufs.measured_from(from);
         for (k, &i) in data.rows.index[..m].iter().enumerate() {
             b.x[i] = data.rows.mx[k];
             b.y[i] = data.rows.my[k];
         }
     }
-    data.xy = MEASURED_SLOT;
-    data.measured.copy_from_slice(meas.visible());
+    data.bufs.xy = Source::Measured;
+    data.bufs.flags.copy_from_slice(meas.visible());
 }

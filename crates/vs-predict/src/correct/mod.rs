@@ -40,6 +40,7 @@ use crate::estimator::{Estimator, EstimatorData};
 use crate::measurements::Measurements;
 use crate::report::{CorrectionReport, FallbackReason};
 use crate::scheme::Correction;
+use crate::workspace::Source;
 use image::show_measurements;
 
 impl Estimator {
@@ -86,7 +87,7 @@ impl Estimator {
             Correction::ImagePose { .. } => n >= self.thresholds().min_points,
             Correction::Image => false,
         };
-        let defer = pose_step && data.proj_valid == Some(data.xy);
+        let defer = pose_step && data.bufs.current_valid && data.bufs.xy == Source::Current;
         let (m, gathered) = Self::gather_measurements(data, meas, defer)?;
         let rms = |sq: f64| {
             if m == 0 {
@@ -136,7 +137,7 @@ impl Estimator {
                 }
                 match update {
                     Ok(u) => {
-                        self.commit_pose(data, meas, u.c_m_o, u.projection);
+                        self.commit_pose(data, meas, u.c_m_o);
                         report.pose_corrected = true;
                         report.iterations = u.iterations;
                         report.residual = u.residual;
@@ -147,7 +148,7 @@ impl Estimator {
         }
         if !report.pose_corrected {
             // (9): s_m <- s where measured, everything else as it was
-            let from = data.xy;
+            let from = data.bufs.xy;
             show_measurements(data, meas, from);
         }
         data.last = Some(report);

@@ -10,7 +10,7 @@ use crate::fused::solve_measured;
 use crate::measurements::Measurements;
 use crate::report::FallbackReason;
 use crate::scheme::Prediction;
-use crate::workspace::MeasuredRows;
+use crate::workspace::{MeasuredRows, Source};
 use nalgebra::Vector6;
 use vs_geom::Pose;
 use vs_geom::kernels::reduce::residual_sum_sq;
@@ -23,9 +23,6 @@ use vs_geom::kernels::{Xy, Xyz};
 pub(crate) struct PoseUpdate {
     /// The pose model `cMo_m` reached.
     pub(crate) c_m_o: Pose,
-    /// The projection buffer holding `f_s`, `f_Z` of it (its depths only after
-    /// a last update with every feature measured).
-    pub(crate) projection: usize,
     /// RMS over the 2M measured coordinates of `s - f_s(x_m)` at it.
     pub(crate) residual: f64,
     /// Gauss-Newton updates applied (0: the model as it was, or a closed-form
@@ -63,17 +60,16 @@ impl Estimator {
         let robust = self.robust();
         let rms = |sq: f64| (sq / (2 * m) as f64).sqrt();
         let mut first_sq = f64::NAN;
-        let mut cur = match data.proj_valid {
-            Some(k) => k,
-            None => {
-                let k = data.free_proj();
-                self.target()
-                    .project_soa(&data.c_m_o_m, &mut data.proj[k])
-                    .map_err(|e| PredictError::geom("pose correction (10): f_s(x_m)", e))?;
-                data.proj_valid = Some(k);
-                k
-            }
-        };
+        // the iterate's projection is `bufs.current` throughout (its depths
+        // only after a last update with every feature measured), the trial's
+        // `bufs.next`
+        if !data.bufs.current_valid {
+            self.target()
+                .project_soa(&data.c_m_o_m, data.bufs.free_next())
+                .map_err(|e| PredictError::geom("pose correction (10): f_s(x_m)", e))?;
+            data.bufs.swap_pose();
+            data.bufs.current_valid = true;
+        }
         let tol_sq = tolerance * tolerance * (2 * m) as f64;
         let mut pose = data.c_m_o_m;
         let mut it = 0;
@@ -81,7 +77,7 @@ impl Estimator {
         data.depths_only = false;
         loop {
             let solve = it < iterations;
-            let (sq, solved) = self.residual_and_step(data, meas, m, cur, solve, &mut fused_sq)?;
+            let (sq, solved) = self.residual_and_step(data, meas, m, solve, &mut fused_sq)?;
             if it == 0 {
                 first_sq = sq;
             }
@@ -89,7 +85,6 @@ impl Estimator {
             // if nothing was applied yet
             let reached = || PoseUpdate {
                 c_m_o: pose,
-                projection: cur,
                 residual: rms(sq),
                 iterations: it,
             };
@@ -117,7 +112,6 @@ impl Estimator {
                     });
                 }
             };
-            let next_buf = 1 - cur;
             // with every row visible and no update to follow, the residual
             // at the new pose comes out of the projection itself, and only the
             // depths are stored (the features are the measurements; nothing
@@ -128,7 +122,6 @@ impl Estimator {
                 delta,
                 sum_sq: sq,
                 m,
-                buffer: next_buf,
                 depths_only: last_all_visible,
                 step_control,
             };
@@ -140,16 +133,16 @@ impl Estimator {
             if it == 0 {
                 // a further update would overwrite the cached projection of
                 // cMo_m; from here on the correction ends in a commit
-                data.proj_valid = None;
+                data.bufs.current_valid = false;
             }
             pose = next;
-            cur = next_buf;
+            data.bufs.swap_pose();
             it += 1;
         }
     }
 
     /// The residual `s - f_s(x_m)` over the `m` measured rows at the iterate
-    /// projected in buffer `cur` (its squared norm, weighted with robust
+    /// projected in `bufs.current` (its squared norm, weighted with robust
     /// weights), and with it, when `solve`, the Gauss-Newton step from the
     /// normal equations. Without `solve`, a residual `fused_sq` already holds
     /// is taken from it.
@@ -158,11 +151,10 @@ impl Estimator {
         data: &mut EstimatorData,
         meas: &Measurements,
         m: usize,
-        cur: usize,
         solve: bool,
         fused_sq: &mut Option<f64>,
     ) -> Result<(f64, Option<Step>)> {
-        let rows = data.rows.packed(&data.proj[cur], meas, m);
+        let rows = data.rows.packed(&data.bufs.current, meas, m);
         let MeasuredRows { x, y, iz, mx, my } = rows;
         let mut solved = None;
         let ratio = self.thresholds().min_pivot_ratio;
@@ -187,21 +179,20 @@ impl Estimator {
         Ok((sq, solved))
     }
 
-    /// (11) after a pose correction: the pose model, `Z_m <- f_Z(x_m)`, `s_m`.
-    pub(super) fn commit_pose(
-        &self,
-        data: &mut EstimatorData,
-        meas: &Measurements,
-        c_m_o: Pose,
-        cur: usize,
-    ) {
+    /// (11) after a pose correction to `c_m_o`, projected in `bufs.current`:
+    /// the pose model, `Z_m <- f_Z(x_m)`, `s_m`.
+    pub(super) fn commit_pose(&self, data: &mut EstimatorData, meas: &Measurements, c_m_o: Pose) {
         let pose_pred = matches!(self.scheme().prediction, Prediction::Pose(_));
         data.c_m_o_m = c_m_o;
         // the unmeasured features: f_s(x_m) with pose prediction, their
         // (4)(5) values with image prediction
-        let from = if pose_pred { cur } else { data.xy };
+        let from = if pose_pred {
+            Source::Current
+        } else {
+            data.bufs.xy
+        };
         show_measurements(data, meas, from);
-        data.z = cur;
-        data.proj_valid = (!data.depths_only).then_some(cur);
+        data.bufs.z = Source::Current;
+        data.bufs.current_valid = !data.depths_only;
     }
 }

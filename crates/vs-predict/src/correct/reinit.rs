@@ -55,14 +55,14 @@ impl Estimator {
         if !r.initialised || stuck {
             let current = r.initialised.then_some(data.c_m_o_m);
             if let Some((pose, _)) = self.closed_form(data, meas, m, current.as_ref()) {
-                self.adopt(data, pose, None)?;
+                self.adopt(data, pose, false)?;
                 report.reinitialised = true;
             }
             data.recovery.initialised = true;
             data.recovery.refusals = 0;
         } else if self.weigh_alternative(data, meas, m) {
             let pose = data.c_m_o_m;
-            self.adopt(data, pose, None)?;
+            self.adopt(data, pose, false)?;
         }
         Ok(())
     }
@@ -243,18 +243,27 @@ impl Estimator {
 }
 
 impl Estimator {
-    /// Makes `pose` the model: projected into `buf` (or a free buffer), and the
-    /// features shown as that projection (all flagged predicted until the
-    /// commit of (11)). Returns the buffer.
-    fn adopt(&self, data: &mut EstimatorData, pose: Pose, buf: Option<usize>) -> Result<usize> {
-        let k = buf.unwrap_or_else(|| data.free_proj());
+    /// Makes `pose` the model: projected into `bufs.current` (over the
+    /// iterate's projection when `in_place`, else through `bufs.next`), and
+    /// the features shown as that projection (all flagged predicted until the
+    /// commit of (11)).
+    fn adopt(&self, data: &mut EstimatorData, pose: Pose, in_place: bool) -> Result<()> {
+        let out = if in_place {
+            &mut data.bufs.current
+        } else {
+            data.bufs.free_next()
+        };
         self.target()
-            .project_soa(&pose, &mut data.proj[k])
+            .project_soa(&pose, out)
             .map_err(|e| PredictError::geom("closed-form pose model", e))?;
         data.c_m_o_m = pose;
         data.depths_only = false;
-        data.show_projection(k);
-        Ok(k)
+        if in_place {
+            data.bufs.show_current();
+        } else {
+            data.bufs.show_next();
+        }
+        Ok(())
     }
 
     /// After this frame's update: counts refusals, and when the residual says
@@ -276,9 +285,11 @@ impl Estimator {
         if report.reinitialised {
             return Ok(outcome);
         }
-        let (res, current, buf) = match &outcome {
-            Ok(u) => (u.residual, u.c_m_o, Some(u.projection)),
-            Err(_) => (report.innovation, data.c_m_o_m, None),
+        // after an update, `bufs.current` holds the iterate's projection,
+        // which the closed form replaces
+        let (res, current, in_place) = match &outcome {
+            Ok(u) => (u.residual, u.c_m_o, true),
+            Err(_) => (report.innovation, data.c_m_o_m, false),
         };
         // with 3 points every P3P pose explains them exactly: a closed form
         // would always look better than a tracked model, so it replaces one
@@ -288,12 +299,11 @@ impl Estimator {
         }
         match self.closed_form(data, meas, m, Some(&current)) {
             Some((pose, score)) => {
-                let k = self.adopt(data, pose, buf)?;
+                self.adopt(data, pose, in_place)?;
                 data.recovery.refusals = 0;
                 report.reinitialised = true;
                 Ok(Ok(PoseUpdate {
                     c_m_o: pose,
-                    projection: k,
                     residual: score,
                     iterations: 0,
                 }))

@@ -26,8 +26,6 @@ pub(super) struct StepTrial {
     pub(super) sum_sq: f64,
     /// M, the measured rows.
     pub(super) m: usize,
-    /// The projection buffer the trial pose is projected into.
-    pub(super) buffer: usize,
     /// Every feature measured and no update to follow: only the depths are
     /// projected, with the residual in the same pass.
     pub(super) depths_only: bool,
@@ -38,7 +36,7 @@ pub(super) struct StepTrial {
 /// How a [`StepTrial`] ended.
 #[derive(Clone, Copy, Debug)]
 pub(super) enum TrialOutcome {
-    /// The pose reached, projected into the trial's buffer.
+    /// The pose reached, projected into `bufs.next`.
     Accepted(Pose),
     /// No step lowers the residual, which is zero to rounding: the iterate
     /// stands, converged.
@@ -66,7 +64,6 @@ impl Estimator {
             delta,
             sum_sq: sq,
             m,
-            buffer: next_buf,
             depths_only: last_all_visible,
             step_control,
         } = trial;
@@ -78,10 +75,10 @@ impl Estimator {
             let next = Twist::from_vector6(&delta).exp(-alpha) * pose;
             let projected = if last_all_visible {
                 self.target()
-                    .project_depths_measured(&next, &mut data.proj[next_buf], meas.x(), meas.y())
+                    .project_depths_measured(&next, &mut data.bufs.next, meas.x(), meas.y())
                     .map(|sq| *fused_sq = Some(sq))
             } else {
-                self.target().project_soa(&next, &mut data.proj[next_buf])
+                self.target().project_soa(&next, &mut data.bufs.next)
             };
             data.depths_only = last_all_visible && projected.is_ok();
             let refusal = match projected {
@@ -99,7 +96,7 @@ impl Estimator {
                         Some(sq) => sq,
                         None => {
                             let MeasuredRows { x, y, mx, my, .. } =
-                                data.rows.packed(&data.proj[next_buf], meas, m);
+                                data.rows.packed(&data.bufs.next, meas, m);
                             let w = robust.map(|_| &data.recovery.w[..m]);
                             let sq = weighted_sum_sq(x, y, mx, my, w);
                             if robust.is_none() {
