@@ -104,6 +104,33 @@ impl Motion {
         }
     }
 
+    /// The constant camera twist that, held over `tau` seconds, gives this
+    /// motion's displacement `c0Mc1 = exp(tau c_v^)`: `log(c0Mc1) / tau` for a
+    /// displacement, and for a twist held over `tau_0` the twist scaled by
+    /// `tau_0 / tau` (the twist itself, bit for bit, when `tau` is its
+    /// period). The twist a frame's record and velocity noise read.
+    ///
+    /// `tau` is not checked: a `tau` that is zero or not finite gives a
+    /// non-finite twist.
+    ///
+    /// ```
+    /// use vs_geom::Twist;
+    /// use vs_predict::Motion;
+    /// let c_v = Twist::new([0.0, 0.0, 0.1], [0.0, 0.05, 0.0]);
+    /// let measured = Motion::Displacement { c0_m_c1: c_v.exp(0.04) };
+    /// let v = measured.twist_over(0.04).to_vector6() - c_v.to_vector6();
+    /// assert!(v.norm() < 1e-15);
+    /// // over its own period, a twist is itself (bit for bit)
+    /// let own = Motion::Twist { c_v, tau: 0.04 }.twist_over(0.04).to_vector6();
+    /// assert!(own.iter().zip(c_v.to_vector6().iter()).all(|(a, b)| a.to_bits() == b.to_bits()));
+    /// ```
+    pub fn twist_over(&self, tau: f64) -> Twist {
+        match self {
+            Self::Twist { c_v, tau: tau_0 } => c_v.scaled(*tau_0 / tau),
+            Self::Displacement { c0_m_c1 } => Twist::log(c0_m_c1).scaled(1.0 / tau),
+        }
+    }
+
     /// A constant twist and the time it is held, `(c_v, tau)`, whose product
     /// `tau c_v` is the motion's logarithm: the twist itself, or
     /// `(log(c0Mc1), 1)` for a displacement (the Euler steps read the product
@@ -202,6 +229,25 @@ mod tests {
                 let same = v6.iter().zip(held.to_vector6().iter()).all(|(a, b)| a.to_bits() == b.to_bits());
                 prop_assert!(same && t.to_bits() == t0.to_bits());
             }
+        }
+    }
+
+    proptest! {
+        /// The twist over a period is the held twist rescaled: the twist itself
+        /// over its own period (bit for bit), and for a displacement the
+        /// logarithm over the period (1e-12: an exponential and a logarithm of
+        /// unit-size motions, divided by the period).
+        #[test]
+        fn twist_over_a_period(v in prop::array::uniform6(-1.0..1.0f64), tau in 1e-3..0.5f64) {
+            let c_v = Twist::new([v[0], v[1], v[2]], [v[3], v[4], v[5]]);
+            let own = Motion::Twist { c_v, tau }.twist_over(tau).to_vector6();
+            prop_assert!(own.iter().zip(c_v.to_vector6().iter()).all(|(a, b)| a.to_bits() == b.to_bits()));
+            let disp = Motion::Displacement { c0_m_c1: c_v.exp(tau) }.twist_over(tau);
+            prop_assert!((disp.to_vector6() - c_v.to_vector6()).norm() < 1e-12);
+            // the same displacement over twice the period: half the twist
+            // (1e-15, though exact: tau / 2 tau is 0.5, and halving is exact)
+            let half = Motion::Twist { c_v, tau }.twist_over(2.0 * tau);
+            prop_assert!((half.to_vector6() * 2.0 - c_v.to_vector6()).norm() < 1e-15);
         }
     }
 
