@@ -4,6 +4,9 @@
 #![allow(clippy::unwrap_used, dead_code)]
 
 use nalgebra::Point3;
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use vs_geom::Twist;
 use vs_geom::{ImagePoint, Pose, project_points};
 use vs_predict::Measurements;
 
@@ -36,4 +39,32 @@ pub fn measured_all(
 pub fn measure(c_m_o: &Pose, pts: &[Point3<f64>], meas: &mut Measurements) {
     let (s, _) = project(c_m_o, pts);
     assert!(meas.set_all(&s));
+}
+
+/// A random twist, linear components in (-v, v), angular in (-w, w).
+pub fn random_twist(rng: &mut ChaCha8Rng, v: f64, w: f64) -> Twist {
+    Twist::new(
+        [
+            rng.random_range(-v..v),
+            rng.random_range(-v..v),
+            rng.random_range(-v..v),
+        ],
+        [
+            rng.random_range(-w..w),
+            rng.random_range(-w..w),
+            rng.random_range(-w..w),
+        ],
+    )
+}
+
+/// A non-planar target of 6 points.
+pub fn cloud() -> Vec<Point3<f64>> {
+    vec![
+        Point3::new(-0.05, -0.05, 0.0),
+        Point3::new(0.05, -0.05, 0.02),
+        Point3::new(0.05, 0.05, -0.03),
+        Point3::new(-0.05, 0.05, 0.01),
+        Point3::new(0.0, 0.02, 0.05),
+        Point3::new(0.02, -0.01, -0.04),
+    ]
 }
