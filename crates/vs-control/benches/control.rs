@@ -17,12 +17,7 @@ use vs_geom::{FeatureState, ImagePoint, ImageWindow, Pose, project_points};
 /// with small depth offsets otherwise), object frame.
 fn target(n: usize) -> Vec<Point3<f64>> {
     if n == 4 {
-        return vec![
-            Point3::new(-0.05, -0.05, 0.0),
-            Point3::new(0.05, -0.05, 0.0),
-            Point3::new(0.05, 0.05, 0.0),
-            Point3::new(-0.05, 0.05, 0.0),
-        ];
+        return vs_testkit::fixtures::square().to_vec();
     }
     let g = 0.618_033_988_749_895;
     (0..n)

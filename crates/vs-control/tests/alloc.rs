@@ -22,13 +22,8 @@ static GLOBAL: vs_testkit::CountingAllocator = vs_testkit::CountingAllocator;
 /// Five points, three of them collinear (0, 1, 4): measuring only those three
 /// leaves a rank-deficient system, which takes the SVD fall-back.
 fn target() -> [Point3<f64>; 5] {
-    [
-        Point3::new(-0.05, -0.05, 0.0),
-        Point3::new(0.05, -0.05, 0.0),
-        Point3::new(0.05, 0.05, 0.0),
-        Point3::new(-0.05, 0.05, 0.0),
-        Point3::new(0.0, -0.05, 0.0),
-    ]
+    let [a, b, c, d] = square();
+    [a, b, c, d, Point3::new(0.0, -0.05, 0.0)]
 }
 
 #[test]

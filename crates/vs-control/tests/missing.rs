@@ -200,11 +200,12 @@ fn drop_equals_pinv_of_measured_rows() {
 }
 
 fn pentagon() -> [Point3<f64>; 6] {
+    let [a, b, c, d] = square();
     [
-        Point3::new(-0.05, -0.05, 0.0),
-        Point3::new(0.05, -0.05, 0.0),
-        Point3::new(0.05, 0.05, 0.0),
-        Point3::new(-0.05, 0.05, 0.0),
+        a,
+        b,
+        c,
+        d,
         Point3::new(0.0, 0.03, 0.02),
         Point3::new(0.03, -0.01, -0.03),
     ]
@@ -270,13 +271,8 @@ proptest! {
 /// window (the other four stay inside, out of the weighting band). Returns the
 /// largest change of the twist between consecutive frames.
 fn largest_jump(ibvs: &Ibvs, tau: f64) -> f64 {
-    let o_points = [
-        Point3::new(-0.05, -0.05, 0.0),
-        Point3::new(0.05, -0.05, 0.0),
-        Point3::new(0.05, 0.05, 0.0),
-        Point3::new(-0.05, 0.05, 0.0),
-        Point3::new(0.12, 0.0, 0.0),
-    ];
+    let [a, b, c, d] = square();
+    let o_points = [a, b, c, d, Point3::new(0.12, 0.0, 0.0)];
     let cam = ibvs.config().camera;
     let window = ImageWindow::centered_normalized(&cam, 0.25, 0.25).expect("valid");
     let c_m_o0 = Pose::from_vector6(&[0.0, 0.0, 0.6, 0.1, -0.1, 0.2]).expect("finite");
@@ -321,13 +317,8 @@ fn largest_jump(ibvs: &Ibvs, tau: f64) -> f64 {
 /// does not shrink with the period and is far larger.
 #[test]
 fn weight_is_continuous_across_the_border() {
-    let o_points = [
-        Point3::new(-0.05, -0.05, 0.0),
-        Point3::new(0.05, -0.05, 0.0),
-        Point3::new(0.05, 0.05, 0.0),
-        Point3::new(-0.05, 0.05, 0.0),
-        Point3::new(0.12, 0.0, 0.0),
-    ];
+    let [a, b, c, d] = square();
+    let o_points = [a, b, c, d, Point3::new(0.12, 0.0, 0.0)];
     for interaction in CHOICES {
         let make = |missing| {
             let mut config = unsaturated(IbvsConfig {

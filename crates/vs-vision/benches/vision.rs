@@ -12,9 +12,9 @@ use vs_vision::{
 };
 
 fn dots() -> Vec<Dot> {
-    [(-0.05, -0.05), (0.05, -0.05), (0.05, 0.05), (-0.05, 0.05)]
+    vs_testkit::fixtures::square()
         .iter()
-        .map(|&(x, y)| Dot::new(Point3::new(x, y, 0.0), Vector3::z(), 0.005))
+        .map(|&p| Dot::new(p, Vector3::z(), 0.005))
         .collect()
 }
 

@@ -6,11 +6,11 @@ use nalgebra::{Point3, Vector3};
 use vs_geom::{CameraIntrinsics, Pixel, Pose};
 use vs_vision::{Detection, Dot, RenderedDot};
 
-/// The paper's 10 cm square with 5 mm dots.
+/// The paper's 10 cm square ([`vs_testkit::fixtures::square`]) with 5 mm dots.
 pub fn square_dots() -> Vec<Dot> {
-    [(-0.05, -0.05), (0.05, -0.05), (0.05, 0.05), (-0.05, 0.05)]
+    vs_testkit::fixtures::square()
         .iter()
-        .map(|&(x, y)| Dot::new(Point3::new(x, y, 0.0), Vector3::z(), 0.005))
+        .map(|&p| Dot::new(p, Vector3::z(), 0.005))
         .collect()
 }
 
