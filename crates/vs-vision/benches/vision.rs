@@ -4,7 +4,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use nalgebra::{Point3, Vector3};
+use nalgebra::Vector3;
 use std::hint::black_box;
 use vs_geom::{CameraIntrinsics, ImageWindow, Pixel, Pose};
 use vs_vision::{

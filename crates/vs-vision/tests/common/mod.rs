@@ -2,7 +2,7 @@
 
 #![allow(dead_code, clippy::unwrap_used, clippy::expect_used)]
 
-use nalgebra::{Point3, Vector3};
+use nalgebra::Vector3;
 use vs_geom::{CameraIntrinsics, Pixel, Pose};
 use vs_vision::{Detection, Dot, RenderedDot};
 
