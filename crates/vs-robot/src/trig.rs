@@ -70,11 +70,12 @@ pub const LANES: usize = 8;
 
 /// `(sin x_i, cos x_i)` for eight arguments at once, each within
 /// `|x_i| <= 1e5` (the caller checks; `f64::sin_cos` handles the rest). The
-/// same reduction and kernels as [`sin_cos`], written without a branch or a
+/// same reduction and kernels as the scalar `sin_cos` (the tests' reference),
+/// written without a branch or a
 /// float-to-integer conversion (the quadrant is read from the low bits of
 /// the rounded `x 2/pi + 1.5 2^52`, the signs are applied to the sign bit)
 /// so that the compiler evaluates the lanes two by two in SIMD registers.
-/// Bit for bit equal to [`sin_cos`] (tested).
+/// Bit for bit equal to the scalar `sin_cos` (tested).
 #[inline(always)]
 pub fn sin_cos_lanes(x: &[f64; LANES]) -> ([f64; LANES], [f64; LANES]) {
     let mut sin = [0.0; LANES];
