@@ -4,7 +4,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use nalgebra::{Point3, Vector3};
+use nalgebra::Vector3;
 use std::hint::black_box;
 use vs_geom::{CameraIntrinsics, ImageWindow, Pixel, Pose};
 use vs_vision::{
@@ -12,9 +12,9 @@ use vs_vision::{
 };
 
 fn dots() -> Vec<Dot> {
-    [(-0.05, -0.05), (0.05, -0.05), (0.05, 0.05), (-0.05, 0.05)]
+    vs_testkit::fixtures::square()
         .iter()
-        .map(|&(x, y)| Dot::new(Point3::new(x, y, 0.0), Vector3::z(), 0.005))
+        .map(|&p| Dot::new(p, Vector3::z(), 0.005))
         .collect()
 }
 
