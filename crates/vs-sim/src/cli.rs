@@ -1,10 +1,10 @@
 //! The `vs-sim` command line (clap).
 
-use crate::bundled::{CAMPAIGNS, SCENARIOS, resolve_scenario};
 use crate::error::SimError;
-use crate::log::RunSummary;
-use crate::output::write_suite;
-use crate::run::Simulation;
+use crate::record::log::RunSummary;
+use crate::report::run_dir::write_suite;
+use crate::scenario::bundled::{CAMPAIGNS, SCENARIOS, resolve_scenario};
+use crate::sim::Simulation;
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use std::path::{Path, PathBuf};
@@ -172,7 +172,7 @@ pub(crate) fn parse() -> Cli {
                 && e.get(ContextKind::SuggestedSubcommand).is_none()
             {
                 if let Some(ContextValue::String(word)) = e.get(ContextKind::InvalidSubcommand) {
-                    if let Some(c) = crate::bundled::closest(word, &COMMANDS) {
+                    if let Some(c) = crate::scenario::bundled::closest(word, &COMMANDS) {
                         e.insert(
                             ContextKind::SuggestedSubcommand,
                             ContextValue::String(c.to_string()),
@@ -213,11 +213,11 @@ fn try_main() -> Result<Verdict, SimError> {
             Ok(Verdict::Done)
         }
         Some(Command::Show { name }) => {
-            let file = crate::bundled::scenario(name)
-                .or_else(|| crate::bundled::campaign(name))
+            let file = crate::scenario::bundled::scenario(name)
+                .or_else(|| crate::scenario::bundled::campaign(name))
                 .ok_or_else(|| {
                     let all: Vec<_> = SCENARIOS.iter().chain(&CAMPAIGNS).copied().collect();
-                    crate::bundled::unknown(name, "scenario or campaign", &all)
+                    crate::scenario::bundled::unknown(name, "scenario or campaign", &all)
                 })?;
             print!("{}", file.text);
             Ok(Verdict::Done)
@@ -274,24 +274,28 @@ pub(crate) fn list_text() -> String {
         .map(|f| f.name.len())
         .max()
         .unwrap_or(0);
-    let section = |out: &mut String, title: &str, files: &[crate::bundled::BundledFile]| {
-        out.push_str(title);
-        out.push('\n');
-        // name column, then the description wrapped in the remaining columns
-        let indent = " ".repeat(width + 4);
-        for f in files {
-            let desc =
-                crate::report::wrap(&f.description(), crate::report::TABLE_WIDTH - width - 4, 0);
-            for (k, line) in desc.lines().chain(std::iter::once("")).enumerate() {
-                if k == 0 {
-                    out.push_str(&format!("  {:width$}  {line}\n", f.name));
-                } else if !line.is_empty() {
-                    out.push_str(&format!("{indent}{line}\n"));
+    let section =
+        |out: &mut String, title: &str, files: &[crate::scenario::bundled::BundledFile]| {
+            out.push_str(title);
+            out.push('\n');
+            // name column, then the description wrapped in the remaining columns
+            let indent = " ".repeat(width + 4);
+            for f in files {
+                let desc = crate::report::suite::wrap(
+                    &f.description(),
+                    crate::report::suite::TABLE_WIDTH - width - 4,
+                    0,
+                );
+                for (k, line) in desc.lines().chain(std::iter::once("")).enumerate() {
+                    if k == 0 {
+                        out.push_str(&format!("  {:width$}  {line}\n", f.name));
+                    } else if !line.is_empty() {
+                        out.push_str(&format!("{indent}{line}\n"));
+                    }
                 }
+                out.push_str(&format!("{indent}from {}\n", f.source));
             }
-            out.push_str(&format!("{indent}from {}\n", f.source));
-        }
-    };
+        };
     section(
         &mut out,
         "Bundled scenarios (vs-sim run NAME, vs-sim show NAME):",
@@ -354,7 +358,7 @@ fn run_scenarios(opts: &RunOutputArgs, scenarios: &[PathBuf]) -> Result<Verdict,
         }
         // an existing directory of that name that this program did not
         // write is refused now, before anything is written
-        crate::output::check_replaceable(&opts.out.join(&sim.name))?;
+        crate::report::atomic::check_replaceable(&opts.out.join(&sim.name))?;
         for w in scn.warnings() {
             eprintln!("vs-sim: warning: {}: {w}", path.display());
         }
@@ -365,18 +369,25 @@ fn run_scenarios(opts: &RunOutputArgs, scenarios: &[PathBuf]) -> Result<Verdict,
     let mut summaries: Vec<RunSummary> = Vec::with_capacity(sims.len());
     for (sim, _) in sims {
         pb.set_message(sim.name.clone());
-        let (out, _) =
-            crate::output::stream_run(&opts.out, &sim, (!opts.no_figures).then_some(&figures))?;
+        let (out, _) = crate::report::run_dir::stream_run(
+            &opts.out,
+            &sim,
+            (!opts.no_figures).then_some(&figures),
+        )?;
         summaries.push(out.summary);
         pb.inc(1);
     }
     pb.finish_and_clear();
     write_suite(&opts.out, &summaries)?;
     if !opts.quiet {
-        print!("{}", crate::report::comparison_table(&summaries));
+        print!("{}", crate::report::suite::comparison_table(&summaries));
         println!(
             "{}",
-            crate::report::wrap(crate::report::TABLE_LEGEND, crate::report::TABLE_WIDTH, 0)
+            crate::report::suite::wrap(
+                crate::report::suite::TABLE_LEGEND,
+                crate::report::suite::TABLE_WIDTH,
+                0
+            )
         );
         println!("outputs in {}", display(&opts.out));
     }

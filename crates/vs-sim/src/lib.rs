@@ -73,36 +73,30 @@
 //! # Ok(()) }
 //! ```
 
-pub mod bundled;
+// The crate's rooms, in the order of a run's life: the input, the loop, the
+// record, the outputs, the campaigns and the program. Each imports only from
+// the rooms before it (and `error`).
 pub mod campaign;
 pub mod cli;
 mod error;
-mod exact;
 pub mod figures;
-mod limits;
-mod log;
-mod outcome;
-mod output;
-mod predictive;
+mod record;
 mod report;
-mod run;
 mod scenario;
-mod sensor;
-mod sink;
-mod vision;
-mod world;
+mod sim;
 
 pub use error::SimError;
-pub use log::{FrameRecord, Horizon, Overlay, OverlayKind, RunLog, RunSummary};
-pub use outcome::RunOutcome;
-pub use output::write_run;
-pub use predictive::MpcRunStats;
-pub use report::{comparison_table, write_index};
-pub use run::{RunOutput, Simulation, SimulationData};
+pub use record::log::{FrameRecord, Horizon, Overlay, OverlayKind, RunLog, RunSummary};
+pub use record::outcome::RunOutcome;
+pub use record::sink::FrameSink;
+pub use record::vision_summary::{FeatureReacquisition, TrackerMetrics, VisionSummary};
+pub use report::run_dir::write_run;
+pub use report::suite::{comparison_table, write_index};
+pub use scenario::bundled;
 pub use scenario::{
     CalibrationSpec, ControlLaw, ControlSpec, MeasurementMode, MeasurementSpec, NoiseSpec,
     OccluderSpec, OutputSpec, PoseError, RigSpec, Scenario, SheetFrame, SheetSpec, StopSpec,
     TargetSpec, TaskSpec, TrackerKind, VisibilitySpec,
 };
-pub use sink::FrameSink;
-pub use vision::{FeatureReacquisition, TrackerMetrics, VisionSummary};
+pub use sim::predictive::MpcRunStats;
+pub use sim::{RunOutput, Simulation, SimulationData};

@@ -159,14 +159,14 @@ pub(crate) fn cli_campaign(
 ) -> Result<(), SimError> {
     let shard = args.shard.map_or(Ok(Shard::ALL), Shard::parse)?;
     let threads = args.threads;
-    if let Some(n) = threads.filter(|n| !(1..=crate::limits::MAX_THREADS).contains(n)) {
+    if let Some(n) = threads.filter(|n| !(1..=crate::scenario::limits::MAX_THREADS).contains(n)) {
         return Err(SimError::Invalid {
             path: PathBuf::from("<command line>"),
             key: "--threads".to_string(),
             reason: format!(
                 "{n} (must be >= 1 and <= {}: more threads than cores only add \
                  switching)",
-                crate::limits::MAX_THREADS
+                crate::scenario::limits::MAX_THREADS
             ),
         });
     }

@@ -8,8 +8,10 @@ use crate::campaign::runner::{Campaign, Shard};
 use crate::campaign::spec::{CompareSpec, SuccessSpec};
 use crate::campaign::strategy::Strategy;
 use crate::error::SimError;
-use crate::limits::{MAX_DURATION_BINS, MAX_EPISODES};
-use crate::output::{MARKER, Staging, write_file_atomic, write_file_atomic_with, write_json};
+use crate::report::atomic::{
+    MARKER, Staging, write_file_atomic, write_file_atomic_with, write_json,
+};
+use crate::scenario::limits::{MAX_DURATION_BINS, MAX_EPISODES};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -157,7 +159,7 @@ fn input_files(input: &Path) -> (PathBuf, PathBuf) {
 }
 
 fn read_meta(path: &Path) -> Result<CampaignMeta, SimError> {
-    let text = crate::limits::read_text(path)?;
+    let text = crate::scenario::limits::read_text(path)?;
     serde_json::from_str(&text).map_err(|e| SimError::Parse {
         path: path.to_path_buf(),
         message: e.to_string(),

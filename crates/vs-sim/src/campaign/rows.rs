@@ -5,10 +5,10 @@ use crate::campaign::sample::Episode;
 use crate::campaign::spec::SuccessSpec;
 use crate::campaign::strategy::Strategy;
 use crate::error::SimError;
-use crate::log::RunSummary;
-use crate::log::{FrameRecord, RunLog};
-use crate::outcome::RunOutcome;
-use crate::sink::FrameSink;
+use crate::record::log::RunSummary;
+use crate::record::log::{FrameRecord, RunLog};
+use crate::record::outcome::RunOutcome;
+use crate::record::sink::FrameSink;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -59,13 +59,13 @@ pub struct EpisodeRow {
     pub focal_relative: f64,
     /// Principal-point error of the estimator, px.
     pub principal_point_px: f64,
-    /// How the run ended: [`crate::RunOutcome::label`] (`converged`,
+    /// How the run ended: [`crate::record::outcome::RunOutcome::label`] (`converged`,
     /// `converged_off_target`, `iteration_limit`, `diverged`,
     /// `too_few_features`), with the message for `joint_limit: ...` and
     /// `failed: ...`.
     pub outcome: String,
     /// The run converged with the real camera on target
-    /// ([`crate::RunOutcome::is_converged`]).
+    /// ([`crate::record::outcome::RunOutcome::is_converged`]).
     pub converged: bool,
     /// The campaign's success rule ([`SuccessSpec`]).
     pub success: bool,

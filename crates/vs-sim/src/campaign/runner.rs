@@ -7,10 +7,10 @@ use crate::campaign::sample::{episode_scenario, sample_episode};
 use crate::campaign::spec::CampaignSpec;
 use crate::campaign::strategy::Strategy;
 use crate::error::SimError;
-use crate::limits::MAX_THREADS;
-use crate::log::RunSummary;
-use crate::run::Simulation;
+use crate::record::log::RunSummary;
 use crate::scenario::Scenario;
+use crate::scenario::limits::MAX_THREADS;
+use crate::sim::Simulation;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
@@ -129,7 +129,7 @@ impl Campaign {
         let (mut spec, base, base_path, path) = if arg.is_file() {
             let (spec, base, base_path) = CampaignSpec::from_file(arg)?;
             (spec, base, base_path, arg.to_path_buf())
-        } else if let Some(file) = arg.to_str().and_then(crate::bundled::campaign) {
+        } else if let Some(file) = arg.to_str().and_then(crate::scenario::bundled::campaign) {
             let path = file.path();
             let spec = CampaignSpec::from_str_at(file.text, &path)?;
             let stem = Path::new(&spec.base)
@@ -137,7 +137,7 @@ impl Campaign {
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_default();
             let (base, base_path) =
-                crate::bundled::load_scenario(&stem).map_err(|e| SimError::Invalid {
+                crate::scenario::bundled::load_scenario(&stem).map_err(|e| SimError::Invalid {
                     path: path.clone(),
                     key: "base".to_string(),
                     reason: e.to_string(),
@@ -149,10 +149,10 @@ impl Campaign {
             let (spec, base, base_path) = CampaignSpec::from_file(arg)?;
             (spec, base, base_path, arg.to_path_buf())
         } else {
-            return Err(crate::bundled::unknown(
+            return Err(crate::scenario::bundled::unknown(
                 &arg.to_string_lossy(),
                 "campaign",
-                &crate::bundled::CAMPAIGNS,
+                &crate::scenario::bundled::CAMPAIGNS,
             ));
         };
         if let Some(n) = episodes {
@@ -281,7 +281,7 @@ fn failed_summary(sim: &Simulation, e: &SimError) -> RunSummary {
         correction: String::new(),
         rig: sim.scenario().rig.kind().to_string(),
         converged: false,
-        outcome: crate::RunOutcome::Failed {
+        outcome: crate::record::outcome::RunOutcome::Failed {
             message: e.to_string(),
         },
         frames: 0,

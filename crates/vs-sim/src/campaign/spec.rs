@@ -155,10 +155,10 @@ impl Default for SuccessSpec {
 #[serde(deny_unknown_fields, default)]
 pub struct PoseRangeSpec {
     /// Lower bounds; default: the base's `target.c_m_o`.
-    #[serde(deserialize_with = "crate::exact::opt_array")]
+    #[serde(deserialize_with = "crate::scenario::exact::opt_array")]
     pub c_m_o_min: Option<[f64; 6]>,
     /// Upper bounds; default: the base's `target.c_m_o`.
-    #[serde(deserialize_with = "crate::exact::opt_array")]
+    #[serde(deserialize_with = "crate::scenario::exact::opt_array")]
     pub c_m_o_max: Option<[f64; 6]>,
 }
 
@@ -170,10 +170,10 @@ pub struct PoseRangeSpec {
 #[serde(deny_unknown_fields, default)]
 pub struct ModelErrorSpec {
     /// Translation error, m. Default `[0, 0]`.
-    #[serde(deserialize_with = "crate::exact::array")]
+    #[serde(deserialize_with = "crate::scenario::exact::array")]
     pub translation: Range,
     /// Rotation error, rad. Default `[0, 0]`.
-    #[serde(deserialize_with = "crate::exact::array")]
+    #[serde(deserialize_with = "crate::scenario::exact::array")]
     pub rotation: Range,
 }
 
@@ -196,7 +196,7 @@ pub struct WindowSpec {
     /// Probability that an episode has a reduced window, in `[0, 1]`. Default 0.
     pub probability: f64,
     /// Half-size range, normalized (> 0). Default `[0.12, 0.12]` (the paper's).
-    #[serde(deserialize_with = "crate::exact::array")]
+    #[serde(deserialize_with = "crate::scenario::exact::array")]
     pub half: Range,
 }
 
@@ -229,10 +229,10 @@ pub struct OcclusionSpec {
     /// Probability that an episode has an occluder, in `[0, 1]`. Default 0.
     pub probability: f64,
     /// Start time range, s (>= 0). Default `[1, 1]`.
-    #[serde(deserialize_with = "crate::exact::array")]
+    #[serde(deserialize_with = "crate::scenario::exact::array")]
     pub start: Range,
     /// Duration range, s (>= 0). Default `[0, 0]`.
-    #[serde(deserialize_with = "crate::exact::array")]
+    #[serde(deserialize_with = "crate::scenario::exact::array")]
     pub duration: Range,
     /// What it covers. Default `full`.
     pub coverage: Coverage,
@@ -254,17 +254,17 @@ impl Default for OcclusionSpec {
 #[serde(deny_unknown_fields, default)]
 pub struct NoiseRangeSpec {
     /// Pixel noise standard deviation, px (>= 0). Default `[0, 0]`.
-    #[serde(deserialize_with = "crate::exact::array")]
+    #[serde(deserialize_with = "crate::scenario::exact::array")]
     pub pixel_sigma: Range,
     /// Velocity noise standard deviation per component, m/s and rad/s (>= 0).
     /// Default `[0, 0]`.
-    #[serde(deserialize_with = "crate::exact::array")]
+    #[serde(deserialize_with = "crate::scenario::exact::array")]
     pub velocity_sigma: Range,
     /// Relative error of the estimator's focal ratios (> -0.5). Default `[0, 0]`.
-    #[serde(deserialize_with = "crate::exact::array")]
+    #[serde(deserialize_with = "crate::scenario::exact::array")]
     pub focal_relative: Range,
     /// Error of the estimator's principal point, px. Default `[0, 0]`.
-    #[serde(deserialize_with = "crate::exact::array")]
+    #[serde(deserialize_with = "crate::scenario::exact::array")]
     pub principal_point_px: Range,
 }
 
@@ -320,7 +320,7 @@ impl CampaignSpec {
     /// Reads and validates a campaign file; returns it with its base scenario
     /// (read and validated too) and the base's path.
     pub fn from_file(path: &Path) -> Result<(CampaignSpec, Scenario, PathBuf), SimError> {
-        let text = crate::limits::read_text(path)?;
+        let text = crate::scenario::limits::read_text(path)?;
         let spec = Self::from_str_at(&text, path)?;
         let base_path = spec.base_path(path);
         let (base, base_path) = Scenario::from_file(&base_path)?;
@@ -373,7 +373,7 @@ impl CampaignSpec {
             key: key.to_string(),
             reason,
         };
-        if let Err(reason) = crate::output::check_name(&self.campaign_name(path)) {
+        if let Err(reason) = crate::scenario::limits::check_name(&self.campaign_name(path)) {
             let key = if self.name.is_some() {
                 "name"
             } else {
@@ -381,7 +381,7 @@ impl CampaignSpec {
             };
             return Err(bad(key, reason));
         }
-        use crate::limits::{
+        use crate::scenario::limits::{
             MAX_CORRECTION_ITERATIONS, MAX_DURATION_BINS, MAX_EPISODES, MAX_FRAMES,
         };
         if !(1..=MAX_EPISODES).contains(&self.episodes) {
@@ -479,7 +479,7 @@ impl CampaignSpec {
             check_range(&bad, key, r, min)?;
         }
         {
-            use crate::limits::{
+            use crate::scenario::limits::{
                 MAX_ANGLE_RAD, MAX_DISTANCE_M, MAX_FOCAL_RELATIVE, MAX_PIXELS, MAX_VELOCITY_SIGMA,
             };
             // the scenario's bounds (`docs/limits.md`) on what each range draws
@@ -560,7 +560,7 @@ impl CampaignSpec {
             key,
             reason,
         };
-        use crate::limits::{MAX_ANGLE_RAD, MAX_DISTANCE_M};
+        use crate::scenario::limits::{MAX_ANGLE_RAD, MAX_DISTANCE_M};
         for i in 0..3 {
             if lo[i].abs().max(hi[i].abs()) > MAX_DISTANCE_M {
                 return Err(bad(

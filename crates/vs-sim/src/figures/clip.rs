@@ -5,7 +5,7 @@
 //! can leave the image by orders of magnitude: everything drawn goes through
 //! [`clip_polyline`] or [`clip_polygon`] first.
 
-use crate::RunLog;
+use crate::record::log::RunLog;
 
 /// A polyline drawn in one style: measured or predicted.
 #[derive(Clone, Debug, PartialEq)]

@@ -12,8 +12,8 @@ use super::{
     AREA_ALPHA, FINAL, FONT, Figure, OCCLUDER, SHEET, STYLE_SWATCH, TASK_COLORS, WINDOW,
     feature_color, true_path_color,
 };
-use crate::RunLog;
-use crate::log::OverlayKind;
+use crate::record::log::OverlayKind;
+use crate::record::log::RunLog;
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;

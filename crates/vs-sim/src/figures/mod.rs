@@ -26,7 +26,8 @@ mod time_series;
 
 pub use options::{DEFAULT_DPI, DEFAULT_WIDTH, FigureOptions, TIME_PLOT_SIZE};
 
-use crate::{RunLog, SimError};
+use crate::error::SimError;
+use crate::record::log::RunLog;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};

@@ -1,7 +1,7 @@
 //! How the figures are drawn: size, resolution (which sizes text and lines)
 //! and the units of the image-space axes.
 
-use crate::SimError;
+use crate::error::SimError;
 use std::path::PathBuf;
 
 /// Size in pixels of the time plots (`errors`, `depth`) with the default

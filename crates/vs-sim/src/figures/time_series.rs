@@ -6,7 +6,7 @@ use super::clip::{Piece, decade_range, finite, finite_range, pieces, time_range}
 use super::legend::{Mark, draw_legend, feature_rows, rows_that_fit, titled};
 use super::options::{FigureOptions, LEGEND_WIDTH, MARGIN, X_LABEL_AREA, Y_LABEL_AREA};
 use super::{DEPTH_ERROR_FLOOR, FONT, Figure, STYLE_SWATCH, TASK_SWITCH, feature_color};
-use crate::RunLog;
+use crate::record::log::RunLog;
 use plotters::coord::Shift;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
@@ -25,7 +25,10 @@ pub(crate) struct TimeFigure<'a> {
 
 impl<'a> TimeFigure<'a> {
     /// Per feature, the pieces of `(t, value(frame, i))`, predicted where not measured.
-    fn curves(log: &RunLog, value: impl Fn(&crate::FrameRecord, usize) -> f64) -> Vec<Vec<Piece>> {
+    fn curves(
+        log: &RunLog,
+        value: impl Fn(&crate::record::log::FrameRecord, usize) -> f64,
+    ) -> Vec<Vec<Piece>> {
         (0..log.n_features())
             .map(|i| {
                 pieces(log.frames.iter().map(|f| {

@@ -25,7 +25,7 @@ macro_rules! bundled {
         BundledFile {
             name: $name,
             source: concat!("crates/vs-sim/", $dir, "/", $name, ".toml"),
-            text: include_str!(concat!("../", $dir, "/", $name, ".toml")),
+            text: include_str!(concat!("../../", $dir, "/", $name, ".toml")),
         }
     };
 }

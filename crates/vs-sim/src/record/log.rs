@@ -14,7 +14,7 @@
 use serde::Serialize;
 use std::io::Write;
 use std::path::Path;
-use vs_geom::{CameraIntrinsics, ImagePoint, ImageWindow, Twist};
+use vs_geom::{CameraIntrinsics, FeaturesRef, ImagePoint, ImageWindow, Twist};
 
 /// One frame of a run.
 #[derive(Clone, Debug, PartialEq)]
@@ -48,6 +48,44 @@ pub struct FrameRecord {
     pub q: Vec<f64>,
     /// Joint velocities applied during the frame (empty without an arm).
     pub q_dot: Vec<f64>,
+}
+
+impl FrameRecord {
+    /// A record of `n` features and `joints` joints, zeroed (the joints'
+    /// buffers empty, with their capacity), to be refilled in place every
+    /// frame.
+    pub fn new(n: usize, joints: usize) -> Self {
+        Self {
+            k: 0,
+            t: 0.0,
+            s: vec![ImagePoint::default(); n],
+            measured: vec![false; n],
+            s_true: vec![ImagePoint::default(); n],
+            z_true: vec![0.0; n],
+            z_model: vec![0.0; n],
+            c_v: Twist::zero(),
+            c_m_o: [0.0; 6],
+            err_norm: 0.0,
+            task: 0,
+            pose_corrected: false,
+            q: Vec::with_capacity(joints),
+            q_dot: Vec::with_capacity(joints),
+        }
+    }
+
+    /// Copies the estimate the law used this frame (per feature the value,
+    /// measured or predicted, `Z_m` and the flag) into `s`, `z_model` and
+    /// `measured`: the frame's one copy of it, which the predictive
+    /// controller, the statistics and the log read (features beyond the
+    /// record's `n` are not copied).
+    pub fn fill_estimate(&mut self, estimate: FeaturesRef<'_>) {
+        for i in 0..self.s.len().min(estimate.len()) {
+            let f = estimate.get(i);
+            self.s[i] = f.s;
+            self.z_model[i] = f.z;
+            self.measured[i] = f.measured;
+        }
+    }
 }
 
 /// Everything a run produced, frame by frame, plus what the figures need.
@@ -141,11 +179,12 @@ impl RunLog {
     }
 
     /// Writes `log.csv` into `dir`.
-    pub fn write_csv_file(&self, dir: &Path) -> Result<(), crate::SimError> {
+    pub fn write_csv_file(&self, dir: &Path) -> Result<(), crate::error::SimError> {
         let path = dir.join("log.csv");
-        let file = std::fs::File::create(&path).map_err(|e| crate::SimError::io(&path, e))?;
+        let file =
+            std::fs::File::create(&path).map_err(|e| crate::error::SimError::io(&path, e))?;
         self.write_csv(std::io::BufWriter::new(file))
-            .map_err(|e| crate::SimError::Output {
+            .map_err(|e| crate::error::SimError::Output {
                 path: path.clone(),
                 reason: e.to_string(),
             })
@@ -224,10 +263,10 @@ pub struct RunSummary {
     /// Rig kind (`free_flying`, `eye_in_hand`, `eye_to_hand`).
     pub rig: String,
     /// True when every task converged and the real camera is on target
-    /// ([`crate::RunOutcome::Converged`]).
+    /// ([`crate::record::outcome::RunOutcome::Converged`]).
     pub converged: bool,
     /// How the run ended.
-    pub outcome: crate::RunOutcome,
+    pub outcome: crate::record::outcome::RunOutcome,
     /// Frames simulated.
     pub frames: usize,
     /// Final `||s - s*||` (normalized units) over the features used by the law.
@@ -259,5 +298,5 @@ pub struct RunSummary {
     /// The rendered measurement path's metrics (`None`: analytic path, and the
     /// key is then left out of `summary.json`).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub vision: Option<crate::vision::VisionSummary>,
+    pub vision: Option<crate::record::vision_summary::VisionSummary>,
 }

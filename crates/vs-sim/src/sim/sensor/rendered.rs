@@ -19,13 +19,12 @@
 //! reported beside it (`vision.shadow`).
 
 use crate::error::SimError;
-use crate::scenario::{
-    MeasurementSpec, OccluderSpec, Scenario, SheetFrame, SheetSpec, TrackerKind,
-};
-use crate::sensor::{AnalyticSensor, FrameTruth, Observation, Sensor};
+use crate::record::vision_summary::{Metrics, VisionSummary};
+use crate::scenario::{OccluderSpec, Scenario, SheetFrame, SheetSpec, TrackerKind};
+use crate::sim::sensor::analytic::AnalyticSensor;
+use crate::sim::sensor::{FrameTruth, Observation, Sensor};
 use nalgebra::{Point3, Vector3};
 use rand_chacha::ChaCha8Rng;
-use serde::Serialize;
 use std::path::Path;
 use vs_geom::FeaturesRef;
 use vs_geom::{CameraIntrinsics, ImagePoint, ImageWindow, Pixel, Pose};
@@ -39,175 +38,6 @@ use vs_vision::{
 const SEED_IMAGE: u64 = 0x1A6E_5E50;
 /// Capacity of detections per frame.
 const MAX_DETECTIONS: usize = 64;
-
-impl MeasurementSpec {
-    /// Checks the values (`path` names the file in errors).
-    pub fn validate(&self, path: &Path) -> Result<(), SimError> {
-        let bad = |key: &str, reason: String| SimError::Invalid {
-            path: path.to_path_buf(),
-            key: format!("measurement.{key}"),
-            reason,
-        };
-        for (key, v, min_exclusive) in [
-            ("dot_radius", self.dot_radius, true),
-            ("gate_px", self.gate_px, true),
-            ("ambiguity_px", self.ambiguity_px, false),
-            ("image_noise_sigma", self.image_noise_sigma, false),
-        ] {
-            let ok = v.is_finite() && if min_exclusive { v > 0.0 } else { v >= 0.0 };
-            if !ok {
-                let dom = if min_exclusive { "> 0" } else { ">= 0" };
-                return Err(bad(key, format!("{v} (must be finite and {dom})")));
-            }
-        }
-        if self.image_noise_sigma >= 40.0 {
-            return Err(bad(
-                "image_noise_sigma",
-                format!("{} (must be < 40 gray levels)", self.image_noise_sigma),
-            ));
-        }
-        let n = Vector3::from(self.dot_normal);
-        if !(n.iter().all(|v| v.is_finite()) && n.norm() > 1e-12) {
-            return Err(bad(
-                "dot_normal",
-                format!("{:?} (zero or not finite)", self.dot_normal),
-            ));
-        }
-        for (i, c) in self.clutter.iter().enumerate() {
-            if !c.iter().all(|v| v.is_finite()) {
-                return Err(bad(
-                    &format!("clutter[{i}]"),
-                    format!("{c:?} is not finite"),
-                ));
-            }
-        }
-        for (i, c) in self.clutter_px.iter().enumerate() {
-            if !(c.iter().all(|v| v.is_finite()) && c[2] > 0.0) {
-                return Err(bad(
-                    &format!("clutter_px[{i}]"),
-                    format!("{c:?} (finite [u, v, radius], radius > 0)"),
-                ));
-            }
-        }
-        Ok(())
-    }
-}
-
-/// Re-acquisition of one feature.
-#[derive(Clone, Debug, PartialEq, Eq, Default, Serialize)]
-pub struct FeatureReacquisition {
-    /// Times the feature's centre came back into view (hidden the frame before).
-    pub re_entries: usize,
-    /// Per re-entry that was re-acquired, the frames from re-entry to the
-    /// first correct association (0: the frame it re-entered).
-    pub reacquisition_frames: Vec<usize>,
-    /// Re-entries not re-acquired before the feature left view again or the
-    /// run ended.
-    pub not_reacquired: usize,
-    /// The largest of `reacquisition_frames`.
-    pub max_reacquisition_frames: Option<usize>,
-}
-
-/// What one tracker did over a run.
-#[derive(Clone, Debug, PartialEq, Default, Serialize)]
-pub struct TrackerMetrics {
-    /// `predicted` or `last_seen`.
-    pub tracker: String,
-    /// Feature-frames associated with a detection that is not the feature's dot.
-    pub wrong_associations: usize,
-    /// Feature-frames associated with the feature's own dot.
-    pub correct_associations: usize,
-    /// Feature-frames with the centre in view (the analytic reference) and no
-    /// correct association.
-    pub missed: usize,
-    /// Per feature.
-    pub features: Vec<FeatureReacquisition>,
-}
-
-/// The rendered path's metrics (`summary.json`, key `vision`).
-#[derive(Clone, Debug, PartialEq, Default, Serialize)]
-pub struct VisionSummary {
-    /// The tracker that filled the measurements.
-    pub tracker: TrackerMetrics,
-    /// The other gating, run on the same detections (not used by the estimator).
-    pub shadow: TrackerMetrics,
-    /// Largest number of detections in a frame.
-    pub max_detections: usize,
-}
-
-/// Running metrics of one tracker.
-#[derive(Clone, Debug)]
-struct Metrics {
-    out: TrackerMetrics,
-    /// Frame of the pending re-entry, per feature.
-    pending: Vec<Option<usize>>,
-}
-
-impl Metrics {
-    fn new(kind: TrackerKind, n: usize) -> Self {
-        Self {
-            out: TrackerMetrics {
-                tracker: tracker_name(kind).to_string(),
-                features: vec![FeatureReacquisition::default(); n],
-                ..TrackerMetrics::default()
-            },
-            pending: vec![None; n],
-        }
-    }
-
-    /// One frame: `correct[i]` (None: not associated; Some(right or wrong)),
-    /// `in_view[i]` now and the frame before.
-    fn frame(
-        &mut self,
-        k: usize,
-        correct: &[Option<bool>],
-        in_view: &[bool],
-        was_in_view: &[bool],
-    ) {
-        for i in 0..correct.len() {
-            let f = &mut self.out.features[i];
-            if k > 0 && in_view[i] && !was_in_view[i] {
-                f.re_entries += 1;
-                self.pending[i] = Some(k);
-            }
-            if k > 0 && !in_view[i] && was_in_view[i] && self.pending[i].take().is_some() {
-                f.not_reacquired += 1;
-            }
-            match correct[i] {
-                Some(true) => {
-                    self.out.correct_associations += 1;
-                    if let Some(k_e) = self.pending[i].take() {
-                        let d = k - k_e;
-                        f.reacquisition_frames.push(d);
-                        f.max_reacquisition_frames =
-                            Some(f.max_reacquisition_frames.map_or(d, |m| m.max(d)));
-                    }
-                }
-                Some(false) => self.out.wrong_associations += 1,
-                None => {}
-            }
-            if in_view[i] && correct[i] != Some(true) {
-                self.out.missed += 1;
-            }
-        }
-    }
-
-    fn finish(mut self) -> TrackerMetrics {
-        for (f, p) in self.out.features.iter_mut().zip(&self.pending) {
-            if p.is_some() {
-                f.not_reacquired += 1;
-            }
-        }
-        self.out
-    }
-}
-
-fn tracker_name(kind: TrackerKind) -> &'static str {
-    match kind {
-        TrackerKind::Predicted => "predicted",
-        TrackerKind::LastSeen => "last_seen",
-    }
-}
 
 fn gating(kind: TrackerKind) -> Gating {
     match kind {

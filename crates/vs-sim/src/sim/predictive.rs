@@ -12,7 +12,8 @@
 //! eye-to-hand `-eJe^+ eVc`), taken column by column from the rig.
 
 use crate::error::SimError;
-use crate::world::{Command, World};
+use crate::record::log::Horizon;
+use crate::sim::world::{Command, World};
 use nalgebra::{DMatrix, Point3};
 use std::path::Path;
 use vs_geom::{CameraIntrinsics, ImagePoint, ImageWindow, Pose, Twist, VelocityTwistMatrix};
@@ -275,5 +276,25 @@ impl Predictive {
     /// The prediction horizon.
     pub fn horizon(&self) -> usize {
         self.mpc.config().np
+    }
+
+    /// The last plan of frame `k` (time `t`) as the log keeps it for
+    /// `[output] mpc_horizons`: the `Np` predicted steps of the `n` features
+    /// (NaN where the plan has no prediction).
+    pub fn horizon_log(&self, d: &PredictiveData, k: usize, t: f64, n: usize) -> Horizon {
+        Horizon {
+            k,
+            t,
+            steps: (1..=self.horizon())
+                .map(|j| {
+                    (0..n)
+                        .map(|i| {
+                            Self::planned_feature(d, j, i)
+                                .unwrap_or(ImagePoint::new(f64::NAN, f64::NAN))
+                        })
+                        .collect()
+                })
+                .collect(),
+        }
     }
 }

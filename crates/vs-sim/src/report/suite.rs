@@ -6,7 +6,8 @@
 //! `image.svg`, `errors.svg`, `depth.svg` (from [`crate::figures::write_figures`]),
 //! `log.csv` and `summary.json`.
 
-use crate::{RunSummary, SimError};
+use crate::error::SimError;
+use crate::record::log::RunSummary;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -318,7 +319,7 @@ pub fn write_index(out_dir: &Path, runs: &[RunSummary]) -> Result<PathBuf, SimEr
             }
         })
         .collect();
-    crate::output::write_file_atomic(&path, index_html(&runs).as_bytes())?;
+    crate::report::atomic::write_file_atomic(&path, index_html(&runs).as_bytes())?;
     Ok(path)
 }
 
@@ -473,7 +474,7 @@ fn run_section(h: &mut String, page: &RunPage) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::RunOutcome;
+    use crate::record::outcome::RunOutcome;
 
     fn run(name: &str, pred_err: Option<f64>) -> RunSummary {
         RunSummary {

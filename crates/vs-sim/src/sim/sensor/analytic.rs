@@ -1,87 +1,15 @@
-//! The simulated camera: true projection, field-of-view window, image-space
+//! The analytic sensor: true projection, field-of-view window, image-space
 //! occluders, planar sheets in the world, random drop-outs, points behind the
 //! camera, and pixel noise.
-//!
-//! It owns the truth of what is visible; the estimator only sees the
-//! [`vs_predict::Measurements`] it fills.
 
 use crate::scenario::{OccluderSpec, SheetFrame, SheetSpec};
+use crate::sim::sensor::{FrameTruth, Hidden, Observation, Sensor};
 use nalgebra::{Point3, Vector3};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use vs_geom::{CameraIntrinsics, ImagePoint, ImageWindow, Pixel, Pose, project_point};
-use vs_predict::{FeaturesRef, Measurements};
-
-/// Why a feature is not measured in a frame (first reason found, in this order).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Hidden {
-    /// At or behind the camera plane.
-    BehindCamera,
-    /// Outside the image or the reduced field of view.
-    OutsideWindow,
-    /// Under an image-space occluder.
-    Occluded,
-    /// Behind a sheet.
-    BehindSheet,
-    /// Dropped by the tracker at random.
-    Dropout,
-}
-
-/// The truth of one frame, as a sensor is given it.
-#[derive(Clone, Copy, Debug)]
-pub struct FrameTruth<'a> {
-    /// Frame index.
-    pub k: usize,
-    /// Time, s.
-    pub t: f64,
-    /// True pose of the target in the camera.
-    pub c_m_o: &'a Pose,
-    /// True pose of the camera in the world (for the sheets fixed in it).
-    pub w_m_c: &'a Pose,
-    /// The target's points, object frame.
-    pub o_points: &'a [Point3<f64>],
-}
-
-/// What a sensor fills each frame: the truth of every feature (also when
-/// hidden) and the measurements the estimator sees.
-#[derive(Debug)]
-pub struct Observation<'a> {
-    /// True projections (NaN behind the camera).
-    pub s_true: &'a mut [ImagePoint],
-    /// True depths, m.
-    pub z_true: &'a mut [f64],
-    /// The measurements handed to `Estimator::correct`.
-    pub meas: &'a mut Measurements,
-}
-
-/// A simulated camera and tracker in the loop: the analytic sensor
-/// ([`AnalyticSensor`]) or the rendered one ([`crate::vision::RenderedSensor`]).
-pub trait Sensor {
-    /// Frame `truth.k`: fills `out`. `predicted` is the estimator's estimate
-    /// before this frame's correction (a tracker associates with it).
-    ///
-    /// # Errors
-    ///
-    /// Why the frame could not be measured (then the run fails there).
-    fn observe(
-        &mut self,
-        truth: &FrameTruth<'_>,
-        predicted: FeaturesRef<'_>,
-        rng: &mut ChaCha8Rng,
-        out: &mut Observation<'_>,
-    ) -> Result<(), String>;
-
-    /// After the estimator's correction of this frame (a tracker keeps where
-    /// the next prediction starts from). Default: nothing.
-    fn after_correction(
-        &mut self,
-        _estimate: FeaturesRef<'_>,
-        _c_m_o_model: Option<Pose>,
-        _o_points: &[Point3<f64>],
-    ) {
-    }
-}
+use vs_predict::FeaturesRef;
 
 impl Sensor for AnalyticSensor {
     fn observe(
@@ -223,9 +151,9 @@ impl AnalyticSensor {
         }
     }
 
-    /// The occluders as [`crate::log::Overlay`]s (their rectangles in
+    /// The occluders as [`crate::record::log::Overlay`]s (their rectangles in
     /// normalized coordinates of the true camera).
-    pub fn occluder_overlays(&self) -> Vec<crate::log::Overlay> {
+    pub fn occluder_overlays(&self) -> Vec<crate::record::log::Overlay> {
         self.occluders
             .iter()
             .map(|o| {
@@ -236,8 +164,8 @@ impl AnalyticSensor {
                     (r.u_max, r.v_max),
                     (r.u_min, r.v_max),
                 ];
-                crate::log::Overlay {
-                    kind: crate::log::OverlayKind::Occluder,
+                crate::record::log::Overlay {
+                    kind: crate::record::log::OverlayKind::Occluder,
                     t_start: o.t_start,
                     t_end: o.t_end,
                     seen_at: o.t_start,
@@ -255,7 +183,7 @@ impl AnalyticSensor {
         self.sheets.len()
     }
 
-    /// Sheet `j` as an [`crate::log::Overlay`] seen through the true
+    /// Sheet `j` as an [`crate::record::log::Overlay`] seen through the true
     /// `c_m_o` (`w_m_c` for a sheet fixed in the world) at time `t`, when it
     /// hides at `t` and all four corners are in front of the camera (`None`
     /// otherwise: a sheet across the camera plane has no bounded outline).
@@ -265,7 +193,7 @@ impl AnalyticSensor {
         t: f64,
         c_m_o: &Pose,
         w_m_c: &Pose,
-    ) -> Option<crate::log::Overlay> {
+    ) -> Option<crate::record::log::Overlay> {
         let sh = self.sheets.get(j)?;
         if !(t >= sh.t_start && t < sh.t_end) {
             return None;
@@ -284,8 +212,8 @@ impl AnalyticSensor {
             }
             outline.push(ImagePoint::new(c_p.x / c_p.z, c_p.y / c_p.z));
         }
-        Some(crate::log::Overlay {
-            kind: crate::log::OverlayKind::Sheet,
+        Some(crate::record::log::Overlay {
+            kind: crate::record::log::OverlayKind::Sheet,
             t_start: sh.t_start,
             t_end: sh.t_end,
             seen_at: t,

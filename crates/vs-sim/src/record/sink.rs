@@ -4,7 +4,7 @@
 //! unless the caller keeps every frame (a `Vec`).
 
 use crate::error::SimError;
-use crate::log::{FrameRecord, frame_row, header};
+use crate::record::log::{FrameRecord, frame_row, header};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 

@@ -73,19 +73,84 @@ pub const MAX_THREADS: usize = 256;
 pub const MAX_FIGURE_FRAMES: usize = 8192;
 
 /// Reads a text file of at most [`MAX_FILE_BYTES`].
-pub(crate) fn read_text(path: &std::path::Path) -> Result<String, crate::SimError> {
+pub(crate) fn read_text(path: &std::path::Path) -> Result<String, crate::error::SimError> {
     use std::io::Read as _;
-    let file = std::fs::File::open(path).map_err(|e| crate::SimError::io(path, e))?;
+    let file = std::fs::File::open(path).map_err(|e| crate::error::SimError::io(path, e))?;
     let mut text = String::new();
     file.take(MAX_FILE_BYTES + 1)
         .read_to_string(&mut text)
-        .map_err(|e| crate::SimError::io(path, e))?;
+        .map_err(|e| crate::error::SimError::io(path, e))?;
     if text.len() as u64 > MAX_FILE_BYTES {
-        return Err(crate::SimError::Invalid {
+        return Err(crate::error::SimError::Invalid {
             path: path.to_path_buf(),
             key: "(file)".to_string(),
             reason: format!("larger than {MAX_FILE_BYTES} bytes"),
         });
     }
     Ok(text)
+}
+
+/// Longest run or campaign name, bytes.
+pub const MAX_NAME_BYTES: usize = 128;
+
+/// Checks that `name` (a run or a campaign) can name a directory inside
+/// `--out` and nothing else:
+/// not empty, at most [`MAX_NAME_BYTES`] bytes, not starting with `.` (so not
+/// `.`, `..` nor a hidden name, which the temporary directories use), without
+/// `/`, `\`, `:` or control characters (so not an absolute path nor a path of
+/// several components). Returns why not.
+pub fn check_name(name: &str) -> Result<(), String> {
+    if name.is_empty() {
+        return Err("the name is empty".to_string());
+    }
+    if name.len() > MAX_NAME_BYTES {
+        return Err(format!(
+            "the name has {} bytes (at most {MAX_NAME_BYTES})",
+            name.len()
+        ));
+    }
+    if name.starts_with('.') {
+        return Err(format!(
+            "`{name}` starts with `.` (`.`, `..` and hidden names are refused)"
+        ));
+    }
+    if let Some(c) = name
+        .chars()
+        .find(|c| matches!(c, '/' | '\\' | ':') || c.is_control())
+    {
+        return Err(format!(
+            "`{}` contains {c:?} (a name is one path component: no `/`, `\\`, `:` or control character)",
+            name.escape_debug()
+        ));
+    }
+    let mut parts = std::path::Path::new(name).components();
+    match (parts.next(), parts.next()) {
+        (Some(std::path::Component::Normal(_)), None) => Ok(()),
+        _ => Err(format!("`{name}` is not a single path component")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_are_one_plain_component() {
+        assert!(check_name("paper-a reference_2").is_ok());
+        for bad in [
+            "",
+            ".",
+            "..",
+            "../escaped",
+            "/tmp/x",
+            "a/b",
+            ".hidden",
+            "a\\b",
+            "c:x",
+        ] {
+            assert!(check_name(bad).is_err(), "{bad}");
+        }
+        assert!(check_name(&"a".repeat(MAX_NAME_BYTES)).is_ok());
+        assert!(check_name(&"a".repeat(MAX_NAME_BYTES + 1)).is_err());
+    }
 }

@@ -1,5 +1,7 @@
-//! Writing a run's outputs: `OUT/<run-name>/{log.csv, summary.json, figures}`,
-//! and the suite's `OUT/summary.json` and `OUT/index.html`.
+//! Writing without leaving anything half-written, and removing only what this
+//! program wrote; the run directories ([`crate::report::run_dir`]), the
+//! suite's index ([`crate::report::suite`]) and the campaigns write through
+//! it.
 //!
 //! The promises (`docs/limits.md`):
 //! - nothing outside `OUT` is written, renamed or removed: a run name is one
@@ -14,54 +16,13 @@
 //!   directory of the run's name without the marker is refused, not replaced.
 
 use crate::error::SimError;
-use crate::log::RunSummary;
-use crate::run::RunOutput;
-use crate::scenario::Scenario;
+use crate::scenario::limits::check_name;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// The file every output directory written by vs-sim holds: an older run
 /// directory is replaced only when it holds this file.
 pub const MARKER: &str = ".vs-sim-output";
-
-/// Longest run or campaign name, bytes.
-pub const MAX_NAME_BYTES: usize = 128;
-
-/// Checks that `name` can name a directory inside `--out` and nothing else:
-/// not empty, at most [`MAX_NAME_BYTES`] bytes, not starting with `.` (so not
-/// `.`, `..` nor a hidden name, which the temporary directories use), without
-/// `/`, `\`, `:` or control characters (so not an absolute path nor a path of
-/// several components). Returns why not.
-pub fn check_name(name: &str) -> Result<(), String> {
-    if name.is_empty() {
-        return Err("the name is empty".to_string());
-    }
-    if name.len() > MAX_NAME_BYTES {
-        return Err(format!(
-            "the name has {} bytes (at most {MAX_NAME_BYTES})",
-            name.len()
-        ));
-    }
-    if name.starts_with('.') {
-        return Err(format!(
-            "`{name}` starts with `.` (`.`, `..` and hidden names are refused)"
-        ));
-    }
-    if let Some(c) = name
-        .chars()
-        .find(|c| matches!(c, '/' | '\\' | ':') || c.is_control())
-    {
-        return Err(format!(
-            "`{}` contains {c:?} (a name is one path component: no `/`, `\\`, `:` or control character)",
-            name.escape_debug()
-        ));
-    }
-    let mut parts = Path::new(name).components();
-    match (parts.next(), parts.next()) {
-        (Some(std::path::Component::Normal(_)), None) => Ok(()),
-        _ => Err(format!("`{name}` is not a single path component")),
-    }
-}
 
 /// A unique suffix for temporary names: the process id and a counter.
 fn unique() -> String {
@@ -226,91 +187,6 @@ pub fn write_file_atomic_with(
     Ok(())
 }
 
-/// Writes one run into `out/<name>/`: `log.csv`, `summary.json`, `scenario.toml` and the
-/// figures, built in a staging directory and moved into place at the end,
-/// so that a failure leaves the older output of that name intact.
-///
-/// # Errors
-///
-/// [`SimError::Output`] when the run's name is not one plain path component
-/// or `out/<name>` exists and is not an earlier output of vs-sim;
-/// [`SimError::Io`] and write errors naming the file.
-pub fn write_run(
-    out: &Path,
-    run: &RunOutput,
-    scenario: &Scenario,
-    figures: Option<&crate::figures::FigureOptions>,
-) -> Result<PathBuf, SimError> {
-    let staging = Staging::new(out, &run.summary.name)?;
-    run.log.write_csv_file(staging.path())?;
-    write_run_extras(staging.path(), run, scenario, figures)?;
-    staging.commit()
-}
-
-/// Runs `sim` and writes its outputs into `out/<name>/` as it runs:
-/// `log.csv` is streamed into the [`Staging`] directory frame by frame (memory
-/// does not grow with the run), the figures are drawn from at most
-/// [`crate::limits::MAX_FIGURE_FRAMES`] frames spread evenly over the run
-/// ([`crate::sink::Decimated`]); the directory replaces the older output of
-/// that name only when everything is written. Returns the run's output (its
-/// log holding the figures' frames) and the directory.
-///
-/// # Errors
-///
-/// As [`write_run`], and the run's own errors.
-pub fn stream_run(
-    out: &Path,
-    sim: &crate::Simulation,
-    figures: Option<&crate::figures::FigureOptions>,
-) -> Result<(RunOutput, PathBuf), SimError> {
-    use crate::sink::{CsvSink, Decimated, FrameSink, Tee};
-    let staging = Staging::new(out, &sim.name)?;
-    let csv_path = staging.path().join("log.csv");
-    let mut csv = CsvSink::create(
-        &csv_path,
-        sim.scenario().target.points.len(),
-        sim.joint_names().len(),
-    )?;
-    let mut kept = Decimated::new(crate::limits::MAX_FIGURE_FRAMES);
-    let mut run = {
-        let mut tee = Tee(&mut csv as &mut dyn FrameSink, &mut kept);
-        sim.run_with(&mut tee)?
-    };
-    csv.finish()?
-        .into_inner()
-        .map_err(|e| SimError::io(&csv_path, e.into_error()))?
-        .sync_all()
-        .map_err(|e| SimError::io(&csv_path, e))?;
-    run.log.frames = kept.into_frames();
-    write_run_extras(staging.path(), &run, sim.scenario(), figures)?;
-    let dir = staging.commit()?;
-    Ok((run, dir))
-}
-
-/// `summary.json`, `scenario.toml` (the scenario as it ran, every default
-/// written out), the sample image and the figures of a run, into `dir`.
-pub(crate) fn write_run_extras(
-    dir: &Path,
-    run: &RunOutput,
-    scenario: &Scenario,
-    figures: Option<&crate::figures::FigureOptions>,
-) -> Result<(), SimError> {
-    write_json(&dir.join("summary.json"), &run.summary)?;
-    let toml_path = dir.join("scenario.toml");
-    let text = toml::to_string(scenario).map_err(|e| SimError::Output {
-        path: toml_path.clone(),
-        reason: e.to_string(),
-    })?;
-    write_file_atomic(&toml_path, text.as_bytes())?;
-    if let Some(img) = &run.sample_image {
-        crate::vision::write_sample_image(dir, img)?;
-    }
-    if let Some(options) = figures {
-        crate::figures::write_figures_with(&run.log, dir, options)?;
-    }
-    Ok(())
-}
-
 /// Writes a value as pretty JSON (serde_json), through a temporary file and a
 /// rename.
 pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<(), SimError> {
@@ -321,36 +197,10 @@ pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<(), Sim
     write_file_atomic(path, (text + "\n").as_bytes())
 }
 
-/// Writes `out/summary.json` (every run) and `out/index.html`.
-pub fn write_suite(out: &Path, runs: &[RunSummary]) -> Result<(), SimError> {
-    write_json(&out.join("summary.json"), &runs)?;
-    crate::report::write_index(out, runs)?;
-    Ok(())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn names_are_one_plain_component() {
-        assert!(check_name("paper-a reference_2").is_ok());
-        for bad in [
-            "",
-            ".",
-            "..",
-            "../escaped",
-            "/tmp/x",
-            "a/b",
-            ".hidden",
-            "a\\b",
-            "c:x",
-        ] {
-            assert!(check_name(bad).is_err(), "{bad}");
-        }
-        assert!(check_name(&"a".repeat(MAX_NAME_BYTES)).is_ok());
-        assert!(check_name(&"a".repeat(MAX_NAME_BYTES + 1)).is_err());
-    }
+    use crate::scenario::limits::MAX_NAME_BYTES;
 
     fn scratch(name: &str) -> PathBuf {
         let d = std::env::temp_dir().join(format!("vs-sim-output-{}-{name}", std::process::id()));
