@@ -7,7 +7,7 @@
 
 use super::clip::{Piece, Rect, clip_polygon, clip_polyline, finite, pieces, split_jumps};
 use super::legend::{Mark, draw_legend, feature_rows, rows_that_fit, titled};
-use super::options::{FigureOptions, LEGEND_WIDTH, MARGIN, X_LABEL_AREA, Y_LABEL_AREA};
+use super::options::{FigureOptions, LEGEND_WIDTH, MARGIN, Scale, X_LABEL_AREA, Y_LABEL_AREA};
 use super::{
     AREA_ALPHA, FINAL, FONT, Figure, OCCLUDER, SHEET, STYLE_SWATCH, TASK_COLORS, WINDOW,
     feature_color, true_path_color,
@@ -15,6 +15,7 @@ use super::{
 use crate::record::log::OverlayKind;
 use crate::record::log::RunLog;
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
@@ -26,6 +27,12 @@ const JUMP: f64 = 0.25;
 
 /// Dash and gap of the predicted parts, px at 100 dpi.
 const DASH: (u32, u32) = (7, 5);
+
+/// The figure's chart: `x` (or `u`) right, `y` (or `v`) down.
+type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// What drawing on `DB` returns.
+type Drawn<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
 
 pub(crate) struct ImageFigure<'a> {
     log: &'a RunLog,
@@ -146,43 +153,8 @@ impl<'a> ImageFigure<'a> {
             .last()
             .map(|f| f.s.iter().filter_map(&px).collect())
             .unwrap_or_default();
-        let overlays = log
-            .overlays
-            .iter()
-            .map(|o| {
-                let outline: Vec<(f64, f64)> = o.outline.iter().filter_map(&px).collect();
-                let when = if o.t_end.is_finite() {
-                    format!("{}-{} s", secs(o.t_start), secs(o.t_end))
-                } else {
-                    format!("from {} s", secs(o.t_start))
-                };
-                let label = match o.kind {
-                    OverlayKind::Occluder => format!("occluder, {when}"),
-                    OverlayKind::Sheet => format!("sheet, {when}"),
-                };
-                Area {
-                    kind: o.kind,
-                    label,
-                    outline: clip_polygon(&outline, &bounds),
-                }
-            })
-            .collect();
-        let horizons = log
-            .horizons
-            .iter()
-            .map(|hz| {
-                let start = log.frames.iter().find(|f| f.k == hz.k);
-                (0..n)
-                    .map(|i| {
-                        start
-                            .and_then(|f| px(&f.s[i]))
-                            .into_iter()
-                            .chain(hz.steps.iter().filter_map(|step| step.get(i).and_then(&px)))
-                            .collect()
-                    })
-                    .collect()
-            })
-            .collect();
+        let overlays = overlay_areas(log, &px, &bounds);
+        let horizons = horizon_paths(log, &px);
         Self {
             log,
             options: *options,
@@ -197,9 +169,207 @@ impl<'a> ImageFigure<'a> {
             horizons,
         }
     }
-
     fn any_predicted(&self) -> bool {
         self.paths.iter().flatten().any(|p| p.predicted)
+    }
+
+    /// The occluders and sheets, under everything else, and the field of
+    /// view.
+    fn draw_areas<DB: DrawingBackend>(&self, chart: &mut Chart<'_, DB>, k: Scale) -> Drawn<DB> {
+        let b = self.bounds;
+        for Area { kind, outline, .. } in &self.overlays {
+            if outline.len() < 3 {
+                continue;
+            }
+            let c = area_color(*kind);
+            chart.draw_series(std::iter::once(Polygon::new(
+                outline.clone(),
+                c.mix(AREA_ALPHA).filled(),
+            )))?;
+            let mut closed = outline.clone();
+            closed.push(outline[0]);
+            chart.draw_series(std::iter::once(PathElement::new(
+                closed,
+                c.stroke_width(k.px(1)),
+            )))?;
+        }
+        if let Some(w) = &self.log.window {
+            let cam = &self.log.camera;
+            let (wu0, wu1, wv0, wv1) = if self.options.normalized {
+                (
+                    (w.u_min - cam.u0) / cam.px,
+                    (w.u_max - cam.u0) / cam.px,
+                    (w.v_min - cam.v0) / cam.py,
+                    (w.v_max - cam.v0) / cam.py,
+                )
+            } else {
+                (w.u_min, w.u_max, w.v_min, w.v_max)
+            };
+            // the part of the window inside the image, in case it overhangs
+            let (u0, u1) = (wu0.max(b.x0), wu1.min(b.x1));
+            let (v0, v1) = (wv0.max(b.y0), wv1.min(b.y1));
+            if u0 < u1 && v0 < v1 {
+                // a closed path rather than a rectangle: SVG rectangles drop the stroke width
+                chart.draw_series(std::iter::once(PathElement::new(
+                    vec![(u0, v0), (u1, v0), (u1, v1), (u0, v1), (u0, v0)],
+                    WINDOW.stroke_width(k.px(3)),
+                )))?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The true paths of predicted features first, so that predictions draw
+    /// over them, the planned horizons, then the measured pieces and the
+    /// predicted ones: an occlusion phase stays visible where curves overlap.
+    fn draw_paths<DB: DrawingBackend>(&self, chart: &mut Chart<'_, DB>, k: Scale) -> Drawn<DB> {
+        let b = self.bounds;
+        for (i, polylines) in self.true_paths.iter().enumerate() {
+            let c = true_path_color(feature_color(i));
+            for polyline in polylines {
+                for part in clip_polyline(polyline, &b) {
+                    chart.draw_series(std::iter::once(PathElement::new(
+                        part,
+                        c.stroke_width(k.px(1)),
+                    )))?;
+                }
+            }
+        }
+        // the planned horizons: thin dotted lines from the frame's features
+        for horizon in &self.horizons {
+            for (i, polyline) in horizon.iter().enumerate() {
+                let c = feature_color(i);
+                for part in clip_polyline(polyline, &b) {
+                    chart.draw_series(std::iter::once(DashedPathElement::new(
+                        part.clone(),
+                        k.px(2),
+                        k.px(3),
+                        c.stroke_width(k.px(1)),
+                    )))?;
+                    if let Some(end) = part.last() {
+                        chart.draw_series(std::iter::once(Circle::new(
+                            *end,
+                            k.px(2),
+                            c.filled(),
+                        )))?;
+                    }
+                }
+            }
+        }
+        for predicted in [false, true] {
+            for (i, feature) in self.paths.iter().enumerate() {
+                let c = feature_color(i);
+                for piece in feature.iter().filter(|p| p.predicted == predicted) {
+                    for part in clip_polyline(&piece.points, &b) {
+                        if let [p] = part.as_slice() {
+                            chart.draw_series(std::iter::once(Circle::new(
+                                *p,
+                                k.px(2),
+                                c.filled(),
+                            )))?;
+                        } else if predicted {
+                            chart.draw_series(std::iter::once(DashedPathElement::new(
+                                part,
+                                k.px(DASH.0),
+                                k.px(DASH.1),
+                                c.stroke_width(k.px(2)),
+                            )))?;
+                        } else {
+                            chart.draw_series(std::iter::once(PathElement::new(
+                                part,
+                                c.stroke_width(k.px(2)),
+                            )))?;
+                        }
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The desired features of each task, the initial positions, the
+    /// features' labels and the final positions.
+    fn draw_marks<DB: DrawingBackend>(&self, chart: &mut Chart<'_, DB>, k: Scale) -> Drawn<DB> {
+        let b = self.bounds;
+        for (task, desired) in self.desired.iter().enumerate() {
+            let color = TASK_COLORS[task % TASK_COLORS.len()];
+            chart.draw_series(
+                desired
+                    .iter()
+                    .filter(|p| b.contains(**p))
+                    .map(|p| Cross::new(*p, k.px(7), color.stroke_width(k.px(2)))),
+            )?;
+        }
+        for (i, p) in self.initial.iter().enumerate() {
+            if let Some(p) = p.filter(|p| b.contains(*p)) {
+                chart.draw_series(std::iter::once(Circle::new(
+                    p,
+                    k.px(6),
+                    feature_color(i).stroke_width(k.px(2)),
+                )))?;
+            }
+        }
+        for (i, p) in self.labels.iter().enumerate() {
+            if let Some(p) = p {
+                let style = (FONT, k.px(15)).into_font().color(&feature_color(i));
+                chart.draw_series(std::iter::once(
+                    EmptyElement::at(*p) + Text::new(format!("{i}"), (k.i(8), k.i(-20)), style),
+                ))?;
+            }
+        }
+        chart.draw_series(
+            self.last
+                .iter()
+                .filter(|p| b.contains(**p))
+                .map(|p| Circle::new(*p, k.px(4), FINAL.filled())),
+        )?;
+        Ok(())
+    }
+
+    /// The legend's rows: the line styles, the tasks' desired features, the
+    /// initial and final marks, the window, the areas, then as many
+    /// features as fit in `height`.
+    fn legend(&self, height: u32, k: Scale) -> Vec<(Mark, String)> {
+        let mut legend = vec![(Mark::Line(STYLE_SWATCH, 2), "measured".to_string())];
+        if self.any_predicted() {
+            legend.push((Mark::Dashed(STYLE_SWATCH, 2), "predicted".to_string()));
+            legend.push((
+                Mark::Line(true_path_color(STYLE_SWATCH), 1),
+                "true, while predicted".to_string(),
+            ));
+        }
+        if !self.horizons.is_empty() {
+            legend.push((Mark::Dashed(STYLE_SWATCH, 1), "MPC plan".to_string()));
+        }
+        for task in 0..self.desired.len() {
+            legend.push((
+                Mark::Cross(TASK_COLORS[task % TASK_COLORS.len()]),
+                if self.desired.len() > 1 {
+                    format!("desired s*, task {}", task + 1)
+                } else {
+                    "desired s*".to_string()
+                },
+            ));
+        }
+        legend.push((Mark::Circle(STYLE_SWATCH, false), "initial".to_string()));
+        legend.push((Mark::Circle(FINAL, true), "final".to_string()));
+        if self.log.window.is_some() {
+            legend.push((Mark::Box(WINDOW), "field of view".to_string()));
+        }
+        for Area { kind, label, .. } in &self.overlays {
+            legend.push((Mark::Area(area_color(*kind)), label.clone()));
+        }
+        let room = rows_that_fit(height, k).saturating_sub(legend.len());
+        legend.extend(feature_rows(self.log.n_features(), room.max(1)));
+        legend
+    }
+}
+
+/// The colour of an occluder or a sheet.
+fn area_color(kind: OverlayKind) -> RGBColor {
+    match kind {
+        OverlayKind::Occluder => OCCLUDER,
+        OverlayKind::Sheet => SHEET,
     }
 }
 
@@ -249,183 +419,62 @@ impl Figure for ImageFigure<'_> {
             .light_line_style(RGBColor(235, 235, 235))
             .bold_line_style(RGBColor(215, 215, 215))
             .draw()?;
-
-        // what hides features, under everything else
-        for Area { kind, outline, .. } in &self.overlays {
-            if outline.len() < 3 {
-                continue;
-            }
-            let c = match kind {
-                OverlayKind::Occluder => OCCLUDER,
-                OverlayKind::Sheet => SHEET,
-            };
-            chart.draw_series(std::iter::once(Polygon::new(
-                outline.clone(),
-                c.mix(AREA_ALPHA).filled(),
-            )))?;
-            let mut closed = outline.clone();
-            closed.push(outline[0]);
-            chart.draw_series(std::iter::once(PathElement::new(
-                closed,
-                c.stroke_width(k.px(1)),
-            )))?;
-        }
-
-        if let Some(w) = &self.log.window {
-            let cam = &self.log.camera;
-            let (wu0, wu1, wv0, wv1) = if normalized {
-                (
-                    (w.u_min - cam.u0) / cam.px,
-                    (w.u_max - cam.u0) / cam.px,
-                    (w.v_min - cam.v0) / cam.py,
-                    (w.v_max - cam.v0) / cam.py,
-                )
-            } else {
-                (w.u_min, w.u_max, w.v_min, w.v_max)
-            };
-            // the part of the window inside the image, in case it overhangs
-            let (u0, u1) = (wu0.max(b.x0), wu1.min(b.x1));
-            let (v0, v1) = (wv0.max(b.y0), wv1.min(b.y1));
-            if u0 < u1 && v0 < v1 {
-                // a closed path rather than a rectangle: SVG rectangles drop the stroke width
-                chart.draw_series(std::iter::once(PathElement::new(
-                    vec![(u0, v0), (u1, v0), (u1, v1), (u0, v1), (u0, v0)],
-                    WINDOW.stroke_width(k.px(3)),
-                )))?;
-            }
-        }
-
-        // true paths of predicted features first, so that predictions draw over them
-        for (i, polylines) in self.true_paths.iter().enumerate() {
-            let c = true_path_color(feature_color(i));
-            for polyline in polylines {
-                for part in clip_polyline(polyline, &b) {
-                    chart.draw_series(std::iter::once(PathElement::new(
-                        part,
-                        c.stroke_width(k.px(1)),
-                    )))?;
-                }
-            }
-        }
-        // the planned horizons: thin dotted lines from the frame's features
-        for horizon in &self.horizons {
-            for (i, polyline) in horizon.iter().enumerate() {
-                let c = feature_color(i);
-                for part in clip_polyline(polyline, &b) {
-                    chart.draw_series(std::iter::once(DashedPathElement::new(
-                        part.clone(),
-                        k.px(2),
-                        k.px(3),
-                        c.stroke_width(k.px(1)),
-                    )))?;
-                    if let Some(end) = part.last() {
-                        chart.draw_series(std::iter::once(Circle::new(
-                            *end,
-                            k.px(2),
-                            c.filled(),
-                        )))?;
-                    }
-                }
-            }
-        }
-        // measured pieces, then predicted ones: an occlusion phase stays
-        // visible where curves overlap
-        for predicted in [false, true] {
-            for (i, feature) in self.paths.iter().enumerate() {
-                let c = feature_color(i);
-                for piece in feature.iter().filter(|p| p.predicted == predicted) {
-                    for part in clip_polyline(&piece.points, &b) {
-                        if let [p] = part.as_slice() {
-                            chart.draw_series(std::iter::once(Circle::new(
-                                *p,
-                                k.px(2),
-                                c.filled(),
-                            )))?;
-                        } else if predicted {
-                            chart.draw_series(std::iter::once(DashedPathElement::new(
-                                part,
-                                k.px(DASH.0),
-                                k.px(DASH.1),
-                                c.stroke_width(k.px(2)),
-                            )))?;
-                        } else {
-                            chart.draw_series(std::iter::once(PathElement::new(
-                                part,
-                                c.stroke_width(k.px(2)),
-                            )))?;
-                        }
-                    }
-                }
-            }
-        }
-        for (task, desired) in self.desired.iter().enumerate() {
-            let color = TASK_COLORS[task % TASK_COLORS.len()];
-            chart.draw_series(
-                desired
-                    .iter()
-                    .filter(|p| b.contains(**p))
-                    .map(|p| Cross::new(*p, k.px(7), color.stroke_width(k.px(2)))),
-            )?;
-        }
-        for (i, p) in self.initial.iter().enumerate() {
-            if let Some(p) = p.filter(|p| b.contains(*p)) {
-                chart.draw_series(std::iter::once(Circle::new(
-                    p,
-                    k.px(6),
-                    feature_color(i).stroke_width(k.px(2)),
-                )))?;
-            }
-        }
-        for (i, p) in self.labels.iter().enumerate() {
-            if let Some(p) = p {
-                let style = (FONT, k.px(15)).into_font().color(&feature_color(i));
-                chart.draw_series(std::iter::once(
-                    EmptyElement::at(*p) + Text::new(format!("{i}"), (k.i(8), k.i(-20)), style),
-                ))?;
-            }
-        }
-        chart.draw_series(
-            self.last
-                .iter()
-                .filter(|p| b.contains(**p))
-                .map(|p| Circle::new(*p, k.px(4), FINAL.filled())),
-        )?;
-
-        let mut legend = vec![(Mark::Line(STYLE_SWATCH, 2), "measured".to_string())];
-        if self.any_predicted() {
-            legend.push((Mark::Dashed(STYLE_SWATCH, 2), "predicted".to_string()));
-            legend.push((
-                Mark::Line(true_path_color(STYLE_SWATCH), 1),
-                "true, while predicted".to_string(),
-            ));
-        }
-        if !self.horizons.is_empty() {
-            legend.push((Mark::Dashed(STYLE_SWATCH, 1), "MPC plan".to_string()));
-        }
-        for task in 0..self.desired.len() {
-            legend.push((
-                Mark::Cross(TASK_COLORS[task % TASK_COLORS.len()]),
-                if self.desired.len() > 1 {
-                    format!("desired s*, task {}", task + 1)
-                } else {
-                    "desired s*".to_string()
-                },
-            ));
-        }
-        legend.push((Mark::Circle(STYLE_SWATCH, false), "initial".to_string()));
-        legend.push((Mark::Circle(FINAL, true), "final".to_string()));
-        if self.log.window.is_some() {
-            legend.push((Mark::Box(WINDOW), "field of view".to_string()));
-        }
-        for Area { kind, label, .. } in &self.overlays {
-            let c = match kind {
-                OverlayKind::Occluder => OCCLUDER,
-                OverlayKind::Sheet => SHEET,
-            };
-            legend.push((Mark::Area(c), label.clone()));
-        }
-        let room = rows_that_fit(height, k).saturating_sub(legend.len());
-        legend.extend(feature_rows(self.log.n_features(), room.max(1)));
-        draw_legend(&right, &legend, k)
+        self.draw_areas(&mut chart, k)?;
+        self.draw_paths(&mut chart, k)?;
+        self.draw_marks(&mut chart, k)?;
+        draw_legend(&right, &self.legend(height, k), k)
     }
+}
+
+/// The occluders and sheets of the log as drawn: outlines clipped to the
+/// image, with their legend rows.
+fn overlay_areas(
+    log: &RunLog,
+    px: &impl Fn(&vs_geom::ImagePoint) -> Option<(f64, f64)>,
+    bounds: &Rect,
+) -> Vec<Area> {
+    log.overlays
+        .iter()
+        .map(|o| {
+            let outline: Vec<(f64, f64)> = o.outline.iter().filter_map(px).collect();
+            let when = if o.t_end.is_finite() {
+                format!("{}-{} s", secs(o.t_start), secs(o.t_end))
+            } else {
+                format!("from {} s", secs(o.t_start))
+            };
+            let label = match o.kind {
+                OverlayKind::Occluder => format!("occluder, {when}"),
+                OverlayKind::Sheet => format!("sheet, {when}"),
+            };
+            Area {
+                kind: o.kind,
+                label,
+                outline: clip_polygon(&outline, bounds),
+            }
+        })
+        .collect()
+}
+
+/// Per planned horizon of the log, per feature, the planned trajectory from
+/// the feature's position at that frame.
+fn horizon_paths(
+    log: &RunLog,
+    px: &impl Fn(&vs_geom::ImagePoint) -> Option<(f64, f64)>,
+) -> Vec<Vec<Vec<(f64, f64)>>> {
+    let n = log.n_features();
+    log.horizons
+        .iter()
+        .map(|hz| {
+            let start = log.frames.iter().find(|f| f.k == hz.k);
+            (0..n)
+                .map(|i| {
+                    start
+                        .and_then(|f| px(&f.s[i]))
+                        .into_iter()
+                        .chain(hz.steps.iter().filter_map(|step| step.get(i).and_then(px)))
+                        .collect()
+                })
+                .collect()
+        })
+        .collect()
 }

@@ -277,6 +277,7 @@ impl AnalyticSensor {
 mod tests {
     use super::*;
     use rand::SeedableRng;
+    use vs_predict::Measurements;
 
     #[test]
     fn sheet_hides_points_behind_it_only() {

@@ -250,12 +250,26 @@ impl RenderedSensor {
             blobs: &self.blobs,
         };
         self.renderer.render(&scene)?;
-        // in view: the centre by the analytic rules, and the whole disk, with
-        // the one-pixel margin of `Detection::is_whole`, inside the field of
-        // view and clear of the masks (a cut dot is not a measurement)
+        self.update_in_view();
+        self.associate(k, predicted, s_true, meas)?;
+        self.maybe_sample(k);
+        Ok(())
+    }
+
+    /// Which features are in view this frame: the centre by the analytic
+    /// rules, and the whole disk, with the one-pixel margin of
+    /// `Detection::is_whole`, inside the field of view and clear of the masks
+    /// (a cut dot is not a measurement).
+    fn update_in_view(&mut self) {
         self.was_in_view.copy_from_slice(&self.in_view);
         let fov = self.fov;
-        for (i, d) in self.renderer.rendered_dots().iter().take(n).enumerate() {
+        for (i, d) in self
+            .renderer
+            .rendered_dots()
+            .iter()
+            .take(self.n)
+            .enumerate()
+        {
             let [u0, v0, u1, v1] = d.extent;
             let (x0, y0) = (u0.floor() - 1.0, v0.floor() - 1.0);
             let (x1, y1) = (u1.floor() + 2.0, v1.floor() + 2.0);
@@ -273,6 +287,20 @@ impl RenderedSensor {
             let masked = self.mask_rects.iter().any(|m| m.intersects(&touched));
             self.in_view[i] = self.ref_meas.visible()[i] && inside && !masked;
         }
+    }
+
+    /// Detects the dots in the rendered image and associates them with the
+    /// features, by both trackers: the first image around the true
+    /// projections `s_true`, then around the estimator's `predicted`
+    /// features; the chosen tracker fills `meas`, both feed their metrics.
+    fn associate(
+        &mut self,
+        k: usize,
+        predicted: FeaturesRef<'_>,
+        s_true: &[ImagePoint],
+        meas: &mut Measurements,
+    ) -> Result<(), VisionError> {
+        let n = self.n;
         let all = self.detector.detect(self.renderer.image())?;
         self.whole.clear();
         self.whole.extend(
@@ -320,7 +348,6 @@ impl RenderedSensor {
             }
             self.metrics[ti].frame(k, &self.correct, &self.in_view, &self.was_in_view);
         }
-        self.maybe_sample(k);
         Ok(())
     }
 
