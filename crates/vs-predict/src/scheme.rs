@@ -22,8 +22,11 @@
 //!
 //! In JSON: `{"prediction": "image", "correction": {"image_pose": {"iterations": 1,
 //! "tolerance": 0.0}}}` and `{"prediction": {"pose": "exact"}, ...}`. Unknown
-//! keys are refused. A scheme can also be named by [`Scheme::name`] and parsed
-//! back with [`Scheme::from_name`] (or `str::parse`).
+//! keys are refused. A scheme is also named, losslessly, by [`Scheme::name`]
+//! (`pose_pred_pose_corr`, `pose_pred_recovery_corr_tukey`,
+//! `pose_pred_pose_corr_vvs5_tol1e-12`) and parsed back with
+//! [`Scheme::from_name`] (or `str::parse`); [`Scheme::NAMED`] lists the named
+//! ones.
 
 use crate::error::{PredictError, Result};
 use serde::{Deserialize, Serialize};
@@ -128,7 +131,11 @@ impl Correction {
 }
 
 /// One prediction and one correction.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+///
+/// Written as a table of the two (the serialized form), or read from a
+/// canonical name as well ([`Self::name`]: `scheme = "pose_pred_recovery_corr"`
+/// in TOML, `"scheme": "pose_pred_pose_corr"` in JSON).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scheme {
     /// Prediction between frames.
@@ -170,23 +177,65 @@ impl Scheme {
         Self::POSE_PRED_POSE_CORR,
     ];
 
-    /// A short name for logs and bench ids: `<prediction>_pred_<correction>_corr`
-    /// with `image` or `pose` (`pose_euler` for the Euler integrator), for example
-    /// `"pose_pred_pose_corr"`. The iteration count and tolerance of (10)(11) are
-    /// not part of the name.
-    pub fn name(&self) -> &'static str {
-        match (self.prediction, self.correction.corrects_pose()) {
-            (Prediction::Image, false) => "image_pred_image_corr",
-            (Prediction::Image, true) => "image_pred_pose_corr",
-            (Prediction::Pose(PoseIntegrator::Exact), false) => "pose_pred_image_corr",
-            (Prediction::Pose(PoseIntegrator::Exact), true) => "pose_pred_pose_corr",
-            (Prediction::Pose(PoseIntegrator::Euler), false) => "pose_euler_pred_image_corr",
-            (Prediction::Pose(PoseIntegrator::Euler), true) => "pose_euler_pred_pose_corr",
+    /// The scheme's canonical name, lossless: [`Self::from_name`] is its
+    /// inverse for every scheme (with a finite tolerance). The grammar is
+    ///
+    /// `<prediction>_pred_<correction>_corr[_<robust>][_vvs<N>][_tol<T>]`
+    ///
+    /// - `<prediction>`: `image` (4)(5), `pose` (8) with the exact
+    ///   integrator, `pose_euler` (8) with the first-order one;
+    /// - `<correction>`: `image` (9), `pose` (10)(11), `recovery` (10)(11)
+    ///   with step control and closed-form (re)initialisation;
+    /// - for `pose` and `recovery` only, each part only when it is not the
+    ///   default: `_tukey` or `_huber` (the M-estimator), `_vvs<N>` (`N`
+    ///   Gauss-Newton iterations per frame, `N != 1`), `_tol<T>` (the
+    ///   early-stop tolerance in Rust's shortest round-trip exponent form,
+    ///   e.g. `1e-12`, `T != 0`).
+    ///
+    /// So the paper's four keep their names (`pose_pred_pose_corr`, ...),
+    /// and e.g. `pose_pred_recovery_corr`, `pose_pred_pose_corr_tukey`,
+    /// `pose_pred_pose_corr_vvs5_tol1e-12`. [`Self::NAMED`] lists the
+    /// named schemes.
+    pub fn name(&self) -> String {
+        let prediction = match self.prediction {
+            Prediction::Image => "image",
+            Prediction::Pose(PoseIntegrator::Exact) => "pose",
+            Prediction::Pose(PoseIntegrator::Euler) => "pose_euler",
+        };
+        let mut name = format!("{prediction}_pred_");
+        match self.correction {
+            Correction::Image => name.push_str("image_corr"),
+            Correction::ImagePose {
+                iterations,
+                tolerance,
+                robust,
+                recovery,
+            } => {
+                name.push_str(if recovery {
+                    "recovery_corr"
+                } else {
+                    "pose_corr"
+                });
+                if let Some(m) = robust {
+                    name.push('_');
+                    name.push_str(robust_name(m));
+                }
+                if iterations != 1 {
+                    name.push_str(&format!("_vvs{iterations}"));
+                }
+                // the bits, not the value: -0 is no default (and is named)
+                if tolerance.to_bits() != 0 {
+                    name.push_str(&format!("_tol{tolerance:e}"));
+                }
+            }
         }
+        name
     }
 
-    /// The scheme of a [`Self::name`] (with the paper's single iteration for
-    /// (10)(11)); `None` for an unknown name.
+    /// The scheme of a canonical [`Self::name`]; `None` for any other text
+    /// (also a parameter written at its default, such as `_vvs1`, or a
+    /// tolerance not in its shortest form, so that each scheme has one
+    /// name).
     pub fn from_name(name: &str) -> Option<Scheme> {
         let (prediction, rest) = if let Some(r) = name.strip_prefix("image_pred_") {
             (Prediction::Image, r)
@@ -197,15 +246,138 @@ impl Scheme {
         } else {
             return None;
         };
-        let correction = match rest {
-            "image_corr" => Correction::Image,
-            "pose_corr" => Correction::IMAGE_POSE,
-            _ => return None,
+        let (recovery, mut rest) = if rest == "image_corr" {
+            return Some(Scheme {
+                prediction,
+                correction: Correction::Image,
+            });
+        } else if let Some(r) = rest.strip_prefix("pose_corr") {
+            (false, r)
+        } else if let Some(r) = rest.strip_prefix("recovery_corr") {
+            (true, r)
+        } else {
+            return None;
         };
+        let mut robust = None;
+        for m in [MEstimator::Tukey, MEstimator::Huber] {
+            let after = rest
+                .strip_prefix('_')
+                .and_then(|r| r.strip_prefix(robust_name(m)));
+            if let Some(r) = after.filter(|r| r.is_empty() || r.starts_with('_')) {
+                robust = Some(m);
+                rest = r;
+                break;
+            }
+        }
+        let mut iterations = 1;
+        if let Some(r) = rest.strip_prefix("_vvs") {
+            let end = r.find('_').unwrap_or(r.len());
+            let text = &r[..end];
+            iterations = text.parse::<usize>().ok()?;
+            if iterations == 1 || iterations.to_string() != text {
+                return None;
+            }
+            rest = &r[end..];
+        }
+        let mut tolerance = 0.0;
+        if let Some(text) = rest.strip_prefix("_tol") {
+            tolerance = text.parse::<f64>().ok()?;
+            if tolerance.to_bits() == 0 || format!("{tolerance:e}") != text {
+                return None;
+            }
+            rest = "";
+        }
+        if !rest.is_empty() {
+            return None;
+        }
         Some(Scheme {
             prediction,
-            correction,
+            correction: Correction::ImagePose {
+                iterations,
+                tolerance,
+                robust,
+                recovery,
+            },
         })
+    }
+
+    /// The named schemes, as tools offer them (the Python bindings' list):
+    /// the paper's four, the Euler integrator's two, the recovery
+    /// correction after each prediction, and the robust weights on the
+    /// plain and the recovery correction after the exact pose prediction.
+    /// Each name is the scheme's [`Self::name`]; any other canonical name
+    /// (more iterations, a tolerance) parses too.
+    pub const NAMED: [(&'static str, Scheme); 13] = [
+        ("image_pred_image_corr", Self::IMAGE_PRED_IMAGE_CORR),
+        ("image_pred_pose_corr", Self::IMAGE_PRED_POSE_CORR),
+        ("pose_pred_image_corr", Self::POSE_PRED_IMAGE_CORR),
+        ("pose_pred_pose_corr", Self::POSE_PRED_POSE_CORR),
+        (
+            "pose_euler_pred_image_corr",
+            Self::pair(Prediction::Pose(PoseIntegrator::Euler), Correction::Image),
+        ),
+        (
+            "pose_euler_pred_pose_corr",
+            Self::pair(
+                Prediction::Pose(PoseIntegrator::Euler),
+                Correction::IMAGE_POSE,
+            ),
+        ),
+        (
+            "image_pred_recovery_corr",
+            Self::pair(Prediction::Image, Correction::IMAGE_POSE_RECOVERY),
+        ),
+        ("pose_pred_recovery_corr", Self::POSE_PRED_RECOVERY_CORR),
+        (
+            "pose_euler_pred_recovery_corr",
+            Self::pair(
+                Prediction::Pose(PoseIntegrator::Euler),
+                Correction::IMAGE_POSE_RECOVERY,
+            ),
+        ),
+        (
+            "pose_pred_pose_corr_tukey",
+            Self::robust(false, MEstimator::Tukey),
+        ),
+        (
+            "pose_pred_pose_corr_huber",
+            Self::robust(false, MEstimator::Huber),
+        ),
+        (
+            "pose_pred_recovery_corr_tukey",
+            Self::robust(true, MEstimator::Tukey),
+        ),
+        (
+            "pose_pred_recovery_corr_huber",
+            Self::robust(true, MEstimator::Huber),
+        ),
+    ];
+
+    /// Prediction in the pose (8), exact integrator, correction (10)(11)
+    /// with step control and closed-form (re)initialisation.
+    pub const POSE_PRED_RECOVERY_CORR: Scheme = Scheme {
+        prediction: Prediction::Pose(PoseIntegrator::Exact),
+        correction: Correction::IMAGE_POSE_RECOVERY,
+    };
+
+    const fn pair(prediction: Prediction, correction: Correction) -> Scheme {
+        Scheme {
+            prediction,
+            correction,
+        }
+    }
+
+    /// Exact pose prediction, one (10)(11) step weighted by `m`.
+    const fn robust(recovery: bool, m: MEstimator) -> Scheme {
+        Scheme {
+            prediction: Prediction::Pose(PoseIntegrator::Exact),
+            correction: Correction::ImagePose {
+                iterations: 1,
+                tolerance: 0.0,
+                robust: Some(m),
+                recovery,
+            },
+        }
     }
 
     /// Whether the scheme keeps a pose model `cMo_m` (every scheme but
@@ -246,9 +418,58 @@ impl Scheme {
     }
 }
 
+/// The table form of a [`Scheme`], as read.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields, rename = "Scheme")]
+struct SchemeTable {
+    prediction: Prediction,
+    correction: Correction,
+}
+
+impl<'de> Deserialize<'de> for Scheme {
+    /// A canonical name or the table of `prediction` and `correction`
+    /// (unknown keys refused).
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> core::result::Result<Self, D::Error> {
+        struct Form;
+        impl<'de> serde::de::Visitor<'de> for Form {
+            type Value = Scheme;
+            fn expecting(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+                f.write_str(
+                    "a scheme's name (e.g. \"pose_pred_pose_corr\") or a table of \
+                     `prediction` and `correction`",
+                )
+            }
+            fn visit_str<E: serde::de::Error>(self, s: &str) -> core::result::Result<Scheme, E> {
+                Scheme::from_name(s)
+                    .ok_or_else(|| E::invalid_value(serde::de::Unexpected::Str(s), &self))
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                map: A,
+            ) -> core::result::Result<Scheme, A::Error> {
+                let t =
+                    SchemeTable::deserialize(serde::de::value::MapAccessDeserializer::new(map))?;
+                Ok(Scheme {
+                    prediction: t.prediction,
+                    correction: t.correction,
+                })
+            }
+        }
+        d.deserialize_any(Form)
+    }
+}
+
+/// The name of an M-estimator in a scheme's name.
+fn robust_name(m: MEstimator) -> &'static str {
+    match m {
+        MEstimator::Tukey => "tukey",
+        MEstimator::Huber => "huber",
+    }
+}
+
 impl core::fmt::Display for Scheme {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        f.write_str(self.name())
+        f.write_str(&self.name())
     }
 }
 
@@ -267,6 +488,7 @@ impl core::str::FromStr for Scheme {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
 
     #[test]
     fn names_round_trip() {
@@ -280,7 +502,7 @@ mod tests {
                     prediction: p,
                     correction: c,
                 };
-                assert_eq!(Scheme::from_name(s.name()), Some(s));
+                assert_eq!(Scheme::from_name(&s.name()), Some(s));
                 assert_eq!(s.name().parse::<Scheme>(), Ok(s));
             }
         }
@@ -294,6 +516,104 @@ mod tests {
         assert!(!Scheme::IMAGE_PRED_IMAGE_CORR.keeps_pose());
         assert!(Scheme::IMAGE_PRED_POSE_CORR.keeps_pose());
         assert!(Scheme::POSE_PRED_IMAGE_CORR.keeps_pose());
+    }
+
+    fn any_scheme() -> impl Strategy<Value = Scheme> {
+        let prediction = prop_oneof![
+            Just(Prediction::Image),
+            Just(Prediction::Pose(PoseIntegrator::Exact)),
+            Just(Prediction::Pose(PoseIntegrator::Euler)),
+        ];
+        let robust = prop_oneof![
+            Just(None),
+            Just(Some(MEstimator::Tukey)),
+            Just(Some(MEstimator::Huber)),
+        ];
+        // tolerances: the default 0, round decimals, and any finite
+        // non-negative double (its shortest form must read back exactly)
+        let tolerance = prop_oneof![
+            Just(0.0),
+            Just(1e-12),
+            Just(2.5e-7),
+            (0.0..1.0f64),
+            (0u64..0x7FF0_0000_0000_0000).prop_map(f64::from_bits),
+        ];
+        let correction = prop_oneof![
+            Just(Correction::Image),
+            (
+                1..=MAX_CORRECTION_ITERATIONS,
+                tolerance,
+                robust,
+                any::<bool>()
+            )
+                .prop_map(|(iterations, tolerance, robust, recovery)| {
+                    Correction::ImagePose {
+                        iterations,
+                        tolerance,
+                        robust,
+                        recovery,
+                    }
+                }),
+        ];
+        (prediction, correction).prop_map(|(prediction, correction)| Scheme {
+            prediction,
+            correction,
+        })
+    }
+
+    proptest! {
+        /// `from_name` inverts `name` for every scheme, and `FromStr` and
+        /// `Display` are the same pair.
+        #[test]
+        fn every_name_round_trips(s in any_scheme()) {
+            let name = s.name();
+            prop_assert_eq!(Scheme::from_name(&name), Some(s), "{}", name);
+            prop_assert_eq!(name.parse::<Scheme>(), Ok(s));
+            prop_assert_eq!(s.to_string(), name);
+        }
+    }
+
+    #[test]
+    fn named_schemes_are_their_names() {
+        for (name, s) in Scheme::NAMED {
+            assert_eq!(s.name(), name);
+            assert_eq!(Scheme::from_name(name), Some(s));
+        }
+        for (i, (a, _)) in Scheme::NAMED.iter().enumerate() {
+            assert!(Scheme::NAMED[..i].iter().all(|(b, _)| a != b), "{a} twice");
+        }
+        for (s, name) in [
+            (Scheme::POSE_PRED_RECOVERY_CORR, "pose_pred_recovery_corr"),
+            (
+                Scheme {
+                    prediction: Prediction::Pose(PoseIntegrator::Exact),
+                    correction: Correction::ImagePose {
+                        iterations: 5,
+                        tolerance: 1e-12,
+                        robust: Some(MEstimator::Tukey),
+                        recovery: false,
+                    },
+                },
+                "pose_pred_pose_corr_tukey_vvs5_tol1e-12",
+            ),
+        ] {
+            assert_eq!(s.name(), name);
+        }
+        // one name per scheme: defaults written out, other spellings and
+        // trailing text are refused
+        for bad in [
+            "pose_pred_pose_corr_vvs1",
+            "pose_pred_pose_corr_tol0e0",
+            "pose_pred_pose_corr_vvs05",
+            "pose_pred_pose_corr_tol0.000000000001",
+            "pose_pred_pose_corr_tukey_huber",
+            "pose_pred_pose_corr_vvs5_tukey",
+            "pose_pred_image_corr_tukey",
+            "pose_pred_pose_corr_",
+            "pose_pred_pose_corrx",
+        ] {
+            assert_eq!(Scheme::from_name(bad), None, "{bad}");
+        }
     }
 
     #[test]
@@ -353,6 +673,19 @@ mod tests {
             serde_json::from_str::<Scheme>(&j).expect("de"),
             Scheme::POSE_PRED_POSE_CORR
         );
+        // a canonical name reads as its scheme, in TOML and JSON
+        #[derive(Deserialize)]
+        struct Named {
+            scheme: Scheme,
+        }
+        let named: Named =
+            toml::from_str("scheme = \"pose_pred_recovery_corr_tukey\"").expect("a name");
+        assert_eq!(named.scheme.name(), "pose_pred_recovery_corr_tukey");
+        assert_eq!(
+            serde_json::from_str::<Scheme>("\"image_pred_pose_corr\"").expect("a name"),
+            Scheme::IMAGE_PRED_POSE_CORR
+        );
+        assert!(toml::from_str::<Named>("scheme = \"pose_pred_pose_corr_vvs1\"").is_err());
         // unknown keys and variants are refused
         assert!(
             toml::from_str::<Scheme>("prediction = \"image\"\ncorrection = \"image\"\nx = 1")

@@ -30,8 +30,8 @@ fn campaign_with(name: &str, strategies: &[&str]) -> Campaign {
 fn bench_campaign(c: &mut Criterion) {
     let mut g = c.benchmark_group("campaign");
     // episode 3 of the bundled campaign: a reduced window and a full occlusion
-    for s in vs_sim::campaign::Strategy::NAMES {
-        let camp = campaign_with("paper-conclusion", &[s]);
+    for s in vs_sim::campaign::Strategy::ALL.map(|s| s.name()) {
+        let camp = campaign_with("paper-conclusion", &[&s]);
         g.bench_function(format!("episode/{s}"), |b| {
             b.iter(|| black_box(camp.run_episode(black_box(3)).expect("runs")))
         });

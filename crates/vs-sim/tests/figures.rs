@@ -535,6 +535,12 @@ fn inconsistent_logs_are_errors_naming_the_frame() {
 fn summary(name: &str, predicted: bool) -> RunSummary {
     RunSummary {
         name: name.into(),
+        scheme: if predicted {
+            "pose_pred_pose_corr"
+        } else {
+            "pose_pred_image_corr"
+        }
+        .into(),
         prediction: "pose_exact".into(),
         correction: if predicted { "image_pose" } else { "image" }.into(),
         rig: "free_flying".into(),

@@ -45,9 +45,9 @@ pub use sample::{
 };
 pub use spec::{
     CampaignSpec, CompareSpec, Coverage, ModelErrorSpec, NoiseRangeSpec, OcclusionSpec,
-    PoseRangeSpec, Range, Subset, SuccessSpec, VvsSpec, WindowSpec,
+    PoseRangeSpec, Range, Subset, SuccessSpec, WindowSpec,
 };
-pub use strategy::Strategy;
+pub use strategy::{Strategy, StrategyScheme, VvsSpec};
 
 use crate::error::SimError;
 use std::path::{Path, PathBuf};

@@ -11,7 +11,7 @@ use crate::error::SimError;
 use crate::report::atomic::{
     MARKER, Staging, write_file_atomic, write_file_atomic_with, write_json,
 };
-use crate::scenario::limits::{MAX_DURATION_BINS, MAX_EPISODES};
+use crate::scenario::limits::{MAX_DURATION_BINS, MAX_EPISODES, MAX_ITEMS};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -188,121 +188,11 @@ pub fn merge(inputs: &[PathBuf]) -> Result<(CampaignMeta, Vec<EpisodeRow>), SimE
             key: key.to_string(),
             reason,
         };
-        // what the meta claims sizes what merge allocates: bound it as a
-        // campaign file is bounded
-        if !(1..=MAX_EPISODES).contains(&m.episodes) {
-            return Err(bad(
-                "episodes",
-                format!("{} (must be >= 1 and <= {MAX_EPISODES})", m.episodes),
-            ));
-        }
-        if !(1..=MAX_DURATION_BINS).contains(&m.duration_bins) {
-            return Err(bad(
-                "duration_bins",
-                format!(
-                    "{} (must be >= 1 and <= {MAX_DURATION_BINS})",
-                    m.duration_bins
-                ),
-            ));
-        }
-        if m.strategies.is_empty() || m.strategies.len() > Strategy::NAMES.len() {
-            return Err(bad(
-                "strategies",
-                format!(
-                    "{} strategies (1 to {})",
-                    m.strategies.len(),
-                    Strategy::NAMES.len()
-                ),
-            ));
-        }
-        if let Some(s) = m
-            .strategies
-            .iter()
-            .find(|s| Strategy::from_name(s).is_none())
-        {
-            return Err(bad("strategies", format!("unknown strategy `{s}`")));
-        }
+        check_meta(&m, &bad)?;
         if let Some(first) = &meta {
-            if m.name != first.name {
-                return Err(bad(
-                    "name",
-                    format!("`{}`, other shards are `{}`", m.name, first.name),
-                ));
-            }
-            if m.seed != first.seed {
-                return Err(bad(
-                    "seed",
-                    format!("{}, other shards have {}", m.seed, first.seed),
-                ));
-            }
-            if m.episodes != first.episodes {
-                return Err(bad(
-                    "episodes",
-                    format!("{}, other shards have {}", m.episodes, first.episodes),
-                ));
-            }
-            if m.strategies != first.strategies {
-                return Err(bad(
-                    "strategies",
-                    format!(
-                        "{:?}, other shards have {:?}",
-                        m.strategies, first.strategies
-                    ),
-                ));
-            }
-            if m.duration_range != first.duration_range
-                || m.duration_bins != first.duration_bins
-                || m.comparisons != first.comparisons
-                || m.success != first.success
-            {
-                return Err(bad(
-                    "duration_range",
-                    "bins, success rule or comparisons differ from the other shards'".to_string(),
-                ));
-            }
-            if m.definition != first.definition {
-                return Err(bad(
-                    "definition",
-                    format!(
-                        "{}, other shards have {}: the campaigns differ (a key of the \
-                         campaign file such as max_frames, eps or the model ranges, or \
-                         the base scenario)",
-                        m.definition, first.definition
-                    ),
-                ));
-            }
+            check_agree(&m, first, &bad)?;
         }
-        for_each_row(&csv_path, |r| {
-            if !m.strategies.contains(&r.strategy) {
-                return Err(SimError::Invalid {
-                    path: csv_path.clone(),
-                    key: "strategy".to_string(),
-                    reason: format!(
-                        "episode {}: `{}` is not a campaign strategy",
-                        r.episode, r.strategy
-                    ),
-                });
-            }
-            if r.episode >= m.episodes {
-                return Err(SimError::Invalid {
-                    path: csv_path.clone(),
-                    key: "episode".to_string(),
-                    reason: format!("{} (the campaign has {} episodes)", r.episode, m.episodes),
-                });
-            }
-            if !seen.insert((r.episode, r.strategy.clone())) {
-                return Err(SimError::Invalid {
-                    path: csv_path.clone(),
-                    key: "episode".to_string(),
-                    reason: format!(
-                        "episode {} with strategy `{}` is in more than one input",
-                        r.episode, r.strategy
-                    ),
-                });
-            }
-            rows.push(r);
-            Ok(())
-        })?;
+        read_shard_rows(&csv_path, &m, &mut seen, &mut rows)?;
         meta.get_or_insert(m);
     }
     let Some(mut meta) = meta else {
@@ -341,4 +231,135 @@ pub fn merge(inputs: &[PathBuf]) -> Result<(CampaignMeta, Vec<EpisodeRow>), SimE
     rows.sort_by_key(|r| (r.episode, order(&r.strategy)));
     meta.shard = [1, 1];
     Ok((meta, rows))
+}
+
+/// How a check names a key of a shard's `campaign.json` and says why.
+type Bad<'a> = dyn Fn(&str, String) -> SimError + 'a;
+
+/// A shard's meta within the bounds of a campaign file: what it claims sizes
+/// what merge allocates.
+fn check_meta(m: &CampaignMeta, bad: &Bad<'_>) -> Result<(), SimError> {
+    if !(1..=MAX_EPISODES).contains(&m.episodes) {
+        return Err(bad(
+            "episodes",
+            format!("{} (must be >= 1 and <= {MAX_EPISODES})", m.episodes),
+        ));
+    }
+    if !(1..=MAX_DURATION_BINS).contains(&m.duration_bins) {
+        return Err(bad(
+            "duration_bins",
+            format!(
+                "{} (must be >= 1 and <= {MAX_DURATION_BINS})",
+                m.duration_bins
+            ),
+        ));
+    }
+    if m.strategies.is_empty() || m.strategies.len() > MAX_ITEMS {
+        return Err(bad(
+            "strategies",
+            format!("{} strategies (1 to {MAX_ITEMS})", m.strategies.len()),
+        ));
+    }
+    if let Some(s) = m
+        .strategies
+        .iter()
+        .find(|s| Strategy::from_name(s).is_none())
+    {
+        return Err(bad("strategies", format!("unknown strategy `{s}`")));
+    }
+    Ok(())
+}
+
+/// A shard's meta agrees with the first shard's.
+fn check_agree(m: &CampaignMeta, first: &CampaignMeta, bad: &Bad<'_>) -> Result<(), SimError> {
+    if m.name != first.name {
+        return Err(bad(
+            "name",
+            format!("`{}`, other shards are `{}`", m.name, first.name),
+        ));
+    }
+    if m.seed != first.seed {
+        return Err(bad(
+            "seed",
+            format!("{}, other shards have {}", m.seed, first.seed),
+        ));
+    }
+    if m.episodes != first.episodes {
+        return Err(bad(
+            "episodes",
+            format!("{}, other shards have {}", m.episodes, first.episodes),
+        ));
+    }
+    if m.strategies != first.strategies {
+        return Err(bad(
+            "strategies",
+            format!(
+                "{:?}, other shards have {:?}",
+                m.strategies, first.strategies
+            ),
+        ));
+    }
+    if m.duration_range != first.duration_range
+        || m.duration_bins != first.duration_bins
+        || m.comparisons != first.comparisons
+        || m.success != first.success
+    {
+        return Err(bad(
+            "duration_range",
+            "bins, success rule or comparisons differ from the other shards'".to_string(),
+        ));
+    }
+    if m.definition != first.definition {
+        return Err(bad(
+            "definition",
+            format!(
+                "{}, other shards have {}: the campaigns differ (a key of the \
+                 campaign file such as max_frames, eps or the model ranges, or \
+                 the base scenario)",
+                m.definition, first.definition
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Reads a shard's rows into `rows`: each of a campaign strategy and
+/// episode, and none seen before (`seen`).
+fn read_shard_rows(
+    csv_path: &Path,
+    m: &CampaignMeta,
+    seen: &mut BTreeSet<(usize, String)>,
+    rows: &mut Vec<EpisodeRow>,
+) -> Result<(), SimError> {
+    for_each_row(csv_path, |r| {
+        if !m.strategies.contains(&r.strategy) {
+            return Err(SimError::Invalid {
+                path: csv_path.to_path_buf(),
+                key: "strategy".to_string(),
+                reason: format!(
+                    "episode {}: `{}` is not a campaign strategy",
+                    r.episode, r.strategy
+                ),
+            });
+        }
+        if r.episode >= m.episodes {
+            return Err(SimError::Invalid {
+                path: csv_path.to_path_buf(),
+                key: "episode".to_string(),
+                reason: format!("{} (the campaign has {} episodes)", r.episode, m.episodes),
+            });
+        }
+        if !seen.insert((r.episode, r.strategy.clone())) {
+            return Err(SimError::Invalid {
+                path: csv_path.to_path_buf(),
+                key: "episode".to_string(),
+                reason: format!(
+                    "episode {} with strategy `{}` is in more than one input",
+                    r.episode, r.strategy
+                ),
+            });
+        }
+        rows.push(r);
+        Ok(())
+    })
 }

@@ -277,6 +277,7 @@ impl Campaign {
 fn failed_summary(sim: &Simulation, e: &SimError) -> RunSummary {
     RunSummary {
         name: sim.name.clone(),
+        scheme: sim.scenario().scheme.name(),
         prediction: String::new(),
         correction: String::new(),
         rig: sim.scenario().rig.kind().to_string(),

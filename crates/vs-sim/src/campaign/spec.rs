@@ -4,9 +4,12 @@
 //! The format is documented in `docs/campaign.md`; unknown keys are refused and
 //! every error names the file and the key.
 
-use crate::campaign::strategy::Strategy;
+use crate::campaign::strategy::{Strategy, VvsSpec};
 use crate::error::SimError;
 use crate::scenario::Scenario;
+use crate::scenario::limits::{
+    MAX_CORRECTION_ITERATIONS, MAX_DURATION_BINS, MAX_EPISODES, MAX_FRAMES, MAX_ITEMS,
+};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -34,8 +37,9 @@ pub struct CampaignSpec {
     /// Campaign seed: episode `k` draws everything from a stream keyed by
     /// `(seed, k)` only.
     pub seed: u64,
-    /// The strategies run on every episode, in table order (names in
-    /// [`Strategy::NAMES`]); at least one, no repeats.
+    /// The strategies run on every episode, in table order (names of
+    /// [`Strategy::name`]: the named [`Strategy::ALL`] or compositions); at
+    /// least one, no repeats.
     pub strategies: Vec<String>,
     /// Frames per episode at most (the base's `stop.max_iterations` is replaced).
     /// Default 1000.
@@ -84,26 +88,6 @@ fn default_max_frames() -> usize {
 
 fn default_bins() -> usize {
     8
-}
-
-/// Iterated VVS correction: (10)(11) repeated up to `iterations` times per frame.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct VvsSpec {
-    /// Gauss-Newton iterations per frame (>= 1). Default 5.
-    pub iterations: usize,
-    /// RMS reprojection residual below which the iterations stop (normalized,
-    /// >= 0). Default 1e-12.
-    pub tolerance: f64,
-}
-
-impl Default for VvsSpec {
-    fn default() -> Self {
-        Self {
-            iterations: 5,
-            tolerance: 1e-12,
-        }
-    }
 }
 
 /// The campaign's `[stop]` table: stop-rule options that replace the base
@@ -366,13 +350,23 @@ impl CampaignSpec {
             .collect()
     }
 
-    /// Checks every key against its documented domain.
+    /// Checks every key against its documented domain, table by table.
     pub fn validate(&self, path: &Path) -> Result<(), SimError> {
         let bad = |key: &str, reason: String| SimError::Invalid {
             path: path.to_path_buf(),
             key: key.to_string(),
             reason,
         };
+        self.check_name(&bad, path)?;
+        self.check_strategies(&bad)?;
+        self.check_stop(&bad)?;
+        self.check_vvs(&bad)?;
+        self.check_draws(&bad)?;
+        self.check_tables(&bad)
+    }
+
+    /// The name (or the file's stem) and the number of episodes.
+    fn check_name(&self, bad: &Bad<'_>, path: &Path) -> Result<(), SimError> {
         if let Err(reason) = crate::scenario::limits::check_name(&self.campaign_name(path)) {
             let key = if self.name.is_some() {
                 "name"
@@ -381,25 +375,35 @@ impl CampaignSpec {
             };
             return Err(bad(key, reason));
         }
-        use crate::scenario::limits::{
-            MAX_CORRECTION_ITERATIONS, MAX_DURATION_BINS, MAX_EPISODES, MAX_FRAMES,
-        };
         if !(1..=MAX_EPISODES).contains(&self.episodes) {
             return Err(bad(
                 "episodes",
                 format!("{} (must be >= 1 and <= {MAX_EPISODES})", self.episodes),
             ));
         }
+        Ok(())
+    }
+
+    /// `strategies`: at least one, every name a strategy's, no repeats.
+    fn check_strategies(&self, bad: &Bad<'_>) -> Result<(), SimError> {
         if self.strategies.is_empty() {
             return Err(bad("strategies", "no strategy".to_string()));
+        }
+        if self.strategies.len() > MAX_ITEMS {
+            return Err(bad(
+                "strategies",
+                format!("{} strategies (at most {MAX_ITEMS})", self.strategies.len()),
+            ));
         }
         for (i, s) in self.strategies.iter().enumerate() {
             if Strategy::from_name(s).is_none() {
                 return Err(bad(
                     &format!("strategies[{i}]"),
                     format!(
-                        "unknown strategy `{s}`, expected one of {}",
-                        Strategy::NAMES.join(", ")
+                        "unknown strategy `{s}`, expected one of {}, or a scheme's name \
+                         (e.g. `pose_pred_recovery_corr_tukey`) with `+drop`, `+weight` \
+                         or `+mpc`",
+                        Strategy::ALL.map(|s| s.name()).join(", ")
                     ),
                 ));
             }
@@ -410,6 +414,11 @@ impl CampaignSpec {
                 ));
             }
         }
+        Ok(())
+    }
+
+    /// `max_frames` and `eps`.
+    fn check_stop(&self, bad: &Bad<'_>) -> Result<(), SimError> {
         if !(1..=MAX_FRAMES).contains(&self.max_frames) {
             return Err(bad(
                 "max_frames",
@@ -421,6 +430,11 @@ impl CampaignSpec {
                 return Err(bad("eps", format!("{eps} (must be finite and > 0)")));
             }
         }
+        Ok(())
+    }
+
+    /// `[vvs]`.
+    fn check_vvs(&self, bad: &Bad<'_>) -> Result<(), SimError> {
         if !(1..=MAX_CORRECTION_ITERATIONS).contains(&self.vvs.iterations) {
             return Err(bad(
                 "vvs.iterations",
@@ -436,6 +450,11 @@ impl CampaignSpec {
                 format!("{} (must be finite and >= 0)", self.vvs.tolerance),
             ));
         }
+        Ok(())
+    }
+
+    /// `[success]` and the ranges the episodes draw from: `[pose]`, `[model]`, `[window]`, `[occlusion]`, `[noise]`.
+    fn check_draws(&self, bad: &Bad<'_>) -> Result<(), SimError> {
         for (key, v) in [
             ("success.pose_m", self.success.pose_m),
             ("success.pose_rad", self.success.pose_rad),
@@ -476,7 +495,7 @@ impl CampaignSpec {
                 None,
             ),
         ] {
-            check_range(&bad, key, r, min)?;
+            check_range(bad, key, r, min)?;
         }
         {
             use crate::scenario::limits::{
@@ -523,6 +542,11 @@ impl CampaignSpec {
                 return Err(bad(key, format!("{p} (must be in [0, 1])")));
             }
         }
+        Ok(())
+    }
+
+    /// `duration_bins` and `[[compare]]` (between two of the strategies).
+    fn check_tables(&self, bad: &Bad<'_>) -> Result<(), SimError> {
         if !(1..=MAX_DURATION_BINS).contains(&self.duration_bins) {
             return Err(bad(
                 "duration_bins",
@@ -632,3 +656,6 @@ fn check_range(
     }
     Ok(())
 }
+
+/// How a check names a key and says why its value is refused.
+type Bad<'a> = dyn Fn(&str, String) -> SimError + 'a;

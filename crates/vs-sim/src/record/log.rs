@@ -256,6 +256,10 @@ fn fmt(v: f64) -> String {
 pub struct RunSummary {
     /// Run name.
     pub name: String,
+    /// The estimator's scheme by its lossless name (vs-predict's
+    /// `Scheme::name`, e.g. `pose_pred_recovery_corr`), the name a scenario's
+    /// `[scheme]` and the Python bindings take back.
+    pub scheme: String,
     /// Prediction scheme (`image`, `pose_exact`, `pose_euler`).
     pub prediction: String,
     /// Correction scheme (`image`, `image_pose`).

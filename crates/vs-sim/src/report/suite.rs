@@ -128,7 +128,7 @@ pub(crate) fn wrap(text: &str, width: usize, indent: usize) -> String {
 /// ```
 /// use vs_sim::{RunOutcome, RunSummary};
 /// let run = RunSummary {
-///     name: "fig3".into(), prediction: "pose_exact".into(), correction: "image_pose".into(),
+///     name: "fig3".into(), scheme: "pose_pred_pose_corr".into(), prediction: "pose_exact".into(), correction: "image_pose".into(),
 ///     rig: "free_flying".into(), converged: false, outcome: RunOutcome::IterationLimit,
 ///     frames: 412, final_error: 3.2e-5, final_true_error: Some(3.2e-5), final_pose_error_m: 1.1e-5,
 ///     final_pose_error_rad: 2.0e-5, max_prediction_error_px: Some(0.8),
@@ -410,6 +410,7 @@ fn run_section(h: &mut String, page: &RunPage) {
     let field = |h: &mut String, k: &str, v: String| {
         let _ = writeln!(h, "<dt>{}</dt><dd>{}</dd>", html(k), html(&v));
     };
+    field(h, "scheme", r.scheme.clone());
     field(h, "prediction", r.prediction.clone());
     field(h, "correction", r.correction.clone());
     field(h, "rig", r.rig.clone());
@@ -479,6 +480,7 @@ mod tests {
     fn run(name: &str, pred_err: Option<f64>) -> RunSummary {
         RunSummary {
             name: name.into(),
+            scheme: "image_pred_image_corr".into(),
             prediction: "image".into(),
             correction: "image".into(),
             rig: "eye_in_hand".into(),

@@ -63,6 +63,7 @@ impl Simulation {
         let scheme = self.estimator.scheme();
         let summary = RunSummary {
             name: self.name.clone(),
+            scheme: scheme.name(),
             prediction: match scheme.prediction {
                 Prediction::Image => "image".to_string(),
                 Prediction::Pose(vs_predict::PoseIntegrator::Exact) => "pose_exact".to_string(),
