@@ -237,7 +237,7 @@ impl Simulation {
     ///
     /// The estimator refusing the initial model, or the sink's error (a
     /// write error naming the file). Failures inside the loop end the run
-    /// with [`RunOutcome::Failed`], not an error.
+    /// with [`crate::record::outcome::RunOutcome::Failed`], not an error.
     pub fn run_with(&self, sink: &mut dyn FrameSink) -> Result<RunOutput, SimError> {
         let mut data = SimulationData::new(self)?;
         while let Some(frame) = self.step(&mut data)? {
