@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # Sets up the Python side on a fresh Debian machine: the Debian packages of
 # MuJoCo's offscreen rendering (EGL on Mesa), a virtual environment with numpy,
-# mujoco, matplotlib and pytest, and the vservo bindings built by maturin from
-# crates/vs-py. Then checks that MuJoCo renders offscreen with MUJOCO_GL=egl.
+# mujoco, matplotlib, pytest, hypothesis (the property tests of the argument
+# conversions) and mypy (its stubtest checks the type stubs against the
+# module), and the vservo bindings built by maturin from crates/vs-py. Then
+# checks that MuJoCo renders offscreen with MUJOCO_GL=egl.
 #
 #   scripts/setup-python.sh                 # venv in .venv
 #   VSERVO_VENV=/path/venv scripts/setup-python.sh
@@ -53,8 +55,8 @@ if [ ! -x "$venv/bin/python" ]; then
   "$python" -m venv "$venv"
 fi
 pip=("$venv/bin/python" -m pip --disable-pip-version-check -q)
-echo "== pip: numpy mujoco matplotlib pytest"
-"${pip[@]}" install "numpy>=1.24" "mujoco>=3.1" "matplotlib>=3.7" "pytest>=7"
+echo "== pip: numpy mujoco matplotlib pytest hypothesis mypy"
+"${pip[@]}" install "numpy>=1.24" "mujoco>=3.1" "matplotlib>=3.7" "pytest>=7" "hypothesis>=6" "mypy>=1.10"
 if [ "$toolbox" -eq 1 ]; then
   echo "== pip: machinevision-toolbox-python"
   "${pip[@]}" install machinevision-toolbox-python

@@ -8,7 +8,8 @@
 //! got.
 
 use crate::errors::{IntoPy, shape_error};
-use nalgebra::Matrix4;
+use crate::limits::{MAX_DISTANCE, MAX_FEATURES, bounded};
+use nalgebra::{Matrix4, Point3};
 use numpy::{
     PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
     PyReadonlyArrayDyn, PyUntypedArray, PyUntypedArrayMethods,
@@ -210,6 +211,33 @@ pub fn f64_fixed<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult
     let mut out = [0.0; N];
     copy_1d(&a, &mut out);
     Ok(out)
+}
+
+/// (N, 3) float64 target points, `1 <= N <=` [`MAX_FEATURES`], each
+/// coordinate finite and at most [`MAX_DISTANCE`] in magnitude.
+pub fn points3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<Point3<f64>>> {
+    let a = f64_2d(obj, name, Dim::Any("N"), Dim::Is(3))?;
+    let v = a.as_array();
+    feature_count(name, v.nrows())?;
+    (0..v.nrows())
+        .map(|i| {
+            for j in 0..3 {
+                bounded(&format!("{name}[{i}, {j}]"), v[(i, j)], MAX_DISTANCE)?;
+            }
+            Ok(Point3::new(v[(i, 0)], v[(i, 1)], v[(i, 2)]))
+        })
+        .collect()
+}
+
+/// `InvalidValueError` unless `1 <= n <=` [`MAX_FEATURES`].
+pub fn feature_count(name: &str, n: usize) -> PyResult<()> {
+    if (1..=MAX_FEATURES).contains(&n) {
+        Ok(())
+    } else {
+        Err(crate::errors::value_error(format!(
+            "{name}: {n} features (1 to {MAX_FEATURES})"
+        )))
+    }
 }
 
 /// A twist `(vx, vy, vz, wx, wy, wz)` (m/s, rad/s).

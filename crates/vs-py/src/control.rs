@@ -1,9 +1,10 @@
 //! vs-control for Python: tasks, the stop rule and the IBVS law (14)/(15).
 
-use crate::arrays::{Dim, bool_1d, copy_1d, f64_1d, f64_2d, pose};
+use crate::arrays::{Dim, bool_1d, copy_1d, f64_1d, f64_2d, feature_count, points3, pose};
 use crate::errors::{IntoPy, value_error};
 use crate::geom::PyCamera;
-use crate::predict::{PyEstimator, points3};
+use crate::limits::{Int, MAX_DISTANCE, MAX_NORMALIZED, bounded, finite_result};
+use crate::predict::PyEstimator;
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
@@ -27,6 +28,7 @@ impl PyTask {
     fn new(s_star: &Bound<'_, PyAny>, z_star: &Bound<'_, PyAny>) -> PyResult<Self> {
         let s = f64_2d(s_star, "s_star", Dim::Any("N"), Dim::Is(2))?;
         let n = s.as_array().nrows();
+        feature_count("s_star", n)?;
         let z = f64_1d(z_star, "z_star", Dim::Is(n))?;
         let v = s.as_array();
         let mut z_star = vec![0.0; n];
@@ -71,6 +73,21 @@ impl PyTask {
     fn __len__(&self) -> usize {
         self.inner.len()
     }
+
+    fn __repr__(&self) -> String {
+        let z = &self.inner.z_star;
+        let (lo, hi) = z
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            });
+        format!(
+            "Task(n_features={}, z_star in [{}, {}] m)",
+            self.inner.len(),
+            py_float(lo),
+            py_float(hi)
+        )
+    }
 }
 
 /// When a task is done and when the run stops: `||e|| < eps` for `frames`
@@ -86,18 +103,21 @@ pub struct PyStopRule {
 #[pymethods]
 impl PyStopRule {
     #[new]
-    #[pyo3(signature = (eps=1e-5, frames=5, max_iterations=10_000, diverge_above=10.0, require_measured=false))]
+    #[pyo3(signature = (eps=1e-5, frames=Int::new(5), max_iterations=Int::new(10_000), diverge_above=10.0, require_measured=false))]
+    #[pyo3(
+        text_signature = "(eps=1e-05, frames=5, max_iterations=10000, diverge_above=10.0, require_measured=False)"
+    )]
     fn new(
         eps: f64,
-        frames: usize,
-        max_iterations: usize,
+        frames: Int,
+        max_iterations: Int,
         diverge_above: f64,
         require_measured: bool,
     ) -> PyResult<Self> {
         let inner = StopRule {
             eps,
-            frames,
-            max_iterations,
+            frames: frames.count("frames")?,
+            max_iterations: max_iterations.count("max_iterations")?,
             diverge_above,
             require_measured,
         };
@@ -129,6 +149,32 @@ impl PyStopRule {
     #[getter]
     fn require_measured(&self) -> bool {
         self.inner.require_measured
+    }
+
+    fn __repr__(&self) -> String {
+        let r = &self.inner;
+        format!(
+            "StopRule(eps={}, frames={}, max_iterations={}, diverge_above={}, require_measured={})",
+            py_float(r.eps),
+            r.frames,
+            r.max_iterations,
+            py_float(r.diverge_above),
+            if r.require_measured { "True" } else { "False" }
+        )
+    }
+}
+
+/// A float as Python writes it: `inf`, `nan`, and `1e-05` rather than Rust's
+/// `0.00001`.
+fn py_float(v: f64) -> String {
+    if v.is_nan() {
+        "nan".to_string()
+    } else if v.is_infinite() {
+        if v > 0.0 { "inf" } else { "-inf" }.to_string()
+    } else if v.abs() > 0.0 && (v.abs() < 1e-4 || v.abs() >= 1e16) {
+        format!("{v:e}")
+    } else {
+        format!("{v:?}")
     }
 }
 
@@ -287,7 +333,10 @@ pub struct PyIbvs {
 #[pymethods]
 impl PyIbvs {
     #[new]
-    #[pyo3(signature = (tasks, *, gain=None, interaction="desired", missing="predict", rcond=None, mu=None, v_max=1.0, w_max=core::f64::consts::FRAC_PI_2, continuity_mu=None, min_points=3, camera=None, weight_window=None, weight_border=20.0, stop=None))]
+    #[pyo3(signature = (tasks, *, gain=None, interaction="desired", missing="predict", rcond=None, mu=None, v_max=1.0, w_max=core::f64::consts::FRAC_PI_2, continuity_mu=None, min_points=Int::new(3), camera=None, weight_window=None, weight_border=20.0, stop=None))]
+    #[pyo3(
+        text_signature = "(tasks, *, gain=None, interaction='desired', missing='predict', rcond=None, mu=None, v_max=1.0, w_max=1.5707963267948966, continuity_mu=None, min_points=3, camera=None, weight_window=None, weight_border=20.0, stop=None)"
+    )]
     // The Python constructor's keyword arguments: pyo3 maps each keyword to one
     // parameter, so the signature is the Python API (a struct would hide the
     // keywords from Python's help and from its error messages).
@@ -302,7 +351,7 @@ impl PyIbvs {
         v_max: f64,
         w_max: f64,
         continuity_mu: Option<f64>,
-        min_points: usize,
+        min_points: Int,
         camera: Option<PyRef<'_, PyCamera>>,
         weight_window: Option<&Bound<'_, PyAny>>,
         weight_border: f64,
@@ -359,7 +408,7 @@ impl PyIbvs {
             weight_window,
             camera: camera.map(|c| c.inner).unwrap_or_default(),
             weight_border,
-            min_points,
+            min_points: min_points.count("min_points")?,
         };
         let stop = stop.map(|s| s.inner).unwrap_or_default();
         let ibvs = Ibvs::new(config, tasks, stop).py_err()?;
@@ -410,12 +459,24 @@ impl PyIbvs {
             let m = bool_1d(&tuple.get_item(2)?, "measured", Dim::Is(n))?;
             let (x, y, zb, mb) = self.buffer.view_mut().into_parts();
             let sv = s.as_array();
+            copy_1d(&z, zb);
+            copy_1d(&m, mb);
             for i in 0..n {
                 x[i] = sv[(i, 0)];
                 y[i] = sv[(i, 1)];
+                // NaN and inf are the law's to refuse (with its own
+                // message); finite values are bounded so that the error
+                // and the interaction matrix cannot overflow
+                for (what, v, max) in [
+                    ("s", x[i], MAX_NORMALIZED),
+                    ("s", y[i], MAX_NORMALIZED),
+                    ("z", zb[i], MAX_DISTANCE),
+                ] {
+                    if v.is_finite() {
+                        bounded(&format!("{what}[{i}]"), v, max)?;
+                    }
+                }
             }
-            copy_1d(&z, zb);
-            copy_1d(&m, mb);
             self.ibvs
                 .control(&mut self.data, self.buffer.view(), t, mount)
         } else {
@@ -423,9 +484,13 @@ impl PyIbvs {
                 "features: an Estimator or a tuple (s, z, measured)",
             ));
         };
-        Ok(PyControlOutput {
-            inner: out.py_err()?,
-        })
+        let out = out.py_err()?;
+        let mut values = [0.0; 8];
+        values[..6].copy_from_slice(out.twist.to_vector6().as_slice());
+        values[6] = out.error_norm;
+        values[7] = out.saturation;
+        finite_result("control", &values)?;
+        Ok(PyControlOutput { inner: out })
     }
 
     /// Starts the task sequence again (first task, iteration 0).
@@ -455,5 +520,18 @@ impl PyIbvs {
     #[getter]
     fn weights<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_slice(py, self.data.weights())
+    }
+
+    fn __repr__(&self) -> String {
+        let c = self.ibvs.config();
+        // the enums' names are the Python keywords, lower-cased
+        format!(
+            "Ibvs(n_features={}, n_tasks={}, interaction='{}', missing='{}', iteration={})",
+            self.ibvs.n_features(),
+            self.ibvs.n_tasks(),
+            format!("{:?}", c.interaction).to_ascii_lowercase(),
+            format!("{:?}", c.missing).to_ascii_lowercase(),
+            self.data.iteration()
+        )
     }
 }

@@ -1,8 +1,11 @@
 //! vs-geom for Python: the pinhole camera, the projection of target points and
 //! the SE(3) exponential and logarithm.
 
-use crate::arrays::{Dim, f64_2d, pose, pose_out, twist, twist_out};
+use crate::arrays::{Dim, f64_2d, points3, pose, pose_out, twist, twist_out};
 use crate::errors::{IntoPy, value_error};
+use crate::limits::{
+    FOCAL_RANGE, Int, MAX_IMAGE_SIDE, MAX_NORMALIZED, MAX_PIXELS, bounded, finite_result,
+};
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use vs_geom::{CameraIntrinsics, ImagePoint, Pixel, Twist};
@@ -11,9 +14,9 @@ use vs_geom::{CameraIntrinsics, ImagePoint, Pixel, Twist};
 /// image size.
 ///
 /// Args:
-///     px, py: focal length over pixel width / height (pixels, > 0).
-///     u0, v0: principal point (pixels).
-///     width, height: image size (pixels, > 0).
+///     px, py: focal length over pixel width / height (pixels, 1e-3 to 1e6).
+///     u0, v0: principal point (pixels, magnitude at most 1e9).
+///     width, height: image size (pixels, 1 to 65536).
 #[pyclass(module = "vservo", frozen, name = "Camera")]
 #[derive(Clone, Debug)]
 pub struct PyCamera {
@@ -23,8 +26,22 @@ pub struct PyCamera {
 #[pymethods]
 impl PyCamera {
     #[new]
-    #[pyo3(signature = (px=800.0, py=800.0, u0=320.0, v0=240.0, width=640, height=480))]
-    fn new(px: f64, py: f64, u0: f64, v0: f64, width: u32, height: u32) -> PyResult<Self> {
+    #[pyo3(signature = (px=800.0, py=800.0, u0=320.0, v0=240.0, width=Int::new(640), height=Int::new(480)))]
+    #[pyo3(text_signature = "(px=800.0, py=800.0, u0=320.0, v0=240.0, width=640, height=480)")]
+    fn new(px: f64, py: f64, u0: f64, v0: f64, width: Int, height: Int) -> PyResult<Self> {
+        let side = u64::from(MAX_IMAGE_SIDE);
+        let width: u32 = width.get("width", 1, side)?;
+        let height: u32 = height.get("height", 1, side)?;
+        let (lo, hi) = FOCAL_RANGE;
+        for (what, f) in [("px", px), ("py", py)] {
+            if !(lo..=hi).contains(&f) {
+                return Err(value_error(format!(
+                    "{what} = {f}: the focal length must lie in {lo:e}..={hi:e} pixels"
+                )));
+            }
+        }
+        bounded("u0", u0, MAX_PIXELS)?;
+        bounded("v0", v0, MAX_PIXELS)?;
         Ok(Self {
             inner: CameraIntrinsics::new(px, py, u0, v0, width, height).py_err()?,
         })
@@ -62,6 +79,10 @@ impl PyCamera {
     }
 
     /// Normalized coordinates (N, 2) to pixels (N, 2).
+    ///
+    /// Raises:
+    ///     InvalidValueError: a coordinate non-finite or above 1e6 in
+    ///         magnitude.
     fn to_pixels<'py>(
         &self,
         py: Python<'py>,
@@ -74,6 +95,8 @@ impl PyCamera {
             let mut w = out.readwrite();
             let mut o = w.as_array_mut();
             for i in 0..v.nrows() {
+                bounded(&format!("s[{i}, 0]"), v[(i, 0)], MAX_NORMALIZED)?;
+                bounded(&format!("s[{i}, 1]"), v[(i, 1)], MAX_NORMALIZED)?;
                 let p = self.inner.to_pixel(&ImagePoint::new(v[(i, 0)], v[(i, 1)]));
                 o[(i, 0)] = p.u;
                 o[(i, 1)] = p.v;
@@ -83,6 +106,10 @@ impl PyCamera {
     }
 
     /// Pixels (N, 2) to normalized coordinates (N, 2).
+    ///
+    /// Raises:
+    ///     InvalidValueError: a coordinate non-finite or above 1e9 in
+    ///         magnitude.
     fn to_normalized<'py>(
         &self,
         py: Python<'py>,
@@ -95,6 +122,8 @@ impl PyCamera {
             let mut w = out.readwrite();
             let mut o = w.as_array_mut();
             for i in 0..v.nrows() {
+                bounded(&format!("uv[{i}, 0]"), v[(i, 0)], MAX_PIXELS)?;
+                bounded(&format!("uv[{i}, 1]"), v[(i, 1)], MAX_PIXELS)?;
                 let s = self.inner.to_normalized(&Pixel::new(v[(i, 0)], v[(i, 1)]));
                 o[(i, 0)] = s.x;
                 o[(i, 1)] = s.y;
@@ -131,11 +160,14 @@ pub fn project<'py>(
     o_points: &Bound<'py, PyAny>,
 ) -> PyResult<crate::arrays::Projected<'py>> {
     let m = pose(c_m_o, "c_m_o")?;
-    let pts = crate::predict::points3(o_points, "o_points")?;
+    let pts = points3(o_points, "o_points")?;
     let n = pts.len();
     let mut s = vec![ImagePoint::default(); n];
     let mut z = vec![0.0; n];
     vs_geom::project_points(&m, &pts, &mut s, &mut z).py_err()?;
+    for (i, p) in s.iter().enumerate() {
+        finite_result(&format!("project: point {i}"), &[p.x, p.y, z[i]])?;
+    }
     let s_out = PyArray2::<f64>::zeros(py, [n, 2], false);
     {
         let mut w = s_out.readwrite();
@@ -151,6 +183,10 @@ pub fn project<'py>(
 /// The SE(3) exponential: the displacement `exp(dt v^)` (4 x 4) of a constant
 /// twist `v = (vx, vy, vz, wx, wy, wz)` held for `dt` seconds, expressed in the
 /// moving frame: `aMb(t + dt) = aMb(t) exp(dt v^)`.
+///
+/// Raises:
+///     InvalidValueError: a non-finite twist or dt, or a displacement that
+///         is not finite (a twist or dt so large that `dt v` overflows).
 #[pyfunction]
 #[pyo3(signature = (v, dt=1.0))]
 pub fn twist_exp<'py>(
@@ -162,7 +198,10 @@ pub fn twist_exp<'py>(
     if !dt.is_finite() {
         return Err(value_error(format!("dt = {dt}: must be finite")));
     }
-    Ok(pose_out(py, &t.exp(dt)))
+    let d = t.exp(dt);
+    let h = d.to_homogeneous();
+    finite_result("twist_exp", h.as_slice())?;
+    Ok(pose_out(py, &d))
 }
 
 /// The SE(3) logarithm: the twist `v` (6,) with `exp(v^) = aMb` (the inverse
@@ -173,7 +212,9 @@ pub fn twist_log<'py>(
     a_m_b: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let p = pose(a_m_b, "a_m_b")?;
-    Ok(twist_out(py, &Twist::log(&p)))
+    let v = Twist::log(&p);
+    finite_result("twist_log", v.to_vector6().as_slice())?;
+    Ok(twist_out(py, &v))
 }
 
 /// A pose (4 x 4 or 6-vector) as the 6-vector `(t, theta u)`.

@@ -18,6 +18,7 @@ mod arrays;
 mod control;
 mod errors;
 mod geom;
+mod limits;
 mod predict;
 mod robot;
 mod sim;
@@ -35,6 +36,7 @@ fn _vservo(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(geom::twist_log, m)?)?;
     m.add_function(wrap_pyfunction!(geom::pose_vector, m)?)?;
     m.add_function(wrap_pyfunction!(geom::pose_matrix, m)?)?;
+    m.add_function(wrap_pyfunction!(predict::scheme_names, m)?)?;
     m.add_class::<predict::PyMeasurements>()?;
     m.add_class::<predict::PyCorrectionReport>()?;
     m.add_class::<predict::PyEstimator>()?;

@@ -1,25 +1,43 @@
 //! vs-predict for Python: the estimator (model and data in one object), its
 //! measurements and the report of a correction.
 
-use crate::arrays::{Dim, bool_1d, f64_2d, pose, pose_out, twist};
+use crate::arrays::{Dim, bool_1d, f64_2d, points3, pose, pose_out, twist};
 use crate::errors::{IntoPy, value_error};
 use crate::geom::PyCamera;
-use nalgebra::Point3;
+use crate::limits::{Int, MAX_FEATURES, MAX_NORMALIZED, finite_result};
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use vs_geom::{ImagePoint, Pixel};
 use vs_predict::{
     Correction, CorrectionReport, Estimator, EstimatorData, FallbackReason, Measurements, Motion,
-    PoseCorrectionThresholds, Scheme,
+    PoseCorrectionThresholds, PoseIntegrator, Prediction, Scheme,
 };
 
-/// (N, 3) float64 target points.
-pub fn points3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<Point3<f64>>> {
-    let a = f64_2d(obj, name, Dim::Any("N"), Dim::Is(3))?;
-    let v = a.as_array();
-    Ok((0..v.nrows())
-        .map(|i| Point3::new(v[(i, 0)], v[(i, 1)], v[(i, 2)]))
-        .collect())
+/// The names `Estimator` accepts as its scheme, from `Scheme::name` of every
+/// prediction (image (4)(5), pose (8) exact and Euler) with every correction
+/// (image (9), pose (10)(11)): the paper's four come first.
+///
+/// `Scheme::from_name(name)` parses each of them back; the corrections'
+/// variants (recovery, robust weights) share the `_pose_corr` name today.
+#[pyfunction]
+pub fn scheme_names() -> Vec<&'static str> {
+    let predictions = [
+        Prediction::Image,
+        Prediction::Pose(PoseIntegrator::Exact),
+        Prediction::Pose(PoseIntegrator::Euler),
+    ];
+    predictions
+        .iter()
+        .flat_map(|&prediction| {
+            [Correction::Image, Correction::IMAGE_POSE].map(|correction| {
+                Scheme {
+                    prediction,
+                    correction,
+                }
+                .name()
+            })
+        })
+        .collect()
 }
 
 /// Writes (N, 2) coordinates and an optional (N,) visibility mask into `meas`
@@ -54,6 +72,14 @@ fn fill_measurements(
             Some(c) => c.inner.to_normalized(&Pixel::new(a0, a1)),
             None => ImagePoint::new(a0, a1),
         };
+        // checked after the conversion: a pixel far outside the image, or a
+        // tiny focal length, gives a huge normalized coordinate
+        if !(p.x.abs() <= MAX_NORMALIZED && p.y.abs() <= MAX_NORMALIZED) {
+            return Err(value_error(format!(
+                "{name}[{i}] = ({a0}, {a1}): the normalized coordinates ({}, {}) exceed {MAX_NORMALIZED:e} in magnitude",
+                p.x, p.y
+            )));
+        }
         meas.set(i, p);
     }
     Ok(())
@@ -62,7 +88,7 @@ fn fill_measurements(
 /// One frame's measurements of the N features, with their visibility.
 ///
 /// Args:
-///     n: number of features (all hidden at first).
+///     n: number of features (all hidden at first), 1 to 1024.
 #[pyclass(module = "vservo", name = "Measurements")]
 #[derive(Clone, Debug)]
 pub struct PyMeasurements {
@@ -72,10 +98,8 @@ pub struct PyMeasurements {
 #[pymethods]
 impl PyMeasurements {
     #[new]
-    fn new(n: usize) -> PyResult<Self> {
-        if n == 0 {
-            return Err(value_error("n = 0: at least one feature"));
-        }
+    fn new(n: Int) -> PyResult<Self> {
+        let n = n.size("n", MAX_FEATURES)?;
         Ok(Self {
             inner: Measurements::new(n),
         })
@@ -101,13 +125,11 @@ impl PyMeasurements {
     }
 
     /// Hides feature `i`.
-    fn hide(&mut self, i: usize) -> PyResult<()> {
-        if i >= self.inner.len() {
-            return Err(value_error(format!(
-                "feature index {i} out of range (N = {})",
-                self.inner.len()
-            )));
-        }
+    fn hide(&mut self, i: Int) -> PyResult<()> {
+        let n = self.inner.len();
+        let i: usize = i
+            .get("i", 0, (n - 1) as u64)
+            .map_err(|_| value_error(format!("i = {i}: feature index out of range (N = {n})")))?;
         self.inner.hide(i);
         Ok(())
     }
@@ -264,17 +286,24 @@ pub struct PyEstimator {
 #[pymethods]
 impl PyEstimator {
     #[new]
-    #[pyo3(signature = (o_points, scheme="pose_pred_pose_corr", c_m_o_model=None, *, iterations=None, tolerance=None, min_points=3, min_pivot_ratio=vs_geom::FAST_PATH_MIN_PIVOT_RATIO))]
+    #[pyo3(signature = (o_points, scheme="pose_pred_pose_corr", c_m_o_model=None, *, iterations=None, tolerance=None, min_points=Int::new(3), min_pivot_ratio=vs_geom::FAST_PATH_MIN_PIVOT_RATIO))]
+    #[pyo3(
+        text_signature = "(o_points, scheme='pose_pred_pose_corr', c_m_o_model=None, *, iterations=None, tolerance=None, min_points=3, min_pivot_ratio=1e-08)"
+    )]
     fn new(
         o_points: &Bound<'_, PyAny>,
         scheme: &str,
         c_m_o_model: Option<&Bound<'_, PyAny>>,
-        iterations: Option<usize>,
+        iterations: Option<Int>,
         tolerance: Option<f64>,
-        min_points: usize,
+        min_points: Int,
         min_pivot_ratio: f64,
     ) -> PyResult<Self> {
         let pts = points3(o_points, "o_points")?;
+        // the library bounds the iterations (MAX_CORRECTION_ITERATIONS) and
+        // the points (at most N); here only their conversion
+        let iterations = iterations.map(|i| i.count("iterations")).transpose()?;
+        let min_points = min_points.count("min_points")?;
         let scheme = scheme_of(scheme, iterations, tolerance)?;
         let est = Estimator::new(pts, scheme)
             .and_then(|e| {
@@ -338,6 +367,10 @@ impl PyEstimator {
             fill_measurements(&mut self.scratch, measurements, visible, camera.as_deref())?;
             self.est.correct(&mut self.data, &self.scratch).py_err()?
         };
+        // the measurements are bounded (MAX_NORMALIZED), so this does not
+        // fire on them; it keeps a non-finite number from ever reaching
+        // Python silently
+        finite_result("correct", &[report.residual, report.innovation])?;
         Ok(PyCorrectionReport { inner: report })
     }
 

@@ -3,6 +3,7 @@
 
 use crate::arrays::{Dim, copy_1d, f64_1d, pose, pose_out, twist, twist_out};
 use crate::errors::{IntoPy, require_file, value_error};
+use crate::limits::finite_result;
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use std::path::PathBuf;
@@ -60,21 +61,35 @@ pub fn bundled_robots() -> Vec<&'static str> {
     BUNDLED.iter().map(|(n, _, _)| *n).collect()
 }
 
+/// Where a chain came from, for its repr: a bundled robot's name or the
+/// URDF file given.
+#[derive(Clone, Debug)]
+enum Source {
+    Bundled(&'static str),
+    File(PathBuf),
+}
+
 fn load_chain(
     robot: Option<&str>,
     urdf: Option<PathBuf>,
     base: Option<&str>,
     tip: Option<&str>,
-) -> PyResult<Chain> {
+) -> PyResult<(Chain, Source)> {
     match (robot, urdf) {
         (Some(name), None) => {
             let (r, text) = bundled(name)?;
-            Chain::from_urdf_str(
+            let chain = Chain::from_urdf_str(
                 text,
                 base.unwrap_or(r.base_link()),
                 tip.unwrap_or(r.tip_link()),
             )
-            .py_err()
+            .py_err()?;
+            let lower = name.to_ascii_lowercase();
+            let known = BUNDLED
+                .iter()
+                .find(|(n, _, _)| *n == lower)
+                .map_or("?", |(n, _, _)| *n);
+            Ok((chain, Source::Bundled(known)))
         }
         (None, Some(path)) => {
             require_file(&path, "URDF file")?;
@@ -84,7 +99,8 @@ fn load_chain(
                     path.display()
                 )));
             };
-            Chain::from_urdf_file(&path, base, tip).py_err()
+            let chain = Chain::from_urdf_file(&path, base, tip).py_err()?;
+            Ok((chain, Source::File(path)))
         }
         _ => Err(value_error(
             "give either robot (a bundled name) or urdf (a file path)",
@@ -123,6 +139,7 @@ fn matrix_out<'py>(py: Python<'py>, m: &nalgebra::DMatrix<f64>) -> Bound<'py, Py
 #[derive(Clone, Debug)]
 pub struct PyRobot {
     chain: Chain,
+    source: Source,
     data: ChainData,
     q: Vec<f64>,
 }
@@ -137,10 +154,15 @@ impl PyRobot {
         base: Option<&str>,
         tip: Option<&str>,
     ) -> PyResult<Self> {
-        let chain = load_chain(robot, urdf, base, tip)?;
+        let (chain, source) = load_chain(robot, urdf, base, tip)?;
         let data = ChainData::new(&chain);
         let q = vec![0.0; chain.dof()];
-        Ok(Self { chain, data, q })
+        Ok(Self {
+            chain,
+            source,
+            data,
+            q,
+        })
     }
 
     /// Number of joints.
@@ -245,9 +267,12 @@ impl PyRobot {
     }
 
     fn __repr__(&self) -> String {
+        let source = match &self.source {
+            Source::Bundled(name) => format!("'{name}'"),
+            Source::File(path) => format!("urdf={:?}", path.display().to_string()),
+        };
         format!(
-            "Robot({:?}, {} -> {}, dof={})",
-            self.chain.source_name(),
+            "Robot({source}, base={:?}, tip={:?}, dof={})",
             self.chain.base_link(),
             self.chain.tip_link(),
             self.chain.dof()
@@ -276,7 +301,7 @@ fn robot_arg(robot: &Bound<'_, PyAny>) -> PyResult<Chain> {
         return Ok(r.borrow().chain.clone());
     }
     if let Ok(name) = robot.extract::<String>() {
-        return load_chain(Some(&name), None, None, None);
+        return Ok(load_chain(Some(&name), None, None, None)?.0);
     }
     Err(value_error("robot: a Robot or a bundled robot's name"))
 }
@@ -333,6 +358,7 @@ impl PyEyeInHand {
         self.rig
             .joint_velocity(&mut self.data, &self.q, &v, &mut self.q_dot)
             .py_err()?;
+        finite_result("joint_velocity", &self.q_dot)?;
         Ok(PyArray1::from_slice(py, &self.q_dot))
     }
 
@@ -350,6 +376,7 @@ impl PyEyeInHand {
             .rig
             .camera_twist(&mut self.data, &self.q, &self.q_dot)
             .py_err()?;
+        finite_result("camera_twist", v.to_vector6().as_slice())?;
         Ok(twist_out(py, &v))
     }
 }
@@ -432,6 +459,7 @@ impl PyEyeToHand {
         self.rig
             .joint_velocity(&mut self.data, &self.q, &v, &mut self.q_dot)
             .py_err()?;
+        finite_result("joint_velocity", &self.q_dot)?;
         Ok(PyArray1::from_slice(py, &self.q_dot))
     }
 
@@ -449,6 +477,7 @@ impl PyEyeToHand {
             .rig
             .camera_twist(&mut self.data, &self.q, &self.q_dot)
             .py_err()?;
+        finite_result("camera_twist", v.to_vector6().as_slice())?;
         Ok(twist_out(py, &v))
     }
 }

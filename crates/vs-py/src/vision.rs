@@ -3,6 +3,7 @@
 
 use crate::arrays::{Dim, f64_2d};
 use crate::errors::{IntoPy, value_error};
+use crate::limits::{Int, MAX_DETECTIONS, MAX_FEATURES, MAX_IMAGE_PIXELS, MAX_IMAGE_SIDE};
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use vs_geom::Pixel;
@@ -14,12 +15,13 @@ use vs_vision::{
 /// centroids weighted by the grey level above the background.
 ///
 /// Args:
-///     width, height: the image size the detector is built for.
+///     width, height: the image size the detector is built for (1 to 65536
+///         each, at most 2**26 pixels).
 ///     threshold: a pixel belongs to a blob when its level is >= threshold
 ///         (after inversion when dark=True).
 ///     background: the level subtracted in the centroid weights (< threshold).
 ///     min_area, max_area: blob areas kept, pixels.
-///     max_detections: capacity per image.
+///     max_detections: capacity per image (1 to 4096).
 ///     dark: dark dots on a light background (the image is inverted,
 ///         255 - I, before thresholding).
 #[pyclass(module = "vservo", name = "Detector")]
@@ -33,21 +35,40 @@ pub struct PyDetector {
 #[pymethods]
 impl PyDetector {
     #[new]
-    #[pyo3(signature = (width, height, *, threshold=130, background=40, min_area=3, max_area=20_000, max_detections=64, dark=false))]
+    #[pyo3(signature = (width, height, *, threshold=Int::new(130), background=Int::new(40), min_area=Int::new(3), max_area=Int::new(20_000), max_detections=Int::new(64), dark=false))]
+    #[pyo3(
+        text_signature = "(width, height, *, threshold=130, background=40, min_area=3, max_area=20000, max_detections=64, dark=False)"
+    )]
     // The Python constructor's keyword arguments: pyo3 maps each keyword to one
     // parameter, so the signature is the Python API (a struct would hide the
     // keywords from Python's help and from its error messages).
     #[allow(clippy::too_many_arguments)]
     fn new(
-        width: u32,
-        height: u32,
-        threshold: u8,
-        background: u8,
-        min_area: u32,
-        max_area: u32,
-        max_detections: usize,
+        width: Int,
+        height: Int,
+        threshold: Int,
+        background: Int,
+        min_area: Int,
+        max_area: Int,
+        max_detections: Int,
         dark: bool,
     ) -> PyResult<Self> {
+        let side = u64::from(MAX_IMAGE_SIDE);
+        let width: u32 = width.get("width", 1, side)?;
+        let height: u32 = height.get("height", 1, side)?;
+        let pixels = u64::from(width) * u64::from(height);
+        if pixels > MAX_IMAGE_PIXELS {
+            return Err(value_error(format!(
+                "width x height = {width} x {height} = {pixels} pixels: at most {MAX_IMAGE_PIXELS} (2**26)"
+            )));
+        }
+        let level = |v: Int, name: &str| v.get::<u8>(name, 0, 255);
+        let area = |v: Int, name: &str| v.get::<u32>(name, 0, u64::from(u32::MAX));
+        let threshold = level(threshold, "threshold")?;
+        let background = level(background, "background")?;
+        let min_area = area(min_area, "min_area")?;
+        let max_area = area(max_area, "max_area")?;
+        let max_detections = max_detections.size("max_detections", MAX_DETECTIONS)?;
         let config = DetectorConfig {
             threshold,
             background,
@@ -134,8 +155,8 @@ impl PyDetector {
 /// algorithm), ambiguous and out-of-gate detections refused.
 ///
 /// Args:
-///     n: number of features.
-///     max_detections: capacity per frame (that of the Detector).
+///     n: number of features (1 to 1024).
+///     max_detections: capacity per frame (that of the Detector, 1 to 4096).
 ///     gate_px: gate radius, pixels.
 ///     ambiguity_px: a feature is refused when another free detection in its
 ///         gate is less than this much farther, pixels.
@@ -171,14 +192,19 @@ impl PyTracker {
 #[pymethods]
 impl PyTracker {
     #[new]
-    #[pyo3(signature = (n, *, max_detections=64, gate_px=12.0, ambiguity_px=2.0, gating="predicted"))]
+    #[pyo3(signature = (n, *, max_detections=Int::new(64), gate_px=12.0, ambiguity_px=2.0, gating="predicted"))]
+    #[pyo3(
+        text_signature = "(n, *, max_detections=64, gate_px=12.0, ambiguity_px=2.0, gating='predicted')"
+    )]
     fn new(
-        n: usize,
-        max_detections: usize,
+        n: Int,
+        max_detections: Int,
         gate_px: f64,
         ambiguity_px: f64,
         gating: &str,
     ) -> PyResult<Self> {
+        let n = n.size("n", MAX_FEATURES)?;
+        let max_detections = max_detections.size("max_detections", MAX_DETECTIONS)?;
         let gating = match gating {
             "predicted" => Gating::Predicted,
             "last_seen" => Gating::LastSeen,

@@ -33,11 +33,17 @@ def test_every_name_has_a_docstring():
     assert not missing, missing
 
 
+#: the names vservo defines in Python (__init__.py, _errors.py), which mypy
+#: reads as they are; the others come from the native module and its stub
+PYTHON_NAMES = ("Error", "InvalidValueError", "NotFoundError", "ShapeError", "SCHEMES")
+
+
 def test_every_name_is_in_the_stubs():
-    stubs = (pathlib.Path(vs.__file__).parent / "__init__.pyi").read_text()
-    absent = [n for n in vs.__all__ if n not in stubs]
+    stubs = (pathlib.Path(vs.__file__).parent / "_vservo.pyi").read_text()
+    native = [n for n in vs.__all__ if n not in PYTHON_NAMES]
+    absent = [n for n in native if n not in stubs]
     assert not absent, absent
-    for name in vs.__all__:
+    for name in native:
         obj = getattr(vs, name)
         if inspect.isclass(obj) and not issubclass(obj, BaseException):
             block = stubs[stubs.index(f"class {name}"):]

@@ -35,17 +35,14 @@ from ._vservo import (
     project,
     run_campaign,
     run_scenario,
+    scheme_names,
     twist_exp,
     twist_log,
 )
 
-#: The paper's four prediction/correction schemes, by their scenario names.
-SCHEMES = (
-    "image_pred_image_corr",
-    "image_pred_pose_corr",
-    "pose_pred_image_corr",
-    "pose_pred_pose_corr",
-)
+#: The prediction/correction schemes `Estimator` accepts, by their scenario
+#: names (the paper's four first), as the Rust side lists them.
+SCHEMES: tuple[str, ...] = tuple(scheme_names())
 
 __all__ = [
     "Camera",
@@ -75,6 +72,7 @@ __all__ = [
     "project",
     "run_campaign",
     "run_scenario",
+    "scheme_names",
     "twist_exp",
     "twist_log",
 ]

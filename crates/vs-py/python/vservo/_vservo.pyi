@@ -1,4 +1,6 @@
-"""Type stubs of vservo (the names of vservo._vservo re-exported by the package)."""
+"""Type stubs of the native module vservo._vservo (re-exported by the package
+``vservo``, whose ``__init__.py`` mypy reads as it is). Checked against the
+built module by ``python -m mypy.stubtest vservo._vservo`` (tests/test_stubs.py)."""
 
 from os import PathLike
 from typing import Any, Literal, Sequence, TypeAlias
@@ -6,24 +8,18 @@ from typing import Any, Literal, Sequence, TypeAlias
 import numpy as np
 import numpy.typing as npt
 
-from ._errors import Error as Error
-from ._errors import InvalidValueError as InvalidValueError
-from ._errors import NotFoundError as NotFoundError
-from ._errors import ShapeError as ShapeError
-
 __version__: str
-SCHEMES: tuple[str, str, str, str]
 
-F64: TypeAlias = npt.NDArray[np.float64]
-Bool: TypeAlias = npt.NDArray[np.bool_]
+_F64: TypeAlias = npt.NDArray[np.float64]
+_Bool: TypeAlias = npt.NDArray[np.bool_]
 #: float64 arrays, or lists/tuples converted with numpy.asarray(dtype=float64)
-ArrayF64: TypeAlias = F64 | Sequence[float] | Sequence[Sequence[float]]
-ArrayBool: TypeAlias = Bool | Sequence[bool]
+_ArrayF64: TypeAlias = _F64 | Sequence[float] | Sequence[Sequence[float]]
+_ArrayBool: TypeAlias = _Bool | Sequence[bool]
 #: a pose: a 4 x 4 homogeneous matrix or a 6-vector (tx, ty, tz, theta_ux, theta_uy, theta_uz)
-PoseLike: TypeAlias = ArrayF64
-StrPath: TypeAlias = str | PathLike[str]
+_PoseLike: TypeAlias = _ArrayF64
+_StrPath: TypeAlias = str | PathLike[str]
 
-Scheme: TypeAlias = Literal[
+_Scheme: TypeAlias = Literal[
     "image_pred_image_corr",
     "image_pred_pose_corr",
     "pose_pred_image_corr",
@@ -56,42 +52,45 @@ class Camera:
     def width(self) -> int: ...
     @property
     def height(self) -> int: ...
-    def to_pixels(self, s: ArrayF64) -> F64:
+    def to_pixels(self, s: _ArrayF64) -> _F64:
         """Normalized coordinates (N, 2) to pixels (N, 2)."""
-    def to_normalized(self, uv: ArrayF64) -> F64:
+    def to_normalized(self, uv: _ArrayF64) -> _F64:
         """Pixels (N, 2) to normalized coordinates (N, 2)."""
 
-def project(c_m_o: PoseLike, o_points: ArrayF64) -> tuple[F64, F64]:
+def scheme_names() -> list[str]:
+    """The scheme names Estimator accepts (the paper's four first)."""
+
+def project(c_m_o: _PoseLike, o_points: _ArrayF64) -> tuple[_F64, _F64]:
     """(s (N, 2), z (N,)): the projection of the target points (N, 3) at cMo."""
 
-def twist_exp(v: ArrayF64, dt: float = 1.0) -> F64:
+def twist_exp(v: _ArrayF64, dt: float = 1.0) -> _F64:
     """exp(dt v^) (4 x 4) of the twist v = (vx, vy, vz, wx, wy, wz)."""
 
-def twist_log(a_m_b: PoseLike) -> F64:
+def twist_log(a_m_b: _PoseLike) -> _F64:
     """The twist (6,) whose exponential is aMb."""
 
-def pose_vector(a_m_b: PoseLike) -> F64:
+def pose_vector(a_m_b: _PoseLike) -> _F64:
     """A pose as (t, theta u) (6,)."""
 
-def pose_matrix(a_m_b: PoseLike) -> F64:
+def pose_matrix(a_m_b: _PoseLike) -> _F64:
     """A pose as its 4 x 4 homogeneous matrix (checked)."""
 
 class Measurements:
     """One frame's measurements of N features, with their visibility."""
 
     def __init__(self, n: int) -> None: ...
-    def set(self, s: ArrayF64, visible: ArrayBool | None = None) -> None:
+    def set(self, s: _ArrayF64, visible: _ArrayBool | None = None) -> None:
         """Normalized coordinates (N, 2); visible (N,) hides where False."""
-    def set_pixels(self, uv: ArrayF64, camera: Camera, visible: ArrayBool | None = None) -> None:
+    def set_pixels(self, uv: _ArrayF64, camera: Camera, visible: _ArrayBool | None = None) -> None:
         """Pixel coordinates (N, 2) converted with camera."""
     def hide(self, i: int) -> None: ...
     def hide_all(self) -> None: ...
     @property
     def n_visible(self) -> int: ...
     @property
-    def s(self) -> F64: ...
+    def s(self) -> _F64: ...
     @property
-    def visible(self) -> Bool: ...
+    def visible(self) -> _Bool: ...
     def __len__(self) -> int: ...
 
 class CorrectionReport:
@@ -104,7 +103,9 @@ class CorrectionReport:
     @property
     def fallback(self) -> str | None: ...
     @property
-    def fallback_kind(self) -> Literal["too_few_points", "ill_conditioned", "step_behind_camera"] | None: ...
+    def fallback_kind(
+        self,
+    ) -> Literal["too_few_points", "ill_conditioned", "step_behind_camera", "no_descent"] | None: ...
     @property
     def iterations(self) -> int: ...
     @property
@@ -118,37 +119,37 @@ class Estimator:
 
     def __init__(
         self,
-        o_points: ArrayF64,
-        scheme: Scheme | str = "pose_pred_pose_corr",
-        c_m_o_model: PoseLike | None = None,
+        o_points: _ArrayF64,
+        scheme: _Scheme | str = "pose_pred_pose_corr",
+        c_m_o_model: _PoseLike | None = None,
         *,
         iterations: int | None = None,
         tolerance: float | None = None,
         min_points: int = 3,
         min_pivot_ratio: float = 1e-8,
     ) -> None: ...
-    def reset(self, c_m_o_model: PoseLike) -> None:
+    def reset(self, c_m_o_model: _PoseLike) -> None:
         """Starts again from the model c_m_o_model."""
     def correct(
         self,
-        measurements: Measurements | ArrayF64,
-        visible: ArrayBool | None = None,
+        measurements: Measurements | _ArrayF64,
+        visible: _ArrayBool | None = None,
         camera: Camera | None = None,
     ) -> CorrectionReport:
         """Corrects with this frame's measurements (normalized, or pixels with camera)."""
-    def estimate(self) -> tuple[F64, F64, Bool]:
+    def estimate(self) -> tuple[_F64, _F64, _Bool]:
         """(s (N, 2), z (N,), measured (N,)): what the control law uses."""
     def predict(
         self,
-        c_v: ArrayF64 | None = None,
+        c_v: _ArrayF64 | None = None,
         tau: float | None = None,
         *,
-        displacement: PoseLike | None = None,
+        displacement: _PoseLike | None = None,
     ) -> None:
         """Predicts the next frame's features from the twist c_v held for tau
         seconds, or from the camera displacement c0Mc1 (4 x 4)."""
     @property
-    def c_m_o_model(self) -> F64 | None: ...
+    def c_m_o_model(self) -> _F64 | None: ...
     @property
     def n_measured(self) -> int: ...
     @property
@@ -161,14 +162,14 @@ class Estimator:
 class Task:
     """A servo task: desired features s* (N, 2) and depths Z* (N,)."""
 
-    def __init__(self, s_star: ArrayF64, z_star: ArrayF64) -> None: ...
+    def __init__(self, s_star: _ArrayF64, z_star: _ArrayF64) -> None: ...
     @staticmethod
-    def from_pose(c_m_o_star: PoseLike, o_points: ArrayF64) -> Task:
+    def from_pose(c_m_o_star: _PoseLike, o_points: _ArrayF64) -> Task:
         """The task of reaching the desired target pose cMo*."""
     @property
-    def s_star(self) -> F64: ...
+    def s_star(self) -> _F64: ...
     @property
-    def z_star(self) -> F64: ...
+    def z_star(self) -> _F64: ...
     def __len__(self) -> int: ...
 
 class StopRule:
@@ -195,13 +196,13 @@ class StopRule:
     @property
     def require_measured(self) -> bool: ...
 
-Outcome: TypeAlias = Literal["converged", "iteration_limit", "diverged", "too_few_features"]
+_Outcome: TypeAlias = Literal["converged", "iteration_limit", "diverged", "too_few_features"]
 
 class ControlOutput:
     """The result of one frame of the law."""
 
     @property
-    def twist(self) -> F64:
+    def twist(self) -> _F64:
         """c_v (eye-in-hand, (14)) or e_v (eye-to-hand, (15)), (6,)."""
     @property
     def error_norm(self) -> float: ...
@@ -210,7 +211,7 @@ class ControlOutput:
     @property
     def finished(self) -> bool: ...
     @property
-    def outcome(self) -> Outcome | None: ...
+    def outcome(self) -> _Outcome | None: ...
     @property
     def task_index(self) -> int: ...
     @property
@@ -235,12 +236,12 @@ class Ibvs:
         continuity_mu: float | None = None,
         min_points: int = 3,
         camera: Camera | None = None,
-        weight_window: ArrayF64 | None = None,
+        weight_window: _ArrayF64 | None = None,
         weight_border: float = 20.0,
         stop: StopRule | None = None,
     ) -> None: ...
     def control(
-        self, features: Estimator | tuple[ArrayF64, ArrayF64, ArrayBool], t: float, *, e_m_c: PoseLike | None = None
+        self, features: Estimator | tuple[_ArrayF64, _ArrayF64, _ArrayBool], t: float, *, e_m_c: _PoseLike | None = None
     ) -> ControlOutput:
         """One frame of the law at time t."""
     def reset(self) -> None: ...
@@ -251,14 +252,14 @@ class Ibvs:
     @property
     def iteration(self) -> int: ...
     @property
-    def weights(self) -> F64: ...
+    def weights(self) -> _F64: ...
 
-RobotName: TypeAlias = Literal["ur5", "panda", "iiwa14", "jaco2"]
+_RobotName: TypeAlias = Literal["ur5", "panda", "iiwa14", "jaco2"]
 
 def bundled_robots() -> list[str]:
     """The bundled robots' names."""
 
-def bundled_urdf(name: RobotName | str) -> str:
+def bundled_urdf(name: _RobotName | str) -> str:
     """The URDF text of a bundled robot."""
 
 class Robot:
@@ -266,9 +267,9 @@ class Robot:
 
     def __init__(
         self,
-        robot: RobotName | str | None = None,
+        robot: _RobotName | str | None = None,
         *,
-        urdf: StrPath | None = None,
+        urdf: _StrPath | None = None,
         base: str | None = None,
         tip: str | None = None,
     ) -> None: ...
@@ -279,40 +280,40 @@ class Robot:
     @property
     def links(self) -> tuple[str, str]: ...
     @property
-    def position_limits(self) -> F64: ...
+    def position_limits(self) -> _F64: ...
     @property
-    def velocity_limits(self) -> F64: ...
-    def fk(self, q: ArrayF64) -> F64:
+    def velocity_limits(self) -> _F64: ...
+    def fk(self, q: _ArrayF64) -> _F64:
         """bMe(q), 4 x 4."""
-    def joint_frames(self, q: ArrayF64) -> list[F64]: ...
-    def jacobian(self, q: ArrayF64, frame: Literal["tip", "base"] = "tip") -> F64:
+    def joint_frames(self, q: _ArrayF64) -> list[_F64]: ...
+    def jacobian(self, q: _ArrayF64, frame: Literal["tip", "base"] = "tip") -> _F64:
         """The geometric Jacobian (6, dof), linear rows first."""
 
 class EyeInHand:
     """A camera on the robot's tip at eMc."""
 
-    def __init__(self, robot: Robot | RobotName | str, e_m_c: PoseLike) -> None: ...
+    def __init__(self, robot: Robot | _RobotName | str, e_m_c: _PoseLike) -> None: ...
     @property
     def dof(self) -> int: ...
     @property
-    def e_m_c(self) -> F64: ...
-    def b_m_c(self, q: ArrayF64) -> F64: ...
-    def joint_velocity(self, q: ArrayF64, c_v: ArrayF64) -> F64:
+    def e_m_c(self) -> _F64: ...
+    def b_m_c(self, q: _ArrayF64) -> _F64: ...
+    def joint_velocity(self, q: _ArrayF64, c_v: _ArrayF64) -> _F64:
         """q_dot = eJe^+ eVc c_v (damped least squares, velocity limits)."""
-    def camera_twist(self, q: ArrayF64, q_dot: ArrayF64) -> F64:
+    def camera_twist(self, q: _ArrayF64, q_dot: _ArrayF64) -> _F64:
         """The camera twist (16) of q_dot at q."""
 
 class EyeToHand:
     """A static camera at bMc watching a target carried at eMo."""
 
-    def __init__(self, robot: Robot | RobotName | str, b_m_c: PoseLike, e_m_o: PoseLike) -> None: ...
+    def __init__(self, robot: Robot | _RobotName | str, b_m_c: _PoseLike, e_m_o: _PoseLike) -> None: ...
     @property
     def dof(self) -> int: ...
-    def c_m_o(self, q: ArrayF64) -> F64: ...
-    def e_m_c(self, q: ArrayF64) -> F64:
+    def c_m_o(self, q: _ArrayF64) -> _F64: ...
+    def e_m_c(self, q: _ArrayF64) -> _F64:
         """The camera seen from the effector: the e_m_c of Ibvs.control for (15)."""
-    def joint_velocity(self, q: ArrayF64, e_v: ArrayF64) -> F64: ...
-    def camera_twist(self, q: ArrayF64, q_dot: ArrayF64) -> F64: ...
+    def joint_velocity(self, q: _ArrayF64, e_v: _ArrayF64) -> _F64: ...
+    def camera_twist(self, q: _ArrayF64, q_dot: _ArrayF64) -> _F64: ...
 
 class Detector:
     """Dots in uint8 images: threshold, connected components, sub-pixel centroids."""
@@ -329,7 +330,7 @@ class Detector:
         max_detections: int = 64,
         dark: bool = False,
     ) -> None: ...
-    def detect(self, image: npt.NDArray[np.uint8]) -> F64:
+    def detect(self, image: npt.NDArray[np.uint8]) -> _F64:
         """(M, 2) centroids (u, v), pixels, of an (H, W) or (H, W, 3) image."""
     @property
     def areas(self) -> npt.NDArray[np.uint32]: ...
@@ -348,21 +349,21 @@ class Tracker:
         gating: Literal["predicted", "last_seen"] = "predicted",
     ) -> None: ...
     def associate(
-        self, detector: Detector, predicted: ArrayF64, motion: ArrayF64 | None = None
+        self, detector: Detector, predicted: _ArrayF64, motion: _ArrayF64 | None = None
     ) -> npt.NDArray[np.int64]:
         """(N,) detection index per feature, -1 when none."""
-    def associate_around(self, detector: Detector, centres: ArrayF64) -> npt.NDArray[np.int64]: ...
+    def associate_around(self, detector: Detector, centres: _ArrayF64) -> npt.NDArray[np.int64]: ...
     @property
     def statuses(self) -> list[Literal["associated", "no_candidate", "ambiguous", "no_centre"]]: ...
     def reset(self) -> None: ...
 
-def run_scenario(path: StrPath) -> tuple[dict[str, Any], dict[str, Any]]:
+def run_scenario(path: _StrPath) -> tuple[dict[str, Any], dict[str, Any]]:
     """(log as numpy arrays, summary) of a scenario file; releases the GIL."""
 
-def check_scenario(path: StrPath) -> None:
+def check_scenario(path: _StrPath) -> None:
     """Validates a scenario file."""
 
 def run_campaign(
-    path: StrPath, *, threads: int | None = None, out: StrPath | None = None, plots: bool = False
+    path: _StrPath, *, threads: int | None = None, out: _StrPath | None = None, plots: bool = False
 ) -> dict[str, Any]:
     """rows, aggregate and table of a campaign; releases the GIL."""
