@@ -65,13 +65,21 @@ impl Pose {
     /// Builds `aMb` from the translation `a t_b` and the theta-u vector of `aRb`.
     ///
     /// Non-finite components are an error naming their index (0..3 for `t`, 3..6
-    /// for theta-u).
+    /// for theta-u); so is a theta-u whose norm overflows (components above
+    /// about 1e154: `theta^2` is `inf` and the quaternion NaN), a
+    /// [`GeomError::Degenerate`].
     pub fn from_translation_theta_u(t: Vector3<f64>, theta_u: Vector3<f64>) -> Result<Self> {
         check_finite(
             "pose vector",
             &[t.x, t.y, t.z, theta_u.x, theta_u.y, theta_u.z],
         )?;
-        Ok(Self::from_parts(t, quaternion_from_theta_u(&theta_u)))
+        let q = quaternion_from_theta_u(&theta_u);
+        if !q.coords.iter().all(|c| c.is_finite()) {
+            return Err(GeomError::Degenerate {
+                what: "pose vector: the norm of theta u overflows (components above about 1e154)",
+            });
+        }
+        Ok(Self::from_parts(t, q))
     }
 
     /// Builds a pose from the 6-vector `(tx, ty, tz, theta ux, theta uy, theta uz)`.
@@ -276,6 +284,15 @@ mod tests {
         assert!(matches!(e, GeomError::NonFinite { index: 3, .. }));
         let e = Pose::from_vector6(&[0.0, f64::INFINITY, 1.0, 0.0, 0.0, 0.0]).unwrap_err();
         assert!(matches!(e, GeomError::NonFinite { index: 1, .. }));
+    }
+
+    #[test]
+    fn huge_theta_u_is_an_error() {
+        let e = Pose::from_vector6(&[0.0, 0.0, 1.0, 1e154, 1e154, 1e154]).unwrap_err();
+        assert!(matches!(e, GeomError::Degenerate { .. }), "{e:?}");
+        // large but representable: a rotation (the angle taken modulo 2 pi)
+        let p = Pose::from_vector6(&[0.0, 0.0, 1.0, 1e150, 0.0, 0.0]).expect("finite norm");
+        assert!(p.is_finite());
     }
 
     #[test]
