@@ -249,20 +249,28 @@ pub fn twist(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Twist> {
 }
 
 /// A pose given as a 4 x 4 homogeneous matrix or a 6-vector
-/// `(tx, ty, tz, theta_ux, theta_uy, theta_uz)`.
+/// `(tx, ty, tz, theta_ux, theta_uy, theta_uz)`, its translation at most
+/// [`MAX_DISTANCE`] in magnitude.
 pub fn pose(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Pose> {
     let is_6 = match obj.cast::<PyUntypedArray>() {
         Ok(a) => a.ndim() == 1,
         Err(_) => obj.len().is_ok_and(|n| n == 6),
     };
-    if is_6 {
+    let p = if is_6 {
         let v: [f64; 6] = f64_fixed(obj, name).map_err(|_| pose_shape_error(name, obj))?;
-        return Pose::from_vector6(&v).py_err();
+        Pose::from_vector6(&v).py_err()?
+    } else {
+        let a =
+            f64_2d(obj, name, Dim::Is(4), Dim::Is(4)).map_err(|_| pose_shape_error(name, obj))?;
+        let v = a.as_array();
+        let m = Matrix4::from_fn(|r, c| v[(r, c)]);
+        Pose::from_homogeneous(&m).py_err()?
+    };
+    let t = p.translation();
+    for (i, c) in t.iter().enumerate() {
+        bounded(&format!("{name}: translation[{i}]"), *c, MAX_DISTANCE)?;
     }
-    let a = f64_2d(obj, name, Dim::Is(4), Dim::Is(4)).map_err(|_| pose_shape_error(name, obj))?;
-    let v = a.as_array();
-    let m = Matrix4::from_fn(|r, c| v[(r, c)]);
-    Pose::from_homogeneous(&m).py_err()
+    Ok(p)
 }
 
 fn pose_shape_error(name: &str, obj: &Bound<'_, PyAny>) -> PyErr {

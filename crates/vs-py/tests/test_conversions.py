@@ -47,7 +47,9 @@ ARRAY_LIKE = st.one_of(
     st.builds(object),
     st.dictionaries(st.text(max_size=2), FLOATS, max_size=2),
 )
-SCALAR = st.one_of(FLOATS, st.integers(-(2**70), 2**70), st.none(), st.text(max_size=3))
+# float arguments take numbers (a str or None there is Python's TypeError, as
+# for any function taking a float)
+SCALAR = st.one_of(FLOATS, st.integers(-(2**70), 2**70))
 
 SETTINGS = settings(
     max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow]

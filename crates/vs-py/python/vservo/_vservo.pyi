@@ -3,10 +3,38 @@
 built module by ``python -m mypy.stubtest vservo._vservo`` (tests/test_stubs.py)."""
 
 from os import PathLike
-from typing import Any, Literal, Sequence, TypeAlias
+from typing import Any, Literal, Self, Sequence, TypeAlias, final
 
 import numpy as np
 import numpy.typing as npt
+
+__all__ = [
+    "__version__",
+    "Camera",
+    "project",
+    "twist_exp",
+    "twist_log",
+    "pose_vector",
+    "pose_matrix",
+    "scheme_names",
+    "Measurements",
+    "CorrectionReport",
+    "Estimator",
+    "Task",
+    "StopRule",
+    "ControlOutput",
+    "Ibvs",
+    "Robot",
+    "EyeInHand",
+    "EyeToHand",
+    "bundled_urdf",
+    "bundled_robots",
+    "Detector",
+    "Tracker",
+    "run_scenario",
+    "check_scenario",
+    "run_campaign",
+]
 
 __version__: str
 
@@ -28,18 +56,19 @@ _Scheme: TypeAlias = Literal[
     "pose_euler_pred_pose_corr",
 ]
 
+@final
 class Camera:
     """Pinhole intrinsics: u = u0 + px x, v = v0 + py y (pixels), with the image size."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         px: float = 800.0,
         py: float = 800.0,
         u0: float = 320.0,
         v0: float = 240.0,
         width: int = 640,
         height: int = 480,
-    ) -> None: ...
+    ) -> Self: ...
     @property
     def px(self) -> float: ...
     @property
@@ -75,10 +104,11 @@ def pose_vector(a_m_b: _PoseLike) -> _F64:
 def pose_matrix(a_m_b: _PoseLike) -> _F64:
     """A pose as its 4 x 4 homogeneous matrix (checked)."""
 
+@final
 class Measurements:
     """One frame's measurements of N features, with their visibility."""
 
-    def __init__(self, n: int) -> None: ...
+    def __new__(cls, n: int) -> Self: ...
     def set(self, s: _ArrayF64, visible: _ArrayBool | None = None) -> None:
         """Normalized coordinates (N, 2); visible (N,) hides where False."""
     def set_pixels(self, uv: _ArrayF64, camera: Camera, visible: _ArrayBool | None = None) -> None:
@@ -93,6 +123,7 @@ class Measurements:
     def visible(self) -> _Bool: ...
     def __len__(self) -> int: ...
 
+@final
 class CorrectionReport:
     """What one Estimator.correct did."""
 
@@ -113,12 +144,13 @@ class CorrectionReport:
     @property
     def innovation(self) -> float: ...
 
+@final
 class Estimator:
     """Feature prediction while features are missing and correction when they are
     measured: the paper's schemes, (4)(5) or (8) and (9) or (10)(11)."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         o_points: _ArrayF64,
         scheme: _Scheme | str = "pose_pred_pose_corr",
         c_m_o_model: _PoseLike | None = None,
@@ -127,7 +159,7 @@ class Estimator:
         tolerance: float | None = None,
         min_points: int = 3,
         min_pivot_ratio: float = 1e-8,
-    ) -> None: ...
+    ) -> Self: ...
     def reset(self, c_m_o_model: _PoseLike) -> None:
         """Starts again from the model c_m_o_model."""
     def correct(
@@ -159,10 +191,11 @@ class Estimator:
     @property
     def last_correction(self) -> CorrectionReport | None: ...
 
+@final
 class Task:
     """A servo task: desired features s* (N, 2) and depths Z* (N,)."""
 
-    def __init__(self, s_star: _ArrayF64, z_star: _ArrayF64) -> None: ...
+    def __new__(cls, s_star: _ArrayF64, z_star: _ArrayF64) -> Self: ...
     @staticmethod
     def from_pose(c_m_o_star: _PoseLike, o_points: _ArrayF64) -> Task:
         """The task of reaching the desired target pose cMo*."""
@@ -172,19 +205,20 @@ class Task:
     def z_star(self) -> _F64: ...
     def __len__(self) -> int: ...
 
+@final
 class StopRule:
     """||e|| < eps for `frames` frames ends a task (with require_measured, only
     frames whose features are all measured count); max_iterations or ||e|| >
     diverge_above end the run."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         eps: float = 1e-5,
         frames: int = 5,
         max_iterations: int = 10000,
         diverge_above: float = 10.0,
         require_measured: bool = False,
-    ) -> None: ...
+    ) -> Self: ...
     @property
     def eps(self) -> float: ...
     @property
@@ -198,6 +232,7 @@ class StopRule:
 
 _Outcome: TypeAlias = Literal["converged", "iteration_limit", "diverged", "too_few_features"]
 
+@final
 class ControlOutput:
     """The result of one frame of the law."""
 
@@ -219,11 +254,12 @@ class ControlOutput:
     @property
     def used_features(self) -> int: ...
 
+@final
 class Ibvs:
     """The IBVS law with missing features, (14) eye-in-hand or (15) eye-to-hand."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         tasks: Task | Sequence[Task],
         *,
         gain: float | dict[str, float] | None = None,
@@ -239,7 +275,7 @@ class Ibvs:
         weight_window: _ArrayF64 | None = None,
         weight_border: float = 20.0,
         stop: StopRule | None = None,
-    ) -> None: ...
+    ) -> Self: ...
     def control(
         self, features: Estimator | tuple[_ArrayF64, _ArrayF64, _ArrayBool], t: float, *, e_m_c: _PoseLike | None = None
     ) -> ControlOutput:
@@ -262,17 +298,18 @@ def bundled_robots() -> list[str]:
 def bundled_urdf(name: _RobotName | str) -> str:
     """The URDF text of a bundled robot."""
 
+@final
 class Robot:
     """A serial chain from a bundled robot or a URDF file, with its kinematics."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         robot: _RobotName | str | None = None,
         *,
         urdf: _StrPath | None = None,
         base: str | None = None,
         tip: str | None = None,
-    ) -> None: ...
+    ) -> Self: ...
     @property
     def dof(self) -> int: ...
     @property
@@ -289,10 +326,11 @@ class Robot:
     def jacobian(self, q: _ArrayF64, frame: Literal["tip", "base"] = "tip") -> _F64:
         """The geometric Jacobian (6, dof), linear rows first."""
 
+@final
 class EyeInHand:
     """A camera on the robot's tip at eMc."""
 
-    def __init__(self, robot: Robot | _RobotName | str, e_m_c: _PoseLike) -> None: ...
+    def __new__(cls, robot: Robot | _RobotName | str, e_m_c: _PoseLike) -> Self: ...
     @property
     def dof(self) -> int: ...
     @property
@@ -303,10 +341,11 @@ class EyeInHand:
     def camera_twist(self, q: _ArrayF64, q_dot: _ArrayF64) -> _F64:
         """The camera twist (16) of q_dot at q."""
 
+@final
 class EyeToHand:
     """A static camera at bMc watching a target carried at eMo."""
 
-    def __init__(self, robot: Robot | _RobotName | str, b_m_c: _PoseLike, e_m_o: _PoseLike) -> None: ...
+    def __new__(cls, robot: Robot | _RobotName | str, b_m_c: _PoseLike, e_m_o: _PoseLike) -> Self: ...
     @property
     def dof(self) -> int: ...
     def c_m_o(self, q: _ArrayF64) -> _F64: ...
@@ -315,11 +354,12 @@ class EyeToHand:
     def joint_velocity(self, q: _ArrayF64, e_v: _ArrayF64) -> _F64: ...
     def camera_twist(self, q: _ArrayF64, q_dot: _ArrayF64) -> _F64: ...
 
+@final
 class Detector:
     """Dots in uint8 images: threshold, connected components, sub-pixel centroids."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         width: int,
         height: int,
         *,
@@ -329,25 +369,26 @@ class Detector:
         max_area: int = 20000,
         max_detections: int = 64,
         dark: bool = False,
-    ) -> None: ...
+    ) -> Self: ...
     def detect(self, image: npt.NDArray[np.uint8]) -> _F64:
         """(M, 2) centroids (u, v), pixels, of an (H, W) or (H, W, 3) image."""
     @property
     def areas(self) -> npt.NDArray[np.uint32]: ...
     def __len__(self) -> int: ...
 
+@final
 class Tracker:
     """Which detection is which feature: gates around predictions, Hungarian assignment."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         n: int,
         *,
         max_detections: int = 64,
         gate_px: float = 12.0,
         ambiguity_px: float = 2.0,
         gating: Literal["predicted", "last_seen"] = "predicted",
-    ) -> None: ...
+    ) -> Self: ...
     def associate(
         self, detector: Detector, predicted: _ArrayF64, motion: _ArrayF64 | None = None
     ) -> npt.NDArray[np.int64]:
