@@ -3,6 +3,7 @@
 //! they run.
 
 use crate::errors::{require_file, sim_to_py, value_error};
+use crate::limits::Int;
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -173,7 +174,7 @@ pub fn check_scenario(path: PathBuf) -> PyResult<()> {
 ///
 /// Args:
 ///     path: the campaign file.
-///     threads: worker threads (default: one per core).
+///     threads: worker threads (default: one per core; 1 to 256).
 ///     out: when given, the outputs (rows, aggregate, table) are written
 ///         there as `vs-sim campaign --out` does.
 ///     plots: with `out`, draw the campaign's plots too.
@@ -187,14 +188,15 @@ pub fn check_scenario(path: PathBuf) -> PyResult<()> {
 pub fn run_campaign<'py>(
     py: Python<'py>,
     path: PathBuf,
-    threads: Option<usize>,
+    threads: Option<Int>,
     out: Option<PathBuf>,
     plots: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
+    // the simulator bounds the workers (256); here only the conversion
+    let threads = threads
+        .map(|t| t.get::<usize>("threads", 1, u64::from(u32::MAX)))
+        .transpose()?;
     require_file(&path, "campaign file")?;
-    if threads == Some(0) {
-        return Err(value_error("threads = 0: at least one worker"));
-    }
     let (rows, agg) = py
         .detach(|| -> Result<_, vs_sim::SimError> {
             let campaign = Campaign::from_file(&path)?;

@@ -108,9 +108,10 @@ def test_every_scheme_predicts_exact_motion(scheme):
     s_pred, z_pred, measured = est.estimate()
     s_true, z_true = vs.project(np.linalg.inv(vs.twist_exp(c_v, tau)) @ c_m_o, O_POINTS)
     assert not measured.any()
-    # pose schemes: exact motion (rounding); image schemes: one Euler step of
-    # (4)(5), error O(tau^2 |v|^2) ~ 1e-6 here
-    tol = 1e-12 if scheme.startswith("pose") else 2e-5
+    # exact pose integrator (8): the motion itself (rounding); image schemes
+    # (one Euler step of (4)(5)) and the Euler pose integrator: first order,
+    # error O(tau^2 |v|^2) ~ 1e-6 here
+    tol = 1e-12 if scheme.startswith("pose_pred") else 2e-5
     np.testing.assert_allclose(s_pred, s_true, atol=tol)
     np.testing.assert_allclose(z_pred, z_true, atol=tol)
 

@@ -38,6 +38,8 @@ CONSTRUCTORS = {
         ["width", "height", "threshold", "background", "min_area", "max_area", "max_detections"],
     ),
     "Tracker": (lambda **kw: vs.Tracker(**({"n": 4} | kw)), ["n", "max_detections"]),
+    # the argument is converted before the file is looked for
+    "run_campaign": (lambda threads: vs.run_campaign("/nonexistent/c.toml", threads=threads), ["threads"]),
 }
 
 SWEEP = [
@@ -53,6 +55,8 @@ def test_integer_arguments_raise_only_vservo_errors(ctor, arg, value):
     make, _ = CONSTRUCTORS[ctor]
     try:
         make(**{arg: value})
+    except vs.NotFoundError:
+        assert ctor == "run_campaign"
     except vs.Error as e:
         # the message names the argument or the value
         assert arg in str(e) or str(value) in str(e) or "feature index" in str(e), str(e)
