@@ -8,7 +8,8 @@
 //! got.
 
 use crate::errors::{IntoPy, shape_error};
-use nalgebra::Matrix4;
+use crate::limits::{MAX_DISTANCE, MAX_FEATURES, bounded};
+use nalgebra::{Matrix4, Point3};
 use numpy::{
     PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
     PyReadonlyArrayDyn, PyUntypedArray, PyUntypedArrayMethods,
@@ -212,6 +213,33 @@ pub fn f64_fixed<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult
     Ok(out)
 }
 
+/// (N, 3) float64 target points, `1 <= N <=` [`MAX_FEATURES`], each
+/// coordinate finite and at most [`MAX_DISTANCE`] in magnitude.
+pub fn points3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<Point3<f64>>> {
+    let a = f64_2d(obj, name, Dim::Any("N"), Dim::Is(3))?;
+    let v = a.as_array();
+    feature_count(name, v.nrows())?;
+    (0..v.nrows())
+        .map(|i| {
+            for j in 0..3 {
+                bounded(&format!("{name}[{i}, {j}]"), v[(i, j)], MAX_DISTANCE)?;
+            }
+            Ok(Point3::new(v[(i, 0)], v[(i, 1)], v[(i, 2)]))
+        })
+        .collect()
+}
+
+/// `InvalidValueError` unless `1 <= n <=` [`MAX_FEATURES`].
+pub fn feature_count(name: &str, n: usize) -> PyResult<()> {
+    if (1..=MAX_FEATURES).contains(&n) {
+        Ok(())
+    } else {
+        Err(crate::errors::value_error(format!(
+            "{name}: {n} features (1 to {MAX_FEATURES})"
+        )))
+    }
+}
+
 /// A twist `(vx, vy, vz, wx, wy, wz)` (m/s, rad/s).
 pub fn twist(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Twist> {
     let v: [f64; 6] = f64_fixed(obj, name)?;
@@ -221,20 +249,28 @@ pub fn twist(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Twist> {
 }
 
 /// A pose given as a 4 x 4 homogeneous matrix or a 6-vector
-/// `(tx, ty, tz, theta_ux, theta_uy, theta_uz)`.
+/// `(tx, ty, tz, theta_ux, theta_uy, theta_uz)`, its translation at most
+/// [`MAX_DISTANCE`] in magnitude.
 pub fn pose(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Pose> {
     let is_6 = match obj.cast::<PyUntypedArray>() {
         Ok(a) => a.ndim() == 1,
         Err(_) => obj.len().is_ok_and(|n| n == 6),
     };
-    if is_6 {
+    let p = if is_6 {
         let v: [f64; 6] = f64_fixed(obj, name).map_err(|_| pose_shape_error(name, obj))?;
-        return Pose::from_vector6(&v).py_err();
+        Pose::from_vector6(&v).py_err()?
+    } else {
+        let a =
+            f64_2d(obj, name, Dim::Is(4), Dim::Is(4)).map_err(|_| pose_shape_error(name, obj))?;
+        let v = a.as_array();
+        let m = Matrix4::from_fn(|r, c| v[(r, c)]);
+        Pose::from_homogeneous(&m).py_err()?
+    };
+    let t = p.translation();
+    for (i, c) in t.iter().enumerate() {
+        bounded(&format!("{name}: translation[{i}]"), *c, MAX_DISTANCE)?;
     }
-    let a = f64_2d(obj, name, Dim::Is(4), Dim::Is(4)).map_err(|_| pose_shape_error(name, obj))?;
-    let v = a.as_array();
-    let m = Matrix4::from_fn(|r, c| v[(r, c)]);
-    Pose::from_homogeneous(&m).py_err()
+    Ok(p)
 }
 
 fn pose_shape_error(name: &str, obj: &Bound<'_, PyAny>) -> PyErr {
