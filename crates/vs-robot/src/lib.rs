@@ -76,5 +76,6 @@ pub use kinematics::JacobianFrame;
 pub use rig::{JointVelocityReport, RigData};
 pub use robots::{BundledRobot, robots_dir};
 pub use urdf::{
-    MAX_URDF_BYTES, MAX_URDF_DEPTH, STRING_SOURCE, origin_to_isometry, rotation_from_rpy,
+    MAX_ORIGIN_M, MAX_ORIGIN_RAD, MAX_URDF_BYTES, MAX_URDF_DEPTH, STRING_SOURCE,
+    origin_to_isometry, rotation_from_rpy,
 };

@@ -42,6 +42,16 @@ pub fn rotation_from_rpy(rpy: [f64; 3]) -> UnitQuaternion<f64> {
         * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), rpy[0])
 }
 
+/// Largest component of a joint origin's `xyz`, metres: a robot link is
+/// metres long; beyond this the chain's poses lose the precision the
+/// servo's millimetres need (1e3 m, the bound of every distance in vs-sim).
+pub const MAX_ORIGIN_M: f64 = 1e3;
+
+/// Largest component of a joint origin's `rpy`, radians: 4 pi, twice a full
+/// turn (URDFs write angles in `[-pi, pi]`, a few in `[0, 2 pi]`); beyond it
+/// the angle is a typing error, not a rotation.
+pub const MAX_ORIGIN_RAD: f64 = 4.0 * std::f64::consts::PI;
+
 /// The pose `pMc` of a URDF `<origin xyz rpy>`.
 pub fn origin_to_isometry(xyz: [f64; 3], rpy: [f64; 3]) -> Isometry3<f64> {
     Isometry3::from_parts(
@@ -80,6 +90,13 @@ impl Chain {
             path: path.to_path_buf(),
             reason: e.to_string(),
         };
+        // checked before `open`, which blocks forever on a FIFO with no writer
+        if !std::fs::metadata(path).map_err(io)?.is_file() {
+            return Err(RobotError::Io {
+                path: path.to_path_buf(),
+                reason: "not a regular file".to_string(),
+            });
+        }
         let file = std::fs::File::open(path).map_err(io)?;
         let too_large = |bytes: u64| RobotError::TooLarge {
             source_name: path.display().to_string(),
@@ -372,6 +389,17 @@ fn fold(steps: Vec<Step>, src: &str, base_link: &str, tip_link: &str) -> Result<
             return Err(invalid(
                 j,
                 format!("non-finite origin xyz {xyz:?} rpy {rpy:?}"),
+            ));
+        }
+        if xyz.iter().any(|v| v.abs() > MAX_ORIGIN_M)
+            || rpy.iter().any(|v| v.abs() > MAX_ORIGIN_RAD)
+        {
+            return Err(invalid(
+                j,
+                format!(
+                    "origin xyz {xyz:?} rpy {rpy:?} out of range (|xyz| <= {MAX_ORIGIN_M} m, \
+                     |rpy| <= {MAX_ORIGIN_RAD:.3} rad per component)"
+                ),
             ));
         }
         let origin = origin_to_isometry(xyz, rpy);

@@ -363,3 +363,45 @@ fn bundled_urdfs_pass_the_guard() {
         r.chain().unwrap();
     }
 }
+
+/// A joint origin beyond the bounds (1e300 m, a typed-in 1e3 rad) is refused
+/// naming the joint, instead of a chain whose poses are all rounding.
+#[test]
+fn origins_out_of_range_name_the_joint() {
+    for (from, to) in [
+        (
+            r#"<origin xyz="0 0 1" rpy="0 0 0"/><axis xyz="0 0 1"/>"#,
+            r#"<origin xyz="1e300 0 1" rpy="0 0 0"/><axis xyz="0 0 1"/>"#,
+        ),
+        (
+            r#"<origin xyz="0 0 1" rpy="0 0 0"/><axis xyz="0 0 1"/>"#,
+            r#"<origin xyz="0 0 1" rpy="0 1000 0"/><axis xyz="0 0 1"/>"#,
+        ),
+    ] {
+        let text = xml("revolute", "0 0 1").replacen(from, to, 1);
+        let err = Chain::from_urdf_str(&text, "a", "c").unwrap_err();
+        let msg = err.to_string();
+        assert!(msg.contains("j1") && msg.contains("out of range"), "{msg}");
+    }
+}
+
+/// A FIFO given as the URDF is refused at once (`open` would block until a
+/// writer came).
+#[cfg(unix)]
+#[test]
+fn a_fifo_is_not_opened() {
+    let dir = std::env::temp_dir().join(format!("vs-robot-fifo-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let fifo = dir.join("robot.urdf");
+    assert!(
+        std::process::Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success()
+    );
+    let err = Chain::from_urdf_file(&fifo, "a", "c").unwrap_err();
+    assert!(err.to_string().contains("not a regular file"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
