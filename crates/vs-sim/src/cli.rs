@@ -189,6 +189,7 @@ pub(crate) fn parse() -> Cli {
 /// stderr; the exit code is 0 when done, 1 when some run did not converge, 2
 /// for bad input or an I/O error (`vs-sim --help`).
 pub fn main() -> std::process::ExitCode {
+    crate::report::interrupt::install();
     match try_main() {
         Ok(verdict) => std::process::ExitCode::from(verdict.code()),
         Err(e) => {
@@ -250,6 +251,7 @@ fn try_main() -> Result<Verdict, SimError> {
         Some(Command::Check { scenarios, quiet }) => {
             for f in scenarios {
                 let (scn, path) = resolve_scenario(f)?;
+                scn.check_stand_alone(&path)?;
                 Simulation::new(&scn, &path)?.check_start(&path)?;
                 let warnings = scn.warnings();
                 for w in &warnings {
@@ -340,9 +342,11 @@ fn run_scenarios(opts: &RunOutputArgs, scenarios: &[PathBuf]) -> Result<Verdict,
         normalized: opts.normalized,
     };
     figures.validate()?;
+    crate::report::atomic::check_out_dir(&opts.out)?;
     let mut sims: Vec<(Simulation, PathBuf)> = Vec::with_capacity(scenarios.len());
     for f in scenarios {
         let (scn, path) = resolve_scenario(f)?;
+        scn.check_stand_alone(&path)?;
         let sim = Simulation::new(&scn, &path)?;
         sim.check_start(&path)?;
         if let Some((_, first)) = sims.iter().find(|(s, _)| s.name == sim.name) {
@@ -364,7 +368,12 @@ fn run_scenarios(opts: &RunOutputArgs, scenarios: &[PathBuf]) -> Result<Verdict,
         }
         sims.push((sim, path));
     }
-    std::fs::create_dir_all(&opts.out).map_err(|e| SimError::io(&opts.out, e))?;
+    // the suite's own files, in a directory the user made
+    crate::report::atomic::check_files_replaceable(
+        &opts.out,
+        crate::scenario::limits::SUITE_FILES,
+    )?;
+    std::fs::create_dir_all(&opts.out).map_err(|e| SimError::write_io(&opts.out, e))?;
     let pb = progress(opts.quiet, sims.len());
     let mut summaries: Vec<RunSummary> = Vec::with_capacity(sims.len());
     for (sim, _) in sims {

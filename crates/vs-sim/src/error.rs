@@ -7,11 +7,13 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum SimError {
-    /// A scenario file could not be read.
-    #[error("{path}: cannot read: {source}")]
+    /// A file or directory could not be read or written.
+    #[error("{path}: cannot {op}: {source}")]
     Io {
-        /// The file.
+        /// The file or directory.
         path: PathBuf,
+        /// What failed: `"read"`, `"write"`.
+        op: &'static str,
         /// The I/O error.
         source: std::io::Error,
     },
@@ -54,6 +56,10 @@ pub enum SimError {
     /// Control error during the run.
     #[error("control: {0}")]
     Control(#[from] vs_control::ControlError),
+    /// A signal (SIGINT, SIGTERM) stopped the command while it wrote; its
+    /// temporary outputs were removed ([`crate::report::interrupt`]).
+    #[error("interrupted by a signal: the outputs being written were removed")]
+    Interrupted,
     /// A run's state handed to a simulation other than the one that made it
     /// (`Simulation::step`, `Simulation::finish`).
     #[error("simulation `{simulation}`: the run's data was made by another simulation")]
@@ -64,10 +70,20 @@ pub enum SimError {
 }
 
 impl SimError {
-    /// An I/O error on `path`.
+    /// A read of `path` failed.
     pub fn io(path: &Path, source: std::io::Error) -> Self {
         Self::Io {
             path: path.to_path_buf(),
+            op: "read",
+            source,
+        }
+    }
+
+    /// A write (creation, rename or removal) of `path` failed.
+    pub fn write_io(path: &Path, source: std::io::Error) -> Self {
+        Self::Io {
+            path: path.to_path_buf(),
+            op: "write",
             source,
         }
     }

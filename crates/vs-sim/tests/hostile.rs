@@ -47,7 +47,10 @@ fn vs_sim_within(args: &[&str], limit: Duration) -> Option<Output> {
 }
 
 fn mkfifo(path: &Path) {
-    let st = Command::new("mkfifo").arg(path).status().expect("mkfifo runs");
+    let st = Command::new("mkfifo")
+        .arg(path)
+        .status()
+        .expect("mkfifo runs");
     assert!(st.success(), "mkfifo {}", path.display());
 }
 
@@ -113,9 +116,19 @@ fn foreign_out_directories_are_not_overwritten() {
     std::fs::write(out.join("summary.json"), "mine too").expect("write");
     let o = vs_sim(["run", s(&scn), "--out", s(&out), "--quiet"]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("not written by vs-sim"), "{}", stderr(&o));
-    assert_eq!(std::fs::read_to_string(out.join("index.html")).unwrap(), "mine");
-    assert_eq!(std::fs::read_to_string(out.join("summary.json")).unwrap(), "mine too");
+    assert!(
+        stderr(&o).contains("not written by vs-sim"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("index.html")).unwrap(),
+        "mine"
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("summary.json")).unwrap(),
+        "mine too"
+    );
     assert!(!out.join(".vs-sim-output").exists());
     assert_eq!(std::fs::read_dir(&out).unwrap().count(), 2, "nothing added");
 
@@ -133,7 +146,10 @@ fn foreign_out_directories_are_not_overwritten() {
         "--quiet",
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert_eq!(std::fs::read_to_string(out.join("episodes.csv")).unwrap(), "my data");
+    assert_eq!(
+        std::fs::read_to_string(out.join("episodes.csv")).unwrap(),
+        "my data"
+    );
     assert_eq!(std::fs::read_dir(&out).unwrap().count(), 1, "nothing added");
 
     // an empty directory made by the user is fine to write into
@@ -170,7 +186,10 @@ fn ignored_keys_are_refused() {
         // work through `flatten`)
         ("gian", format!("{GOOD}\n[control]\ngian = 0.5\n")),
         // an [mpc] table under a law that is not mpc
-        ("mpc", format!("{GOOD}\n[control]\nlaw = \"ibvs\"\n[mpc]\nnp = 10\n")),
+        (
+            "mpc",
+            format!("{GOOD}\n[control]\nlaw = \"ibvs\"\n[mpc]\nnp = 10\n"),
+        ),
     ];
     for (key, text) in cases {
         let scn = root.join(format!("{key}.toml"));
@@ -263,7 +282,11 @@ fn messages_name_the_operation_and_stay_short() {
     std::fs::write(&scn_long, format!("name = \"{long}\"\n{GOOD}")).expect("write");
     let o = vs_sim(["check", s(&scn_long)]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).len() < 4096, "{} bytes of message", stderr(&o).len());
+    assert!(
+        stderr(&o).len() < 4096,
+        "{} bytes of message",
+        stderr(&o).len()
+    );
 }
 
 /// SIGINT or SIGTERM during a long run leaves no temporary directory behind,
@@ -305,7 +328,11 @@ fn interrupted_runs_leave_no_temporaries() {
     }
     // a temporary of a process that is gone (pid 0 is never a user process)
     std::fs::create_dir_all(out.join(".long.tmp-0-0")).expect("mkdir");
-    std::fs::write(out.join(".long.tmp-0-0/.vs-sim-output"), "written by vs-sim\n").expect("w");
+    std::fs::write(
+        out.join(".long.tmp-0-0/.vs-sim-output"),
+        "written by vs-sim\n",
+    )
+    .expect("w");
     std::fs::write(out.join(".long.tmp-0-0/log.csv"), "t\n").expect("w");
     let short = root.join("short.toml");
     std::fs::write(&short, format!("name = \"long\"\n{GOOD}")).expect("write");

@@ -75,6 +75,8 @@ pub(crate) fn run_command(
         || default_out_dir(&campaign.name, options.shard),
         Path::to_path_buf,
     );
+    // refused before the episodes run, not after
+    crate::campaign::output::check_output_dir(&dir)?;
     let rows = campaign.run(options)?;
     let meta = CampaignMeta::of(campaign, options.shard);
     let agg = write_outputs(&dir, &meta, &rows, plots)?;
@@ -94,6 +96,7 @@ pub(crate) fn merge_command(
         Path::to_path_buf,
     );
     refuse_out_onto_input(&dir, inputs)?;
+    crate::campaign::output::check_output_dir(&dir)?;
     let agg = write_outputs(&dir, &meta, &rows, plots)?;
     Ok((agg, dir))
 }

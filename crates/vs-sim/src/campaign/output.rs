@@ -9,7 +9,7 @@ use crate::campaign::spec::{CompareSpec, SuccessSpec};
 use crate::campaign::strategy::Strategy;
 use crate::error::SimError;
 use crate::report::atomic::{
-    MARKER, Staging, write_file_atomic, write_file_atomic_with, write_json,
+    MARKER, Staging, check_files_replaceable, write_file_atomic, write_file_atomic_with, write_json,
 };
 use crate::scenario::limits::{MAX_DURATION_BINS, MAX_EPISODES, MAX_ITEMS};
 use serde::{Deserialize, Serialize};
@@ -97,6 +97,34 @@ impl CampaignMeta {
     }
 }
 
+/// The files a campaign writes into its output directory, beside the marker.
+pub(crate) fn output_files() -> impl Iterator<Item = String> {
+    [
+        "episodes.csv",
+        "campaign.json",
+        "aggregate.json",
+        "aggregate.md",
+    ]
+    .into_iter()
+    .map(str::to_string)
+    .chain(
+        crate::campaign::plots::PLOT_STEMS
+            .iter()
+            .flat_map(|stem| [format!("{stem}.svg"), format!("{stem}.png")]),
+    )
+}
+
+/// Refuses an output directory vs-sim did not write that holds a file of
+/// the names a campaign writes ([`check_files_replaceable`]).
+///
+/// # Errors
+///
+/// [`SimError::Output`] naming the file.
+pub(crate) fn check_output_dir(dir: &Path) -> Result<(), SimError> {
+    let names: Vec<String> = output_files().collect();
+    check_files_replaceable(dir, names.iter().map(String::as_str))
+}
+
 /// Writes the rows, the meta, the aggregate (JSON and markdown) and, with
 /// `plots`, the plots into `dir` (created if missing); returns the aggregate.
 ///
@@ -114,7 +142,8 @@ pub fn write_outputs(
     rows: &[EpisodeRow],
     plots: bool,
 ) -> Result<Aggregate, SimError> {
-    std::fs::create_dir_all(dir).map_err(|e| SimError::io(dir, e))?;
+    check_output_dir(dir)?;
+    std::fs::create_dir_all(dir).map_err(|e| SimError::write_io(dir, e))?;
     let staging = Staging::new(dir, "campaign")?;
     let tmp = staging.path();
     let csv_path = tmp.join("episodes.csv");
@@ -138,7 +167,7 @@ pub fn write_outputs(
             continue;
         }
         let to = dir.join(&name);
-        std::fs::rename(entry.path(), &to).map_err(|e| SimError::io(&to, e))?;
+        std::fs::rename(entry.path(), &to).map_err(|e| SimError::write_io(&to, e))?;
     }
     write_file_atomic(&dir.join(MARKER), b"written by vs-sim\n")?;
     // `staging` is dropped here: its directory, now holding only the marker,

@@ -334,6 +334,7 @@ pub fn for_each_row(
     path: &Path,
     mut f: impl FnMut(EpisodeRow) -> Result<(), SimError>,
 ) -> Result<(), SimError> {
+    crate::scenario::limits::check_regular_file(path)?;
     let file = std::fs::File::open(path).map_err(|e| SimError::io(path, e))?;
     let mut rdr = csv::Reader::from_reader(std::io::BufReader::new(file));
     for r in rdr.deserialize() {

@@ -182,7 +182,7 @@ impl RunLog {
     pub fn write_csv_file(&self, dir: &Path) -> Result<(), crate::error::SimError> {
         let path = dir.join("log.csv");
         let file =
-            std::fs::File::create(&path).map_err(|e| crate::error::SimError::io(&path, e))?;
+            std::fs::File::create(&path).map_err(|e| crate::error::SimError::write_io(&path, e))?;
         self.write_csv(std::io::BufWriter::new(file))
             .map_err(|e| crate::error::SimError::Output {
                 path: path.clone(),

@@ -75,7 +75,7 @@ impl CsvSink<std::io::BufWriter<std::fs::File>> {
             .write(true)
             .create_new(true)
             .open(path)
-            .map_err(|e| SimError::io(path, e))?;
+            .map_err(|e| SimError::write_io(path, e))?;
         Self::new(std::io::BufWriter::new(file), path, n, joints)
     }
 }

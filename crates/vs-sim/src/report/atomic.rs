@@ -56,6 +56,55 @@ pub fn check_replaceable(dir: &Path) -> Result<(), SimError> {
     }
 }
 
+/// Refuses an output directory `dir` that exists and is not a directory (a
+/// file given as `--out`), before anything is written.
+///
+/// # Errors
+///
+/// [`SimError::Output`] naming `dir`.
+pub fn check_out_dir(dir: &Path) -> Result<(), SimError> {
+    match std::fs::metadata(dir) {
+        Ok(m) if !m.is_dir() => Err(SimError::Output {
+            path: dir.to_path_buf(),
+            reason: "exists and is not a directory".to_string(),
+        }),
+        _ => Ok(()),
+    }
+}
+
+/// Whether the files `names` may be written into the output directory `dir`:
+/// it does not exist, it holds [`MARKER`] (vs-sim wrote it), or none of
+/// `names` is in it (an empty directory, or one whose files keep their own
+/// names). Called before anything runs, so that a command onto a directory
+/// of the user's is refused before it writes.
+///
+/// # Errors
+///
+/// [`SimError::Output`] naming the first of `names` that exists in a
+/// directory vs-sim did not write.
+pub fn check_files_replaceable<'a>(
+    dir: &Path,
+    names: impl IntoIterator<Item = &'a str>,
+) -> Result<(), SimError> {
+    check_out_dir(dir)?;
+    if !dir.exists() || dir.join(MARKER).is_file() {
+        return Ok(());
+    }
+    for name in names {
+        let path = dir.join(name);
+        if std::fs::symlink_metadata(&path).is_ok() {
+            return Err(SimError::Output {
+                path,
+                reason: format!(
+                    "exists in a directory not written by vs-sim (no `{MARKER}` file \
+                     beside it): not replacing it; move it away or choose another --out"
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
 /// A fresh temporary directory `OUT/.<name>.tmp-<pid>-<n>` that becomes
 /// `OUT/<name>` on [`Staging::commit`]; dropped uncommitted, it is removed
 /// (it is this program's own).
@@ -81,10 +130,12 @@ impl Staging {
         })?;
         let target = out.join(name);
         check_replaceable(&target)?;
-        std::fs::create_dir_all(out).map_err(|e| SimError::io(out, e))?;
+        std::fs::create_dir_all(out).map_err(|e| SimError::write_io(out, e))?;
+        remove_stale(out, name);
         let dir = out.join(format!(".{name}.tmp-{}", unique()));
         // create_dir (not _all): fails rather than reuse anything that exists
-        std::fs::create_dir(&dir).map_err(|e| SimError::io(&dir, e))?;
+        std::fs::create_dir(&dir).map_err(|e| SimError::write_io(&dir, e))?;
+        crate::report::interrupt::staging_created();
         let staging = Self {
             dir,
             target,
@@ -108,6 +159,7 @@ impl Staging {
     /// As [`check_replaceable`]; [`SimError::Io`] when a rename fails (the
     /// older output is then left in place or under its temporary name).
     pub fn commit(mut self) -> Result<PathBuf, SimError> {
+        crate::report::interrupt::check()?;
         check_replaceable(&self.target)?;
         let parent = self.target.parent().unwrap_or_else(|| Path::new("."));
         let name = self
@@ -117,19 +169,19 @@ impl Staging {
         let old = parent.join(format!(".{name}.old-{}", unique()));
         let had_old = self.target.exists();
         if had_old {
-            std::fs::rename(&self.target, &old).map_err(|e| SimError::io(&self.target, e))?;
+            std::fs::rename(&self.target, &old).map_err(|e| SimError::write_io(&self.target, e))?;
         }
         if let Err(e) = std::fs::rename(&self.dir, &self.target) {
             if had_old {
                 // put the older output back
                 let _ = std::fs::rename(&old, &self.target);
             }
-            return Err(SimError::io(&self.target, e));
+            return Err(SimError::write_io(&self.target, e));
         }
         self.committed = true;
         if had_old {
             // `old` is the checked, marked directory this program wrote before
-            std::fs::remove_dir_all(&old).map_err(|e| SimError::io(&old, e))?;
+            std::fs::remove_dir_all(&old).map_err(|e| SimError::write_io(&old, e))?;
         }
         Ok(self.target.clone())
     }
@@ -139,6 +191,45 @@ impl Drop for Staging {
     fn drop(&mut self) {
         if !self.committed {
             let _ = std::fs::remove_dir_all(&self.dir);
+        }
+        crate::report::interrupt::staging_gone();
+    }
+}
+
+/// Removes the temporary directories `out/.<name>.tmp-<pid>-<n>` and
+/// `out/.<name>.old-<pid>-<n>` that a process killed before it could clean up
+/// left behind: those of a process that no longer exists (`/proc/<pid>`
+/// absent) and that hold [`MARKER`]. Where `/proc` is not there (not Linux)
+/// nothing is removed: a live process's directory must never be.
+fn remove_stale(out: &Path, name: &str) {
+    if !Path::new("/proc/self").exists() {
+        return;
+    }
+    let Ok(entries) = std::fs::read_dir(out) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let file_name = entry.file_name();
+        let Some(file_name) = file_name.to_str() else {
+            continue;
+        };
+        let rest = [".tmp-", ".old-"].iter().find_map(|kind| {
+            file_name
+                .strip_prefix('.')
+                .and_then(|s| s.strip_prefix(name))
+                .and_then(|s| s.strip_prefix(kind))
+        });
+        let Some(pid) = rest.and_then(|r| r.split('-').next()) else {
+            continue;
+        };
+        let alive = pid.parse::<u32>().is_ok_and(|p| {
+            p == std::process::id() || Path::new("/proc").join(p.to_string()).exists()
+        });
+        let path = entry.path();
+        let ours = std::fs::symlink_metadata(&path).is_ok_and(|m| m.is_dir())
+            && path.join(MARKER).is_file();
+        if !alive && ours && pid.parse::<u32>().is_ok() {
+            let _ = std::fs::remove_dir_all(&path);
         }
     }
 }
@@ -182,7 +273,7 @@ pub fn write_file_atomic_with(
     })();
     if let Err(e) = result {
         let _ = std::fs::remove_file(&tmp);
-        return Err(SimError::io(path, e));
+        return Err(SimError::write_io(path, e));
     }
     Ok(())
 }

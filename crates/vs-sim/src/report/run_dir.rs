@@ -59,17 +59,29 @@ pub fn stream_run(
     let mut kept = Decimated::new(crate::scenario::limits::MAX_FIGURE_FRAMES);
     let mut run = {
         let mut tee = Tee(&mut csv as &mut dyn FrameSink, &mut kept);
-        sim.run_with(&mut tee)?
+        let mut watched = Interruptible(&mut tee);
+        sim.run_with(&mut watched)?
     };
     csv.finish()?
         .into_inner()
-        .map_err(|e| SimError::io(&csv_path, e.into_error()))?
+        .map_err(|e| SimError::write_io(&csv_path, e.into_error()))?
         .sync_all()
-        .map_err(|e| SimError::io(&csv_path, e))?;
+        .map_err(|e| SimError::write_io(&csv_path, e))?;
     run.log.frames = kept.into_frames();
     write_run_extras(staging.path(), &run, sim.scenario(), figures)?;
     let dir = staging.commit()?;
     Ok((run, dir))
+}
+
+/// A frame sink that ends the run once a signal asked the program to stop
+/// ([`crate::report::interrupt`]): one relaxed atomic load a frame.
+struct Interruptible<'a>(&'a mut dyn crate::record::sink::FrameSink);
+
+impl crate::record::sink::FrameSink for Interruptible<'_> {
+    fn frame(&mut self, frame: &crate::record::log::FrameRecord) -> Result<(), SimError> {
+        crate::report::interrupt::check()?;
+        self.0.frame(frame)
+    }
 }
 
 /// `summary.json`, `scenario.toml` (the scenario as it ran, every default

@@ -17,9 +17,14 @@ pub enum ControlLaw {
     Mpc,
 }
 
-/// The `[control]` table: `law` and the keys of vs-control's `IbvsConfig`
-/// (unknown keys are refused by the latter).
+/// The `[control]` table: `law` and the keys of vs-control's `IbvsConfig`.
+///
+/// Read through a table ([`TryFrom<toml::Table>`]): `law` is taken out and
+/// the rest must be an `IbvsConfig`, whose unknown keys are refused (serde's
+/// `deny_unknown_fields` does not see through `flatten`, which let a typo
+/// such as `gian = 0.5` pass in silence).
 #[derive(Clone, Copy, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[serde(try_from = "toml::Table")]
 pub struct ControlSpec {
     /// The controller. Default `ibvs`.
     #[serde(default)]
@@ -27,6 +32,23 @@ pub struct ControlSpec {
     /// The IBVS law's parameters.
     #[serde(flatten)]
     pub ibvs: IbvsConfig,
+}
+
+impl TryFrom<toml::Table> for ControlSpec {
+    type Error = String;
+
+    fn try_from(mut table: toml::Table) -> Result<Self, String> {
+        let law = match table.remove("law") {
+            Some(v) => v
+                .try_into::<ControlLaw>()
+                .map_err(|e| format!("`law`: {}", e.message()))?,
+            None => ControlLaw::default(),
+        };
+        let ibvs = toml::Value::Table(table)
+            .try_into::<IbvsConfig>()
+            .map_err(|e| e.message().to_string())?;
+        Ok(Self { law, ibvs })
+    }
 }
 
 /// The `[stop]` table: the law's stop and task-switching rule (its first four

@@ -72,9 +72,26 @@ pub const MAX_THREADS: usize = 256;
 /// frame).
 pub const MAX_FIGURE_FRAMES: usize = 8192;
 
-/// Reads a text file of at most [`MAX_FILE_BYTES`].
+/// Refuses what is not a regular file (a FIFO, a device, a directory)
+/// before it is opened: `open` on a FIFO without a writer blocks forever.
+pub(crate) fn check_regular_file(path: &std::path::Path) -> Result<(), crate::error::SimError> {
+    let meta = std::fs::metadata(path).map_err(|e| crate::error::SimError::io(path, e))?;
+    if meta.is_file() {
+        Ok(())
+    } else {
+        Err(crate::error::SimError::Io {
+            path: path.to_path_buf(),
+            op: "read",
+            source: std::io::Error::other("not a regular file"),
+        })
+    }
+}
+
+/// Reads a text file of at most [`MAX_FILE_BYTES`] (a regular file only:
+/// [`check_regular_file`]).
 pub(crate) fn read_text(path: &std::path::Path) -> Result<String, crate::error::SimError> {
     use std::io::Read as _;
+    check_regular_file(path)?;
     let file = std::fs::File::open(path).map_err(|e| crate::error::SimError::io(path, e))?;
     let mut text = String::new();
     file.take(MAX_FILE_BYTES + 1)
@@ -92,6 +109,29 @@ pub(crate) fn read_text(path: &std::path::Path) -> Result<String, crate::error::
 
 /// Longest run or campaign name, bytes.
 pub const MAX_NAME_BYTES: usize = 128;
+
+/// The files a suite writes beside its run directories (`OUT/summary.json`,
+/// `OUT/index.html`): no run may take their names.
+pub const SUITE_FILES: [&str; 2] = ["summary.json", "index.html"];
+
+/// At most this many characters of a bad name are echoed in a message (a
+/// name of 131 KB was echoed whole).
+const SHOWN_CHARS: usize = 64;
+
+/// `name` as a message shows it: escaped, and cut after [`SHOWN_CHARS`]
+/// characters with the count of the rest.
+pub(crate) fn shown(name: &str) -> String {
+    let n = name.chars().count();
+    if n <= SHOWN_CHARS {
+        return name.escape_debug().to_string();
+    }
+    let head: String = name.chars().take(SHOWN_CHARS).collect();
+    format!(
+        "{}... ({} more characters)",
+        head.escape_debug(),
+        n - SHOWN_CHARS
+    )
+}
 
 /// Checks that `name` (a run or a campaign) can name a directory inside
 /// `--out` and nothing else:
@@ -111,7 +151,14 @@ pub fn check_name(name: &str) -> Result<(), String> {
     }
     if name.starts_with('.') {
         return Err(format!(
-            "`{name}` starts with `.` (`.`, `..` and hidden names are refused)"
+            "`{}` starts with `.` (`.`, `..` and hidden names are refused)",
+            shown(name)
+        ));
+    }
+    if SUITE_FILES.contains(&name) {
+        return Err(format!(
+            "`{name}` is the name of a file the suite writes beside its runs ({})",
+            SUITE_FILES.join(", ")
         ));
     }
     if let Some(c) = name
@@ -120,13 +167,13 @@ pub fn check_name(name: &str) -> Result<(), String> {
     {
         return Err(format!(
             "`{}` contains {c:?} (a name is one path component: no `/`, `\\`, `:` or control character)",
-            name.escape_debug()
+            shown(name)
         ));
     }
     let mut parts = std::path::Path::new(name).components();
     match (parts.next(), parts.next()) {
         (Some(std::path::Component::Normal(_)), None) => Ok(()),
-        _ => Err(format!("`{name}` is not a single path component")),
+        _ => Err(format!("`{}` is not a single path component", shown(name))),
     }
 }
 

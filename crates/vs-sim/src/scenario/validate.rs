@@ -11,6 +11,32 @@ use std::path::Path;
 use vs_geom::ImageWindow;
 
 impl Scenario {
+    /// What a scenario run on its own (`vs-sim run`, `vs-sim check`) must
+    /// also satisfy: an `[mpc]` table is read only with `[control] law =
+    /// "mpc"` (under the IBVS law it would be ignored without a word). A
+    /// campaign's base may carry one for its `mpc` strategies.
+    ///
+    /// # Errors
+    ///
+    /// [`SimError::Invalid`] naming `mpc`.
+    pub fn check_stand_alone(&self, path: &Path) -> Result<(), SimError> {
+        if self.mpc.is_some() && self.control.law != ControlLaw::Mpc {
+            return Err(SimError::Invalid {
+                path: path.to_path_buf(),
+                key: "mpc".to_string(),
+                reason: format!(
+                    "an [mpc] table with [control] law = \"{}\": the predictive controller's \
+                     options are read only with law = \"mpc\"",
+                    match self.control.law {
+                        ControlLaw::Ibvs => "ibvs",
+                        ControlLaw::Mpc => "mpc",
+                    }
+                ),
+            });
+        }
+        Ok(())
+    }
+
     /// Checks every table; `path` names the file in errors.
     pub(super) fn validate(&self, path: &Path) -> Result<(), SimError> {
         let bad = |key: &str, reason: String| SimError::Invalid {
