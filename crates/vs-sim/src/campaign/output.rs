@@ -210,6 +210,18 @@ pub fn merge(inputs: &[PathBuf]) -> Result<(CampaignMeta, Vec<EpisodeRow>), SimE
     let mut rows: Vec<EpisodeRow> = Vec::new();
     let mut seen: BTreeSet<(usize, String)> = BTreeSet::new();
     for input in inputs {
+        // an input that is neither a directory nor a file is named as given
+        // (`merge NAME` said only `campaign.json: cannot read`)
+        if std::fs::symlink_metadata(input).is_err() {
+            return Err(SimError::Io {
+                path: input.clone(),
+                op: "read",
+                source: std::io::Error::new(
+                    std::io::ErrorKind::NotFound,
+                    "no such shard: give a campaign's output directory or its episodes.csv",
+                ),
+            });
+        }
         let (csv_path, meta_path) = input_files(input);
         let m = read_meta(&meta_path)?;
         let bad = |key: &str, reason: String| SimError::Invalid {
