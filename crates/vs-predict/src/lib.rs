@@ -71,6 +71,7 @@
 mod correct;
 mod error;
 mod estimator;
+mod filter;
 mod fused;
 mod image;
 mod measurements;
@@ -85,6 +86,10 @@ mod workspace;
 
 pub use error::{PredictError, Result};
 pub use estimator::{Estimator, EstimatorData, LINE_SEARCH_HALVINGS, PoseCorrectionThresholds};
+pub use filter::{
+    FilterConfig, FilterData, FilterReport, MAX_FILTER_ITERATIONS, PointVerdict, PoseFilter,
+    chi_square_2, measurement_jacobian,
+};
 pub use image::image_step;
 pub use measurements::Measurements;
 pub use motion::Motion;

@@ -1,0 +1,270 @@
+//! The measurement update of the pose filter: every measured point gated by
+//! its Mahalanobis distance, then an iterated EKF update over the accepted
+//! ones, each a rank-2 term of the information (the math is in the module
+//! docs of [`crate::filter`]).
+
+use super::{FilterData, FilterReport, PoseFilter, check_pose, symmetrized};
+use crate::error::{PredictError, Result};
+use crate::measurements::Measurements;
+use nalgebra::{Matrix2, Matrix2x6, Matrix6, Point3, Vector2, Vector6};
+use vs_geom::{ImagePoint, MIN_DEPTH, Pose, Twist, VelocityTwistMatrix, point_interaction};
+
+/// What the last update did with one point.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PointVerdict {
+    /// Not measured in the frame.
+    #[default]
+    Unmeasured,
+    /// Measured and used.
+    Accepted,
+    /// Measured, rejected by the Mahalanobis gate.
+    Gated,
+    /// Measured, but predicted at or behind the camera plane: no Jacobian.
+    Behind,
+    /// Measured and accepted by the gate, then given a robust weight of
+    /// (nearly) 0 by the iterations: an outlier among the other points.
+    Outlier,
+}
+
+/// Most Gauss-Newton iterations of one update: the iterated EKF converges
+/// quadratically once the estimate is near the measured rays, and the first
+/// iteration is the plain EKF; the bound keeps a frame's work bounded.
+pub const MAX_FILTER_ITERATIONS: usize = 10;
+
+/// A point whose robust weight ends below this is reported as an outlier
+/// ([`PointVerdict::Outlier`]): it no longer moves the estimate.
+const OUTLIER_WEIGHT: f64 = 1e-3;
+
+/// The fewest accepted points for robust weights: the scale is the median
+/// absolute deviation of their `2 n` residual coordinates, which says
+/// nothing about outliers among one or two points (the gate alone guards
+/// those).
+const MIN_ROBUST_POINTS: usize = 3;
+
+/// The iterations stop when the step `|xi_{j+1} - xi_j|` is below this
+/// (metres and radians: far below any pose resolution the images give).
+const STEP_TOLERANCE: f64 = 1e-12;
+
+impl PoseFilter {
+    /// Updates the estimate with every measured point of `meas` (module docs):
+    /// each point gated at the prediction, then the iterated update over the
+    /// points that passed. Allocates nothing.
+    ///
+    /// # Errors
+    ///
+    /// [`PredictError::DimensionMismatch`] when `meas` is not sized for the
+    /// target, [`PredictError::NonFinite`] for a non-finite measured
+    /// coordinate, covariance or result; the estimate and covariance are then
+    /// unchanged.
+    pub fn update(&self, data: &mut FilterData, meas: &Measurements) -> Result<FilterReport> {
+        self.check_measurements(meas)?;
+        let (x0, p0) = (data.c_m_o, data.p);
+        let p0_inv = p0
+            .cholesky()
+            .map(|c| c.inverse())
+            .ok_or(PredictError::NonFinite {
+                what: "filter covariance (not positive definite)",
+                index: 0,
+                value: p0[(0, 0)],
+            })?;
+        let mut report = self.gate(data, meas, &x0, &p0);
+        let r_var = self.config.pixel_sigma * self.config.pixel_sigma;
+        // Gauss-Newton on the frame's MAP cost, in the error xi of x0:
+        // (P0^-1 + sum w H^T H / s^2) xi = sum w H^T (r + H xi_j) / s^2
+        let mut xi = Vector6::zeros();
+        let mut info = p0_inv;
+        for _ in 0..MAX_FILTER_ITERATIONS {
+            let x = x0 * Twist::from_vector6(&xi).exp(1.0);
+            self.robust_weights(data, meas, &x, report.accepted);
+            let mut a = p0_inv;
+            let mut b = Vector6::zeros();
+            for i in 0..self.o_points.len() {
+                if data.verdicts[i] != PointVerdict::Accepted {
+                    continue;
+                }
+                // a point accepted at the prediction stays in front of the
+                // camera along the iterations unless they diverge: then it
+                // stops contributing rather than failing the frame
+                let Some((s, h)) = measurement_jacobian(&x, &self.o_points[i]) else {
+                    continue;
+                };
+                let w = data.weights[i] / r_var;
+                let r = Vector2::new(meas.x()[i] - s.x, meas.y()[i] - s.y);
+                a += h.transpose() * h * w;
+                b += h.transpose() * (r + h * xi) * w;
+            }
+            let Some(chol) = a.cholesky() else { break };
+            let next = chol.solve(&b);
+            info = a;
+            let step = (next - xi).norm();
+            xi = next;
+            if !(step > STEP_TOLERANCE) {
+                break;
+            }
+        }
+        for i in 0..self.o_points.len() {
+            if data.verdicts[i] == PointVerdict::Accepted && data.weights[i] < OUTLIER_WEIGHT {
+                data.verdicts[i] = PointVerdict::Outlier;
+                report.accepted -= 1;
+                report.outliers += 1;
+            }
+        }
+        let c_m_o = x0 * Twist::from_vector6(&xi).exp(1.0);
+        let p = info.cholesky().map(|c| c.inverse()).unwrap_or(p0);
+        check_pose(&c_m_o)?;
+        if let Some(index) = p.iter().position(|v| !v.is_finite()) {
+            return Err(PredictError::NonFinite {
+                what: "filter covariance",
+                index,
+                value: p[index],
+            });
+        }
+        data.c_m_o = c_m_o;
+        data.p = symmetrized(&p);
+        data.report = report;
+        Ok(report)
+    }
+
+    /// The robust weights of the accepted points at the iterate `x`
+    /// ([`FilterConfig::robust`]): the M-estimator of each residual
+    /// coordinate, the scale from their median absolute deviation (floored
+    /// at the pixel noise), the smaller of its two for each point. Weights
+    /// stay 1 without an M-estimator or with fewer than
+    /// [`MIN_ROBUST_POINTS`] points.
+    fn robust_weights(
+        &self,
+        data: &mut FilterData,
+        meas: &Measurements,
+        x: &Pose,
+        accepted: usize,
+    ) {
+        let Some(estimator) = self.config.robust else {
+            return;
+        };
+        if accepted < MIN_ROBUST_POINTS {
+            return;
+        }
+        let mut m = 0;
+        for i in 0..self.o_points.len() {
+            if data.verdicts[i] != PointVerdict::Accepted {
+                continue;
+            }
+            let (rx, ry) = match measurement_jacobian(x, &self.o_points[i]) {
+                Some((s, _)) => (meas.x()[i] - s.x, meas.y()[i] - s.y),
+                None => (0.0, 0.0),
+            };
+            data.residuals[m] = rx;
+            data.residuals[m + 1] = ry;
+            m += 2;
+        }
+        let FilterData {
+            robust,
+            residuals,
+            residual_weights,
+            ..
+        } = data;
+        if robust
+            .weights(estimator, &residuals[..m], &mut residual_weights[..m])
+            .is_err()
+        {
+            return;
+        }
+        let mut k = 0;
+        for i in 0..self.o_points.len() {
+            if data.verdicts[i] == PointVerdict::Accepted {
+                data.weights[i] = data.residual_weights[k].min(data.residual_weights[k + 1]);
+                k += 2;
+            }
+        }
+    }
+
+    fn check_measurements(&self, meas: &Measurements) -> Result<()> {
+        let n = self.o_points.len();
+        if meas.len() != n {
+            return Err(PredictError::DimensionMismatch {
+                what: "filter measurements",
+                expected: n,
+                got: meas.len(),
+            });
+        }
+        for i in (0..n).filter(|&i| meas.visible()[i]) {
+            for v in [meas.x()[i], meas.y()[i]] {
+                if !v.is_finite() {
+                    return Err(PredictError::NonFinite {
+                        what: "measurement",
+                        index: i,
+                        value: v,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Gates each measured point by the Mahalanobis distance of its
+    /// innovation at the prediction, `d^2 = r^T (H P H^T + s^2 I)^-1 r`: the
+    /// verdicts (and weight 1 for the accepted points) go to `data`, the
+    /// counts to the report.
+    fn gate(
+        &self,
+        data: &mut FilterData,
+        meas: &Measurements,
+        x0: &Pose,
+        p0: &Matrix6<f64>,
+    ) -> FilterReport {
+        let r_var = self.config.pixel_sigma * self.config.pixel_sigma;
+        let mut report = FilterReport::default();
+        for i in 0..self.o_points.len() {
+            data.verdicts[i] = PointVerdict::Unmeasured;
+            data.weights[i] = 0.0;
+            if !meas.visible()[i] {
+                continue;
+            }
+            report.measured += 1;
+            let Some((s, h)) = measurement_jacobian(x0, &self.o_points[i]) else {
+                report.behind += 1;
+                data.verdicts[i] = PointVerdict::Behind;
+                continue;
+            };
+            let r = Vector2::new(meas.x()[i] - s.x, meas.y()[i] - s.y);
+            let d2 = mahalanobis2(&(h * p0 * h.transpose() + Matrix2::identity() * r_var), &r);
+            if !(d2 <= self.gate_bound) {
+                report.gated += 1;
+                data.verdicts[i] = PointVerdict::Gated;
+                continue;
+            }
+            data.weights[i] = 1.0;
+            data.verdicts[i] = PointVerdict::Accepted;
+            report.accepted += 1;
+            report.nis += d2;
+        }
+        report
+    }
+}
+
+/// The image `s = (X/Z, Y/Z)` of the object point `oP` under `cMo` and its
+/// Jacobian with respect to the filter's error `xi` (object frame,
+/// `cMo_true = cMo exp(xi^)`), `d s / d xi = -L(x, y, Z) Ad(cMo)` (module docs
+/// of [`crate::filter`]); `None` when
+/// the point is at or behind the camera plane (`Z <= MIN_DEPTH`).
+pub fn measurement_jacobian(
+    c_m_o: &Pose,
+    o_p: &Point3<f64>,
+) -> Option<(ImagePoint, Matrix2x6<f64>)> {
+    let c_p = c_m_o.transform_point(o_p);
+    if !(c_p.z > MIN_DEPTH) {
+        return None;
+    }
+    let s = ImagePoint::new(c_p.x / c_p.z, c_p.y / c_p.z);
+    // -L d xi_c with xi_c = Ad(cMo) xi: the error moved to the camera frame
+    let ad = VelocityTwistMatrix::from_pose(c_m_o).to_matrix();
+    Some((s, -point_interaction(&s, c_p.z) * ad))
+}
+
+/// `r^T S^-1 r` for a 2 x 2 SPD `S` (infinity when `S` is singular).
+fn mahalanobis2(s: &Matrix2<f64>, r: &Vector2<f64>) -> f64 {
+    match s.try_inverse() {
+        Some(inv) => r.dot(&(inv * r)),
+        None => f64::INFINITY,
+    }
+}
