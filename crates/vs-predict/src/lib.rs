@@ -88,7 +88,7 @@ pub use error::{PredictError, Result};
 pub use estimator::{Estimator, EstimatorData, LINE_SEARCH_HALVINGS, PoseCorrectionThresholds};
 pub use filter::{
     FilterConfig, FilterData, FilterReport, MAX_FILTER_ITERATIONS, PointVerdict, PoseFilter,
-    chi_square_2, measurement_jacobian,
+    UpdateStart, chi_square_2, chi_square_6, measurement_jacobian,
 };
 pub use image::image_step;
 pub use measurements::Measurements;

@@ -384,3 +384,112 @@ fn bad_input_is_refused() {
             .is_err()
     );
 }
+
+/// The 6-dof quantile (the bound on a PnP candidate's distance).
+#[test]
+fn chi_square_quantiles() {
+    // tables: 16.812 (0.99), 12.592 (0.95)
+    assert!((vs_predict::chi_square_6(0.99) - 16.8119).abs() < 1e-3);
+    assert!((vs_predict::chi_square_6(0.95) - 12.5916).abs() < 1e-3);
+    assert!((chi_square_2(0.95) - 5.9915).abs() < 1e-3);
+}
+
+/// The recovery regression: with an exact model and three points in view, a
+/// P3P root other than the true one never wins, whatever the prior (here the
+/// widest default), over random poses and triples of a non-planar target.
+#[test]
+fn a_right_model_is_never_replaced_by_a_wrong_root() {
+    let target = vec![
+        Point3::new(-0.05, -0.05, 0.0),
+        Point3::new(0.05, -0.05, 0.02),
+        Point3::new(0.05, 0.05, 0.0),
+        Point3::new(-0.05, 0.05, -0.02),
+    ];
+    let filter = PoseFilter::new(target.clone(), FilterConfig::default()).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let mut ambiguous = 0;
+    for _ in 0..200 {
+        let truth = pose([
+            rng.random_range(-0.1..0.1),
+            rng.random_range(-0.1..0.1),
+            rng.random_range(0.4..1.5),
+            rng.random_range(-0.5..0.5),
+            rng.random_range(-0.5..0.5),
+            rng.random_range(-1.0..1.0),
+        ]);
+        let hidden = rng.random_range(0..4);
+        let visible: Vec<usize> = (0..4).filter(|&i| i != hidden).collect();
+        let meas = measure(&truth, &target, &visible);
+        let o: Vec<Point3<f64>> = visible.iter().map(|&i| target[i]).collect();
+        let x: Vec<f64> = visible.iter().map(|&i| meas.x()[i]).collect();
+        let y: Vec<f64> = visible.iter().map(|&i| meas.y()[i]).collect();
+        if let Ok(sols) = vs_geom::solve_pnp(&o, &x, &y) {
+            if sols.as_slice().len() > 1 {
+                ambiguous += 1;
+            }
+        }
+        let mut data = filter.data(&truth).unwrap();
+        filter.update(&mut data, &meas).unwrap();
+        let (dt, dr) = data.c_m_o().distance(&truth);
+        // exact data from the exact model: the update does not move it
+        // (rounding of the 6 x 6 solves only)
+        assert!(dt < 1e-9 && dr < 1e-9, "moved by {dt} m, {dr} rad");
+    }
+    assert!(
+        ambiguous > 50,
+        "only {ambiguous} of 200 triples had several roots"
+    );
+}
+
+/// A filter sure of a wrong model gates every point; after `lost_after`
+/// frames it is re-initialised from the best PnP candidate and converges.
+#[test]
+fn a_lost_filter_is_reinitialised() {
+    let config = FilterConfig {
+        prior_sigma_t: 1e-3,
+        prior_sigma_r: 1e-3,
+        ..Default::default()
+    };
+    let filter = PoseFilter::new(square(), config).unwrap();
+    let truth = pose([0.02, -0.01, 0.6, 0.1, -0.05, 0.2]);
+    let wrong = pose([0.1, 0.05, 0.9, 0.1, -0.05, 1.4]);
+    let mut data = filter.data(&wrong).unwrap();
+    let meas = measure(&truth, filter.o_points(), &[0, 1, 2, 3]);
+    for frame in 0..3 {
+        let r = filter.update(&mut data, &meas).unwrap();
+        assert_eq!(
+            (r.gated, r.start),
+            (4, vs_predict::UpdateStart::Prediction),
+            "frame {frame}: {r:?}"
+        );
+    }
+    let r = filter.update(&mut data, &meas).unwrap();
+    assert_eq!(r.start, vs_predict::UpdateStart::Reinitialised, "{r:?}");
+    assert_eq!(r.accepted, 4);
+    let (dt, dr) = data.c_m_o().distance(&truth);
+    assert!(dt < 1e-6 && dr < 1e-6, "{dt} m, {dr} rad");
+}
+
+/// A first fix far from the model (30 cm, 0.6 rad) starts the iterations at
+/// the PnP candidate that the prior and the images agree on, and lands on
+/// the MAP estimate in one frame: the truth inside its 99 % ellipsoid (the
+/// prior still pulls: one frame of a 10 cm target at 0.6 m fixes the tilts to
+/// about 1e-3 x 0.6 / 0.05 ~ 1e-2 rad).
+#[test]
+fn a_far_first_fix_starts_at_a_candidate() {
+    let filter = PoseFilter::new(square(), FilterConfig::default()).unwrap();
+    let truth = pose([0.02, -0.01, 0.6, 0.1, -0.05, 0.2]);
+    let model = perturbed(&truth, &Vector6::new(0.2, -0.1, 0.2, 0.3, -0.3, 0.4));
+    let mut data = filter.data(&model).unwrap();
+    let r = filter
+        .update(
+            &mut data,
+            &measure(&truth, filter.o_points(), &[0, 1, 2, 3]),
+        )
+        .unwrap();
+    assert_eq!(r.start, vs_predict::UpdateStart::Candidate, "{r:?}");
+    let nees = data.nees(&truth).unwrap();
+    assert!(nees < vs_predict::chi_square_6(0.99), "NEES {nees}");
+    let (dt, dr) = data.c_m_o().distance(&truth);
+    assert!(dt < 1e-3 && dr < 2e-2, "{dt} m, {dr} rad");
+}

@@ -92,8 +92,10 @@
 //! (metres and radians are not compared with each other) of how many of the
 //! 6 degrees of freedom the measurements have fixed.
 
+mod reinit;
 mod update;
 
+pub use reinit::UpdateStart;
 pub use update::{MAX_FILTER_ITERATIONS, PointVerdict, measurement_jacobian};
 
 use crate::error::{PredictError, Result};
@@ -105,6 +107,29 @@ use vs_geom::{MEstimator, Pose, RobustWeights, VelocityTwistMatrix};
 /// `-2 ln(1 - p)` (the 2-dof distribution is exponential with mean 2).
 pub fn chi_square_2(p: f64) -> f64 {
     -2.0 * (1.0 - p).ln()
+}
+
+/// The chi-square quantile of 6 degrees of freedom at probability `p`, by
+/// bisection of the closed-form distribution function
+/// `F(x) = 1 - exp(-x/2) (1 + x/2 + x^2/8)` (to 1e-12 relative).
+pub fn chi_square_6(p: f64) -> f64 {
+    let cdf = |x: f64| 1.0 - (-0.5 * x).exp() * (1.0 + 0.5 * x + 0.125 * x * x);
+    let (mut lo, mut hi) = (0.0f64, 1.0f64);
+    while cdf(hi) < p && hi < 1e6 {
+        hi *= 2.0;
+    }
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if cdf(mid) < p {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+        if hi - lo <= 1e-12 * hi {
+            break;
+        }
+    }
+    0.5 * (lo + hi)
 }
 
 /// The filter's parameters.
@@ -144,6 +169,11 @@ pub struct FilterConfig {
     /// of the prior's (in (0, 1)). Default 1e-2 (its standard deviation a
     /// tenth of the prior's).
     pub known_below: f64,
+    /// Frames in a row with every measured point gated after which the
+    /// estimate is lost: with 3 or more points the best PnP candidate then
+    /// replaces it and the covariance is reset to the prior (`reinit`).
+    /// Default 3; at least 1.
+    pub lost_after: usize,
 }
 
 impl Default for FilterConfig {
@@ -158,6 +188,7 @@ impl Default for FilterConfig {
             gate: 0.9999,
             robust: Some(MEstimator::Tukey),
             known_below: 1e-2,
+            lost_after: 3,
         }
     }
 }
@@ -194,6 +225,9 @@ impl FilterConfig {
         if !(self.known_below > 0.0 && self.known_below < 1.0) {
             return bad("filter known_below", self.known_below);
         }
+        if self.lost_after == 0 {
+            return bad("filter lost_after", 0.0);
+        }
         Ok(())
     }
 
@@ -209,6 +243,16 @@ impl FilterConfig {
             f64::INFINITY
         } else {
             chi_square_2(self.gate)
+        }
+    }
+
+    /// The bound on a PnP candidate's `xi^T P^-1 xi` (6 dof, the gate's
+    /// probability; infinity when the gate is off).
+    fn consistent_bound(&self) -> f64 {
+        if self.gate >= 1.0 {
+            f64::INFINITY
+        } else {
+            chi_square_6(self.gate)
         }
     }
 }
@@ -248,6 +292,7 @@ pub struct PoseFilter {
     o_points: Vec<Point3<f64>>,
     config: FilterConfig,
     gate_bound: f64,
+    consistent_bound: f64,
     /// `P0^-1/2`, for the whitened covariance of [`FilterData::known_directions`].
     prior_inv_sqrt: Vector6<f64>,
 }
@@ -267,6 +312,15 @@ pub struct FilterData {
     residuals: Vec<f64>,
     residual_weights: Vec<f64>,
     robust: RobustWeights,
+    /// The measured points compacted for PnP.
+    pnp_o: Vec<Point3<f64>>,
+    pnp_x: Vec<f64>,
+    pnp_y: Vec<f64>,
+    /// Frames in a row with every measured point gated.
+    lost_frames: usize,
+    /// Whether an update has accepted 3 or more points since the estimate
+    /// was set.
+    fixed: bool,
 }
 
 /// What the last [`PoseFilter::update`] did.
@@ -283,6 +337,8 @@ pub struct FilterReport {
     pub outliers: usize,
     /// Points that could not be used: predicted at or behind the camera.
     pub behind: usize,
+    /// Where the iterated update started (PnP candidates, module `reinit`).
+    pub start: UpdateStart,
     /// Sum of the accepted points' `d^2` (the normalized innovation squared,
     /// chi-square with `2 accepted` dof when the filter is consistent).
     pub nis: f64,
@@ -323,6 +379,7 @@ impl PoseFilter {
             o_points,
             config,
             gate_bound: config.gate_bound(),
+            consistent_bound: config.consistent_bound(),
             prior_inv_sqrt,
         })
     }
@@ -383,6 +440,11 @@ impl PoseFilter {
             robust: RobustWeights::new(2 * self.o_points.len())
                 .with_min_scale(self.config.pixel_sigma)
                 .map_err(|e| PredictError::geom("filter robust weights", e))?,
+            pnp_o: vec![Point3::origin(); self.o_points.len()],
+            pnp_x: vec![0.0; self.o_points.len()],
+            pnp_y: vec![0.0; self.o_points.len()],
+            lost_frames: 0,
+            fixed: false,
         })
     }
 
@@ -446,6 +508,8 @@ impl FilterData {
         check_pose(c_m_o)?;
         self.c_m_o = *c_m_o;
         self.p = symmetrized(p);
+        self.lost_frames = 0;
+        self.fixed = false;
         Ok(())
     }
 

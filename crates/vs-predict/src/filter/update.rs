@@ -3,7 +3,7 @@
 //! ones, each a rank-2 term of the information (the math is in the module
 //! docs of [`crate::filter`]).
 
-use super::{FilterData, FilterReport, PoseFilter, check_pose, symmetrized};
+use super::{FilterData, FilterReport, PoseFilter, UpdateStart, check_pose, symmetrized};
 use crate::error::{PredictError, Result};
 use crate::measurements::Measurements;
 use nalgebra::{Matrix2, Matrix2x6, Matrix6, Point3, Vector2, Vector6};
@@ -47,8 +47,10 @@ const STEP_TOLERANCE: f64 = 1e-12;
 
 impl PoseFilter {
     /// Updates the estimate with every measured point of `meas` (module docs):
-    /// each point gated at the prediction, then the iterated update over the
-    /// points that passed. Allocates nothing.
+    /// each point gated at the prediction, with 3 or more points the PnP
+    /// candidates scored as starting points (before the first fix, while
+    /// lost, or when a point was gated: [`crate::filter`]'s `reinit`), then
+    /// the iterated update over the points that passed. Allocates nothing.
     ///
     /// # Errors
     ///
@@ -58,20 +60,31 @@ impl PoseFilter {
     /// unchanged.
     pub fn update(&self, data: &mut FilterData, meas: &Measurements) -> Result<FilterReport> {
         self.check_measurements(meas)?;
-        let (x0, p0) = (data.c_m_o, data.p);
-        let p0_inv = p0
-            .cholesky()
-            .map(|c| c.inverse())
-            .ok_or(PredictError::NonFinite {
-                what: "filter covariance (not positive definite)",
-                index: 0,
-                value: p0[(0, 0)],
-            })?;
+        let (mut x0, mut p0) = (data.c_m_o, data.p);
+        let mut p0_inv = information(&p0)?;
         let mut report = self.gate(data, meas, &x0, &p0);
+        let mut xi = Vector6::zeros();
+        let wants_pnp = !data.fixed || data.lost_frames > 0 || report.gated > 0;
+        if report.measured >= 3 && wants_pnp {
+            match self.pnp_start(data, meas, &x0, &p0_inv) {
+                Some((pose, UpdateStart::Reinitialised)) => {
+                    x0 = pose;
+                    p0 = self.config.prior();
+                    p0_inv = information(&p0)?;
+                    report = self.gate(data, meas, &x0, &p0);
+                    report.start = UpdateStart::Reinitialised;
+                }
+                Some((pose, start)) => {
+                    xi = Twist::log(&x0.inv_mul(&pose)).to_vector6();
+                    report = self.gate(data, meas, &pose, &p0);
+                    report.start = start;
+                }
+                None => {}
+            }
+        }
         let r_var = self.config.pixel_sigma * self.config.pixel_sigma;
         // Gauss-Newton on the frame's MAP cost, in the error xi of x0:
         // (P0^-1 + sum w H^T H / s^2) xi = sum w H^T (r + H xi_j) / s^2
-        let mut xi = Vector6::zeros();
         let mut info = p0_inv;
         for _ in 0..MAX_FILTER_ITERATIONS {
             let x = x0 * Twist::from_vector6(&xi).exp(1.0);
@@ -122,6 +135,12 @@ impl PoseFilter {
         data.c_m_o = c_m_o;
         data.p = symmetrized(&p);
         data.report = report;
+        if report.accepted > 0 {
+            data.lost_frames = 0;
+        } else if report.measured > 0 {
+            data.lost_frames += 1;
+        }
+        data.fixed |= report.accepted >= 3;
         Ok(report)
     }
 
@@ -259,6 +278,17 @@ pub fn measurement_jacobian(
     // -L d xi_c with xi_c = Ad(cMo) xi: the error moved to the camera frame
     let ad = VelocityTwistMatrix::from_pose(c_m_o).to_matrix();
     Some((s, -point_interaction(&s, c_p.z) * ad))
+}
+
+/// `P^-1`, by Cholesky.
+fn information(p: &Matrix6<f64>) -> Result<Matrix6<f64>> {
+    p.cholesky()
+        .map(|c| c.inverse())
+        .ok_or(PredictError::NonFinite {
+            what: "filter covariance (not positive definite)",
+            index: 0,
+            value: p[(0, 0)],
+        })
 }
 
 /// `r^T S^-1 r` for a 2 x 2 SPD `S` (infinity when `S` is singular).
