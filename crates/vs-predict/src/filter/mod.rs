@@ -311,6 +311,8 @@ pub struct FilterData {
     /// accepted points, their weights, the median's buffer.
     residuals: Vec<f64>,
     residual_weights: Vec<f64>,
+    /// The accepted points' image and depth at the iterate, compacted.
+    lin: Vec<Option<(vs_geom::ImagePoint, f64)>>,
     robust: RobustWeights,
     /// The measured points compacted for PnP.
     pnp_o: Vec<Point3<f64>>,
@@ -437,6 +439,7 @@ impl PoseFilter {
             weights: vec![0.0; self.o_points.len()],
             residuals: vec![0.0; 2 * self.o_points.len()],
             residual_weights: vec![0.0; 2 * self.o_points.len()],
+            lin: vec![None; self.o_points.len()],
             robust: RobustWeights::new(2 * self.o_points.len())
                 .with_min_scale(self.config.pixel_sigma)
                 .map_err(|e| PredictError::geom("filter robust weights", e))?,

@@ -42,8 +42,9 @@ const OUTLIER_WEIGHT: f64 = 1e-3;
 const MIN_ROBUST_POINTS: usize = 3;
 
 /// The iterations stop when the step `|xi_{j+1} - xi_j|` is below this
-/// (metres and radians: far below any pose resolution the images give).
-const STEP_TOLERANCE: f64 = 1e-12;
+/// (metres and radians: four orders below the pose resolution of a pixel's
+/// noise on a 10 cm target at 1 m, about 1e-4).
+const STEP_TOLERANCE: f64 = 1e-8;
 
 impl PoseFilter {
     /// Updates the estimate with every measured point of `meas` (module docs):
@@ -82,39 +83,7 @@ impl PoseFilter {
                 None => {}
             }
         }
-        let r_var = self.config.pixel_sigma * self.config.pixel_sigma;
-        // Gauss-Newton on the frame's MAP cost, in the error xi of x0:
-        // (P0^-1 + sum w H^T H / s^2) xi = sum w H^T (r + H xi_j) / s^2
-        let mut info = p0_inv;
-        for _ in 0..MAX_FILTER_ITERATIONS {
-            let x = x0 * Twist::from_vector6(&xi).exp(1.0);
-            self.robust_weights(data, meas, &x, report.accepted);
-            let mut a = p0_inv;
-            let mut b = Vector6::zeros();
-            for i in 0..self.o_points.len() {
-                if data.verdicts[i] != PointVerdict::Accepted {
-                    continue;
-                }
-                // a point accepted at the prediction stays in front of the
-                // camera along the iterations unless they diverge: then it
-                // stops contributing rather than failing the frame
-                let Some((s, h)) = measurement_jacobian(&x, &self.o_points[i]) else {
-                    continue;
-                };
-                let w = data.weights[i] / r_var;
-                let r = Vector2::new(meas.x()[i] - s.x, meas.y()[i] - s.y);
-                a += h.transpose() * h * w;
-                b += h.transpose() * (r + h * xi) * w;
-            }
-            let Some(chol) = a.cholesky() else { break };
-            let next = chol.solve(&b);
-            info = a;
-            let step = (next - xi).norm();
-            xi = next;
-            if !(step > STEP_TOLERANCE) {
-                break;
-            }
-        }
+        let (xi, info) = self.iterate(data, meas, &x0, &p0_inv, xi, report.accepted);
         for i in 0..self.o_points.len() {
             if data.verdicts[i] == PointVerdict::Accepted && data.weights[i] < OUTLIER_WEIGHT {
                 data.verdicts[i] = PointVerdict::Outlier;
@@ -144,38 +113,98 @@ impl PoseFilter {
         Ok(report)
     }
 
-    /// The robust weights of the accepted points at the iterate `x`
-    /// ([`FilterConfig::robust`]): the M-estimator of each residual
-    /// coordinate, the scale from their median absolute deviation (floored
-    /// at the pixel noise), the smaller of its two for each point. Weights
-    /// stay 1 without an M-estimator or with fewer than
-    /// [`MIN_ROBUST_POINTS`] points.
-    fn robust_weights(
+    /// Gauss-Newton on the frame's MAP cost from `xi` (module docs), in the
+    /// error of `x0`: `(P0^-1 + sum w H^T H / s^2) xi' = sum w H^T (r + H xi) / s^2`.
+    /// With `H = H_c Ad(x)`, `H_c = -L` at the iterate `x = x0 exp(xi^)`, the
+    /// sums are formed in the camera frame and moved once per iteration:
+    /// `sum w H^T H = Ad^T (sum w L^T L) Ad`, `sum w H^T (r + H xi) =
+    /// Ad^T (sum w H_c^T r + (sum w L^T L) Ad xi)`. Returns the final `xi`
+    /// and the information `P0^-1 + sum w H^T H / s^2` at the last iterate.
+    fn iterate(
         &self,
         data: &mut FilterData,
         meas: &Measurements,
-        x: &Pose,
+        x0: &Pose,
+        p0_inv: &Matrix6<f64>,
+        mut xi: Vector6<f64>,
         accepted: usize,
-    ) {
-        let Some(estimator) = self.config.robust else {
-            return;
-        };
-        if accepted < MIN_ROBUST_POINTS {
-            return;
+    ) -> (Vector6<f64>, Matrix6<f64>) {
+        let inv_var = 1.0 / (self.config.pixel_sigma * self.config.pixel_sigma);
+        let mut info = *p0_inv;
+        for _ in 0..MAX_FILTER_ITERATIONS {
+            let x = *x0 * Twist::from_vector6(&xi).exp(1.0);
+            let m = self.project_accepted(data, meas, &x);
+            if accepted >= MIN_ROBUST_POINTS {
+                self.robust_weights(data, m);
+            }
+            let (mut a_c, mut g_c) = (Matrix6::zeros(), Vector6::zeros());
+            let mut k = 0;
+            for i in 0..self.o_points.len() {
+                if data.verdicts[i] != PointVerdict::Accepted {
+                    continue;
+                }
+                let r = Vector2::new(data.residuals[2 * k], data.residuals[2 * k + 1]);
+                let lin = data.lin[k];
+                k += 1;
+                // a point accepted at the prediction and carried behind the
+                // camera by diverging iterations stops contributing
+                let Some((s, z)) = lin else { continue };
+                let l = point_interaction(&s, z);
+                let w = data.weights[i] * inv_var;
+                a_c += l.transpose() * l * w;
+                g_c -= l.transpose() * r * w;
+            }
+            let ad = VelocityTwistMatrix::from_pose(&x).to_matrix();
+            let a = p0_inv + ad.transpose() * a_c * ad;
+            let b = ad.transpose() * (g_c + a_c * (ad * xi));
+            let Some(chol) = a.cholesky() else { break };
+            let next = chol.solve(&b);
+            info = a;
+            let step = (next - xi).norm();
+            xi = next;
+            if !(step > STEP_TOLERANCE) {
+                break;
+            }
         }
-        let mut m = 0;
+        (xi, info)
+    }
+
+    /// Projects the accepted points at `x`: their image and depth (or `None`
+    /// behind the camera) into `data.lin`, their residual coordinates into
+    /// `data.residuals`, compacted in the target's order. Returns the number
+    /// of residual coordinates.
+    fn project_accepted(&self, data: &mut FilterData, meas: &Measurements, x: &Pose) -> usize {
+        let mut k = 0;
         for i in 0..self.o_points.len() {
             if data.verdicts[i] != PointVerdict::Accepted {
                 continue;
             }
-            let (rx, ry) = match measurement_jacobian(x, &self.o_points[i]) {
-                Some((s, _)) => (meas.x()[i] - s.x, meas.y()[i] - s.y),
-                None => (0.0, 0.0),
+            let c_p = x.transform_point(&self.o_points[i]);
+            let (lin, r) = if c_p.z > MIN_DEPTH {
+                let s = ImagePoint::new(c_p.x / c_p.z, c_p.y / c_p.z);
+                (Some((s, c_p.z)), (meas.x()[i] - s.x, meas.y()[i] - s.y))
+            } else {
+                (None, (0.0, 0.0))
             };
-            data.residuals[m] = rx;
-            data.residuals[m + 1] = ry;
-            m += 2;
+            data.lin[k] = lin;
+            data.residuals[2 * k] = r.0;
+            data.residuals[2 * k + 1] = r.1;
+            k += 1;
         }
+        2 * k
+    }
+
+    /// The robust weights of the accepted points from their `m` residual
+    /// coordinates at the iterate ([`FilterConfig::robust`]): the
+    /// M-estimator of each coordinate, the scale from their median absolute
+    /// deviation (floored at the pixel noise), the smaller of its two for
+    /// each point. Weights stay as they are without an M-estimator.
+    ///
+    /// [`FilterConfig::robust`]: super::FilterConfig::robust
+    fn robust_weights(&self, data: &mut FilterData, m: usize) {
+        let Some(estimator) = self.config.robust else {
+            return;
+        };
         let FilterData {
             robust,
             residuals,
@@ -232,6 +261,9 @@ impl PoseFilter {
         p0: &Matrix6<f64>,
     ) -> FilterReport {
         let r_var = self.config.pixel_sigma * self.config.pixel_sigma;
+        // the covariance of the camera-frame error: H P H^T = L (Ad P Ad^T) L^T
+        let ad = VelocityTwistMatrix::from_pose(x0).to_matrix();
+        let p_c = ad * p0 * ad.transpose();
         let mut report = FilterReport::default();
         for i in 0..self.o_points.len() {
             data.verdicts[i] = PointVerdict::Unmeasured;
@@ -240,13 +272,16 @@ impl PoseFilter {
                 continue;
             }
             report.measured += 1;
-            let Some((s, h)) = measurement_jacobian(x0, &self.o_points[i]) else {
+            let c_p = x0.transform_point(&self.o_points[i]);
+            if !(c_p.z > MIN_DEPTH) {
                 report.behind += 1;
                 data.verdicts[i] = PointVerdict::Behind;
                 continue;
-            };
+            }
+            let s = ImagePoint::new(c_p.x / c_p.z, c_p.y / c_p.z);
+            let l = point_interaction(&s, c_p.z);
             let r = Vector2::new(meas.x()[i] - s.x, meas.y()[i] - s.y);
-            let d2 = mahalanobis2(&(h * p0 * h.transpose() + Matrix2::identity() * r_var), &r);
+            let d2 = mahalanobis2(&(l * p_c * l.transpose() + Matrix2::identity() * r_var), &r);
             if !(d2 <= self.gate_bound) {
                 report.gated += 1;
                 data.verdicts[i] = PointVerdict::Gated;
