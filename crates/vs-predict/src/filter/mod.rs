@@ -341,6 +341,9 @@ pub struct FilterReport {
     pub behind: usize,
     /// Where the iterated update started (PnP candidates, module `reinit`).
     pub start: UpdateStart,
+    /// Gauss-Newton iterations of the update (at most
+    /// [`MAX_FILTER_ITERATIONS`]).
+    pub iterations: usize,
     /// Sum of the accepted points' `d^2` (the normalized innovation squared,
     /// chi-square with `2 accepted` dof when the filter is consistent).
     pub nis: f64,

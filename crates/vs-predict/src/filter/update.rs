@@ -41,10 +41,12 @@ const OUTLIER_WEIGHT: f64 = 1e-3;
 /// those).
 const MIN_ROBUST_POINTS: usize = 3;
 
-/// The iterations stop when the step `|xi_{j+1} - xi_j|` is below this
-/// (metres and radians: four orders below the pose resolution of a pixel's
-/// noise on a 10 cm target at 1 m, about 1e-4).
-const STEP_TOLERANCE: f64 = 1e-8;
+/// The iterations stop when the step is below this many posterior standard
+/// deviations, `(xi_{j+1} - xi_j)^T A (xi_{j+1} - xi_j) <= tol^2` with `A` the
+/// information: a unit-free test (metres and radians are not compared), and
+/// a step a thousandth of the estimate's own uncertainty changes nothing the
+/// filter reports.
+const STEP_TOLERANCE: f64 = 1e-3;
 
 impl PoseFilter {
     /// Updates the estimate with every measured point of `meas` (module docs):
@@ -83,7 +85,8 @@ impl PoseFilter {
                 None => {}
             }
         }
-        let (xi, info) = self.iterate(data, meas, &x0, &p0_inv, xi, report.accepted);
+        let (xi, info, iterations) = self.iterate(data, meas, &x0, &p0_inv, xi, report.accepted);
+        report.iterations = iterations;
         for i in 0..self.o_points.len() {
             if data.verdicts[i] == PointVerdict::Accepted && data.weights[i] < OUTLIER_WEIGHT {
                 data.verdicts[i] = PointVerdict::Outlier;
@@ -118,8 +121,9 @@ impl PoseFilter {
     /// With `H = H_c Ad(x)`, `H_c = -L` at the iterate `x = x0 exp(xi^)`, the
     /// sums are formed in the camera frame and moved once per iteration:
     /// `sum w H^T H = Ad^T (sum w L^T L) Ad`, `sum w H^T (r + H xi) =
-    /// Ad^T (sum w H_c^T r + (sum w L^T L) Ad xi)`. Returns the final `xi`
-    /// and the information `P0^-1 + sum w H^T H / s^2` at the last iterate.
+    /// Ad^T (sum w H_c^T r + (sum w L^T L) Ad xi)`. Returns the final `xi`,
+    /// the information `P0^-1 + sum w H^T H / s^2` at the last iterate and
+    /// the number of iterations.
     fn iterate(
         &self,
         data: &mut FilterData,
@@ -128,10 +132,12 @@ impl PoseFilter {
         p0_inv: &Matrix6<f64>,
         mut xi: Vector6<f64>,
         accepted: usize,
-    ) -> (Vector6<f64>, Matrix6<f64>) {
+    ) -> (Vector6<f64>, Matrix6<f64>, usize) {
         let inv_var = 1.0 / (self.config.pixel_sigma * self.config.pixel_sigma);
         let mut info = *p0_inv;
+        let mut iterations = 0;
         for _ in 0..MAX_FILTER_ITERATIONS {
+            iterations += 1;
             let x = *x0 * Twist::from_vector6(&xi).exp(1.0);
             let m = self.project_accepted(data, meas, &x);
             if accepted >= MIN_ROBUST_POINTS {
@@ -160,13 +166,15 @@ impl PoseFilter {
             let Some(chol) = a.cholesky() else { break };
             let next = chol.solve(&b);
             info = a;
-            let step = (next - xi).norm();
+            // the step in units of the posterior's standard deviation
+            let step = next - xi;
+            let step_m2 = step.dot(&(a * step));
             xi = next;
-            if !(step > STEP_TOLERANCE) {
+            if !(step_m2 > STEP_TOLERANCE * STEP_TOLERANCE) {
                 break;
             }
         }
-        (xi, info)
+        (xi, info, iterations)
     }
 
     /// Projects the accepted points at `x`: their image and depth (or `None`
