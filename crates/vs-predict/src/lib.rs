@@ -71,6 +71,7 @@
 mod correct;
 mod error;
 mod estimator;
+mod filter;
 mod fused;
 mod image;
 mod measurements;
@@ -86,6 +87,10 @@ mod workspace;
 pub use correct::LINE_SEARCH_HALVINGS;
 pub use error::{PredictError, Result};
 pub use estimator::{Estimator, EstimatorData, PoseCorrectionThresholds};
+pub use filter::{
+    FilterConfig, FilterData, FilterReport, MAX_FILTER_ITERATIONS, PointVerdict, PoseFilter,
+    UpdateStart, chi_square_2, chi_square_6, measurement_jacobian,
+};
 pub use image::image_step;
 pub use measurements::Measurements;
 pub use motion::Motion;
