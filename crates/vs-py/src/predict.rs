@@ -13,31 +13,15 @@ use vs_predict::{
     PoseCorrectionThresholds, PoseIntegrator, Prediction, Scheme,
 };
 
-/// The names `Estimator` accepts as its scheme, from `Scheme::name` of every
-/// prediction (image (4)(5), pose (8) exact and Euler) with every correction
-/// (image (9), pose (10)(11)): the paper's four come first.
-///
-/// `Scheme::from_name(name)` parses each of them back; the corrections'
-/// variants (recovery, robust weights) share the `_pose_corr` name today.
+/// The named schemes `Estimator` accepts (vs-predict's `Scheme::NAMED`): the
+/// paper's four first, then the Euler integrator, the recovery and the robust
+/// corrections. Each name is lossless: `Scheme::from_name(name)` gives back
+/// that scheme exactly.
 #[pyfunction]
 pub fn scheme_names() -> Vec<&'static str> {
-    let predictions = [
-        Prediction::Image,
-        Prediction::Pose(PoseIntegrator::Exact),
-        Prediction::Pose(PoseIntegrator::Euler),
-    ];
-    predictions
-        .iter()
-        .flat_map(|&prediction| {
-            [Correction::Image, Correction::IMAGE_POSE].map(|correction| {
-                Scheme {
-                    prediction,
-                    correction,
-                }
-                .name()
-            })
-        })
-        .collect()
+    // the named schemes of vs-predict, the paper's four first, each with its
+    // lossless name (`Scheme::from_name(name) == Some(scheme)`)
+    Scheme::NAMED.iter().map(|(name, _)| *name).collect()
 }
 
 /// Writes (N, 2) coordinates and an optional (N,) visibility mask into `meas`
@@ -447,7 +431,7 @@ impl PyEstimator {
 
     /// The scheme's name.
     #[getter]
-    fn scheme(&self) -> &'static str {
+    fn scheme(&self) -> String {
         self.est.scheme().name()
     }
 
