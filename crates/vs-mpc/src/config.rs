@@ -4,6 +4,24 @@
 use crate::error::{MpcError, Result};
 use serde::{Deserialize, Serialize};
 
+/// The QP solver of each SQP iteration.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum QpSolver {
+    /// The Goldfarb-Idnani dual active-set method of [`crate::dual`]: exact
+    /// to rounding, warm-started from the previous QP's active set, no
+    /// allocation per solve. With `slack_weight`, one QP per SQP iteration,
+    /// the soft one (slacks as variables). Needs a strictly convex QP:
+    /// `slack_quadratic > 0`, and `P` positive definite (always so with
+    /// `effort_v`, `effort_w > 0`; a singular `P` is a solver failure).
+    DualActiveSet,
+    /// The interior-point solver `clarabel`, the reference: the hard QP, the
+    /// soft one only when the hard one is infeasible; screening of the
+    /// visibility rows (`screen_band_px`).
+    #[default]
+    Clarabel,
+}
+
 /// The parameters of an [`crate::Mpc`]. Plain data: build it with
 /// `MpcConfig { np: 20, ..Default::default() }` or read it with serde (unknown
 /// keys are refused, missing keys take their default).
@@ -104,6 +122,13 @@ pub struct MpcConfig {
     /// are selected than this, the QP is solved with every row. Ignored when
     /// not below the number of visibility rows. Default 24.
     pub screen_slots: usize,
+    /// The QP solver. Default [`QpSolver::Clarabel`] (serde:
+    /// `"dual_active_set"` or `"clarabel"`).
+    pub solver: QpSolver,
+    /// At most this many active-set changes per QP with the dual active-set
+    /// solver (1 to 100000). Default 1000 (see
+    /// [`crate::dual::DualSettings::max_iterations`]).
+    pub active_set_iterations: u32,
 }
 
 impl Default for MpcConfig {
@@ -127,6 +152,8 @@ impl Default for MpcConfig {
             qp_iterations: 50,
             screen_band_px: Some(5.0),
             screen_slots: 24,
+            solver: QpSolver::Clarabel,
+            active_set_iterations: 1000,
         }
     }
 }
@@ -211,6 +238,23 @@ impl MpcConfig {
                 "qp_iterations",
                 f64::from(self.qp_iterations),
                 "must be in 1..=500",
+            ));
+        }
+        if !(1..=100_000).contains(&self.active_set_iterations) {
+            return Err(bad(
+                "active_set_iterations",
+                f64::from(self.active_set_iterations),
+                "must be in 1..=100000",
+            ));
+        }
+        if self.solver == QpSolver::DualActiveSet
+            && self.slack_weight.is_some()
+            && self.slack_quadratic <= 0.0
+        {
+            return Err(bad(
+                "slack_quadratic",
+                self.slack_quadratic,
+                "must be > 0 with the dual active-set solver and soft rows (a strictly convex QP)",
             ));
         }
         if self.feature_weight + self.terminal_weight <= 0.0 {
@@ -362,6 +406,11 @@ mod tests {
         let c: MpcConfig = toml::from_str("np = 20\nnc = 3").expect("parses");
         assert_eq!((c.np, c.nc, c.margin_px), (20, 3, 10.0));
         assert!(toml::from_str::<MpcConfig>("horizon = 3").is_err());
+        let c: MpcConfig = toml::from_str("solver = \"clarabel\"").expect("parses");
+        assert_eq!(c.solver, QpSolver::Clarabel);
+        let c: MpcConfig = toml::from_str("solver = \"dual_active_set\"").expect("parses");
+        assert_eq!(c.solver, QpSolver::DualActiveSet);
+        assert!(toml::from_str::<MpcConfig>("solver = \"osqp\"").is_err());
     }
 
     #[test]

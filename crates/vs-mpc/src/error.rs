@@ -93,6 +93,16 @@ pub enum MpcError {
         /// The SQP iteration (0-based).
         iteration: usize,
     },
+    /// A QP's matrix `H` is not positive definite to working precision (the
+    /// dual active-set solver needs a strictly convex QP): the Cholesky pivot
+    /// `index` was `value`.
+    #[error("the QP matrix is not positive definite: Cholesky pivot {index} = {value}")]
+    NotPositiveDefinite {
+        /// The pivot's index.
+        index: usize,
+        /// The pivot (before its square root).
+        value: f64,
+    },
     /// The QP solver refused the problem data (a setup error of the solver).
     #[error("the QP solver refused the problem: {reason}")]
     Setup {

@@ -69,6 +69,7 @@
 
 mod config;
 mod data;
+pub mod dual;
 mod error;
 mod horizon;
 mod mpc;
@@ -76,7 +77,7 @@ mod qp;
 pub mod se3_jacobian;
 mod solve;
 
-pub use config::{JointLimits, MpcConfig};
+pub use config::{JointLimits, MpcConfig, QpSolver};
 pub use data::{FallbackReason, JointState, MpcData, MpcInput, MpcOutcome, MpcOutput, MpcSolution};
 pub use error::{MpcError, Result};
 pub use mpc::Mpc;

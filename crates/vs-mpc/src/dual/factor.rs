@@ -1,0 +1,140 @@
+//! The factors of the dual active-set method: the Cholesky factor of `H`,
+//! `J = L^{-T}`, and the updates of `J` and `R` (`J^T N = [R; 0]`, `N` the
+//! active rows' normals) by Givens rotations when a row is added or dropped
+//! (Goldfarb and Idnani 1983, section 4). Matrices are dense, column-major,
+//! `n x n` in slices: entry `(r, c)` at `c * n + r`.
+
+/// The Cholesky factor `L` of `H` (`H = L L^T`, lower triangular), written
+/// into `l`. `Err(index)` at the first pivot that is not positive, not
+/// finite, or at most `n eps max_i H_ii` (a matrix singular to working
+/// precision: the rounding of the elimination is of that order).
+pub(super) fn cholesky(h: &[f64], n: usize, l: &mut [f64]) -> Result<(), (usize, f64)> {
+    let scale = (0..n).fold(0.0f64, |a, i| a.max(h[i * n + i].abs()));
+    let floor = n as f64 * f64::EPSILON * scale;
+    l.fill(0.0);
+    for c in 0..n {
+        let mut d = h[c * n + c];
+        for k in 0..c {
+            d -= l[k * n + c] * l[k * n + c];
+        }
+        if !(d.is_finite() && d > floor) {
+            return Err((c, d));
+        }
+        let d = d.sqrt();
+        l[c * n + c] = d;
+        for r in c + 1..n {
+            let mut v = h[c * n + r];
+            for k in 0..c {
+                v -= l[k * n + r] * l[k * n + c];
+            }
+            l[c * n + r] = v / d;
+        }
+    }
+    Ok(())
+}
+
+/// `J = L^{-T}` (upper triangular) from the Cholesky factor `l`: column `c`
+/// of `X = L^{-1}` by forward substitution, stored as row `c` of `J`.
+pub(super) fn inverse_transpose(l: &[f64], n: usize, j: &mut [f64]) {
+    j.fill(0.0);
+    for c in 0..n {
+        // X[r, c] for r >= c; J[c, r] = X[r, c], at r * n + c
+        j[c * n + c] = 1.0 / l[c * n + c];
+        for r in c + 1..n {
+            let mut v = 0.0;
+            for k in c..r {
+                v += l[k * n + r] * j[k * n + c];
+            }
+            j[r * n + c] = -v / l[r * n + r];
+        }
+    }
+}
+
+/// The rotation `(c, s)` with `[c s; -s c] (a, b) = (hypot(a, b), 0)`.
+pub(super) fn givens(a: f64, b: f64) -> (f64, f64, f64) {
+    let h = a.hypot(b);
+    if h > 0.0 {
+        (a / h, b / h, h)
+    } else {
+        (1.0, 0.0, 0.0)
+    }
+}
+
+/// Columns `c0` and `c0 + 1` of `J` (`n` rows) rotated: `J <- J G^T`, so
+/// that `J^T v` is rotated by `G`.
+pub(super) fn rotate_columns(j: &mut [f64], n: usize, c0: usize, c: f64, s: f64) {
+    let (left, right) = j.split_at_mut((c0 + 1) * n);
+    let a = &mut left[c0 * n..];
+    let b = &mut right[..n];
+    for (x, y) in a.iter_mut().zip(b.iter_mut()) {
+        let (xv, yv) = (*x, *y);
+        *x = c * xv + s * yv;
+        *y = -s * xv + c * yv;
+    }
+}
+
+/// Adds the normal `v` whose `d = J^T v` is given to the factorisation of
+/// `q` active rows: rotations zero `d[q+1..n]` from the bottom (columns of
+/// `J` from `q` on, so `J_1` and `R` are unchanged), then `d[0..=q]` is the
+/// new column `q` of `R`.
+pub(super) fn add_column(j: &mut [f64], r: &mut [f64], d: &mut [f64], n: usize, q: usize) {
+    for i in (q + 1..n).rev() {
+        if d[i] == 0.0 {
+            continue;
+        }
+        let (c, s, h) = givens(d[i - 1], d[i]);
+        d[i - 1] = h;
+        d[i] = 0.0;
+        rotate_columns(j, n, i - 1, c, s);
+    }
+    r[q * n..q * n + q + 1].copy_from_slice(&d[..=q]);
+}
+
+/// Drops active column `k` of `q`: columns `k+1..q` of `R` move left, and
+/// rotations on rows `c, c + 1` (and the same columns of `J`) bring the
+/// Hessenberg part back to triangular.
+pub(super) fn drop_column(j: &mut [f64], r: &mut [f64], n: usize, q: usize, k: usize) {
+    for c in k..q - 1 {
+        r.copy_within((c + 1) * n..(c + 1) * n + c + 2, c * n);
+    }
+    for v in &mut r[(q - 1) * n..q * n] {
+        *v = 0.0;
+    }
+    for c in k..q - 1 {
+        let (a, b) = (r[c * n + c], r[c * n + c + 1]);
+        if b == 0.0 {
+            continue;
+        }
+        let (cs, sn, h) = givens(a, b);
+        r[c * n + c] = h;
+        r[c * n + c + 1] = 0.0;
+        for col in c + 1..q - 1 {
+            let (x, y) = (r[col * n + c], r[col * n + c + 1]);
+            r[col * n + c] = cs * x + sn * y;
+            r[col * n + c + 1] = -sn * x + cs * y;
+        }
+        rotate_columns(j, n, c, cs, sn);
+    }
+}
+
+/// `R_q y = v` (back substitution on the leading `q x q` block).
+pub(super) fn solve_upper(r: &[f64], n: usize, q: usize, v: &[f64], y: &mut [f64]) {
+    for i in (0..q).rev() {
+        let mut t = v[i];
+        for k in i + 1..q {
+            t -= r[k * n + i] * y[k];
+        }
+        y[i] = t / r[i * n + i];
+    }
+}
+
+/// `R_q^T y = v` (forward substitution).
+pub(super) fn solve_upper_transpose(r: &[f64], n: usize, q: usize, v: &[f64], y: &mut [f64]) {
+    for i in 0..q {
+        let mut t = v[i];
+        for k in 0..i {
+            t -= r[i * n + k] * y[k];
+        }
+        y[i] = t / r[i * n + i];
+    }
+}
