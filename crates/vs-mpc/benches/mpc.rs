@@ -1,7 +1,10 @@
 //! Criterion benches of one frame of the predictive controller,
-//! `mpc/solve/<Np>` for Np = 5, 10, 20 (defaults otherwise: Nc = 2, one SQP
-//! iteration per frame, visibility rows screened), beside the law (14) it replaces,
-//! `mpc/ibvs_law/4`, on the paper's target and window (B, +-0.12).
+//! `mpc/solve/<Np>` for Np = 5, 10, 20 on the dual active-set solver and
+//! `mpc/solve_clarabel/<Np>` on clarabel (defaults otherwise: Nc = 2, one
+//! SQP iteration per frame, soft visibility rows; with clarabel the rows
+//! screened), beside the law (14) it replaces, `mpc/ibvs_law/4`, on the
+//! paper's target and window (B, +-0.12). Filter one solver with
+//! `-- mpc/solve/` or `-- solve_clarabel` to alternate runs.
 //!
 //! Each `solve` iteration is the next frame of a closed loop from the
 //! paper's x(t0) (warm-started from the previous frame's solution, as in a
@@ -15,7 +18,7 @@ use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 use vs_control::{Ibvs, IbvsConfig, IbvsData, Mount, StopRule, Task};
 use vs_geom::{FeatureState, ImagePoint, project_points};
-use vs_mpc::{JointLimits, Mpc, MpcConfig, MpcData, MpcInput};
+use vs_mpc::{JointLimits, Mpc, MpcConfig, MpcData, MpcInput, QpSolver};
 use vs_testkit::fixtures::{self, PaperB};
 
 const FRAMES: usize = 40;
@@ -30,9 +33,16 @@ fn bench(c: &mut Criterion) {
     } = fixtures::paper_b();
     let desired = fixtures::x_desired();
     let mut group = c.benchmark_group("mpc");
-    for np in [5usize, 10, 20] {
+    let runs = [5usize, 10, 20].into_iter().flat_map(|np| {
+        [
+            ("solve", np, QpSolver::DualActiveSet),
+            ("solve_clarabel", np, QpSolver::Clarabel),
+        ]
+    });
+    for (name, np, solver) in runs {
         let config = MpcConfig {
             np,
+            solver,
             ..Default::default()
         };
         let mpc =
@@ -53,7 +63,7 @@ fn bench(c: &mut Criterion) {
             c_m_o = sol.c_v.exp(0.04).inverse() * c_m_o;
         }
         let mut k = 0usize;
-        group.bench_with_input(BenchmarkId::new("solve", np), &np, |b, _| {
+        group.bench_with_input(BenchmarkId::new(name, np), &np, |b, _| {
             b.iter(|| {
                 if k == 0 {
                     data.reset();

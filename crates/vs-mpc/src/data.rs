@@ -1,6 +1,7 @@
 //! The workspace of the predictive controller, and the per-frame inputs and
 //! outputs.
 
+use crate::config::QpSolver;
 use crate::error::Result;
 use crate::horizon::{Horizon, twist_of};
 use crate::mpc::Mpc;
@@ -10,9 +11,9 @@ use vs_geom::{ImagePoint, Pose, Twist};
 
 /// The workspace of an [`Mpc`] (Pinocchio's model/data split): the warm
 /// start, the predicted trajectories, the QP's data and the solver, all sized
-/// once by [`MpcData::new`]. [`Mpc::solve`] writes into it and allocates
-/// nothing of its own (what clarabel allocates per solve is measured in the
-/// crate's tests and in `docs/vs-mpc.md`).
+/// once by [`MpcData::new`]. [`Mpc::solve`] writes into it and, with the
+/// dual active-set solver, allocates nothing (what clarabel allocates per
+/// solve is measured in the crate's tests and in `docs/vs-mpc.md`).
 #[derive(Debug)]
 pub struct MpcData {
     /// The current SQP iterate (stacked twists, `6 Nc`).
@@ -37,10 +38,12 @@ pub struct MpcData {
     pub(crate) e_w: nalgebra::DVector<f64>,
     pub(crate) g_w: DMatrix<f64>,
     pub(crate) q_vec: nalgebra::DVector<f64>,
-    /// The QP with hard visibility rows.
+    /// The QP with hard visibility rows (its data only, with the dual
+    /// active set and `slack_weight`).
     pub(crate) qp: QpWorkspace,
-    /// The QP with soft visibility rows (`slack_weight`), solved when the
-    /// hard one is infeasible.
+    /// The QP with soft visibility rows (`slack_weight`): with clarabel
+    /// solved when the hard one is infeasible, with the dual active set the
+    /// one solved.
     pub(crate) qp_soft: Option<QpWorkspace>,
     /// True when the last QP solved was the soft one.
     pub(crate) soft_active: bool,
@@ -55,22 +58,42 @@ impl MpcData {
     pub fn new(mpc: &Mpc) -> Result<Self> {
         let (np, nc, n) = (mpc.config.np, mpc.config.nc, mpc.o_points.len());
         let nx = 6 * nc;
-        let qp = QpWorkspace::new(
-            nx,
-            &mpc.structure(false),
-            mpc.config.qp_iterations,
-            mpc.screen_bands(),
-            mpc.config.screen_slots,
-        )?;
-        let qp_soft = match mpc.config.slack_weight {
-            Some(_) => Some(QpWorkspace::new(
-                nx + mpc.n_slacks(),
-                &mpc.structure(true),
-                mpc.config.qp_iterations,
-                mpc.screen_bands(),
-                mpc.config.screen_slots,
-            )?),
-            None => None,
+        let (qp, qp_soft) = match mpc.config.solver {
+            QpSolver::Clarabel => {
+                let qp = QpWorkspace::new(
+                    nx,
+                    &mpc.structure(false),
+                    mpc.config.qp_iterations,
+                    mpc.screen_bands(),
+                    mpc.config.screen_slots,
+                )?;
+                let qp_soft = match mpc.config.slack_weight {
+                    Some(_) => Some(QpWorkspace::new(
+                        nx + mpc.n_slacks(),
+                        &mpc.structure(true),
+                        mpc.config.qp_iterations,
+                        mpc.screen_bands(),
+                        mpc.config.screen_slots,
+                    )?),
+                    None => None,
+                };
+                (qp, qp_soft)
+            }
+            QpSolver::DualActiveSet => {
+                let (m, iterations) = (mpc.n_constraints(), mpc.config.active_set_iterations);
+                match mpc.config.slack_weight {
+                    // the hard QP's data, from which the soft QP is built
+                    Some(_) => (
+                        QpWorkspace::data_only(nx, m),
+                        Some(QpWorkspace::dual(
+                            nx + mpc.n_slacks(),
+                            m + mpc.n_slacks(),
+                            iterations,
+                        )?),
+                    ),
+                    None => (QpWorkspace::dual(nx, m, iterations)?, None),
+                }
+            }
         };
         Ok(Self {
             u: vec![0.0; nx],
@@ -101,10 +124,15 @@ impl MpcData {
         }
     }
 
-    /// Forgets the warm start (the next solve starts from zero twists), as
-    /// at the start of a new task.
+    /// Forgets the warm start (the next solve starts from zero twists, and
+    /// the dual active-set solver from no active row), as at the start of a
+    /// new task.
     pub fn reset(&mut self) {
         self.warm.fill(0.0);
+        self.qp.reset();
+        if let Some(soft) = self.qp_soft.as_mut() {
+            soft.reset();
+        }
     }
 
     /// Sets the warm start to the twist `c_v` held over the control horizon
@@ -181,9 +209,12 @@ pub struct MpcSolution {
     pub c_v: Twist,
     /// SQP iterations made (QPs solved).
     pub sqp_iterations: usize,
-    /// Interior-point iterations, summed over the QPs.
+    /// The QP solver's iterations, summed over the QPs: interior-point
+    /// iterations with clarabel, active-set changes (adds and drops, the
+    /// warm start's re-added rows included) with the dual active set.
     pub qp_iterations: u32,
-    /// Clarabel solves, summed over the QPs: one per QP, more when a
+    /// QP solves, summed over the QPs: one per QP; with clarabel more when
+    /// the hard QP was infeasible (the soft one solved after it) or a
     /// screened QP's solution violated a row left out and the rows were
     /// added (see `screen_band_px` of [`crate::MpcConfig`]).
     pub qp_solves: u32,
@@ -199,8 +230,9 @@ pub struct MpcSolution {
     /// to hold it.)
     pub max_violation_px: f64,
     /// The largest slack of the last QP, pixels (the larger focal length):
-    /// positive only when the hard QP was infeasible and the soft one
-    /// (`slack_weight`) was solved; 0 otherwise.
+    /// positive only when the hard QP is infeasible (with `slack_weight`);
+    /// 0 otherwise (to rounding with the dual active set, which solves the
+    /// soft QP directly).
     pub slack_px: f64,
     /// True when the last full SQP step was below `step_tolerance`.
     pub converged: bool,

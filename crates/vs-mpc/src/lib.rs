@@ -67,6 +67,9 @@
 //! # Ok(()) }
 //! ```
 
+#[cfg(test)]
+mod agreement;
+mod assemble;
 mod config;
 mod data;
 pub mod dual;

@@ -1,8 +1,12 @@
-//! The QP of one SQP iteration, on the interior-point solver `clarabel`:
+//! The QP of one SQP iteration,
 //!
-//! `min 1/2 x^T P x + q^T x  subject to  A x <= b`
+//! `min 1/2 x^T P x + q^T x  subject to  A x <= b`,
 //!
-//! (clarabel's `A x + s = b`, `s` in the nonnegative cone). `P` and `A` are
+//! held dense and solved by the dual active-set method of [`crate::dual`]
+//! (warm-started from the previous solve's active set, every row) or by the
+//! interior-point solver `clarabel` (the reference), below.
+//!
+//! **clarabel** (`A x + s = b`, `s` in the nonnegative cone). `P` and `A` are
 //! filled dense here and copied into fixed sparsity patterns set once, so the
 //! solvers are set up once (symbolic factorisation included) and each solve
 //! only overwrites their data (clarabel's data updates; presolve,
@@ -26,6 +30,7 @@
 //! outgrows the slots, after [`MAX_ROUNDS`] rounds, or when the reduced
 //! solver fails, the full QP is solved instead.
 
+use crate::dual::{DualActiveSet, DualSettings, DualVerdict};
 use crate::error::{MpcError, Result};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -70,6 +75,20 @@ struct Clarabel {
     solver: DefaultSolver<f64>,
 }
 
+/// The solver behind a [`QpWorkspace`].
+enum Backend {
+    /// None: the workspace only holds data (the hard QP's, when the soft QP
+    /// built from it is the one solved).
+    Data,
+    /// clarabel, on every row and, with screening, on a reduced set.
+    Clarabel {
+        full: Box<Clarabel>,
+        reduced: Option<Box<Clarabel>>,
+    },
+    /// The dual active-set method, warm-started from its last active set.
+    Dual(Box<DualActiveSet>),
+}
+
 /// The QP's dense data, the screening and the solvers.
 pub(crate) struct QpWorkspace {
     pub n: usize,
@@ -96,24 +115,22 @@ pub(crate) struct QpWorkspace {
     /// current iterate selects it.
     band: Vec<f64>,
     selected: Vec<bool>,
-    full: Clarabel,
-    reduced: Option<Clarabel>,
+    backend: Backend,
 }
 
 impl core::fmt::Debug for QpWorkspace {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        let solver = match &self.backend {
+            Backend::Data => "none",
+            Backend::Clarabel { .. } => "clarabel",
+            Backend::Dual(_) => "dual active set",
+        };
         f.debug_struct("QpWorkspace")
             .field("n", &self.n)
             .field("m", &self.m)
-            .field("a_nnz", &self.full.a_entries.len())
+            .field("solver", &solver)
             .field("n_screened", &self.n_screened)
-            .field(
-                "slots",
-                &self
-                    .reduced
-                    .as_ref()
-                    .map(|r| r.rows.len() - (self.m - self.n_screened)),
-            )
+            .field("slots", &self.slots())
             .field("iterations", &self.iterations)
             .finish_non_exhaustive()
     }
@@ -255,29 +272,9 @@ impl Clarabel {
 }
 
 impl QpWorkspace {
-    /// A workspace for `n` variables and the rows of `structure` (`m x n`,
-    /// true where an entry of `A` may be non-zero), whose first
-    /// `band.len()` rows are screened with these bands into `slots` dense
-    /// rows (no screening when `slots` is 0 or not below `band.len()`).
-    pub fn new(
-        n: usize,
-        structure: &DMatrix<bool>,
-        max_iter: u32,
-        band: Vec<f64>,
-        slots: usize,
-    ) -> Result<Self> {
-        let m = structure.nrows();
-        let n_screened = band.len().min(m);
-        let full = Clarabel::new(n, (0..m).collect(), structure, max_iter)?;
-        let reduced = if slots > 0 && slots < n_screened {
-            let rows = core::iter::repeat_n(NONE, slots)
-                .chain(n_screened..m)
-                .collect();
-            Some(Clarabel::new(n, rows, structure, max_iter)?)
-        } else {
-            None
-        };
-        Ok(Self {
+    /// The dense data of a QP of `n` variables and `m` rows, no solver.
+    fn with_backend(n: usize, m: usize, backend: Backend) -> Self {
+        Self {
             n,
             m,
             p: DMatrix::zeros(n, n),
@@ -289,42 +286,131 @@ impl QpWorkspace {
             iterations: 0,
             rows_solved: 0,
             solves: 0,
-            n_screened,
-            band,
-            selected: vec![false; n_screened],
-            full,
-            reduced,
-        })
+            n_screened: 0,
+            band: Vec::new(),
+            selected: Vec::new(),
+            backend,
+        }
     }
 
-    /// Takes the solution of `which` (its local rows scattered into `z`).
-    fn take(&mut self, reduced: bool) {
-        let solver = if reduced {
-            self.reduced.as_ref()
-        } else {
-            Some(&self.full)
+    /// A workspace that only holds a QP's data ([`QpWorkspace::solve`]
+    /// fails).
+    pub fn data_only(n: usize, m: usize) -> Self {
+        Self::with_backend(n, m, Backend::Data)
+    }
+
+    /// A workspace on the dual active-set solver, at most `max_iterations`
+    /// active-set changes per solve.
+    pub fn dual(n: usize, m: usize, max_iterations: u32) -> Result<Self> {
+        let settings = DualSettings {
+            max_iterations,
+            ..Default::default()
         };
-        let Some(s) = solver else { return };
-        self.x.copy_from_slice(&s.solver.solution.x);
-        self.z.fill(0.0);
+        let solver = DualActiveSet::new(n, m, settings)?;
+        Ok(Self::with_backend(n, m, Backend::Dual(Box::new(solver))))
+    }
+
+    /// The slots of the screened clarabel solver, if any.
+    fn slots(&self) -> Option<usize> {
+        match &self.backend {
+            Backend::Clarabel {
+                reduced: Some(r), ..
+            } => Some(r.rows.len() - (self.m - self.n_screened)),
+            _ => None,
+        }
+    }
+
+    /// Forgets the warm start of the dual active-set solver.
+    pub fn reset(&mut self) {
+        if let Backend::Dual(d) = &mut self.backend {
+            d.reset();
+        }
+    }
+
+    /// A workspace on clarabel for `n` variables and the rows of `structure`
+    /// (`m x n`, true where an entry of `A` may be non-zero), whose first
+    /// `band.len()` rows are screened with these bands into `slots` dense
+    /// rows (no screening when `slots` is 0 or not below `band.len()`).
+    pub fn new(
+        n: usize,
+        structure: &DMatrix<bool>,
+        max_iter: u32,
+        band: Vec<f64>,
+        slots: usize,
+    ) -> Result<Self> {
+        let m = structure.nrows();
+        let n_screened = band.len().min(m);
+        let full = Box::new(Clarabel::new(n, (0..m).collect(), structure, max_iter)?);
+        let reduced = if slots > 0 && slots < n_screened {
+            let rows = core::iter::repeat_n(NONE, slots)
+                .chain(n_screened..m)
+                .collect();
+            Some(Box::new(Clarabel::new(n, rows, structure, max_iter)?))
+        } else {
+            None
+        };
+        let mut qp = Self::with_backend(n, m, Backend::Clarabel { full, reduced });
+        qp.n_screened = n_screened;
+        qp.band = band;
+        qp.selected = vec![false; n_screened];
+        Ok(qp)
+    }
+
+    /// Takes the solution of clarabel `s` (its local rows scattered into
+    /// `z`).
+    fn take(x: &mut [f64], z: &mut [f64], s: &Clarabel) -> usize {
+        x.copy_from_slice(&s.solver.solution.x);
+        z.fill(0.0);
         let mut held = 0;
         for (&g, &zl) in s.rows.iter().zip(&s.solver.solution.z) {
             if g != NONE {
-                self.z[g] = zl;
+                z[g] = zl;
                 held += 1;
             }
         }
-        self.rows_solved = held;
+        held
     }
 
-    /// Solves the QP held in `p`, `q`, `a`, `b`, screening its rows at the
-    /// current iterate `u` (module docs); the solution lands in `x` and `z`.
+    /// Solves the QP held in `p`, `q`, `a`, `b` (with clarabel, screening
+    /// its rows at the current iterate `u`, module docs); the solution lands
+    /// in `x` and `z`.
     pub fn solve(&mut self, u: &[f64]) -> Result<QpOutcome> {
         self.iterations = 0;
         self.solves = 0;
-        if self.reduced.is_some() {
-            let slots =
-                self.reduced.as_ref().map_or(0, |r| r.rows.len()) - (self.m - self.n_screened);
+        match &mut self.backend {
+            Backend::Data => Err(MpcError::Setup {
+                reason: "this QP workspace holds data only".into(),
+            }),
+            Backend::Dual(d) => {
+                self.solves = 1;
+                let verdict = d.solve(&self.p, &self.q, &self.a, &self.b, true);
+                self.iterations = d.iterations();
+                let outcome = match verdict {
+                    Ok(DualVerdict::Optimal) => {
+                        self.x.copy_from_slice(d.x());
+                        self.z.copy_from_slice(d.multipliers());
+                        self.rows_solved = self.m;
+                        QpOutcome::Solved
+                    }
+                    Ok(DualVerdict::Infeasible) => QpOutcome::Infeasible("infeasible (dual ray)"),
+                    Ok(DualVerdict::IterationLimit) => QpOutcome::Failed("iteration limit"),
+                    Err(MpcError::NotPositiveDefinite { .. }) => {
+                        QpOutcome::Failed("P not positive definite")
+                    }
+                    Err(e) => return Err(e),
+                };
+                Ok(outcome)
+            }
+            Backend::Clarabel { .. } => self.solve_clarabel(u),
+        }
+    }
+
+    fn solve_clarabel(&mut self, u: &[f64]) -> Result<QpOutcome> {
+        let Backend::Clarabel { full, reduced } = &mut self.backend else {
+            return Ok(QpOutcome::Failed("not a clarabel workspace"));
+        };
+        if let Some(red) = reduced.as_mut() {
+            let slots = red.rows.len() - (self.m - self.n_screened);
             let mut count = 0;
             for r in 0..self.n_screened {
                 let sel = -excess(&self.a, &self.b, r, u) < self.band[r];
@@ -334,9 +420,6 @@ impl QpWorkspace {
             let mut rounds = 0;
             while count <= slots && rounds < MAX_ROUNDS {
                 rounds += 1;
-                let Some(red) = self.reduced.as_mut() else {
-                    break;
-                };
                 let mut l = 0;
                 for (r, &sel) in self.selected.iter().enumerate() {
                     if sel {
@@ -365,18 +448,18 @@ impl QpWorkspace {
                     }
                 }
                 if added == 0 {
-                    self.take(true);
+                    self.rows_solved = Self::take(&mut self.x, &mut self.z, red);
                     return Ok(QpOutcome::Solved);
                 }
                 count += added;
             }
         }
-        self.full.solve(&self.p, &self.q, &self.a, &self.b)?;
+        full.solve(&self.p, &self.q, &self.a, &self.b)?;
         self.solves += 1;
-        self.iterations += self.full.solver.solution.iterations;
-        let outcome = self.full.outcome();
+        self.iterations += full.solver.solution.iterations;
+        let outcome = full.outcome();
         if outcome == QpOutcome::Solved {
-            self.take(false);
+            self.rows_solved = Self::take(&mut self.x, &mut self.z, full);
         }
         Ok(outcome)
     }

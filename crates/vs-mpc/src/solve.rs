@@ -23,8 +23,9 @@
 //! frame's solution shifted by one step (`U_j <- U_{j+1}`, the last held),
 //! clipped to the velocity bounds.
 
+use crate::config::QpSolver;
 use crate::data::{MpcData, MpcInput, MpcOutcome, MpcOutput, MpcSolution};
-use crate::error::{MpcError, Result, check_finite};
+use crate::error::{MpcError, Result};
 use crate::horizon::{Horizon, twist_of};
 use crate::mpc::Mpc;
 use crate::qp::{QpOutcome, QpWorkspace};
@@ -56,86 +57,27 @@ struct Evaluation {
     worst: f64,
 }
 
+/// What the SQP of one frame did, for [`MpcSolution`].
+#[derive(Clone, Copy, Debug, Default)]
+struct SqpStats {
+    sqp_iterations: usize,
+    qp_iterations: u32,
+    qp_solves: u32,
+    rows_max: usize,
+    slack_px: f64,
+    converged: bool,
+}
+
+impl SqpStats {
+    /// Adds a QP's solves, iterations and rows.
+    fn count(&mut self, qp: &QpWorkspace) {
+        self.qp_solves += qp.solves;
+        self.qp_iterations += qp.iterations;
+        self.rows_max = self.rows_max.max(qp.rows_solved);
+    }
+}
+
 impl Mpc {
-    fn step_weight(&self, k: usize) -> f64 {
-        if k == self.config.np {
-            self.config.terminal_weight
-        } else {
-            self.config.feature_weight
-        }
-    }
-
-    fn check_input(&self, data: &mut MpcData, input: &MpcInput<'_>) -> Result<()> {
-        let n = self.o_points.len();
-        if !input.c_m_o.is_finite() {
-            return Err(MpcError::NonFinite {
-                what: "pose model cMo_m",
-                index: 0,
-                value: f64::NAN,
-            });
-        }
-        if input.s_star.len() != n {
-            return Err(MpcError::DimensionMismatch {
-                what: "desired features",
-                expected: n,
-                got: input.s_star.len(),
-            });
-        }
-        for (i, s) in input.s_star.iter().enumerate() {
-            check_finite("desired features", &[s.x, s.y]).map_err(|_| MpcError::NonFinite {
-                what: "desired features",
-                index: i,
-                value: if s.x.is_finite() { s.y } else { s.x },
-            })?;
-        }
-        if let Some(cur) = input.s_current {
-            if cur.len() != n {
-                return Err(MpcError::DimensionMismatch {
-                    what: "current features",
-                    expected: n,
-                    got: cur.len(),
-                });
-            }
-            for (i, s) in cur.iter().enumerate() {
-                if !s.is_finite() {
-                    return Err(MpcError::NonFinite {
-                        what: "current features",
-                        index: i,
-                        value: if s.x.is_finite() { s.y } else { s.x },
-                    });
-                }
-            }
-        }
-        let nq = self.joints.len();
-        if nq > 0 {
-            let j = input.joints.ok_or(MpcError::DimensionMismatch {
-                what: "joint state (the model has joints)",
-                expected: nq,
-                got: 0,
-            })?;
-            if j.q.len() != nq {
-                return Err(MpcError::DimensionMismatch {
-                    what: "joint positions",
-                    expected: nq,
-                    got: j.q.len(),
-                });
-            }
-            let m = j.q_dot_from_c_v;
-            if m.nrows() != nq || m.ncols() != 6 {
-                return Err(MpcError::DimensionMismatch {
-                    what: "joint map M (nq x 6), rows x cols as rows * 6 + cols",
-                    expected: nq * 6 + 6,
-                    got: m.nrows() * 6 + m.ncols(),
-                });
-            }
-            check_finite("joint positions", j.q)?;
-            check_finite("joint map M", m.as_slice())?;
-            data.q.copy_from_slice(j.q);
-            data.m.copy_from(m);
-        }
-        Ok(())
-    }
-
     /// The cost `J`, the L1 violation (normalized units for the features,
     /// the rows' own units for the linear rows) and the largest violation
     /// (pixels for the features, the rows' units otherwise) of a prediction
@@ -200,162 +142,6 @@ impl Mpc {
         }
     }
 
-    /// The bounds of each feature this frame: the margin-narrowed window,
-    /// widened where the feature's desired position lies in the margin (up
-    /// to the window itself), so that the goal is always admissible: a
-    /// margin that excluded `s*` would hold the servo away from it (the
-    /// campaign's windows of half-size 0.10 have the paper's `s*` on their
-    /// border).
-    fn feature_bounds(&self, data: &mut MpcData, s_star: &[vs_geom::ImagePoint]) {
-        let [x_lo, x_hi, y_lo, y_hi] = self.bounds;
-        let [wx_lo, wx_hi, wy_lo, wy_hi] = self.window_bounds;
-        for (b, s) in data.bounds.iter_mut().zip(s_star) {
-            *b = [
-                x_lo.min(s.x.max(wx_lo)),
-                x_hi.max(s.x.min(wx_hi)),
-                y_lo.min(s.y.max(wy_lo)),
-                y_hi.max(s.y.min(wy_hi)),
-            ];
-        }
-    }
-
-    /// Fills the rows that do not depend on the linearisation (velocity and
-    /// joint rows), once per frame.
-    fn fill_linear_rows(&self, data: &mut MpcData) {
-        let (nc, nq, tau) = (self.config.nc, self.joints.len(), self.tau);
-        let qp = &mut data.qp;
-        let mut row = self.n_visibility_rows();
-        for c in 0..6 * nc {
-            let max = if c % 6 < 3 {
-                self.config.v_max
-            } else {
-                self.config.w_max
-            };
-            for side in [1.0, -1.0] {
-                for cc in 0..6 * nc {
-                    qp.a[(row, cc)] = 0.0;
-                }
-                qp.a[(row, c)] = side;
-                qp.b[row] = max;
-                row += 1;
-            }
-        }
-        for j in 0..nc {
-            for l in 0..nq {
-                for side in [1.0, -1.0] {
-                    for cc in 0..6 * nc {
-                        qp.a[(row, cc)] = 0.0;
-                    }
-                    for c in 0..6 {
-                        qp.a[(row, 6 * j + c)] = side * data.m[(l, c)];
-                    }
-                    qp.b[row] = self.joints.q_dot_max[l];
-                    row += 1;
-                }
-            }
-        }
-        for jr in &self.joint_rows {
-            let l = jr.joint;
-            for j in 0..nc {
-                let count = self.steps_applying(jr.step, j) as f64;
-                for c in 0..6 {
-                    qp.a[(row, 6 * j + c)] = jr.side * tau * count * data.m[(l, c)];
-                }
-            }
-            let bound = if jr.side > 0.0 {
-                self.joints.q_max[l]
-            } else {
-                self.joints.q_min[l]
-            };
-            // side (q + tau M sum u) <= side bound
-            qp.b[row] = jr.side * (bound - data.q[l]);
-            row += 1;
-        }
-    }
-
-    /// The soft QP from the hard one (its data at the same linearisation):
-    /// the same `P`, `q`, rows and bounds on the twists, a slack `sigma_k`
-    /// per step in every visibility row of the step
-    /// (`x - sigma_k <= x_max`, ...), the rows `-sigma_k <= 0`, and the cost
-    /// `rho sigma_k + beta sigma_k^2` (`P` holds `2 beta`).
-    pub(crate) fn fill_soft(&self, hard: &QpWorkspace, soft: &mut QpWorkspace, rho: f64) {
-        let (nx, n, np) = (hard.n, self.o_points.len(), self.config.np);
-        soft.p.view_mut((0, 0), (nx, nx)).copy_from(&hard.p);
-        soft.q[..nx].copy_from_slice(&hard.q);
-        soft.a.view_mut((0, 0), (hard.m, nx)).copy_from(&hard.a);
-        soft.b[..hard.m].copy_from_slice(&hard.b);
-        for k in 0..np {
-            let c = nx + k;
-            soft.p[(c, c)] = 2.0 * self.config.slack_quadratic;
-            soft.q[c] = rho;
-            for r in 4 * k * n..4 * (k + 1) * n {
-                soft.a[(r, c)] = -1.0;
-            }
-            soft.a[(hard.m + k, c)] = -1.0;
-            soft.b[hard.m + k] = 0.0;
-        }
-    }
-
-    /// Fills `P`, `q` and the visibility rows from the prediction at
-    /// `data.u` and its Jacobian.
-    fn fill_linearisation(&self, data: &mut MpcData) {
-        let n = self.o_points.len();
-        let nx = 6 * self.config.nc;
-        let h = &data.horizon;
-        // e_w = sqrt(w) (e - G U), g_w = sqrt(w) G
-        for k in 1..=self.config.np {
-            let sw = self.step_weight(k).sqrt();
-            for i in 0..n {
-                let [x_lo, x_hi, y_lo, y_hi] = data.bounds[i];
-                let row = 2 * ((k - 1) * n + i);
-                let p = h.point(k, i);
-                let s = [p.x + data.offset[2 * i], p.y + data.offset[2 * i + 1]];
-                for a in 0..2 {
-                    let mut gu = 0.0;
-                    for c in 0..nx {
-                        let g = h.g[(row + a, c)];
-                        gu += g * data.u[c];
-                        data.g_w[(row + a, c)] = sw * g;
-                    }
-                    // the linearisation's constant at x = 0
-                    let c0 = s[a] - gu;
-                    data.e_w[row + a] = sw * (c0 - data.reference[row + a]);
-                    let (lo, hi) = if a == 0 { (x_lo, x_hi) } else { (y_lo, y_hi) };
-                    let vr = 4 * ((k - 1) * n + i) + 2 * a;
-                    for c in 0..nx {
-                        let g = h.g[(row + a, c)];
-                        data.qp.a[(vr, c)] = g;
-                        data.qp.a[(vr + 1, c)] = -g;
-                    }
-                    data.qp.b[vr] = hi - c0;
-                    data.qp.b[vr + 1] = c0 - lo;
-                }
-            }
-        }
-        data.qp.p.gemm_tr(2.0, &data.g_w, &data.g_w, 0.0);
-        for c in 0..nx {
-            let r = if c % 6 < 3 {
-                self.config.effort_v
-            } else {
-                self.config.effort_w
-            };
-            data.qp.p[(c, c)] += 2.0 * r;
-        }
-        data.q_vec.gemv_tr(2.0, &data.g_w, &data.e_w, 0.0);
-        data.qp.q.copy_from_slice(data.q_vec.as_slice());
-    }
-
-    fn clip_to_bounds(&self, u: &mut [f64]) {
-        for (c, v) in u.iter_mut().enumerate() {
-            let max = if c % 6 < 3 {
-                self.config.v_max
-            } else {
-                self.config.w_max
-            };
-            *v = v.clamp(-max, max);
-        }
-    }
-
     /// One frame of the predictive controller (module docs of `solve`): the
     /// twists over the control horizon that minimise the predicted feature
     /// errors under the visibility, velocity and joint constraints; returns
@@ -366,90 +152,104 @@ impl Mpc {
     /// Errors: inputs of the wrong size or not finite; a model point at or
     /// behind the camera over the horizon even for zero twists
     /// ([`MpcError::PointBehindCamera`]); an infeasible first QP
-    /// ([`MpcError::Infeasible`]: the hard QP infeasible and, with
-    /// `slack_weight`, the soft one too); a solver failure at the first QP
+    /// ([`MpcError::Infeasible`]: with hard rows, or with `slack_weight` the
+    /// soft QP infeasible too); a solver failure at the first QP
     /// ([`MpcError::SolverFailed`]). A later QP that fails ends the SQP at
     /// the last accepted iterate. On error the warm start is kept.
     pub fn solve(&self, data: &mut MpcData, input: &MpcInput<'_>) -> Result<MpcSolution> {
         self.check_input(data, input)?;
         self.feature_bounds(data, input.s_star);
-        let n = self.o_points.len();
-        let (np, nc) = (self.config.np, self.config.nc);
         // the first iterate: the shifted warm start, clipped to the bounds
         data.u.copy_from_slice(&data.warm);
         self.clip_to_bounds(&mut data.u);
-        let first =
-            match data
-                .horizon
-                .predict(&input.c_m_o, &self.o_points, &data.u, self.tau, true)
-            {
-                Ok(()) => Ok(()),
-                Err(_) => {
-                    // the warm start drives a point through the camera plane:
-                    // start from rest instead
-                    data.u.fill(0.0);
-                    data.horizon
-                        .predict(&input.c_m_o, &self.o_points, &data.u, self.tau, true)
-                }
-            };
-        first?;
-        // the output offset and the reference
-        for i in 0..n {
-            let (dx, dy) = match input.s_current {
-                Some(cur) => {
-                    let p = data.horizon.point(0, i);
-                    (cur[i].x - p.x, cur[i].y - p.y)
-                }
-                None => (0.0, 0.0),
-            };
-            data.offset[2 * i] = dx;
-            data.offset[2 * i + 1] = dy;
+        if data
+            .horizon
+            .predict(&input.c_m_o, &self.o_points, &data.u, self.tau, true)
+            .is_err()
+        {
+            // the warm start drives a point through the camera plane: start
+            // from rest instead
+            data.u.fill(0.0);
+            data.horizon
+                .predict(&input.c_m_o, &self.o_points, &data.u, self.tau, true)?;
         }
-        for k in 1..=np {
-            let decay = match self.config.reference_gain {
-                Some(l) => (-l * k as f64 * self.tau).exp(),
-                None => 0.0,
-            };
-            for i in 0..n {
-                let row = 2 * ((k - 1) * n + i);
-                let star = input.s_star[i];
-                let now = data.horizon.point(0, i);
-                let now = [now.x + data.offset[2 * i], now.y + data.offset[2 * i + 1]];
-                data.reference[row] = star.x + decay * (now[0] - star.x);
-                data.reference[row + 1] = star.y + decay * (now[1] - star.y);
+        self.offset_and_reference(data, input);
+        self.fill_linear_rows(data);
+        let mut st = SqpStats::default();
+        let current = self.sqp(data, input, &mut st)?;
+        // the warm start of the next frame: shifted by one step
+        let nc = self.config.nc;
+        for j in 0..nc {
+            let src = (j + 1).min(nc - 1);
+            for c in 0..6 {
+                data.warm[6 * j + c] = data.u[6 * src + c];
             }
         }
-        self.fill_linear_rows(data);
+        let c_v = twist_of(&data.u, 0);
+        if c_v.check_finite().is_err() {
+            return Err(MpcError::SolverFailed {
+                status: "non-finite twist",
+                iteration: st.sqp_iterations,
+            });
+        }
+        Ok(MpcSolution {
+            c_v,
+            sqp_iterations: st.sqp_iterations,
+            qp_iterations: st.qp_iterations,
+            qp_solves: st.qp_solves,
+            qp_rows: st.rows_max,
+            cost: current.cost,
+            max_violation_px: self.max_violation_px(data),
+            slack_px: st.slack_px,
+            converged: st.converged,
+        })
+    }
+
+    /// The QP of the current linearisation (in `data.qp`): with clarabel
+    /// the hard QP, and the soft one built from it only when the hard one is
+    /// infeasible (where the hard QP is feasible the soft one has its
+    /// solution, the exact penalty, so the soft QP and its twice as many
+    /// interior-point iterations are spent only where needed); with the dual
+    /// active set and `slack_weight`, the soft QP alone (its slacks' rows are
+    /// in its warm-started active set: one QP per SQP iteration).
+    fn solve_qp(&self, data: &mut MpcData, st: &mut SqpStats) -> Result<QpOutcome> {
+        data.soft_active = false;
+        let direct_soft = self.config.solver == QpSolver::DualActiveSet;
+        let mut outcome = if direct_soft && data.qp_soft.is_some() {
+            QpOutcome::Infeasible("not solved")
+        } else {
+            let o = data.qp.solve(&data.u)?;
+            st.count(&data.qp);
+            o
+        };
+        if let (QpOutcome::Infeasible(_), Some(rho), Some(soft_qp)) =
+            (outcome, self.config.slack_weight, data.qp_soft.as_mut())
+        {
+            self.fill_soft(&data.qp, soft_qp, rho);
+            outcome = soft_qp.solve(&data.u)?;
+            st.count(soft_qp);
+            data.soft_active = true;
+        }
+        Ok(outcome)
+    }
+
+    /// The SQP iterations of one frame from `data.u` (module docs): each
+    /// linearises, solves the QP and accepts a fraction of its step on the
+    /// exact penalty merit; returns the evaluation of the last iterate.
+    fn sqp(
+        &self,
+        data: &mut MpcData,
+        input: &MpcInput<'_>,
+        st: &mut SqpStats,
+    ) -> Result<Evaluation> {
         let soft = self.config.slack_weight.is_some();
+        let nc = self.config.nc;
         let mut current = self.evaluate(data, &data.horizon, &data.u);
-        let mut slack_px: f64 = 0.0;
         let mut mu: f64 = 0.0;
-        let mut qp_iterations = 0;
-        let mut qp_solves = 0;
-        let mut rows_max = 0;
-        let mut sqp_iterations = 0;
-        let mut converged = false;
         for it in 0..self.config.sqp_iterations {
             self.fill_linearisation(data);
-            let mut outcome = data.qp.solve(&data.u)?;
-            qp_solves += data.qp.solves;
-            rows_max = rows_max.max(data.qp.rows_solved);
-            qp_iterations += data.qp.iterations;
-            data.soft_active = false;
-            // exact penalty: where the hard QP is feasible the soft one has
-            // its solution, so the soft QP (twice the interior-point
-            // iterations) is solved only when the hard one is infeasible
-            if let (QpOutcome::Infeasible(_), Some(rho), Some(soft_qp)) =
-                (outcome, self.config.slack_weight, data.qp_soft.as_mut())
-            {
-                self.fill_soft(&data.qp, soft_qp, rho);
-                outcome = soft_qp.solve(&data.u)?;
-                qp_solves += soft_qp.solves;
-                rows_max = rows_max.max(soft_qp.rows_solved);
-                qp_iterations += soft_qp.iterations;
-                data.soft_active = true;
-            }
-            sqp_iterations += 1;
+            let outcome = self.solve_qp(data, st)?;
+            st.sqp_iterations += 1;
             match outcome {
                 QpOutcome::Solved => {}
                 QpOutcome::Infeasible(status) if it == 0 => {
@@ -475,36 +275,11 @@ impl Mpc {
                 .iter()
                 .fold(0.0f64, |a, &b| a.max(b));
             mu = mu.max(2.0 * z_max + 1e-6);
-            let merit = current.cost + current.penalty + mu * current.viol;
-            let worst_allowed = current.worst.max(VIOLATION_TOLERANCE);
-            let mut accepted = None;
-            for &alpha in &STEP_FRACTIONS {
-                for c in 0..data.u.len() {
-                    let x = data.active_qp().x[c];
-                    data.u_try[c] = data.u[c] + alpha * (x - data.u[c]);
-                }
-                if data
-                    .horizon_try
-                    .predict(&input.c_m_o, &self.o_points, &data.u_try, self.tau, true)
-                    .is_err()
-                {
-                    continue;
-                }
-                let t = self.evaluate(data, &data.horizon_try, &data.u_try);
-                // any decrease of the merit (rounding slack 1e-12 relative)
-                // that does not worsen the feasibility
-                if t.cost + t.penalty + mu * t.viol <= merit + 1e-12 * merit.abs()
-                    && t.worst <= worst_allowed
-                {
-                    accepted = Some((alpha, t));
-                    break;
-                }
-            }
-            let Some((alpha, t)) = accepted else {
+            let Some((alpha, t)) = self.line_search(data, input, &current, mu) else {
                 break;
             };
             let scale = self.camera.px.max(self.camera.py);
-            slack_px = data.active_qp().x[6 * nc..]
+            st.slack_px = data.active_qp().x[6 * nc..]
                 .iter()
                 .fold(0.0f64, |a, &s| a.max(scale * s));
             let step = data
@@ -516,35 +291,47 @@ impl Mpc {
             core::mem::swap(&mut data.horizon, &mut data.horizon_try);
             current = t;
             if alpha == 1.0 && step < self.config.step_tolerance {
-                converged = true;
+                st.converged = true;
                 break;
             }
         }
-        // the warm start of the next frame: shifted by one step
-        for j in 0..nc {
-            let src = (j + 1).min(nc - 1);
-            for c in 0..6 {
-                data.warm[6 * j + c] = data.u[6 * src + c];
+        Ok(current)
+    }
+
+    /// The backtracking on the QP's step `x - u` (into `data.u_try` and
+    /// `data.horizon_try`): the first fraction whose trial decreases the
+    /// merit `J + P + mu viol` (rounding slack 1e-12 relative) without
+    /// raising the largest violation above the current one or
+    /// [`VIOLATION_TOLERANCE`]; `None` when no fraction is accepted.
+    fn line_search(
+        &self,
+        data: &mut MpcData,
+        input: &MpcInput<'_>,
+        current: &Evaluation,
+        mu: f64,
+    ) -> Option<(f64, Evaluation)> {
+        let merit = current.cost + current.penalty + mu * current.viol;
+        let worst_allowed = current.worst.max(VIOLATION_TOLERANCE);
+        for &alpha in &STEP_FRACTIONS {
+            for c in 0..data.u.len() {
+                let x = data.active_qp().x[c];
+                data.u_try[c] = data.u[c] + alpha * (x - data.u[c]);
+            }
+            if data
+                .horizon_try
+                .predict(&input.c_m_o, &self.o_points, &data.u_try, self.tau, true)
+                .is_err()
+            {
+                continue;
+            }
+            let t = self.evaluate(data, &data.horizon_try, &data.u_try);
+            if t.cost + t.penalty + mu * t.viol <= merit + 1e-12 * merit.abs()
+                && t.worst <= worst_allowed
+            {
+                return Some((alpha, t));
             }
         }
-        let c_v = twist_of(&data.u, 0);
-        if c_v.check_finite().is_err() {
-            return Err(MpcError::SolverFailed {
-                status: "non-finite twist",
-                iteration: sqp_iterations,
-            });
-        }
-        Ok(MpcSolution {
-            c_v,
-            sqp_iterations,
-            qp_iterations,
-            qp_solves,
-            qp_rows: rows_max,
-            cost: current.cost,
-            max_violation_px: self.max_violation_px(data),
-            slack_px,
-            converged,
-        })
+        None
     }
 
     /// The largest excursion, in pixels, of a predicted feature (with the
@@ -594,11 +381,10 @@ impl Mpc {
         }
     }
 }
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::{JointLimits, MpcConfig};
+    use crate::config::{JointLimits, MpcConfig, QpSolver};
     use crate::data::{JointState, MpcData, MpcInput};
     use crate::qp::{QpOutcome, QpWorkspace};
     use nalgebra::{DMatrix, Point3};
@@ -632,16 +418,17 @@ mod tests {
         #![proptest_config(ProptestConfig::with_cases(40))]
 
         /// On random problems (poses, desired poses, horizons, with and
-        /// without joints) the QP's solution satisfies the KKT conditions:
-        /// clarabel stops when its relative gap and residuals are below 1e-8
-        /// of the data's norms (entries of order 1 to 10 here, a few hundred
-        /// rows), so stationarity and complementarity within 1e-6 and
-        /// feasibility within 1e-7 hold with margin.
+        /// without joints) the QP's solution satisfies the KKT conditions,
+        /// with either solver: clarabel stops when its relative gap and
+        /// residuals are below 1e-8 of the data's norms (entries of order 1
+        /// to 10 here, a few hundred rows), so stationarity and
+        /// complementarity within 1e-6 and feasibility within 1e-7 hold with
+        /// margin; the dual active set is exact to rounding.
         #[test]
         fn kkt_residuals_are_small(x in prop::array::uniform6(-1.0..1.0f64),
                                    d in prop::array::uniform6(-1.0..1.0f64),
                                    np in 1usize..15, nc in 1usize..4, arm in any::<bool>(),
-                                   soft in any::<bool>(),
+                                   soft in any::<bool>(), dual in any::<bool>(),
                                    m_entries in prop::collection::vec(-1.0..1.0f64, 36)) {
             let nc = nc.min(np);
             let o = vec![
@@ -656,7 +443,8 @@ mod tests {
                 JointLimits::default()
             };
             let slack_weight = soft.then_some(1e3);
-            let config = MpcConfig { np, nc, sqp_iterations: 1, slack_weight, ..Default::default() };
+            let solver = if dual { QpSolver::DualActiveSet } else { QpSolver::Clarabel };
+            let config = MpcConfig { np, nc, sqp_iterations: 1, slack_weight, solver, ..Default::default() };
             let mpc = Mpc::new(config, o.clone(), cam, window, 0.04, limits).expect("model");
             let mut data = MpcData::new(&mpc).expect("data");
             let c_m_o = Pose::from_vector6(&[0.1 * x[0], 0.1 * x[1], 0.9 + 0.3 * x[2], 0.3 * x[3], 0.3 * x[4], 0.5 * x[5]]).expect("pose");
@@ -706,7 +494,11 @@ mod tests {
         /// solving the hard QP first, and the soft one only when it is
         /// infeasible, changes nothing but the time. When the hard QP is
         /// infeasible, `solve` solves the soft one: a positive slack, a
-        /// finite twist, small KKT residuals.
+        /// finite twist, small KKT residuals. The dual active set, which
+        /// solves the soft QP directly, gives the same: zero slacks (below
+        /// 1e-6 px: its solution is exact to rounding) and the hard QP's
+        /// objective where the hard QP is feasible, the soft QP's objective
+        /// where it is not.
         #[test]
         fn slacks_are_zero_when_the_hard_problem_is_feasible(
             x in prop::array::uniform6(-1.0..1.0f64),
@@ -719,8 +511,9 @@ mod tests {
             ];
             let cam = CameraIntrinsics::default();
             let window = ImageWindow::centered_normalized(&cam, half, half).expect("window");
-            let soft = MpcConfig { np, nc, ..Default::default() };
+            let soft = MpcConfig { np, nc, solver: QpSolver::Clarabel, ..Default::default() };
             let hard = MpcConfig { slack_weight: None, ..soft };
+            let direct = MpcConfig { solver: QpSolver::DualActiveSet, ..soft };
             let rho = soft.slack_weight.expect("soft by default");
             let c_m_o = Pose::from_vector6(&[0.15 * x[0], 0.15 * x[1], 0.9 + 0.3 * x[2], 0.3 * x[3], 0.3 * x[4], 0.5 * x[5]]).expect("pose");
             let desired = Pose::from_vector6(&[0.05 * d[0], 0.05 * d[1], 0.5 + 0.1 * d[2], 0.2 * d[3], 0.2 * d[4], 0.5 * d[5]]).expect("pose");
@@ -731,8 +524,11 @@ mod tests {
             let mpc_h = Mpc::new(hard, o, cam, window, 0.04, JointLimits::default()).expect("model");
             let mut data_s = MpcData::new(&mpc_s).expect("data");
             let mut data_h = MpcData::new(&mpc_h).expect("data");
+            let mpc_d = Mpc::new(direct, mpc_s.o_points.clone(), cam, window, 0.04, JointLimits::default()).expect("model");
+            let mut data_d = MpcData::new(&mpc_d).expect("data");
             let rs = mpc_s.solve(&mut data_s, &input);
             let rh = mpc_h.solve(&mut data_h, &input);
+            let rd = mpc_d.solve(&mut data_d, &input);
             let objective = |qp: &QpWorkspace| {
                 let x = nalgebra::DVector::from_column_slice(&qp.x);
                 let q = nalgebra::DVector::from_column_slice(&qp.q);
@@ -745,8 +541,13 @@ mod tests {
             let small = |r: [f64; 4], f: f64| {
                 r[0] < 1e-6 && r[1] < 1e-7 && r[2] < 1e-7 && r[3] < 1e-6 * (1.0 + f.abs())
             };
+            let fd = objective(data_d.active_qp());
             match (rs, rh) {
                 (Ok(a), Ok(_)) => {
+                    let d = rd.expect("the dual active set solves the soft QP");
+                    prop_assert!(d.slack_px < 1e-6, "slack {} px", d.slack_px);
+                    let fh = objective(&data_h.qp);
+                    prop_assert!((fd - fh).abs() < 1e-6 * (1.0 + fh.abs()), "objective {fd} vs {fh}");
                     prop_assert!(!data_s.soft_active && a.slack_px == 0.0);
                     let per_step = 4 * 4;
                     let largest = data_h.qp.z[..mpc_h.n_visibility_rows()]
@@ -771,6 +572,9 @@ mod tests {
                     let r = kkt(&data_s);
                     let f = objective(data_s.active_qp());
                     prop_assert!(small(r, f), "{r:?}, objective {f}");
+                    let d = rd.expect("the dual active set solves the soft QP");
+                    prop_assert!(d.slack_px > 0.0);
+                    prop_assert!((fd - f).abs() < 1e-6 * (1.0 + f.abs()), "objective {fd} vs {f}");
                 }
                 (a, b) => prop_assert!(false, "soft {a:?}, hard {b:?}"),
             }
@@ -799,7 +603,7 @@ mod tests {
             ];
             let cam = CameraIntrinsics::default();
             let window = ImageWindow::centered_normalized(&cam, 0.15, 0.15).expect("window");
-            let screened = MpcConfig { np, nc, sqp_iterations: 1, screen_band_px: Some(band), screen_slots: slots, ..Default::default() };
+            let screened = MpcConfig { np, nc, sqp_iterations: 1, screen_band_px: Some(band), screen_slots: slots, solver: QpSolver::Clarabel, ..Default::default() };
             let full = MpcConfig { screen_band_px: None, ..screened };
             let c_m_o = Pose::from_vector6(&[0.1 * x[0], 0.1 * x[1], 0.9 + 0.3 * x[2], 0.3 * x[3], 0.3 * x[4], 0.5 * x[5]]).expect("pose");
             let desired = Pose::from_vector6(&[0.05 * d[0], 0.05 * d[1], 0.5 + 0.1 * d[2], 0.2 * d[3], 0.2 * d[4], 0.5 * d[5]]).expect("pose");

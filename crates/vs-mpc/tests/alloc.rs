@@ -1,10 +1,12 @@
 //! Allocations of one frame's solve after set-up, counted.
 //!
 //! The crate's own per-frame work (prediction, Jacobian, QP assembly, step
-//! acceptance) allocates nothing; clarabel's interior-point solve allocates
-//! a fixed number of small buffers per QP. This test measures the count,
-//! prints it (the figure quoted in docs/vs-mpc.md) and checks that it does
-//! not grow with the frames (no leak, no growth: a bound per QP).
+//! acceptance) allocates nothing, and neither does the dual active-set
+//! solver: a frame with it allocates nothing at all. clarabel's
+//! interior-point solve allocates a fixed number of small buffers per QP.
+//! This test measures the counts, prints them (the figures quoted in
+//! docs/vs-mpc.md) and checks zero for the dual active set, a bound that
+//! does not grow with the frames for clarabel (no leak, no growth).
 #![allow(clippy::expect_used)]
 
 #[global_allocator]
@@ -12,7 +14,7 @@ static GLOBAL: vs_testkit::CountingAllocator = vs_testkit::CountingAllocator;
 
 use nalgebra::Point3;
 use vs_geom::{CameraIntrinsics, ImagePoint, ImageWindow, Pose, project_points};
-use vs_mpc::{JointLimits, Mpc, MpcConfig, MpcData, MpcInput};
+use vs_mpc::{JointLimits, Mpc, MpcConfig, MpcData, MpcInput, QpSolver};
 
 fn square() -> Vec<Point3<f64>> {
     vec![
@@ -28,9 +30,13 @@ fn allocations_per_solve() {
     let o = square();
     let cam = CameraIntrinsics::default();
     let window = ImageWindow::centered_normalized(&cam, 0.12, 0.12).expect("window");
-    for np in [5, 10, 20] {
+    for (np, solver) in [5, 10, 20]
+        .into_iter()
+        .flat_map(|np| [(np, QpSolver::DualActiveSet), (np, QpSolver::Clarabel)])
+    {
         let config = MpcConfig {
             np,
+            solver,
             ..Default::default()
         };
         let mpc =
@@ -61,9 +67,13 @@ fn allocations_per_solve() {
         }
         let max_qp = per_qp.iter().fold(0.0f64, |a, &b| a.max(b));
         println!(
-            "np = {np}: allocations per frame {:?}; at most {max_qp} per QP",
+            "np = {np}, {solver:?}: allocations per frame {:?}; at most {max_qp} per QP",
             &per_frame[..10]
         );
+        if solver == QpSolver::DualActiveSet {
+            assert!(per_frame.iter().all(|&c| c == 0), "{per_frame:?}");
+            continue;
+        }
         // a bound per QP, the same at every frame: what clarabel allocates
         // per solve does not depend on the data
         assert!(max_qp <= 2.0, "{per_qp:?}");

@@ -281,9 +281,11 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(300))]
 
     /// Random QPs (2 to 20 variables, up to 60 rows, offsets that may make
-    /// the set empty): an optimum meets the KKT conditions (stationarity
-    /// relative to `|f|`, 1e-10: a handful of Givens rotations and
-    /// substitutions on data of order 1); an infeasible verdict carries a
+    /// the set empty, vertices with multipliers up to 1e6): an optimum meets
+    /// the KKT conditions (stationarity relative to `|f|` and the largest
+    /// multiplier, 1e-10: a handful of Givens rotations and
+    /// substitutions on data of order 1; complementarity relative to the
+    /// largest multiplier); an infeasible verdict carries a
     /// valid certificate; a warm start gives the same optimum.
     #[test]
     fn random_qps_meet_kkt_or_are_proven_infeasible(n in 2usize..20, m in 0usize..60, seed in any::<u64>(), shift in -1.0..0.5f64) {
@@ -292,9 +294,12 @@ proptest! {
         let mut s = DualActiveSet::new(n, m, DualSettings::default()).expect("sizes");
         match s.solve(&h, &f, &a, &b, true).expect("solves") {
             DualVerdict::Optimal => {
-                let scale = 1.0 + f.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                // entries of A below 1: |A^T z|_inf <= n z_max
+                let z_max = s.multipliers().iter().fold(0.0f64, |m, &v| m.max(v));
+                let scale = 1.0 + f.iter().fold(0.0f64, |m, v| m.max(v.abs())) + z_max;
                 let [stat, primal, dual, comp] = kkt(&s, &h, &f, &a, &b);
-                prop_assert!(stat < 1e-10 * scale && primal < 1e-11 && dual <= 0.0 && comp < 1e-10 * scale,
+                // complementarity: a rounding-level slack times the multiplier
+                prop_assert!(stat < 1e-10 * scale && primal < 1e-11 && dual <= 0.0 && comp < 1e-11 * (1.0 + z_max),
                     "{stat} {primal} {dual} {comp}");
                 let x = s.x().to_vec();
                 prop_assert_eq!(s.solve(&h, &f, &a, &b, true).expect("solves"), DualVerdict::Optimal);
