@@ -4,11 +4,13 @@
 //! `REPEAT` times from rest. Arguments (all optional): `Np` (10), SQP
 //! iterations per frame (the default of `MpcConfig`), screening band in
 //! pixels or `none`, screening slots, the slacks' weight or `hard` (hard
-//! visibility rows), the effort weights (the defaults). Prints the SQP and interior-point
-//! iterations, the clarabel solves and the rows per frame.
+//! visibility rows), the effort weights (the defaults), the QP solver
+//! (`dual_active_set`, the default, or `clarabel`). Prints the SQP and QP
+//! solver iterations (interior-point iterations or active-set changes), the
+//! QP solves and the rows per frame.
 #![allow(clippy::expect_used, clippy::print_stdout)]
 
-use vs_mpc::{JointLimits, Mpc, MpcConfig, MpcData, MpcInput};
+use vs_mpc::{JointLimits, Mpc, MpcConfig, MpcData, MpcInput, QpSolver};
 use vs_testkit::fixtures::{self, PaperB};
 
 const FRAMES: usize = 40;
@@ -47,6 +49,12 @@ fn main() {
         config.effort_v = effort;
         config.effort_w = effort;
     }
+    if let Some(solver) = std::env::args().nth(7) {
+        config.solver = match solver.as_str() {
+            "clarabel" => QpSolver::Clarabel,
+            _ => QpSolver::DualActiveSet,
+        };
+    }
     let mpc = Mpc::new(config, o, cam, window, 0.04, JointLimits::default()).expect("model");
     let mut data = MpcData::new(&mpc).expect("data");
     let (mut sqp, mut ipm, mut worst) = (0usize, 0u32, 0.0f64);
@@ -76,7 +84,7 @@ fn main() {
     let frames = (REPEAT * FRAMES) as f64;
     let per_frame = start.elapsed().as_secs_f64() / frames;
     println!(
-        "{config:?}\n{frames} frames: {:.2} QPs, {:.2} clarabel solves, {:.1} interior-point iterations, {:.1} rows (of {}) per frame; worst violation {worst:.3} px; final pose error {:.2e}; {:.3} ms per frame (wall clock)",
+        "{config:?}\n{frames} frames: {:.2} QPs, {:.2} QP solves, {:.1} QP solver iterations, {:.1} rows (of {}) per frame; worst violation {worst:.3} px; final pose error {:.2e}; {:.3} ms per frame (wall clock)",
         sqp as f64 / frames,
         f64::from(solves) / frames,
         f64::from(ipm) / frames,

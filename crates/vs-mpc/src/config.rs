@@ -14,11 +14,11 @@ pub enum QpSolver {
     /// the soft one (slacks as variables). Needs a strictly convex QP:
     /// `slack_quadratic > 0`, and `P` positive definite (always so with
     /// `effort_v`, `effort_w > 0`; a singular `P` is a solver failure).
+    #[default]
     DualActiveSet,
     /// The interior-point solver `clarabel`, the reference: the hard QP, the
     /// soft one only when the hard one is infeasible; screening of the
     /// visibility rows (`screen_band_px`).
-    #[default]
     Clarabel,
 }
 
@@ -122,7 +122,7 @@ pub struct MpcConfig {
     /// are selected than this, the QP is solved with every row. Ignored when
     /// not below the number of visibility rows. Default 24.
     pub screen_slots: usize,
-    /// The QP solver. Default [`QpSolver::Clarabel`] (serde:
+    /// The QP solver. Default [`QpSolver::DualActiveSet`] (serde:
     /// `"dual_active_set"` or `"clarabel"`).
     pub solver: QpSolver,
     /// At most this many active-set changes per QP with the dual active-set
@@ -152,7 +152,7 @@ impl Default for MpcConfig {
             qp_iterations: 50,
             screen_band_px: Some(5.0),
             screen_slots: 24,
-            solver: QpSolver::Clarabel,
+            solver: QpSolver::DualActiveSet,
             active_set_iterations: 1000,
         }
     }
