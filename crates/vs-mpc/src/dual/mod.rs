@@ -256,15 +256,17 @@ impl DualActiveSet {
             axpy(-self.d[c], &self.j[c * n..(c + 1) * n], &mut self.x0);
         }
         self.x.copy_from_slice(&self.x0);
-        for i in 0..self.m {
-            let (mut s1, mut s2) = (0.0, 0.0);
-            for c in 0..n {
-                let v = a[(i, c)];
-                s1 += v.abs();
-                s2 += v * v;
+        // column by column (A is column-major)
+        self.norm1.fill(0.0);
+        self.norm2.fill(0.0);
+        for col in a.as_slice().chunks_exact(self.m.max(1)) {
+            for ((s1, s2), &v) in self.norm1.iter_mut().zip(self.norm2.iter_mut()).zip(col) {
+                *s1 += v.abs();
+                *s2 += v * v;
             }
-            self.norm1[i] = s1;
-            self.norm2[i] = s2.sqrt();
+        }
+        for s2 in &mut self.norm2 {
+            *s2 = s2.sqrt();
         }
         self.q = 0;
         self.is_active.fill(false);
@@ -411,9 +413,8 @@ impl DualActiveSet {
     fn most_violated(&mut self, a: &DMatrix<f64>, b: &[f64]) -> Option<usize> {
         let n = self.n;
         self.slack.copy_from_slice(b);
-        for c in 0..n {
-            let xc = self.x[c];
-            for (s, &v) in self.slack.iter_mut().zip(a.column(c).iter()) {
+        for (col, &xc) in a.as_slice().chunks_exact(self.m.max(1)).zip(&self.x[..n]) {
+            for (s, &v) in self.slack.iter_mut().zip(col) {
                 *s -= v * xc;
             }
         }
