@@ -239,7 +239,7 @@ pub struct MpcSolution {
 }
 
 /// Why [`Mpc::control`] used the fallback.
-pub type FallbackReason = crate::MpcError;
+pub type FallbackReason = crate::error::MpcError;
 
 /// What [`Mpc::control`] decided.
 #[derive(Clone, Debug, PartialEq)]

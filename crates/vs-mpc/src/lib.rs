@@ -24,7 +24,10 @@
 //! - the solver: sequential quadratic programming on the analytic Jacobian
 //!   of the prediction (interaction matrices (3) along the predicted
 //!   trajectory, carried by velocity twist matrices and the right Jacobian of
-//!   SE(3)), each QP solved by the interior-point solver `clarabel`, a step
+//!   SE(3)), each QP solved by the Goldfarb-Idnani dual active-set method of
+//!   [`dual`] (warm-started from the previous QP's active set; the
+//!   interior-point solver `clarabel` is kept as the reference, see
+//!   [`QpSolver`]), a step
 //!   acceptance on an exact penalty merit function, warm starts from the
 //!   previous frame's solution shifted by one step;
 //! - the fallback: [`Mpc::control`] applies the caller's twist (the law (14)

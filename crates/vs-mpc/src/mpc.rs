@@ -28,8 +28,9 @@ pub(crate) struct JointRow {
 /// - `2 nq Nc` joint-velocity rows: `+-(M u_j)_l <= q_dot_max_l`;
 /// - one row per finite joint-position bound and step `k = 1..Np`:
 ///   `+-(q + tau M sum_{m<k} u(m))_l <= +-q_max_l` (or `q_min_l`);
-/// - in the soft QP (`slack_weight`, solved when the hard one is
-///   infeasible), `Np` rows `-sigma_k <= 0`, the visibility rows of step `k`
+/// - in the soft QP (`slack_weight`; with clarabel solved when the hard one
+///   is infeasible, with the dual active set the QP solved), `Np` rows
+///   `-sigma_k <= 0`, the visibility rows of step `k`
 ///   reading `x - sigma_k <= x_max` and so on (the slacks are its variables
 ///   after the `6 Nc` twist components).
 #[derive(Clone, Debug)]

@@ -11,9 +11,12 @@
 //!
 //! `J_l = [J(phi), Q(rho, phi); 0, J(phi)]`,
 //! `J(phi) = I + a [phi]x + b [phi]x^2`,
-//! `Q = 1/2 [rho]x + b ([phi][rho] + [rho][phi] + [phi][rho][phi])
-//!    + c ([phi]^2[rho] + [rho][phi]^2 - 3 [phi][rho][phi])
-//!    + d ([phi][rho][phi]^2 + [phi]^2[rho][phi])`,
+//!
+//! ```text
+//! Q = 1/2 [rho]x + b ([phi][rho] + [rho][phi] + [phi][rho][phi])
+//!     + c ([phi]^2[rho] + [rho][phi]^2 - 3 [phi][rho][phi])
+//!     + d ([phi][rho][phi]^2 + [phi]^2[rho][phi]),
+//! ```
 //!
 //! `a = (1 - cos t)/t^2`, `b = (t - sin t)/t^3`, `c = (t^2 + 2 cos t - 2)/(2 t^4)`,
 //! `d = (2 t - 3 sin t + t cos t)/(2 t^5)`, `t = |phi|` (all `[.]` are `[.]x`).

@@ -1,5 +1,6 @@
 //! One frame of the predictive controller: sequential quadratic programming
-//! on the horizon's prediction, each QP solved by clarabel.
+//! on the horizon's prediction, each QP solved by the dual active set of
+//! [`crate::dual`] (the default) or by clarabel.
 //!
 //! With `U` the stacked twists (`6 Nc`), `s_k(U)` the predicted features
 //! ([`crate::horizon`]) offset by `d`, `r_k` the tracked reference (`s*`, or

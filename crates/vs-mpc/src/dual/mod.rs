@@ -21,7 +21,7 @@
 //! `A^T y = 0` and `b^T y = -s_p < 0` (Farkas). The factors are
 //! `H = L L^T`, `J = L^{-T}` and the QR factorisation `J^T N = [R; 0]` of the
 //! active normals `N` in the metric of `H^{-1}`, updated by Givens rotations
-//! on each add and drop ([`factor`]); nothing is refactorised in the loop.
+//! on each add and drop (the module `factor`); nothing is refactorised in the loop.
 //! The dual objective increases strictly with each full step, a row is
 //! dropped at most once per partial step, so the method terminates in exact
 //! arithmetic; the iterations are capped all the same
