@@ -24,7 +24,10 @@
 //! - the solver: sequential quadratic programming on the analytic Jacobian
 //!   of the prediction (interaction matrices (3) along the predicted
 //!   trajectory, carried by velocity twist matrices and the right Jacobian of
-//!   SE(3)), each QP solved by the interior-point solver `clarabel`, a step
+//!   SE(3)), each QP solved by the Goldfarb-Idnani dual active-set method of
+//!   [`dual`] (warm-started from the previous QP's active set; the
+//!   interior-point solver `clarabel` is kept as the reference, see
+//!   [`QpSolver`]), a step
 //!   acceptance on an exact penalty merit function, warm starts from the
 //!   previous frame's solution shifted by one step;
 //! - the fallback: [`Mpc::control`] applies the caller's twist (the law (14)
@@ -67,8 +70,12 @@
 //! # Ok(()) }
 //! ```
 
+#[cfg(test)]
+mod agreement;
+mod assemble;
 mod config;
 mod data;
+pub mod dual;
 mod error;
 mod horizon;
 mod mpc;
@@ -76,7 +83,7 @@ mod qp;
 pub mod se3_jacobian;
 mod solve;
 
-pub use config::{JointLimits, MpcConfig};
+pub use config::{JointLimits, MpcConfig, QpSolver};
 pub use data::{FallbackReason, JointState, MpcData, MpcInput, MpcOutcome, MpcOutput, MpcSolution};
 pub use error::{MpcError, Result};
 pub use mpc::Mpc;
