@@ -158,6 +158,13 @@ impl Default for MpcConfig {
     }
 }
 
+/// Bound on [`MpcConfig::frame_work`], the worst-case work of one frame.
+/// Each size alone has its bound; their product did not (`np = nc = 100`
+/// with the other keys at their defaults took 1.9 s a frame, every key at its
+/// bound did not finish 3 frames in 120 s). The largest configuration that
+/// passes is timed in vs-sim's tests (`tests/hostile.rs`).
+pub const MAX_FRAME_WORK: f64 = 1e9;
+
 fn bad(what: &'static str, value: f64, reason: &'static str) -> MpcError {
     MpcError::InvalidParameter {
         what,
@@ -167,9 +174,41 @@ fn bad(what: &'static str, value: f64, reason: &'static str) -> MpcError {
 }
 
 impl MpcConfig {
+    /// The worst-case work of one frame, in multiply-adds up to a constant:
+    /// `sqp_iterations x cap x n (n + m)` with `n = 6 nc + np` variables (the
+    /// twists and a slack per step), `m = screen_slots + 12 nc` rows (the
+    /// screened visibility rows and the twist bounds), and `cap` the QP's
+    /// iteration bound: `active_set_iterations` for the dual active set (each
+    /// step an `O(n (n + m))` update), `qp_iterations (n + m)` for clarabel
+    /// (each interior-point iteration a factorisation of the `(n + m)`-square
+    /// KKT system). Bounded by [`MAX_FRAME_WORK`] in [`Self::validate`].
+    pub fn frame_work(&self) -> f64 {
+        let n = (6 * self.nc + self.np) as f64;
+        let m = (self.screen_slots + 12 * self.nc) as f64;
+        let cap = match self.solver {
+            QpSolver::DualActiveSet => f64::from(self.active_set_iterations),
+            QpSolver::Clarabel => f64::from(self.qp_iterations) * (n + m),
+        };
+        self.sqp_iterations as f64 * cap * n * (n + m)
+    }
+
     /// Checks every field against the domain given in its docs (the margin
-    /// against the window in [`crate::Mpc::new`]).
+    /// against the window in [`crate::Mpc::new`]), and the frame's work
+    /// against [`MAX_FRAME_WORK`].
     pub fn validate(&self) -> Result<()> {
+        self.validate_fields()?;
+        let work = self.frame_work();
+        if !(work <= MAX_FRAME_WORK) {
+            return Err(bad(
+                "frame work (sqp_iterations x QP iterations x the QP's size, MpcConfig::frame_work)",
+                work,
+                "must be at most 1e9: lower np, nc, sqp_iterations, screen_slots or the QP's iterations",
+            ));
+        }
+        Ok(())
+    }
+
+    fn validate_fields(&self) -> Result<()> {
         if !(1..=100).contains(&self.np) {
             return Err(bad("np", self.np as f64, "must be in 1..=100"));
         }

@@ -83,7 +83,7 @@ mod qp;
 pub mod se3_jacobian;
 mod solve;
 
-pub use config::{JointLimits, MpcConfig, QpSolver};
+pub use config::{JointLimits, MAX_FRAME_WORK, MpcConfig, QpSolver};
 pub use data::{FallbackReason, JointState, MpcData, MpcInput, MpcOutcome, MpcOutput, MpcSolution};
 pub use error::{MpcError, Result};
 pub use mpc::Mpc;

@@ -220,7 +220,21 @@ fn mpc_work_is_bounded_when_read() {
     .expect("write");
     let o = vs_sim_within(&["check", s(&scn)], Duration::from_secs(30)).expect("no hang");
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("mpc"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("frame work"), "{}", stderr(&o));
+    // A large configuration under the bound (vs-mpc's MAX_FRAME_WORK = 1e9)
+    // passes: np = 80, nc = 8, sqp_iterations = 10, screen_slots = 300 is a
+    // work of 6.7e8; 20 frames of the bundled mpc-b-free with these sizes ran
+    // in 0.98 s (49 ms a frame, AMD EPYC, load about 3).
+    let big = root.join("big.toml");
+    std::fs::write(
+        &big,
+        format!(
+            "{text}\n[control]\nlaw = \"mpc\"\n[mpc]\nnp = 80\nnc = 8\nsqp_iterations = 10\nscreen_slots = 300\n"
+        ),
+    )
+    .expect("write");
+    let o = vs_sim_within(&["check", s(&big)], Duration::from_secs(30)).expect("no hang");
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
 }
 
 /// A URDF joint origin of 1e300 is refused naming the joint, not run to a
