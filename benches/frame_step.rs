@@ -87,7 +87,7 @@ fn frame_step(f: &mut Fixture) {
         .ibvs
         .control(&mut f.law, f.data.estimate(), t, Mount::EyeInHand)
         .expect("valid");
-    let sign = if f.k % 2 == 0 { 1.0 } else { -1.0 };
+    let sign = if f.k.is_multiple_of(2) { 1.0 } else { -1.0 };
     f.k += 1;
     f.est
         .predict(

@@ -181,14 +181,14 @@ impl IbvsConfig {
                 });
             }
         }
-        if let Some(mu) = self.continuity_mu {
-            if !(mu.is_finite() && mu > 0.0) {
-                return Err(ControlError::InvalidParameter {
-                    what: "continuity_mu",
-                    value: mu,
-                    reason: "must be finite and > 0",
-                });
-            }
+        if let Some(mu) = self.continuity_mu
+            && !(mu.is_finite() && mu > 0.0)
+        {
+            return Err(ControlError::InvalidParameter {
+                what: "continuity_mu",
+                value: mu,
+                reason: "must be finite and > 0",
+            });
         }
         if self.min_points == 0 {
             return Err(ControlError::InvalidParameter {

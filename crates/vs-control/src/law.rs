@@ -247,10 +247,11 @@ impl Ibvs {
                 value: t,
             });
         }
-        if let Some(start) = &data.start {
-            if t < start.t0 && data.finished.is_none() {
-                return Err(ControlError::TimeBackwards { t, start: start.t0 });
-            }
+        if let Some(start) = &data.start
+            && t < start.t0
+            && data.finished.is_none()
+        {
+            return Err(ControlError::TimeBackwards { t, start: start.t0 });
         }
         Ok(())
     }

@@ -243,15 +243,15 @@ impl MpcConfig {
                 "must be finite and in [0, 1)",
             ));
         }
-        if let Some(rho) = self.slack_weight {
-            if !(rho.is_finite() && rho > 0.0) {
-                return Err(bad("slack_weight", rho, "must be finite and > 0"));
-            }
+        if let Some(rho) = self.slack_weight
+            && !(rho.is_finite() && rho > 0.0)
+        {
+            return Err(bad("slack_weight", rho, "must be finite and > 0"));
         }
-        if let Some(l) = self.reference_gain {
-            if !(l.is_finite() && l > 0.0) {
-                return Err(bad("reference_gain", l, "must be finite and > 0"));
-            }
+        if let Some(l) = self.reference_gain
+            && !(l.is_finite() && l > 0.0)
+        {
+            return Err(bad("reference_gain", l, "must be finite and > 0"));
         }
         if !(1..=50).contains(&self.sqp_iterations) {
             return Err(bad(
@@ -260,10 +260,10 @@ impl MpcConfig {
                 "must be in 1..=50",
             ));
         }
-        if let Some(b) = self.screen_band_px {
-            if !(b.is_finite() && b >= 0.0) {
-                return Err(bad("screen_band_px", b, "must be finite and >= 0"));
-            }
+        if let Some(b) = self.screen_band_px
+            && !(b.is_finite() && b >= 0.0)
+        {
+            return Err(bad("screen_band_px", b, "must be finite and >= 0"));
         }
         if !(1..=10000).contains(&self.screen_slots) {
             return Err(bad(

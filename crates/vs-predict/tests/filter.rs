@@ -423,10 +423,10 @@ fn a_right_model_is_never_replaced_by_a_wrong_root() {
         let o: Vec<Point3<f64>> = visible.iter().map(|&i| target[i]).collect();
         let x: Vec<f64> = visible.iter().map(|&i| meas.x()[i]).collect();
         let y: Vec<f64> = visible.iter().map(|&i| meas.y()[i]).collect();
-        if let Ok(sols) = vs_geom::solve_pnp(&o, &x, &y) {
-            if sols.as_slice().len() > 1 {
-                ambiguous += 1;
-            }
+        if let Ok(sols) = vs_geom::solve_pnp(&o, &x, &y)
+            && sols.as_slice().len() > 1
+        {
+            ambiguous += 1;
         }
         let mut data = filter.data(&truth).unwrap();
         filter.update(&mut data, &meas).unwrap();

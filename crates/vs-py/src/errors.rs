@@ -88,10 +88,10 @@ pub fn to_py<E: StdError>(e: E) -> PyErr {
 /// A `vs-sim` error: a missing file is `NotFoundError`, the rest
 /// `InvalidValueError`.
 pub fn sim_to_py(e: vs_sim::SimError) -> PyErr {
-    if let vs_sim::SimError::Io { source, .. } = &e {
-        if source.kind() == std::io::ErrorKind::NotFound {
-            return raise(Kind::NotFound, chain(&e));
-        }
+    if let vs_sim::SimError::Io { source, .. } = &e
+        && source.kind() == std::io::ErrorKind::NotFound
+    {
+        return raise(Kind::NotFound, chain(&e));
     }
     value_error(chain(&e))
 }

@@ -10,7 +10,7 @@ use pyo3::prelude::*;
 use vs_geom::{ImagePoint, Pixel};
 use vs_predict::{
     Correction, CorrectionReport, Estimator, EstimatorData, FallbackReason, Measurements, Motion,
-    PoseCorrectionThresholds, PoseIntegrator, Prediction, Scheme,
+    PoseCorrectionThresholds, Scheme,
 };
 
 /// The named schemes `Estimator` accepts (vs-predict's `Scheme::NAMED`): the

@@ -170,15 +170,13 @@ pub(crate) fn parse() -> Cli {
         Err(mut e) => {
             if e.kind() == ErrorKind::InvalidSubcommand
                 && e.get(ContextKind::SuggestedSubcommand).is_none()
+                && let Some(ContextValue::String(word)) = e.get(ContextKind::InvalidSubcommand)
+                && let Some(c) = crate::scenario::bundled::closest(word, &COMMANDS)
             {
-                if let Some(ContextValue::String(word)) = e.get(ContextKind::InvalidSubcommand) {
-                    if let Some(c) = crate::scenario::bundled::closest(word, &COMMANDS) {
-                        e.insert(
-                            ContextKind::SuggestedSubcommand,
-                            ContextValue::String(c.to_string()),
-                        );
-                    }
-                }
+                e.insert(
+                    ContextKind::SuggestedSubcommand,
+                    ContextValue::String(c.to_string()),
+                );
             }
             e.exit()
         }

@@ -34,10 +34,10 @@ pub fn draw_overlay(
         let Some(c) = c else { continue };
         circle(&mut out, *c, gate_px, RED);
         cross(&mut out, *c, 3.0, RED);
-        if let Some(j) = matches.get(i).and_then(FeatureMatch::detection) {
-            if let Some(d) = detections.get(j) {
-                segment(&mut out, *c, d.centroid, YELLOW);
-            }
+        if let Some(j) = matches.get(i).and_then(FeatureMatch::detection)
+            && let Some(d) = detections.get(j)
+        {
+            segment(&mut out, *c, d.centroid, YELLOW);
         }
     }
     out

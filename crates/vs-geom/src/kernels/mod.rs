@@ -79,10 +79,10 @@ pub const WIDE_FROM: usize = 16;
 #[inline]
 pub fn dispatch<Op: WithSimd>(n: usize, op: Op) -> Op::Output {
     #[cfg(target_arch = "x86_64")]
-    if n < WIDE_FROM {
-        if let Some(v3) = pulp::x86::V3::try_new() {
-            return Simd::vectorize(v3, op);
-        }
+    if n < WIDE_FROM
+        && let Some(v3) = pulp::x86::V3::try_new()
+    {
+        return Simd::vectorize(v3, op);
     }
     let _ = n;
     Arch::new().dispatch(op)

@@ -203,17 +203,18 @@ pub fn solve_pnp(o_points: &[Point3<f64>], x: &[f64], y: &[f64]) -> Result<PnpSo
         planar: planar && n >= 4,
     };
     let add = |out: &mut PnpSolutions, c_m_o: &Pose| {
-        if let Ok(r) = refine_pose(c_m_o, o_points, x, y, None, REFINE_ITERATIONS) {
-            if r.sum_sq.is_finite() && r.c_m_o.is_finite() {
-                out.insert(r.c_m_o, (r.sum_sq / (2 * n) as f64).sqrt());
-            }
+        if let Ok(r) = refine_pose(c_m_o, o_points, x, y, None, REFINE_ITERATIONS)
+            && r.sum_sq.is_finite()
+            && r.c_m_o.is_finite()
+        {
+            out.insert(r.c_m_o, (r.sum_sq / (2 * n) as f64).sqrt());
         }
     };
-    if out.planar {
-        if let Some(cands) = planar::planar_candidates(&p_m_o, o_points, x, y) {
-            for c in &cands {
-                add(&mut out, c);
-            }
+    if out.planar
+        && let Some(cands) = planar::planar_candidates(&p_m_o, o_points, x, y)
+    {
+        for c in &cands {
+            add(&mut out, c);
         }
     }
     if out.len == 0 {

@@ -155,13 +155,12 @@ impl Estimator {
             (best.c_m_o, alt)
         };
         let score = self.score_packed(data, m, &chosen)?;
-        if let Some(c) = current {
-            if self
+        if let Some(c) = current
+            && self
                 .score_packed(data, m, c)
                 .is_some_and(|cur| cur <= score)
-            {
-                return None;
-            }
+        {
+            return None;
         }
         data.recovery.alt = alt;
         data.recovery.alt_losses = 0;

@@ -425,10 +425,10 @@ impl CampaignSpec {
                 format!("{} (must be >= 1 and <= {MAX_FRAMES})", self.max_frames),
             ));
         }
-        if let Some(eps) = self.eps {
-            if !(eps.is_finite() && eps > 0.0) {
-                return Err(bad("eps", format!("{eps} (must be finite and > 0)")));
-            }
+        if let Some(eps) = self.eps
+            && !(eps.is_finite() && eps > 0.0)
+        {
+            return Err(bad("eps", format!("{eps} (must be finite and > 0)")));
         }
         Ok(())
     }
@@ -467,13 +467,13 @@ impl CampaignSpec {
             ("pose.c_m_o_min", self.pose.c_m_o_min),
             ("pose.c_m_o_max", self.pose.c_m_o_max),
         ] {
-            if let Some(b) = bound {
-                if let Some(i) = b.iter().position(|v| !v.is_finite()) {
-                    return Err(bad(
-                        &format!("{key}[{i}]"),
-                        format!("{} is not finite", b[i]),
-                    ));
-                }
+            if let Some(b) = bound
+                && let Some(i) = b.iter().position(|v| !v.is_finite())
+            {
+                return Err(bad(
+                    &format!("{key}[{i}]"),
+                    format!("{} is not finite", b[i]),
+                ));
             }
         }
         for (key, r, min) in [
@@ -643,10 +643,10 @@ fn check_range(
             format!("[{lo}, {hi}] (must be finite with lo <= hi)"),
         ));
     }
-    if let Some(m) = min {
-        if lo < m {
-            return Err(bad(key, format!("[{lo}, {hi}] (must be >= {m})")));
-        }
+    if let Some(m) = min
+        && lo < m
+    {
+        return Err(bad(key, format!("[{lo}, {hi}] (must be >= {m})")));
     }
     // every drawn value enters a scenario, whose own bounds are at most
     // 1e5 (pixels); 1e6 keeps the draws finite and lets the scenario's

@@ -194,13 +194,13 @@ pub(crate) fn split_jumps(pieces: Vec<Piece>, max_step: f64) -> Vec<Piece> {
     for piece in pieces {
         let mut current: Vec<(f64, f64)> = Vec::new();
         for p in piece.points {
-            if let Some(q) = current.last() {
-                if (p.0 - q.0).hypot(p.1 - q.1) > max_step {
-                    out.push(Piece {
-                        predicted: piece.predicted,
-                        points: std::mem::take(&mut current),
-                    });
-                }
+            if let Some(q) = current.last()
+                && (p.0 - q.0).hypot(p.1 - q.1) > max_step
+            {
+                out.push(Piece {
+                    predicted: piece.predicted,
+                    points: std::mem::take(&mut current),
+                });
             }
             current.push(p);
         }

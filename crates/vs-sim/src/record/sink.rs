@@ -156,10 +156,10 @@ impl Decimated {
 
     /// The kept frames in order, the last frame of the run included.
     pub fn into_frames(mut self) -> Vec<FrameRecord> {
-        if let Some(last) = self.last {
-            if self.frames.last().is_none_or(|f| f.k != last.k) {
-                self.frames.push(last);
-            }
+        if let Some(last) = self.last
+            && self.frames.last().is_none_or(|f| f.k != last.k)
+        {
+            self.frames.push(last);
         }
         self.frames
     }
@@ -167,7 +167,7 @@ impl Decimated {
 
 impl FrameSink for Decimated {
     fn frame(&mut self, frame: &FrameRecord) -> Result<(), SimError> {
-        if self.seen % self.stride == 0 {
+        if self.seen.is_multiple_of(self.stride) {
             if self.frames.len() >= self.max {
                 // keep frames 0, 2 stride, 4 stride, ...
                 let mut i = 0;
@@ -177,7 +177,7 @@ impl FrameSink for Decimated {
                 });
                 self.stride *= 2;
             }
-            if self.seen % self.stride == 0 {
+            if self.seen.is_multiple_of(self.stride) {
                 self.frames.push(frame.clone());
             }
         }

@@ -86,13 +86,13 @@ pub enum RigSpec {
 pub(super) fn rig_spec<'de, D: serde::Deserializer<'de>>(d: D) -> Result<RigSpec, D::Error> {
     use serde::de::Error as _;
     let table = toml::Table::deserialize(d)?;
-    if table.get("kind").and_then(toml::Value::as_str) == Some("free_flying") {
-        if let Some(extra) = table.keys().find(|k| k.as_str() != "kind") {
-            return Err(D::Error::custom(format!(
-                "`kind = \"free_flying\"` takes no other key, found `{extra}` (an arm needs \
+    if table.get("kind").and_then(toml::Value::as_str) == Some("free_flying")
+        && let Some(extra) = table.keys().find(|k| k.as_str() != "kind")
+    {
+        return Err(D::Error::custom(format!(
+            "`kind = \"free_flying\"` takes no other key, found `{extra}` (an arm needs \
                  `kind = \"eye_in_hand\"` or `\"eye_to_hand\"`)"
-            )));
-        }
+        )));
     }
     RigSpec::deserialize(toml::Value::Table(table)).map_err(D::Error::custom)
 }

@@ -383,11 +383,9 @@ impl Simulation {
         // occluders and sheets for the image-plane figure: each sheet where
         // the camera saw it on the first frame it hid
         for (j, seen) in sheet_seen.iter_mut().enumerate() {
-            if !*seen {
-                if let Some(o) = self.sensor.sheet_overlay(j, t, c_m_o, w_m_c) {
-                    overlays.push(o);
-                    *seen = true;
-                }
+            if !*seen && let Some(o) = self.sensor.sheet_overlay(j, t, c_m_o, w_m_c) {
+                overlays.push(o);
+                *seen = true;
             }
         }
         let truth = FrameTruth {
