@@ -53,6 +53,21 @@ pub const MAX_ORIGIN_M: f64 = 1e3;
 /// the angle is a typing error, not a rotation.
 pub const MAX_ORIGIN_RAD: f64 = 4.0 * std::f64::consts::PI;
 
+/// Why a joint origin is refused: a non-finite value, or a component beyond
+/// [`MAX_ORIGIN_M`] or [`MAX_ORIGIN_RAD`].
+fn check_origin(xyz: [f64; 3], rpy: [f64; 3]) -> core::result::Result<(), String> {
+    if xyz.iter().chain(rpy.iter()).any(|v| !v.is_finite()) {
+        return Err(format!("non-finite origin xyz {xyz:?} rpy {rpy:?}"));
+    }
+    if xyz.iter().any(|v| v.abs() > MAX_ORIGIN_M) || rpy.iter().any(|v| v.abs() > MAX_ORIGIN_RAD) {
+        return Err(format!(
+            "origin xyz {xyz:?} rpy {rpy:?} out of range (|xyz| <= {MAX_ORIGIN_M} m, \
+             |rpy| <= {MAX_ORIGIN_RAD:.3} rad per component)"
+        ));
+    }
+    Ok(())
+}
+
 /// The pose `pMc` of a URDF `<origin xyz rpy>`.
 pub fn origin_to_isometry(xyz: [f64; 3], rpy: [f64; 3]) -> Isometry3<f64> {
     Isometry3::from_parts(
@@ -386,23 +401,7 @@ fn fold(steps: Vec<Step>, src: &str, base_link: &str, tip_link: &str) -> Result<
             }
         };
         let (xyz, rpy) = (j.origin.xyz.0, j.origin.rpy.0);
-        if xyz.iter().chain(rpy.iter()).any(|v| !v.is_finite()) {
-            return Err(invalid(
-                j,
-                format!("non-finite origin xyz {xyz:?} rpy {rpy:?}"),
-            ));
-        }
-        if xyz.iter().any(|v| v.abs() > MAX_ORIGIN_M)
-            || rpy.iter().any(|v| v.abs() > MAX_ORIGIN_RAD)
-        {
-            return Err(invalid(
-                j,
-                format!(
-                    "origin xyz {xyz:?} rpy {rpy:?} out of range (|xyz| <= {MAX_ORIGIN_M} m, \
-                     |rpy| <= {MAX_ORIGIN_RAD:.3} rad per component)"
-                ),
-            ));
-        }
+        check_origin(xyz, rpy).map_err(|reason| invalid(j, reason))?;
         let origin = origin_to_isometry(xyz, rpy);
         let Some(ty) = ty else {
             // Fixed joint: fold its constant transform, never touch its axis.
