@@ -71,7 +71,7 @@
 mod correct;
 mod error;
 mod estimator;
-mod filter;
+pub mod filter;
 mod fused;
 mod image;
 mod measurements;

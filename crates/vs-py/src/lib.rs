@@ -6,13 +6,13 @@
 //! `pip install ./crates/vs-py` (maturin); see `docs/python.md`.
 //!
 //! The Python API mirrors the per-frame step of the Rust crates with Python
-//! conventions: an [`predict::PyEstimator`] holds the estimator's model and
-//! data (`correct`, `estimate`, `predict`), [`control::PyIbvs`] the law and its
+//! conventions: an `Estimator` (`predict.rs`) holds the estimator's model and
+//! data (`correct`, `estimate`, `predict`), `Ibvs` (`control.rs`) the law and its
 //! data (`control`), the rigs map twists to joint velocities, the detector and
 //! tracker of `vs-vision` work on numpy images, and `run_scenario` /
 //! `run_campaign` drive `vs-sim` with the GIL released. Arrays are checked
-//! for shape and dtype ([`arrays`]); every Rust error becomes a Python
-//! exception ([`errors`]).
+//! for shape and dtype (`arrays.rs`); every Rust error becomes a Python
+//! exception (`errors.rs`).
 
 mod arrays;
 mod control;

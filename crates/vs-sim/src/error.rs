@@ -57,7 +57,7 @@ pub enum SimError {
     #[error("control: {0}")]
     Control(#[from] vs_control::ControlError),
     /// A signal (SIGINT, SIGTERM) stopped the command while it wrote; its
-    /// temporary outputs were removed ([`crate::report::interrupt`]).
+    /// temporary outputs were removed (the CLI's signal handler, docs/limits.md).
     #[error("interrupted by a signal: the outputs being written were removed")]
     Interrupted,
     /// A run's state handed to a simulation other than the one that made it
