@@ -127,12 +127,14 @@ fn only_directories_written_by_vs_sim_are_replaced() {
         "older"
     );
     assert_eq!(snapshot(&root.join("keep")).len(), 2);
-    // no temporary directory is left behind
+    // no temporary directory is left behind: the only hidden file is the
+    // suite's marker, which lets a later suite replace its summary and index
     let hidden: Vec<_> = std::fs::read_dir(&out)
         .expect("read")
         .flatten()
-        .filter(|e| e.file_name().to_string_lossy().starts_with('.'))
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.'))
         .collect();
-    assert!(hidden.is_empty(), "{hidden:?}");
+    assert_eq!(hidden, [".vs-sim-suite"], "{hidden:?}");
     let _ = std::fs::remove_dir_all(&root);
 }

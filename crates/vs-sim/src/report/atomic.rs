@@ -24,6 +24,11 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 /// directory is replaced only when it holds this file.
 pub const MARKER: &str = ".vs-sim-output";
 
+/// The file a suite's `--out` holds once vs-sim wrote its `summary.json` and
+/// `index.html` there: those two may then be replaced by a later suite. Not
+/// [`MARKER`], which would make the whole directory replaceable as a run.
+pub const SUITE_MARKER: &str = ".vs-sim-suite";
+
 /// A unique suffix for temporary names: the process id and a counter.
 fn unique() -> String {
     static NEXT: AtomicUsize = AtomicUsize::new(0);
@@ -73,7 +78,8 @@ pub fn check_out_dir(dir: &Path) -> Result<(), SimError> {
 }
 
 /// Whether the files `names` may be written into the output directory `dir`:
-/// it does not exist, it holds [`MARKER`] (vs-sim wrote it), or none of
+/// it does not exist, it holds [`MARKER`] or [`SUITE_MARKER`] (vs-sim wrote
+/// it), or none of
 /// `names` is in it (an empty directory, or one whose files keep their own
 /// names). Called before anything runs, so that a command onto a directory
 /// of the user's is refused before it writes.
@@ -87,7 +93,7 @@ pub fn check_files_replaceable<'a>(
     names: impl IntoIterator<Item = &'a str>,
 ) -> Result<(), SimError> {
     check_out_dir(dir)?;
-    if !dir.exists() || dir.join(MARKER).is_file() {
+    if !dir.exists() || dir.join(MARKER).is_file() || dir.join(SUITE_MARKER).is_file() {
         return Ok(());
     }
     for name in names {

@@ -108,8 +108,14 @@ pub(crate) fn write_run_extras(
     Ok(())
 }
 
-/// Writes `out/summary.json` (every run) and `out/index.html`.
+/// Writes `out/summary.json` (every run) and `out/index.html`, and the
+/// [`crate::report::atomic::SUITE_MARKER`] that lets a later suite replace
+/// them.
 pub fn write_suite(out: &Path, runs: &[RunSummary]) -> Result<(), SimError> {
+    write_file_atomic(
+        &out.join(crate::report::atomic::SUITE_MARKER),
+        b"written by vs-sim\n",
+    )?;
     write_json(&out.join("summary.json"), &runs)?;
     crate::report::suite::write_index(out, runs)?;
     Ok(())
