@@ -14,13 +14,9 @@ use vs_predict::{
     measurement_jacobian,
 };
 
+/// The paper's 10 cm square (vs-testkit's fixture).
 fn square() -> Vec<Point3<f64>> {
-    vec![
-        Point3::new(-0.05, -0.05, 0.0),
-        Point3::new(0.05, -0.05, 0.0),
-        Point3::new(0.05, 0.05, 0.0),
-        Point3::new(-0.05, 0.05, 0.0),
-    ]
+    vs_testkit::fixtures::square().to_vec()
 }
 
 fn pose(v: [f64; 6]) -> Pose {
