@@ -19,7 +19,7 @@
 use nalgebra::Point3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use vs_control::{Ibvs, IbvsConfig, IbvsData, Mount, StopRule, Task};
+use vs_control::{Ibvs, IbvsConfig, IbvsData, Mount, Status, StopOutcome, StopRule, Task};
 use vs_geom::{ImagePoint, Pose, Twist, project_points};
 use vs_predict::{
     Correction, Estimator, EstimatorData, Measurements, Motion, PoseIntegrator, Prediction, Scheme,
@@ -37,8 +37,13 @@ struct Soak {
     /// re-initialising the estimator from the true pose's neighbourhood as a
     /// caller would.
     refused: usize,
-    /// Frames the law finished (converged) and was resumed.
+    /// Frames the law finished (converged, diverged...) and was resumed.
     resumed: usize,
+    /// Of those, the frames it finished as diverged (`||e||` above
+    /// `diverge_above`).
+    diverged: usize,
+    /// Frames whose twist the law saturated (its saturation factor below 1).
+    saturated: usize,
     /// Frames where a true point was at or behind the camera (the camera
     /// lost the target in the world): the episode restarts from the initial
     /// pose, estimator re-initialised, as a new run would.
@@ -128,6 +133,12 @@ fn soak(scheme: Scheme, frames: usize) -> Soak {
                     .control(&mut law, f, k as f64 * tau, Mount::EyeInHand)
                     .unwrap();
                 assert!(out.error_norm.is_finite(), "{} frame {k}", scheme.name());
+                if out.status == Status::Finished(StopOutcome::Diverged) {
+                    soak.diverged += 1;
+                }
+                if out.saturation < 1.0 {
+                    soak.saturated += 1;
+                }
                 if out.status.is_finished() {
                     law.resume();
                     soak.resumed += 1;
@@ -177,6 +188,20 @@ fn check(frames: usize) {
         // the law's output is saturated (0.5 m/s, 1 rad/s by default, with
         // margin): a finite but runaway estimate would show here
         assert!(r.largest_twist < 10.0, "{}: {r:?}", scheme.name());
+        // every scheme that corrects the pose, and the image scheme whose
+        // model the measurements reset, holds: no loss, no refused frame, no
+        // divergence, no saturated frame. Correction (9) with pose prediction
+        // (8) is not meant to: it never corrects the pose model, so the
+        // target's unmodelled drift accumulates in it (docs/limits.md); its
+        // counts are printed, not asserted.
+        if scheme != Scheme::POSE_PRED_IMAGE_CORR {
+            assert_eq!(
+                (r.lost, r.refused, r.diverged, r.saturated),
+                (0, 0, 0, 0),
+                "{}: {r:?}",
+                scheme.name()
+            );
+        }
     }
 }
 
