@@ -185,6 +185,8 @@ fn ignored_keys_are_refused() {
         // an unknown key in [control] (serde's deny_unknown_fields does not
         // work through `flatten`)
         ("gian", format!("{GOOD}\n[control]\ngian = 0.5\n")),
+        // a key of the wrong type is named too
+        ("gain", format!("{GOOD}\n[control]\ngain = 0.5\n")),
         // an [mpc] table under a law that is not mpc
         (
             "mpc",

@@ -44,9 +44,21 @@ impl TryFrom<toml::Table> for ControlSpec {
                 .map_err(|e| format!("`law`: {}", e.message()))?,
             None => ControlLaw::default(),
         };
-        let ibvs = toml::Value::Table(table)
+        let ibvs = toml::Value::Table(table.clone())
             .try_into::<IbvsConfig>()
-            .map_err(|e| e.message().to_string())?;
+            .map_err(|e| {
+                // name the key: the whole table's error does not (every key
+                // has a default, so each can be read alone)
+                let key = table.iter().find(|(k, v)| {
+                    let mut one = toml::Table::new();
+                    one.insert((*k).clone(), (*v).clone());
+                    toml::Value::Table(one).try_into::<IbvsConfig>().is_err()
+                });
+                match key {
+                    Some((k, _)) => format!("`{k}`: {}", e.message()),
+                    None => e.message().to_string(),
+                }
+            })?;
         Ok(Self { law, ibvs })
     }
 }
