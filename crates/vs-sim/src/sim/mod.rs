@@ -332,7 +332,15 @@ impl Simulation {
             _ => None,
         };
         let applied = self.move_world(data, &out, finished.is_some(), t)?;
-        self.record(data, t, &c_m_o, &out, &report, &applied, finished.is_some());
+        let frame = FrameOutcome {
+            t,
+            c_m_o: &c_m_o,
+            out: &out,
+            report: &report,
+            applied: &applied,
+            finished: finished.is_some(),
+        };
+        self.record(data, &frame);
         // the joints are checked every frame, after they moved: a joint
         // outside its range ends the run there (not clamped: a clamp would
         // move the camera other than the law asked, silently)
@@ -480,17 +488,15 @@ impl Simulation {
 
     /// The frame's statistics and the rest of its record (the truth and the
     /// estimate are in it already).
-    #[allow(clippy::too_many_arguments)]
-    fn record(
-        &self,
-        data: &mut SimulationData,
-        t: f64,
-        c_m_o: &Pose,
-        out: &ControlOutput,
-        report: &CorrectionReport,
-        applied: &Motion,
-        finished: bool,
-    ) {
+    fn record(&self, data: &mut SimulationData, frame: &FrameOutcome<'_>) {
+        let FrameOutcome {
+            t,
+            c_m_o,
+            out,
+            report,
+            applied,
+            finished,
+        } = *frame;
         let SimulationData {
             world,
             rec,
@@ -573,6 +579,19 @@ fn vec6(p: &Pose) -> [f64; 6] {
 
 /// The constant twist over `tau` that explains a motion: the twist itself, or
 /// `log(c0Mc1) / tau` for a displacement (for the log and the velocity noise).
+/// What one frame produced, for its record: the time, the true pose, the
+/// law's output, the correction's report, the motion applied and whether the
+/// run ends with this frame.
+#[derive(Clone, Copy)]
+struct FrameOutcome<'a> {
+    t: f64,
+    c_m_o: &'a Pose,
+    out: &'a ControlOutput,
+    report: &'a CorrectionReport,
+    applied: &'a Motion,
+    finished: bool,
+}
+
 fn held_twist(motion: &Motion, tau: f64) -> Twist {
     match motion {
         Motion::Twist { c_v, .. } => *c_v,
