@@ -80,6 +80,14 @@ pub enum PredictError {
         /// Its value.
         value: f64,
     },
+    /// The filter correction after a prediction other than the exact pose
+    /// prediction (8): the filter propagates its estimate and covariance
+    /// with the exact motion, so `image` (4)(5) or `euler` would keep two
+    /// models that disagree.
+    #[error(
+        "correction = \"filter\" needs prediction = {{ pose = \"exact\" }} (the filter's own prediction)"
+    )]
+    FilterNeedsExactPose,
 }
 
 impl PredictError {

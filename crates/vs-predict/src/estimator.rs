@@ -2,6 +2,7 @@
 //! (the data: feature and pose models, scratch).
 
 use crate::error::{PredictError, Result};
+use crate::filter::{FilterConfig, FilterData, PoseFilter};
 use crate::recovery::Recovery;
 use crate::report::CorrectionReport;
 use crate::scheme::Scheme;
@@ -124,23 +125,61 @@ impl PoseCorrectionThresholds {
 ///
 /// When the pose test of [`PoseCorrectionThresholds`] fails, (10)(11) falls back
 /// to (9) for that frame.
+///
+/// With [`crate::Correction::Filter`] (`pose_pred_filter_corr`) the pose model
+/// is the estimate of a [`PoseFilter`] (its parameters: [`Self::with_filter`]):
+/// predicted with the motion as (8), updated by every measured point, and its
+/// covariance kept beside it ([`EstimatorData::filter`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Estimator {
     target: Target,
     scheme: Scheme,
     thresholds: PoseCorrectionThresholds,
+    /// The pose filter, for the filter correction only.
+    filter: Option<PoseFilter>,
 }
 
 impl Estimator {
     /// An estimator for the target `o_points` (object frame, metres; at least
     /// one, all finite) and a scheme (checked by [`Scheme::validate`]).
+    ///
+    /// The filter correction gets [`FilterConfig::default`]; see
+    /// [`Self::with_filter`].
     pub fn new(o_points: Vec<Point3<f64>>, scheme: Scheme) -> Result<Self> {
         scheme.validate()?;
+        let filter = match scheme.correction {
+            crate::Correction::Filter => {
+                Some(PoseFilter::new(o_points.clone(), FilterConfig::default())?)
+            }
+            _ => None,
+        };
         Ok(Self {
             target: Target::new(o_points)?,
             scheme,
             thresholds: PoseCorrectionThresholds::default(),
+            filter,
         })
+    }
+
+    /// Replaces the filter's parameters (checked by
+    /// [`FilterConfig::validate`]); the prior covariance of the initial model
+    /// is [`FilterConfig::prior`]. For a scheme without the filter
+    /// correction this is [`PredictError::InvalidParameter`] (the parameters
+    /// would be ignored).
+    pub fn with_filter(mut self, config: FilterConfig) -> Result<Self> {
+        if self.filter.is_none() {
+            return Err(PredictError::InvalidParameter {
+                what: "filter parameters (the scheme's correction is not \"filter\")",
+                value: 0.0,
+            });
+        }
+        self.filter = Some(PoseFilter::new(self.target.points().to_vec(), config)?);
+        Ok(self)
+    }
+
+    /// The pose filter, for the filter correction.
+    pub fn filter(&self) -> Option<&PoseFilter> {
+        self.filter.as_ref()
     }
 
     /// Replaces the pose-correction thresholds (checked).
@@ -177,7 +216,10 @@ impl Estimator {
 
     pub(crate) fn check_data(&self, data: &EstimatorData) -> Result<()> {
         let n = self.n_features();
-        if data.bufs.flags.len() != n || data.has_pose != self.scheme.keeps_pose() {
+        if data.bufs.flags.len() != n
+            || data.has_pose != self.scheme.keeps_pose()
+            || data.filter.is_some() != self.filter.is_some()
+        {
             return Err(PredictError::DimensionMismatch {
                 what: "estimator data (built for another estimator)",
                 expected: n,
@@ -226,6 +268,9 @@ pub struct EstimatorData {
     /// predictions are then refused with [`PredictError::ModelLost`] until
     /// [`Self::reset`].
     pub(crate) lost: Option<(usize, f64)>,
+    /// The filter's estimate and covariance, for the filter correction; its
+    /// estimate is `c_m_o_m`.
+    pub(crate) filter: Option<FilterData>,
 }
 
 impl PartialEq for EstimatorData {
@@ -235,13 +280,16 @@ impl PartialEq for EstimatorData {
             && self.has_pose == other.has_pose
             && self.last == other.last
             && self.lost == other.lost
+            && self.filter.as_ref().map(|f| (f.c_m_o(), f.covariance()))
+                == other.filter.as_ref().map(|f| (f.c_m_o(), f.covariance()))
     }
 }
 
 impl EstimatorData {
     /// The initial model from `x_m(t0)`: `s_m = f_s(cMo_m)`, `Z_m = f_Z(cMo_m)`,
     /// all flagged predicted. The pose model is kept when the scheme has one
-    /// ([`Scheme::keeps_pose`]).
+    /// ([`Scheme::keeps_pose`]); with the filter correction, the filter starts
+    /// there with the prior covariance [`FilterConfig::prior`].
     ///
     /// A non-finite pose or a model point at or behind the camera is an error.
     pub fn new(est: &Estimator, c_m_o_model: &Pose) -> Result<Self> {
@@ -255,6 +303,10 @@ impl EstimatorData {
             last: None,
             recovery: Recovery::new(n, est.thresholds().robust_min_scale),
             lost: None,
+            filter: match est.filter() {
+                Some(f) => Some(f.data(c_m_o_model)?),
+                None => None,
+            },
         };
         data.reset(est, c_m_o_model)?;
         Ok(data)
@@ -284,6 +336,9 @@ impl EstimatorData {
         self.last = None;
         self.recovery.restart();
         self.lost = None;
+        if let (Some(f), Some(d)) = (est.filter(), self.filter.as_mut()) {
+            d.reset(c_m_o_model, &f.config().prior())?;
+        }
         Ok(())
     }
 
@@ -300,6 +355,12 @@ impl EstimatorData {
     /// The pose model `cMo_m` when the scheme keeps one.
     pub fn c_m_o_model(&self) -> Option<Pose> {
         self.has_pose.then_some(self.c_m_o_m)
+    }
+
+    /// The filter's state (estimate, covariance, last update), for the
+    /// filter correction.
+    pub fn filter(&self) -> Option<&FilterData> {
+        self.filter.as_ref()
     }
 
     /// The report of the last [`Estimator::correct`] (None before the first

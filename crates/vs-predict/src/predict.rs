@@ -18,7 +18,10 @@ impl Estimator {
     ///   (`log(c0Mc1)` for a displacement). A scheme that corrects the pose also
     ///   moves its pose model by the exact motion, `cMo_m <- c0Mc1^-1 cMo_m`.
     /// - [`Prediction::Pose`], eq (8): `cMo_m` is integrated
-    ///   ([`crate::integrate_pose`]), then `s_m = f_s(x_m)`, `Z_m = f_Z(x_m)`.
+    ///   ([`crate::integrate_pose`]), then `s_m = f_s(x_m)`, `Z_m = f_Z(x_m)`;
+    ///   with the filter correction the filter predicts too
+    ///   ([`crate::PoseFilter::predict`]: the same pose, its covariance grown
+    ///   by the motion's noise).
     ///
     /// Every feature is flagged predicted afterwards. No allocation.
     ///
@@ -114,6 +117,12 @@ impl Estimator {
                 self.target()
                     .project_soa(&next, data.bufs.free_next())
                     .map_err(|e| PredictError::geom("pose prediction (8)", e))?;
+                if let (Some(f), Some(d)) = (self.filter(), data.filter.as_mut()) {
+                    // the same exact motion of the same pose (the filter's
+                    // estimate is `c_m_o_m`), and its covariance grows by the
+                    // motion's noise
+                    f.predict(d, motion)?;
+                }
                 data.c_m_o_m = next;
                 data.bufs.show_next();
             }

@@ -94,6 +94,15 @@ pub enum Correction {
         #[serde(default, skip_serializing_if = "core::ops::Not::not")]
         recovery: bool,
     },
+    /// The pose filter ([`crate::filter`]): `cMo_m` with a 6 x 6 covariance,
+    /// updated by every measured point (one or two points give a rank-2 or
+    /// rank-4 update; nothing is refused for too few points), each gated by
+    /// its Mahalanobis distance, with gated PnP (re)initialisation. Then, as
+    /// (11), `s_m <- s` where measured, `f_s(x_m)` elsewhere, `Z_m <- f_Z(x_m)`.
+    /// Its parameters are the estimator's ([`crate::Estimator::with_filter`]),
+    /// not the scheme's. Needs the exact pose prediction (8), which the
+    /// filter's own prediction is.
+    Filter,
 }
 
 fn default_iterations() -> usize {
@@ -126,7 +135,7 @@ impl Correction {
 
     /// Whether the correction updates a pose model.
     pub fn corrects_pose(&self) -> bool {
-        matches!(self, Correction::ImagePose { .. })
+        matches!(self, Correction::ImagePose { .. } | Correction::Filter)
     }
 }
 
@@ -169,6 +178,13 @@ impl Scheme {
         correction: Correction::IMAGE_POSE,
     };
 
+    /// Prediction in the pose (8), exact integrator, with the pose filter
+    /// ([`Correction::Filter`]): the estimator that learns from every point.
+    pub const POSE_PRED_FILTER_CORR: Scheme = Scheme {
+        prediction: Prediction::Pose(PoseIntegrator::Exact),
+        correction: Correction::Filter,
+    };
+
     /// The four combinations compared in the paper.
     pub const PAPER: [Scheme; 4] = [
         Self::IMAGE_PRED_IMAGE_CORR,
@@ -178,14 +194,15 @@ impl Scheme {
     ];
 
     /// The scheme's canonical name, lossless: [`Self::from_name`] is its
-    /// inverse for every scheme (with a finite tolerance). The grammar is
+    /// inverse for every valid scheme ([`Self::validate`]). The grammar is
     ///
     /// `<prediction>_pred_<correction>_corr[_<robust>][_vvs<N>][_tol<T>]`
     ///
     /// - `<prediction>`: `image` (4)(5), `pose` (8) with the exact
     ///   integrator, `pose_euler` (8) with the first-order one;
     /// - `<correction>`: `image` (9), `pose` (10)(11), `recovery` (10)(11)
-    ///   with step control and closed-form (re)initialisation;
+    ///   with step control and closed-form (re)initialisation, `filter` the
+    ///   pose filter (only after `pose`: `pose_pred_filter_corr`);
     /// - for `pose` and `recovery` only, each part only when it is not the
     ///   default: `_tukey` or `_huber` (the M-estimator), `_vvs<N>` (`N`
     ///   Gauss-Newton iterations per frame, `N != 1`), `_tol<T>` (the
@@ -205,6 +222,7 @@ impl Scheme {
         let mut name = format!("{prediction}_pred_");
         match self.correction {
             Correction::Image => name.push_str("image_corr"),
+            Correction::Filter => name.push_str("filter_corr"),
             Correction::ImagePose {
                 iterations,
                 tolerance,
@@ -251,6 +269,10 @@ impl Scheme {
                 prediction,
                 correction: Correction::Image,
             });
+        } else if rest == "filter_corr" {
+            // the filter predicts with the exact motion only
+            return (prediction == Prediction::Pose(PoseIntegrator::Exact))
+                .then_some(Self::POSE_PRED_FILTER_CORR);
         } else if let Some(r) = rest.strip_prefix("pose_corr") {
             (false, r)
         } else if let Some(r) = rest.strip_prefix("recovery_corr") {
@@ -304,10 +326,10 @@ impl Scheme {
     /// The named schemes, as tools offer them (the Python bindings' list):
     /// the paper's four, the Euler integrator's two, the recovery
     /// correction after each prediction, and the robust weights on the
-    /// plain and the recovery correction after the exact pose prediction.
-    /// Each name is the scheme's [`Self::name`]; any other canonical name
+    /// plain and the recovery correction after the exact pose prediction,
+    /// and the pose filter. Each name is the scheme's [`Self::name`]; any other canonical name
     /// (more iterations, a tolerance) parses too.
-    pub const NAMED: [(&'static str, Scheme); 13] = [
+    pub const NAMED: [(&'static str, Scheme); 14] = [
         ("image_pred_image_corr", Self::IMAGE_PRED_IMAGE_CORR),
         ("image_pred_pose_corr", Self::IMAGE_PRED_POSE_CORR),
         ("pose_pred_image_corr", Self::POSE_PRED_IMAGE_CORR),
@@ -351,6 +373,7 @@ impl Scheme {
             "pose_pred_recovery_corr_huber",
             Self::robust(true, MEstimator::Huber),
         ),
+        ("pose_pred_filter_corr", Self::POSE_PRED_FILTER_CORR),
     ];
 
     /// Prediction in the pose (8), exact integrator, correction (10)(11)
@@ -387,8 +410,14 @@ impl Scheme {
     }
 
     /// Checks the parameters: 1 to [`MAX_CORRECTION_ITERATIONS`] iterations, a
-    /// finite non-negative tolerance.
+    /// finite non-negative tolerance; the filter only after the exact pose
+    /// prediction.
     pub fn validate(&self) -> Result<()> {
+        if self.correction == Correction::Filter
+            && self.prediction != Prediction::Pose(PoseIntegrator::Exact)
+        {
+            return Err(PredictError::FilterNeedsExactPose);
+        }
         if let Correction::ImagePose {
             iterations,
             tolerance,
@@ -540,6 +569,7 @@ mod tests {
         ];
         let correction = prop_oneof![
             Just(Correction::Image),
+            Just(Correction::Filter),
             (
                 1..=MAX_CORRECTION_ITERATIONS,
                 tolerance,
@@ -555,8 +585,13 @@ mod tests {
                     }
                 }),
         ];
+        // the filter only after the exact pose prediction (a valid scheme)
         (prediction, correction).prop_map(|(prediction, correction)| Scheme {
-            prediction,
+            prediction: if correction == Correction::Filter {
+                Prediction::Pose(PoseIntegrator::Exact)
+            } else {
+                prediction
+            },
             correction,
         })
     }

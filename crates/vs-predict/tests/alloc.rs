@@ -37,6 +37,7 @@ fn per_frame_steps_do_not_allocate() {
     let mut z = vec![0.0; n];
     project_points(&truth, &pts, &mut s, &mut z).unwrap();
     let mut schemes = Scheme::PAPER.to_vec();
+    schemes.push(Scheme::POSE_PRED_FILTER_CORR);
     schemes.push(Scheme {
         prediction: Prediction::Pose(PoseIntegrator::Euler),
         correction: Correction::ImagePose {

@@ -235,7 +235,7 @@ fn scheme_of(name: &str, iterations: Option<usize>, tolerance: Option<f64>) -> P
                     recovery,
                 };
             }
-            Correction::Image => {
+            Correction::Image | Correction::Filter => {
                 return Err(value_error(format!(
                     "scheme {name:?}: iterations and tolerance belong to a pose correction (*_pose_corr)"
                 )));

@@ -25,8 +25,10 @@
 //! - `pose.rs`: (10)(11), the Gauss-Newton iterations and their commit;
 //! - `reinit.rs`: the closed-form (re)initialisation (PnP) and the planar
 //!   ambiguity of `recovery`;
+//! - `filter.rs`: the pose filter's update and the commit of its estimate;
 //! - this file: one frame's correction, tying them together.
 
+mod filter;
 mod image;
 mod pose;
 mod reinit;
@@ -58,6 +60,8 @@ impl Estimator {
     ///   unmeasured ones (with prediction in the image they keep their (4)(5)
     ///   values). When the test fails the frame falls back to (9) and the report
     ///   gives the [`FallbackReason`].
+    /// - [`Correction::Filter`]: the pose filter's update with every measured
+    ///   point ([`crate::PoseFilter::update`]), then (11) on its estimate.
     ///
     /// No allocation.
     ///
@@ -85,7 +89,7 @@ impl Estimator {
         // give the innovation: its own pass is skipped
         let pose_step = match self.scheme().correction {
             Correction::ImagePose { .. } => n >= self.thresholds().min_points,
-            Correction::Image => false,
+            Correction::Image | Correction::Filter => false,
         };
         let defer = pose_step && data.bufs.current_valid && data.bufs.xy == Source::Current;
         let (m, gathered) = Self::gather_measurements(data, meas, defer)?;
@@ -145,6 +149,9 @@ impl Estimator {
                     Err(reason) => report.fallback = Some(reason),
                 }
             }
+        }
+        if self.scheme().correction == Correction::Filter {
+            self.filter_correction(data, meas, &mut report)?;
         }
         if !report.pose_corrected {
             // (9): s_m <- s where measured, everything else as it was

@@ -13,7 +13,7 @@ impl Estimator {
     pub(crate) fn robust(&self) -> Option<MEstimator> {
         match self.scheme().correction {
             Correction::ImagePose { robust, .. } => robust,
-            Correction::Image => None,
+            Correction::Image | Correction::Filter => None,
         }
     }
 }

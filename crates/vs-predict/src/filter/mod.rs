@@ -287,7 +287,7 @@ impl FilterConfig {
 /// assert_eq!(data.known_directions(&filter), 3);
 /// # Ok(()) }
 /// ```
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct PoseFilter {
     o_points: Vec<Point3<f64>>,
     config: FilterConfig,
@@ -462,16 +462,16 @@ impl PoseFilter {
     /// The errors of [`Motion::validate`]; the data is then unchanged.
     pub fn predict(&self, data: &mut FilterData, motion: &Motion) -> Result<()> {
         motion.validate()?;
-        let (c1_m_c0, tau) = match motion {
-            Motion::Twist { c_v, tau } => (c_v.exp(-tau), *tau),
-            Motion::Displacement { c0_m_c1 } => (c0_m_c1.inverse(), self.config.period),
+        let tau = match motion {
+            Motion::Twist { tau, .. } => *tau,
+            Motion::Displacement { .. } => self.config.period,
         };
         let (qv, qw) = (
             (tau * self.config.velocity_sigma_v).powi(2),
             (tau * self.config.velocity_sigma_w).powi(2),
         );
         let q = Matrix6::from_diagonal(&Vector6::new(qv, qv, qv, qw, qw, qw));
-        let c_m_o = c1_m_c0 * data.c_m_o;
+        let c_m_o = motion.move_target(&data.c_m_o);
         let ad = VelocityTwistMatrix::from_pose(&c_m_o.inverse()).to_matrix();
         let p = data.p + ad * q * ad.transpose();
         check_pose(&c_m_o)?;
@@ -517,6 +517,13 @@ impl FilterData {
         self.lost_frames = 0;
         self.fixed = false;
         Ok(())
+    }
+
+    /// Puts back an estimate and covariance saved before an update, keeping
+    /// the counters (an update whose estimate the caller could not use).
+    pub(crate) fn restore(&mut self, c_m_o: &Pose, p: &Matrix6<f64>) {
+        self.c_m_o = *c_m_o;
+        self.p = *p;
     }
 
     /// The squared Mahalanobis distance of the true pose from the estimate,

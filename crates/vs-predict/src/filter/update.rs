@@ -85,6 +85,15 @@ impl PoseFilter {
                 None => {}
             }
         }
+        if report.accepted == 0 && report.start == UpdateStart::Prediction {
+            // nothing to learn: the estimate and covariance stay as they are
+            // (bit for bit, not through a round trip of the information)
+            data.report = report;
+            if report.measured > 0 {
+                data.lost_frames += 1;
+            }
+            return Ok(report);
+        }
         let (xi, info, iterations) = self.iterate(data, meas, &x0, &p0_inv, xi, report.accepted);
         report.iterations = iterations;
         for i in 0..self.o_points.len() {
