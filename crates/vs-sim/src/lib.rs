@@ -86,7 +86,9 @@ mod scenario;
 mod sim;
 
 pub use error::SimError;
-pub use record::log::{FrameRecord, Horizon, Overlay, OverlayKind, RunLog, RunSummary};
+pub use record::log::{
+    FilterFrame, FrameRecord, Horizon, Overlay, OverlayKind, RunLog, RunSummary,
+};
 pub use record::outcome::RunOutcome;
 pub use record::sink::FrameSink;
 pub use record::vision_summary::{FeatureReacquisition, TrackerMetrics, VisionSummary};
@@ -94,9 +96,9 @@ pub use report::run_dir::write_run;
 pub use report::suite::{comparison_table, write_index};
 pub use scenario::bundled;
 pub use scenario::{
-    CalibrationSpec, ControlLaw, ControlSpec, MeasurementMode, MeasurementSpec, NoiseSpec,
-    OccluderSpec, OutputSpec, PoseError, RigSpec, Scenario, SheetFrame, SheetSpec, StopSpec,
-    TargetSpec, TaskSpec, TrackerKind, VisibilitySpec,
+    CalibrationSpec, ControlLaw, ControlSpec, FilterRobust, FilterSpec, MeasurementMode,
+    MeasurementSpec, NoiseSpec, OccluderSpec, OutputSpec, PoseError, RigSpec, Scenario, SheetFrame,
+    SheetSpec, StopSpec, TargetSpec, TaskSpec, TrackerKind, VisibilitySpec,
 };
 pub use sim::predictive::MpcRunStats;
 pub use sim::{RunOutput, Simulation, SimulationData};

@@ -129,6 +129,7 @@ fn synthetic_log(window: bool) -> RunLog {
             pose_corrected: false,
             q: Vec::new(),
             q_dot: Vec::new(),
+            filter: None,
         });
     }
     RunLog {
@@ -392,6 +393,7 @@ fn errors_curve_follows_the_desired_features_of_the_running_task() {
             pose_corrected: false,
             q: Vec::new(),
             q_dot: Vec::new(),
+            filter: None,
         })
         .collect();
     let log = RunLog {
@@ -562,6 +564,8 @@ fn summary(name: &str, predicted: bool) -> RunSummary {
         predicted_frames: 30,
         pose_corrected_frames: 90,
         tasks_completed: 2,
+        features_seen: 0,
+        filter: None,
         vision: None,
     }
 }

@@ -104,6 +104,17 @@ pub struct EpisodeRow {
     /// Points measured at t0 (inside the window: no occluder is up yet).
     #[serde(default)]
     pub visible_t0: usize,
+    /// Distinct points measured at least once over the run.
+    #[serde(default)]
+    pub features_seen: usize,
+    /// With the pose filter: the first frame after which all 6 directions of
+    /// the pose were known (empty: never, or no filter).
+    #[serde(default)]
+    pub observable_at: Option<usize>,
+    /// With the pose filter: the fraction of frames whose true pose was
+    /// inside the filter's 99 % ellipsoid (NEES; empty without a filter).
+    #[serde(default)]
+    pub nees_inside_99: Option<f64>,
 }
 
 /// What the per-frame log adds to the summary: the frames with fewer than 3
@@ -281,6 +292,9 @@ impl EpisodeRow {
             longest_below_3: outage.longest_below_3,
             min_measured: outage.min_measured,
             visible_t0: outage.measured_t0,
+            features_seen: summary.features_seen,
+            observable_at: summary.filter.and_then(|f| f.observable_at),
+            nees_inside_99: summary.filter.map(|f| f.nees_inside_99),
         }
     }
 }

@@ -297,6 +297,8 @@ fn failed_summary(sim: &Simulation, e: &SimError) -> RunSummary {
         predicted_frames: 0,
         pose_corrected_frames: 0,
         tasks_completed: 0,
+        features_seen: 0,
+        filter: None,
         vision: None,
     }
 }

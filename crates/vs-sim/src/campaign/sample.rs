@@ -253,6 +253,11 @@ pub fn episode_scenario(
     scn.target.c_m_o = episode.c_m_o;
     scn.target.model_c_m_o = episode.model_c_m_o;
     scn.scheme = strategy.scheme(&spec.vvs);
+    // the base's [filter] is for its filter strategies (a scenario run on
+    // its own refuses a [filter] its scheme would ignore)
+    if scn.scheme.correction != vs_predict::Correction::Filter {
+        scn.filter = None;
+    }
     scn.control.ibvs.missing = strategy.missing();
     scn.control.law = strategy.law();
     scn.stop.max_iterations = spec.max_frames;

@@ -14,6 +14,9 @@
 //!   (their estimator, prediction (4)(5) and correction (9), only shows in the
 //!   prediction error columns), and `mpc`: the visibility-constrained
 //!   predictive controller on the paper's eye-in-hand scheme;
+//! - `pose_pred_filter` and `mpc_filter`: the pose filter
+//!   (`pose_pred_filter_corr`) under the IBVS law and under the predictive
+//!   controller;
 //! - any other composition: the estimator's name followed by `+drop` or
 //!   `+weight` and `+mpc` (e.g. `pose_pred_recovery_corr+mpc`).
 
@@ -70,7 +73,7 @@ const VVS: &str = "pose_pred_vvs_corr";
 
 /// The short names: a name, the estimator and policy it stands for, the
 /// controller.
-const ALIASES: [(&str, Scheme, MissingPolicy, ControlLaw); 3] = [
+const ALIASES: [(&str, Scheme, MissingPolicy, ControlLaw); 5] = [
     (
         "drop",
         Scheme::IMAGE_PRED_IMAGE_CORR,
@@ -86,6 +89,18 @@ const ALIASES: [(&str, Scheme, MissingPolicy, ControlLaw); 3] = [
     (
         "mpc",
         Scheme::POSE_PRED_POSE_CORR,
+        MissingPolicy::Predict,
+        ControlLaw::Mpc,
+    ),
+    (
+        "pose_pred_filter",
+        Scheme::POSE_PRED_FILTER_CORR,
+        MissingPolicy::Predict,
+        ControlLaw::Ibvs,
+    ),
+    (
+        "mpc_filter",
+        Scheme::POSE_PRED_FILTER_CORR,
         MissingPolicy::Predict,
         ControlLaw::Mpc,
     ),
@@ -145,8 +160,21 @@ impl Strategy {
         law: ALIASES[2].3,
     };
 
+    /// The pose filter ([`Scheme::POSE_PRED_FILTER_CORR`]) under the IBVS law.
+    pub const POSE_PRED_FILTER: Strategy = Strategy {
+        scheme: StrategyScheme::Fixed(ALIASES[3].1),
+        missing: ALIASES[3].2,
+        law: ALIASES[3].3,
+    };
+    /// The pose filter under the predictive controller.
+    pub const MPC_FILTER: Strategy = Strategy {
+        scheme: StrategyScheme::Fixed(ALIASES[4].1),
+        missing: ALIASES[4].2,
+        law: ALIASES[4].3,
+    };
+
     /// The named strategies, in the default table order.
-    pub const ALL: [Strategy; 9] = [
+    pub const ALL: [Strategy; 11] = [
         Self::IMAGE_PRED_IMAGE_CORR,
         Self::IMAGE_PRED_POSE_CORR,
         Self::POSE_PRED_IMAGE_CORR,
@@ -156,6 +184,8 @@ impl Strategy {
         Self::DROP,
         Self::WEIGHT,
         Self::MPC,
+        Self::POSE_PRED_FILTER,
+        Self::MPC_FILTER,
     ];
 
     /// The strategy's name, as written in campaign files and CSV rows (see
@@ -263,6 +293,8 @@ mod tests {
                 "drop",
                 "weight",
                 "mpc",
+                "pose_pred_filter",
+                "mpc_filter",
             ]
         );
         for s in Strategy::ALL {
@@ -275,6 +307,8 @@ mod tests {
             "mpc+mpc",
             "pose_pred_pose_corr+mpc+drop",
             "pose_pred_pose_corr+",
+            "pose_pred_filter_corr",
+            "pose_pred_filter_corr+mpc",
         ] {
             assert_eq!(Strategy::from_name(bad), None, "{bad}");
         }

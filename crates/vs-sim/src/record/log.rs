@@ -48,6 +48,25 @@ pub struct FrameRecord {
     pub q: Vec<f64>,
     /// Joint velocities applied during the frame (empty without an arm).
     pub q_dot: Vec<f64>,
+    /// The pose filter's state after this frame's correction (`None`
+    /// without the filter correction).
+    pub filter: Option<FilterFrame>,
+}
+
+/// What the pose filter knows after a frame's correction (the `sigma_t`,
+/// `sigma_r`, `known`, `nees` columns of `log.csv`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FilterFrame {
+    /// `sqrt(trace P_rho)`: the translational part of the covariance, m
+    /// (object frame).
+    pub sigma_t: f64,
+    /// `sqrt(trace P_phi)`: the rotational part, rad.
+    pub sigma_r: f64,
+    /// The known directions, 0 to 6 (vs-predict's `FilterData::known_directions`).
+    pub known: usize,
+    /// The true pose's normalized estimation error squared `xi^T P^-1 xi`
+    /// (chi-square with 6 dof when the filter is consistent).
+    pub nees: f64,
 }
 
 impl FrameRecord {
@@ -70,6 +89,7 @@ impl FrameRecord {
             pose_corrected: false,
             q: Vec::with_capacity(joints),
             q_dot: Vec::with_capacity(joints),
+            filter: None,
         }
     }
 
@@ -160,9 +180,11 @@ impl RunLog {
         self.s_star.first().map_or(0, Vec::len)
     }
 
-    /// The CSV header (see the module docs).
+    /// The CSV header (see the module docs); the filter's columns when the
+    /// frames have them.
     pub fn header(&self) -> Vec<String> {
-        header(self.n_features(), self.joint_names.len())
+        let filter = self.frames.first().is_some_and(|f| f.filter.is_some());
+        header(self.n_features(), self.joint_names.len(), filter)
     }
 
     /// Writes `log.csv` with the `csv` crate.
@@ -191,9 +213,10 @@ impl RunLog {
     }
 }
 
-/// The CSV header of a log of `n` features and `joints` joints (see the
-/// module docs).
-pub fn header(n: usize, joints: usize) -> Vec<String> {
+/// The CSV header of a log of `n` features and `joints` joints, with the
+/// filter's columns `sigma_t, sigma_r, known, nees` at the end when `filter`
+/// (see the module docs).
+pub fn header(n: usize, joints: usize, filter: bool) -> Vec<String> {
     let mut h = vec!["k".to_string(), "t".to_string()];
     for i in 0..n {
         h.push(format!("x{i}"));
@@ -217,6 +240,11 @@ pub fn header(n: usize, joints: usize) -> Vec<String> {
     }
     for j in 0..joints {
         h.push(format!("qd{j}"));
+    }
+    if filter {
+        for c in ["sigma_t", "sigma_r", "known", "nees"] {
+            h.push(c.to_string());
+        }
     }
     h
 }
@@ -244,11 +272,32 @@ pub(crate) fn frame_row(f: &FrameRecord, row: &mut Vec<String>) {
     for v in f.q.iter().chain(&f.q_dot) {
         row.push(fmt(*v));
     }
+    if let Some(ff) = &f.filter {
+        row.push(fmt(ff.sigma_t));
+        row.push(fmt(ff.sigma_r));
+        row.push(ff.known.to_string());
+        row.push(fmt(ff.nees));
+    }
 }
 
 /// Shortest round-trip representation of a float (Rust's `Display`).
 fn fmt(v: f64) -> String {
     format!("{v}")
+}
+
+/// What the pose filter knew over a run (`summary.json`'s `filter`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct FilterSummary {
+    /// The first frame after whose correction all 6 directions were known
+    /// (`None`: never).
+    pub observable_at: Option<usize>,
+    /// Fraction of the frames whose true pose was inside the filter's 99 %
+    /// ellipsoid (NEES at most the chi-square quantile of 6 dof, 16.81).
+    pub nees_inside_99: f64,
+    /// Mean NEES over the frames (6 for a consistent filter).
+    pub nees_mean: f64,
+    /// Frames whose correction re-initialised the estimate from PnP.
+    pub reinitialised_frames: usize,
 }
 
 /// The summary of one run (`summary.json`).
@@ -262,7 +311,7 @@ pub struct RunSummary {
     pub scheme: String,
     /// Prediction scheme (`image`, `pose_exact`, `pose_euler`).
     pub prediction: String,
-    /// Correction scheme (`image`, `image_pose`).
+    /// Correction scheme (`image`, `image_pose`, `filter`).
     pub correction: String,
     /// Rig kind (`free_flying`, `eye_in_hand`, `eye_to_hand`).
     pub rig: String,
@@ -299,6 +348,12 @@ pub struct RunSummary {
     pub pose_corrected_frames: usize,
     /// Number of tasks completed.
     pub tasks_completed: usize,
+    /// Distinct features measured at least once over the run.
+    pub features_seen: usize,
+    /// The pose filter's account of the run (`None` without the filter
+    /// correction; the key is then left out of `summary.json`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub filter: Option<FilterSummary>,
     /// The rendered measurement path's metrics (`None`: analytic path, and the
     /// key is then left out of `summary.json`).
     #[serde(skip_serializing_if = "Option::is_none")]

@@ -65,31 +65,32 @@ impl<W: Write> std::fmt::Debug for CsvSink<W> {
 
 impl CsvSink<std::io::BufWriter<std::fs::File>> {
     /// Creates `path` (a new file: an existing one is an error) and writes the
-    /// header of a log of `n` features and `joints` joints ([`header`]).
+    /// header of a log of `n` features and `joints` joints, with the filter's
+    /// columns when `filter` ([`header`]).
     ///
     /// # Errors
     ///
     /// [`SimError::Io`] or [`SimError::Output`] naming the file.
-    pub fn create(path: &Path, n: usize, joints: usize) -> Result<Self, SimError> {
+    pub fn create(path: &Path, n: usize, joints: usize, filter: bool) -> Result<Self, SimError> {
         let file = std::fs::OpenOptions::new()
             .write(true)
             .create_new(true)
             .open(path)
             .map_err(|e| SimError::write_io(path, e))?;
-        Self::new(std::io::BufWriter::new(file), path, n, joints)
+        Self::new(std::io::BufWriter::new(file), path, n, joints, filter)
     }
 }
 
 impl<W: Write> CsvSink<W> {
-    /// Writes the header of a log of `n` features and `joints` joints to `w`;
-    /// `path` names it in errors.
+    /// Writes the header of a log of `n` features and `joints` joints (and
+    /// the filter's columns when `filter`) to `w`; `path` names it in errors.
     ///
     /// # Errors
     ///
     /// [`SimError::Output`] naming `path`.
-    pub fn new(w: W, path: &Path, n: usize, joints: usize) -> Result<Self, SimError> {
+    pub fn new(w: W, path: &Path, n: usize, joints: usize, filter: bool) -> Result<Self, SimError> {
         let mut out = csv::Writer::from_writer(w);
-        out.write_record(header(n, joints))
+        out.write_record(header(n, joints, filter))
             .map_err(|e| output_error(path, &e))?;
         Ok(Self {
             out,
@@ -211,6 +212,7 @@ mod tests {
             pose_corrected: false,
             q: Vec::new(),
             q_dot: Vec::new(),
+            filter: None,
         }
     }
 

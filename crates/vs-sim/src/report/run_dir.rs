@@ -55,6 +55,7 @@ pub fn stream_run(
         &csv_path,
         sim.scenario().target.points.len(),
         sim.joint_names().len(),
+        sim.scenario().scheme.correction == vs_predict::Correction::Filter,
     )?;
     let mut kept = Decimated::new(crate::scenario::limits::MAX_FIGURE_FRAMES);
     let mut run = {

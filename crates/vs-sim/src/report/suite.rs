@@ -134,7 +134,7 @@ pub(crate) fn wrap(text: &str, width: usize, indent: usize) -> String {
 ///     final_pose_error_rad: 2.0e-5, max_prediction_error_px: Some(0.8),
 ///     prediction_rmse_px: Some(0.3), frames_to_converge: None,
 ///     final_depth_error_m: 1e-7, predicted_frames: 120, pose_corrected_frames: 290,
-///     tasks_completed: 0,
+///     tasks_completed: 0, features_seen: 4, filter: None,
 ///     vision: None,
 /// };
 /// let table = vs_sim::comparison_table(&[run]);
@@ -498,6 +498,8 @@ mod tests {
             predicted_frames: 3,
             pose_corrected_frames: 0,
             tasks_completed: 0,
+            features_seen: 0,
+            filter: None,
             vision: None,
         }
     }

@@ -7,6 +7,7 @@
 pub mod bundled;
 mod control;
 pub mod exact;
+mod filter;
 pub mod limits;
 mod measurement;
 mod rig;
@@ -14,6 +15,7 @@ mod validate;
 mod visibility;
 
 pub use control::{ControlLaw, ControlSpec, StopSpec};
+pub use filter::{FilterRobust, FilterSpec};
 pub use measurement::{
     CalibrationSpec, MeasurementMode, MeasurementSpec, NoiseSpec, PoseError, TrackerKind,
 };
@@ -52,6 +54,11 @@ pub struct Scenario {
     pub rig: RigSpec,
     /// Prediction and correction (vs-predict's `Scheme`).
     pub scheme: Scheme,
+    /// The pose filter's parameters (`[filter]`), read only with the filter
+    /// correction (`scheme = "pose_pred_filter_corr"`); absent: the defaults
+    /// of [`FilterSpec`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub filter: Option<FilterSpec>,
     /// The control law: `law` (the IBVS law, or the predictive controller)
     /// and vs-control's `IbvsConfig` (the law (14)(15), the stop rule's
     /// error and the MPC's fallback); its `camera` and `weight_window` are
@@ -226,6 +233,17 @@ impl Scenario {
             ));
         }
         out
+    }
+
+    /// The pose filter's parameters: `[filter]` with the defaults drawn
+    /// from the camera, the period and `[noise]` ([`FilterSpec::config`]).
+    pub fn filter_config(&self) -> vs_predict::FilterConfig {
+        self.filter.clone().unwrap_or_default().config(
+            self.camera.px.min(self.camera.py),
+            self.period,
+            self.noise.pixel_sigma,
+            self.noise.velocity_sigma,
+        )
     }
 
     /// The field-of-view window in pixels, if any.

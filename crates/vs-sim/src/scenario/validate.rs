@@ -58,6 +58,44 @@ impl Scenario {
         self.scheme
             .validate()
             .map_err(|e| bad("scheme.correction", e.to_string()))?;
+        self.check_filter(&bad)?;
+        Ok(())
+    }
+
+    /// `[filter]`: only with the filter correction (it would be ignored),
+    /// and every parameter in its domain.
+    fn check_filter(&self, bad: &Bad<'_>) -> Result<(), SimError> {
+        let filter = self.scheme.correction == vs_predict::Correction::Filter;
+        if self.filter.is_some() && !filter {
+            return Err(bad(
+                "filter",
+                format!(
+                    "a [filter] table with scheme {}: the filter's parameters are read only \
+                     with the filter correction (scheme = \"pose_pred_filter_corr\")",
+                    self.scheme.name()
+                ),
+            ));
+        }
+        if filter {
+            self.filter_config().validate().map_err(|e| {
+                // vs-predict names its own fields; the file's keys are these
+                let key = match &e {
+                    vs_predict::PredictError::InvalidParameter { what, .. } => match *what {
+                        "filter velocity_sigma_v" => "filter.velocity_sigma",
+                        "filter velocity_sigma_w" => "filter.angular_sigma",
+                        "filter prior_sigma_t" => "filter.prior_translation",
+                        "filter prior_sigma_r" => "filter.prior_rotation",
+                        "filter period" => "period",
+                        "filter gate" => "filter.gate",
+                        "filter known_below" => "filter.known_below",
+                        "filter lost_after" => "filter.lost_after",
+                        _ => "filter.pixel_sigma",
+                    },
+                    _ => "filter",
+                };
+                bad(key, e.to_string())
+            })?;
+        }
         Ok(())
     }
 

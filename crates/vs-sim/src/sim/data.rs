@@ -72,7 +72,10 @@ impl SimulationData {
             meas: Measurements::new(n),
             rec: FrameRecord::new(n, sim.world.q().len()),
             logged: 0,
-            stats: Stats::default(),
+            stats: Stats {
+                seen: vec![false; n],
+                ..Stats::default()
+            },
             analytic: sim.sensor.clone(),
             rendered: sim.rendered.clone(),
             overlays: sim.sensor.occluder_overlays(),
@@ -106,6 +109,51 @@ pub(super) struct Stats {
     pub(super) last_depth_error: f64,
     pub(super) last_task: usize,
     pub(super) tasks_completed: usize,
+    /// Per feature, whether it was measured at least once.
+    pub(super) seen: Vec<bool>,
+    /// The pose filter's frames (with the filter correction).
+    pub(super) filter: FilterStats,
+}
+
+/// What the pose filter knew, frame by frame (summed).
+#[derive(Debug, Default)]
+pub(super) struct FilterStats {
+    pub(super) frames: usize,
+    pub(super) observable_at: Option<usize>,
+    pub(super) nees_inside_99: usize,
+    pub(super) nees_sum: f64,
+    pub(super) reinitialised: usize,
+}
+
+/// The chi-square quantile of 6 dof at 0.99: the 99 % ellipsoid of the
+/// filter's error.
+pub(super) const NEES_99: f64 = 16.811_893_829_770_93;
+
+impl FilterStats {
+    pub(super) fn frame(&mut self, k: usize, f: &crate::record::log::FilterFrame, reinit: bool) {
+        self.frames += 1;
+        if f.known == 6 && self.observable_at.is_none() {
+            self.observable_at = Some(k);
+        }
+        if f.nees <= NEES_99 {
+            self.nees_inside_99 += 1;
+        }
+        // an infinite NEES (a covariance that cannot be factored) is outside
+        // and kept out of the mean
+        if f.nees.is_finite() {
+            self.nees_sum += f.nees;
+        }
+        self.reinitialised += usize::from(reinit);
+    }
+
+    pub(super) fn summary(&self) -> Option<crate::record::log::FilterSummary> {
+        (self.frames > 0).then(|| crate::record::log::FilterSummary {
+            observable_at: self.observable_at,
+            nees_inside_99: self.nees_inside_99 as f64 / self.frames as f64,
+            nees_mean: self.nees_sum / self.frames as f64,
+            reinitialised_frames: self.reinitialised,
+        })
+    }
 }
 
 impl Stats {
@@ -118,6 +166,9 @@ impl Stats {
         pose_corrected: bool,
     ) {
         let mut any = false;
+        for (seen, &m) in self.seen.iter_mut().zip(measured) {
+            *seen |= m;
+        }
         for i in 0..s.len() {
             if measured[i] || !s_true[i].is_finite() {
                 any |= !measured[i];

@@ -69,11 +69,12 @@ impl Simulation {
                 Prediction::Pose(vs_predict::PoseIntegrator::Exact) => "pose_exact".to_string(),
                 Prediction::Pose(vs_predict::PoseIntegrator::Euler) => "pose_euler".to_string(),
             },
-            correction: if scheme.correction.corrects_pose() {
-                "image_pose".to_string()
-            } else {
-                "image".to_string()
-            },
+            correction: match scheme.correction {
+                vs_predict::Correction::Image => "image",
+                vs_predict::Correction::ImagePose { .. } => "image_pose",
+                vs_predict::Correction::Filter => "filter",
+            }
+            .to_string(),
             rig: world.kind().to_string(),
             converged,
             outcome,
@@ -91,6 +92,8 @@ impl Simulation {
             predicted_frames: stats.predicted_frames,
             pose_corrected_frames: stats.pose_corrected_frames,
             tasks_completed: stats.tasks_completed,
+            features_seen: stats.seen.iter().filter(|&&v| v).count(),
+            filter: stats.filter.summary(),
             vision,
         };
         let log = RunLog {

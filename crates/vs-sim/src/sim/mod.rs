@@ -23,7 +23,7 @@ pub mod world;
 pub use data::SimulationData;
 
 use crate::error::SimError;
-use crate::record::log::{FrameRecord, RunLog, RunSummary};
+use crate::record::log::{FilterFrame, FrameRecord, RunLog, RunSummary};
 use crate::record::sink::FrameSink;
 use crate::scenario::{ControlLaw, MeasurementMode, Scenario};
 use crate::sim::build::{build_world, invalid};
@@ -114,8 +114,13 @@ impl Simulation {
             scenario.visibility.dropout,
             scenario.noise.pixel_sigma,
         );
-        let estimator = Estimator::new(o_points.clone(), scenario.scheme)
+        let mut estimator = Estimator::new(o_points.clone(), scenario.scheme)
             .map_err(|e| invalid(path, "scheme", e))?;
+        if estimator.filter().is_some() {
+            estimator = estimator
+                .with_filter(scenario.filter_config())
+                .map_err(|e| invalid(path, "filter", e))?;
+        }
 
         let mut desired = Vec::with_capacity(scenario.tasks.len());
         let mut tasks = Vec::with_capacity(scenario.tasks.len());
@@ -497,6 +502,20 @@ impl Simulation {
             applied,
             finished,
         } = *frame;
+        data.rec.filter = match (self.estimator.filter(), data.edata.filter()) {
+            (Some(f), Some(d)) => {
+                let p = d.covariance();
+                let ff = FilterFrame {
+                    sigma_t: (p[(0, 0)] + p[(1, 1)] + p[(2, 2)]).sqrt(),
+                    sigma_r: (p[(3, 3)] + p[(4, 4)] + p[(5, 5)]).sqrt(),
+                    known: d.known_directions(f),
+                    nees: d.nees(c_m_o).unwrap_or(f64::INFINITY),
+                };
+                data.stats.filter.frame(data.k, &ff, report.reinitialised);
+                Some(ff)
+            }
+            _ => None,
+        };
         let SimulationData {
             world,
             rec,
