@@ -444,6 +444,22 @@ fn run_section(h: &mut String, page: &RunPage) {
         r.pose_corrected_frames.to_string(),
     );
     field(h, "tasks completed", r.tasks_completed.to_string());
+    field(h, "features seen", r.features_seen.to_string());
+    if let Some(f) = &r.filter {
+        field(
+            h,
+            "filter",
+            format!(
+                "observable from frame {}; true pose inside the 99 % ellipsoid in {:.1} % of \
+                 the frames (mean NEES {}); {} re-initialisations",
+                f.observable_at
+                    .map_or_else(|| "- (never)".to_string(), |k| k.to_string()),
+                100.0 * f.nees_inside_99,
+                sci(f.nees_mean),
+                f.reinitialised_frames
+            ),
+        );
+    }
     h.push_str("</dl>\n");
     let _ = writeln!(
         h,

@@ -4,8 +4,8 @@
 //! ```toml
 //! [filter]
 //! pixel_sigma = 1.0          # px, a measured point's noise as the filter assumes it
-//! velocity_sigma = 0.01      # m/s, the reported twist's linear noise
-//! angular_sigma = 0.01       # rad/s, its angular noise
+//! velocity_sigma = 0.05      # m/s, the reported twist's linear noise
+//! angular_sigma = 0.05       # rad/s, its angular noise
 //! prior_translation = 0.5    # m, how wrong the initial model may be (one sigma)
 //! prior_rotation = 0.5       # rad
 //! gate = 0.9999              # the Mahalanobis gate's probability (chi-square, 2 dof)
@@ -15,10 +15,15 @@
 //! ```
 //!
 //! Every key is optional. The noise defaults follow the scenario: the filter
-//! assumes at least the `[noise]` it will see (twice its standard deviation,
-//! since the camera's focal and principal-point errors of `[calibration]`
-//! add a bias the noise does not model) and never less than 1 px and 1 cm/s,
-//! 0.01 rad/s.
+//! assumes at least the `[noise]` it will see (twice its standard deviation)
+//! and never less than 1 px and 5 cm/s, 0.05 rad/s. The twist noise is far
+//! above the reported velocity's own (1 mm/s at most in the bundled
+//! campaign) on purpose: the focal and principal-point errors of
+//! `[calibration]` bias every frame the same way, which white noise does not
+//! model, and a filter that trusts its history more than that bias allows
+//! becomes overconfident (on the bundled campaign's draws, 1000 episodes:
+//! the true pose inside the 99 % ellipsoid in 70 to 79 % of the frames with
+//! 0.01, 95 to 97 % with 0.05; docs/campaign.md).
 
 use serde::{Deserialize, Serialize};
 use vs_geom::MEstimator;
@@ -73,6 +78,10 @@ pub struct FilterSpec {
 /// The smallest pixel noise the filter assumes by default, px.
 const MIN_DEFAULT_PIXEL_SIGMA_PX: f64 = 1.0;
 
+/// The smallest twist noise the filter assumes by default, m/s and rad/s
+/// (module docs).
+const MIN_DEFAULT_TWIST_SIGMA: f64 = 0.05;
+
 impl FilterSpec {
     /// The filter's parameters for a scenario of focal length `focal_px`,
     /// period `period` (s), pixel noise `noise_px` and twist noise
@@ -93,10 +102,10 @@ impl FilterSpec {
             pixel_sigma: pixel_px / focal_px,
             velocity_sigma_v: self
                 .velocity_sigma
-                .unwrap_or((2.0 * noise_twist).max(d.velocity_sigma_v)),
+                .unwrap_or((2.0 * noise_twist).max(MIN_DEFAULT_TWIST_SIGMA)),
             velocity_sigma_w: self
                 .angular_sigma
-                .unwrap_or((2.0 * noise_twist).max(d.velocity_sigma_w)),
+                .unwrap_or((2.0 * noise_twist).max(MIN_DEFAULT_TWIST_SIGMA)),
             period,
             prior_sigma_t: self.prior_translation.unwrap_or(d.prior_sigma_t),
             prior_sigma_r: self.prior_rotation.unwrap_or(d.prior_sigma_r),

@@ -18,8 +18,22 @@ impl Scenario {
     ///
     /// # Errors
     ///
-    /// [`SimError::Invalid`] naming `mpc`.
+    /// [`SimError::Invalid`] naming `mpc`; the same for `filter`: a `[filter]`
+    /// table is read only with the filter correction (`scheme =
+    /// "pose_pred_filter_corr"`), and a campaign's base may carry one for
+    /// its filter strategies.
     pub fn check_stand_alone(&self, path: &Path) -> Result<(), SimError> {
+        if self.filter.is_some() && self.scheme.correction != vs_predict::Correction::Filter {
+            return Err(SimError::Invalid {
+                path: path.to_path_buf(),
+                key: "filter".to_string(),
+                reason: format!(
+                    "a [filter] table with scheme {}: the filter's parameters are read only \
+                     with the filter correction (scheme = \"pose_pred_filter_corr\")",
+                    self.scheme.name()
+                ),
+            });
+        }
         if self.mpc.is_some() && self.control.law != ControlLaw::Mpc {
             return Err(SimError::Invalid {
                 path: path.to_path_buf(),
@@ -62,41 +76,29 @@ impl Scenario {
         Ok(())
     }
 
-    /// `[filter]`: only with the filter correction (it would be ignored),
-    /// and every parameter in its domain.
+    /// `[filter]`: every parameter in its domain, with the filter correction.
     fn check_filter(&self, bad: &Bad<'_>) -> Result<(), SimError> {
-        let filter = self.scheme.correction == vs_predict::Correction::Filter;
-        if self.filter.is_some() && !filter {
-            return Err(bad(
-                "filter",
-                format!(
-                    "a [filter] table with scheme {}: the filter's parameters are read only \
-                     with the filter correction (scheme = \"pose_pred_filter_corr\")",
-                    self.scheme.name()
-                ),
-            ));
+        if self.scheme.correction != vs_predict::Correction::Filter {
+            return Ok(());
         }
-        if filter {
-            self.filter_config().validate().map_err(|e| {
-                // vs-predict names its own fields; the file's keys are these
-                let key = match &e {
-                    vs_predict::PredictError::InvalidParameter { what, .. } => match *what {
-                        "filter velocity_sigma_v" => "filter.velocity_sigma",
-                        "filter velocity_sigma_w" => "filter.angular_sigma",
-                        "filter prior_sigma_t" => "filter.prior_translation",
-                        "filter prior_sigma_r" => "filter.prior_rotation",
-                        "filter period" => "period",
-                        "filter gate" => "filter.gate",
-                        "filter known_below" => "filter.known_below",
-                        "filter lost_after" => "filter.lost_after",
-                        _ => "filter.pixel_sigma",
-                    },
-                    _ => "filter",
-                };
-                bad(key, e.to_string())
-            })?;
-        }
-        Ok(())
+        self.filter_config().validate().map_err(|e| {
+            // vs-predict names its own fields; the file's keys are these
+            let key = match &e {
+                vs_predict::PredictError::InvalidParameter { what, .. } => match *what {
+                    "filter velocity_sigma_v" => "filter.velocity_sigma",
+                    "filter velocity_sigma_w" => "filter.angular_sigma",
+                    "filter prior_sigma_t" => "filter.prior_translation",
+                    "filter prior_sigma_r" => "filter.prior_rotation",
+                    "filter period" => "period",
+                    "filter gate" => "filter.gate",
+                    "filter known_below" => "filter.known_below",
+                    "filter lost_after" => "filter.lost_after",
+                    _ => "filter.pixel_sigma",
+                },
+                _ => "filter",
+            };
+            bad(key, e.to_string())
+        })
     }
 
     /// `name` (or the file's stem) and `period`.
