@@ -86,15 +86,23 @@ fn a_run_cut_short_is_judged_where_it_stands() {
 
 #[test]
 fn a_frame_allocates_nothing() {
-    for (name, noisy) in [
-        ("free-b-fov-pose-correction", false),
-        ("free-b-fov-pose-correction", true),
-        ("free-a-reference", true),
-        ("paper-b-fov-pose-correction", false),
-        ("paper-b-sheet", true),
-        ("paper-c-eye-to-hand-grasp", false),
+    for (name, noisy, filter) in [
+        ("free-b-fov-pose-correction", false, false),
+        ("free-b-fov-pose-correction", true, false),
+        ("free-b-fov-pose-correction", true, true),
+        ("free-a-reference", true, false),
+        ("paper-b-fov-pose-correction", false, false),
+        ("paper-b-fov-pose-correction", false, true),
+        ("paper-b-sheet", true, false),
+        ("paper-c-eye-to-hand-grasp", false, false),
+        ("paper-c-eye-to-hand-grasp", false, true),
     ] {
         let (mut scn, path) = load_scenario(name).unwrap();
+        if filter {
+            // the filter's step, its per-frame record (covariance, known
+            // directions, NEES) and statistics
+            scn.scheme = vs_predict::Scheme::POSE_PRED_FILTER_CORR;
+        }
         // never converge: every tracked frame runs the whole loop
         scn.stop.eps = 1e-300;
         scn.stop.max_iterations = 1000;

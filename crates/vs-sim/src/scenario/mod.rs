@@ -52,7 +52,11 @@ pub struct Scenario {
     /// The rig.
     #[serde(default, deserialize_with = "rig::rig_spec")]
     pub rig: RigSpec,
-    /// Prediction and correction (vs-predict's `Scheme`).
+    /// Prediction and correction (vs-predict's `Scheme`). Default
+    /// `pose_pred_filter_corr`, the estimator that learns from every point
+    /// and cannot be led off by a wrong PnP root; the paper's schemes are
+    /// written by name.
+    #[serde(default = "default_scheme")]
     pub scheme: Scheme,
     /// The pose filter's parameters (`[filter]`), read only with the filter
     /// correction (`scheme = "pose_pred_filter_corr"`); absent: the defaults
@@ -101,6 +105,10 @@ pub struct OutputSpec {
     /// the controller fell back, draws nothing. Default: none.
     #[serde(default)]
     pub mpc_horizons: Vec<usize>,
+}
+
+fn default_scheme() -> Scheme {
+    Scheme::POSE_PRED_FILTER_CORR
 }
 
 fn default_period() -> f64 {
