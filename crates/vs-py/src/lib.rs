@@ -22,6 +22,8 @@ mod limits;
 mod predict;
 mod robot;
 mod sim;
+mod simulation;
+mod source;
 mod vision;
 
 use pyo3::prelude::*;
@@ -54,5 +56,10 @@ fn _vservo(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::run_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(sim::check_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(sim::run_campaign, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::merge_campaign, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::bundled_scenarios, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::bundled_campaigns, m)?)?;
+    m.add_class::<simulation::PySimulation>()?;
+    m.add_class::<simulation::PyFrame>()?;
     Ok(())
 }

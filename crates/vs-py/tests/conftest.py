@@ -14,6 +14,8 @@ EXAMPLES = ROOT / "crates" / "vs-py" / "examples"
 SCENARIOS = ROOT / "crates" / "vs-sim" / "scenarios"
 
 sys.path.insert(0, str(EXAMPLES))
+# figures are drawn off screen
+os.environ.setdefault("MPLBACKEND", "Agg")
 
 
 def _cargo_bin(name: str, args: list[str]) -> pathlib.Path:

@@ -92,3 +92,53 @@ def test_campaign(tmp_path):
     strategies = {r["strategy"] for r in rows}
     assert len(rows) == 2 * len(strategies) and len(strategies) >= 2
     assert "|" in out["table"] and (tmp_path / "out").is_dir()
+
+
+def test_campaign_by_name_with_episodes_and_seed():
+    out = vs.run_campaign("paper-conclusion", episodes=3, threads=1)
+    strategies = {r["strategy"] for r in out["rows"]}
+    assert {r["episode"] for r in out["rows"]} == {0, 1, 2}
+    assert len(out["rows"]) == 3 * len(strategies)
+    assert "3 episodes" in out["table"]
+    again = vs.run_campaign("paper-conclusion", episodes=3, threads=2)
+    assert again["rows"] == out["rows"]  # the threads change nothing
+    other = vs.run_campaign("paper-conclusion", episodes=3, seed=12345, threads=1)
+    assert other["rows"] != out["rows"]
+
+
+def test_shards_merge_to_the_whole_campaign(tmp_path):
+    whole = vs.run_campaign("paper-conclusion", episodes=5, threads=1, out=tmp_path / "whole")
+    dirs = []
+    for i in (1, 2):
+        d = tmp_path / f"shard-{i}"
+        part = vs.run_campaign("paper-conclusion", episodes=5, shard=(i, 2), threads=1, out=d)
+        assert 0 < len(part["rows"]) < len(whole["rows"])
+        dirs.append(d)
+    merged = vs.merge_campaign(dirs, out=tmp_path / "merged")
+    assert merged["rows"] == whole["rows"] and merged["table"] == whole["table"]
+    a = (tmp_path / "whole" / "episodes.csv").read_bytes()
+    assert a == (tmp_path / "merged" / "episodes.csv").read_bytes()
+
+
+@pytest.mark.parametrize(
+    "kwargs, error, message",
+    [
+        ({"episodes": 0}, vs.InvalidValueError, "episodes"),
+        ({"shard": (3, 2)}, vs.InvalidValueError, "shard index"),
+        ({"shard": (1, 0)}, vs.InvalidValueError, "shard count"),
+        ({"seed": -1}, vs.InvalidValueError, "seed"),
+        ({"threads": 0}, vs.InvalidValueError, "threads"),
+    ],
+)
+def test_campaign_bad_arguments(kwargs, error, message):
+    with pytest.raises(error, match=message):
+        vs.run_campaign("paper-conclusion", **kwargs)
+
+
+def test_campaign_and_merge_not_found(tmp_path):
+    with pytest.raises(vs.NotFoundError, match="bundled: paper-conclusion"):
+        vs.run_campaign("paper-conclsion")
+    with pytest.raises(vs.NotFoundError):
+        vs.run_campaign(tmp_path / "none.toml")
+    with pytest.raises(vs.NotFoundError):
+        vs.merge_campaign([tmp_path / "none"])

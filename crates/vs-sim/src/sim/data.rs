@@ -92,6 +92,13 @@ impl SimulationData {
     pub fn frames(&self) -> usize {
         self.logged
     }
+
+    /// The estimator's state: between two frames, the pose model and the
+    /// features predicted for the next frame ((4)(5) or (8)), which that
+    /// frame's correction starts from.
+    pub fn estimator_data(&self) -> &EstimatorData {
+        &self.edata
+    }
 }
 
 /// Running statistics of a run (kept also when frames are not recorded).
