@@ -12,7 +12,7 @@ use vs_control::{
     ControlOutput, Gain, Ibvs, IbvsConfig, IbvsData, InteractionChoice, Inverse, MissingPolicy,
     Mount, Status, StopOutcome, StopRule, Task,
 };
-use vs_geom::{FeatureState, ImagePoint, ImageWindow, VelocityTwistMatrix};
+use vs_geom::{FeatureState, FeaturesRef, ImagePoint, ImageWindow, VelocityTwistMatrix};
 
 /// A servo task: the desired features `s*` (N, 2, normalized) and depths
 /// `Z*` (N,), metres.
@@ -72,6 +72,20 @@ impl PyTask {
 
     fn __len__(&self) -> usize {
         self.inner.len()
+    }
+
+    /// Pickling and copying: the constructor's arguments.
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(
+        Bound<'py, PyAny>,
+        (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>),
+    )> {
+        let me = slf.get();
+        Ok((
+            slf.get_type().into_any(),
+            (me.s_star(slf.py()), me.z_star(slf.py())),
+        ))
     }
 
     fn __repr__(&self) -> String {
@@ -151,6 +165,24 @@ impl PyStopRule {
         self.inner.require_measured
     }
 
+    /// Pickling and copying: the constructor's arguments.
+    #[allow(clippy::type_complexity)]
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> (Bound<'py, PyAny>, (f64, usize, usize, f64, bool)) {
+        let r = &slf.get().inner;
+        (
+            slf.get_type().into_any(),
+            (
+                r.eps,
+                r.frames,
+                r.max_iterations,
+                r.diverge_above,
+                r.require_measured,
+            ),
+        )
+    }
+
     fn __repr__(&self) -> String {
         let r = &self.inner;
         format!(
@@ -189,9 +221,27 @@ fn outcome_name(o: StopOutcome) -> &'static str {
 
 /// The result of one frame of the law.
 #[pyclass(module = "vservo", frozen, name = "ControlOutput")]
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct PyControlOutput {
     inner: ControlOutput,
+    /// `s - s*` of the task served, (2N,), zero where a feature was unused.
+    error: Vec<f64>,
+}
+
+/// The error vector `e = s - s*` (2N,: `x0, y0, x1, ...`) of the task the
+/// law served, with the entries of the features it did not use (weight 0)
+/// zero: `||e||` is the output's `error_norm`.
+fn error_vector(ibvs: &Ibvs, weights: &[f64], f: &FeaturesRef<'_>, task: usize) -> Vec<f64> {
+    let mut e = vec![0.0; 2 * f.len()];
+    if let Some(t) = ibvs.task(task) {
+        for (i, ss) in t.s_star.iter().enumerate().take(f.len()) {
+            if weights.get(i).is_some_and(|w| *w > 0.0) {
+                e[2 * i] = f.x()[i] - ss.x;
+                e[2 * i + 1] = f.y()[i] - ss.y;
+            }
+        }
+    }
+    e
 }
 
 #[pymethods]
@@ -206,6 +256,13 @@ impl PyControlOutput {
     #[getter]
     fn error_norm(&self) -> f64 {
         self.inner.error_norm
+    }
+    /// The error vector `e = s - s*` (2N,: `x0, y0, x1, y1, ...`) of the
+    /// task served this frame, zero for the features the law did not use;
+    /// `||error|| == error_norm` (ViSP's `vpServo::getError`).
+    #[getter]
+    fn error<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.error)
     }
     /// "running", "task_switched" or "finished".
     #[getter]
@@ -445,8 +502,18 @@ impl PyIbvs {
         };
         let out = if let Ok(est) = features.cast::<PyEstimator>() {
             let est = est.borrow();
-            self.ibvs
-                .control(&mut self.data, est.data.estimate(), t, mount)
+            let out = self
+                .ibvs
+                .control(&mut self.data, est.data.estimate(), t, mount);
+            out.map(|o| {
+                let e = error_vector(
+                    &self.ibvs,
+                    self.data.weights(),
+                    &est.data.estimate(),
+                    o.task_index,
+                );
+                (o, e)
+            })
         } else if let Ok(tuple) = features.cast::<PyTuple>() {
             if tuple.len() != 3 {
                 return Err(value_error(
@@ -477,20 +544,66 @@ impl PyIbvs {
                     }
                 }
             }
-            self.ibvs
-                .control(&mut self.data, self.buffer.view(), t, mount)
+            let out = self
+                .ibvs
+                .control(&mut self.data, self.buffer.view(), t, mount);
+            out.map(|o| {
+                let e = error_vector(
+                    &self.ibvs,
+                    self.data.weights(),
+                    &self.buffer.view(),
+                    o.task_index,
+                );
+                (o, e)
+            })
         } else {
             return Err(value_error(
                 "features: an Estimator or a tuple (s, z, measured)",
             ));
         };
-        let out = out.py_err()?;
+        let (out, error) = out.py_err()?;
+        finite_result("control: error", &error)?;
         let mut values = [0.0; 8];
         values[..6].copy_from_slice(out.twist.to_vector6().as_slice());
         values[6] = out.error_norm;
         values[7] = out.saturation;
         finite_result("control", &values)?;
-        Ok(PyControlOutput { inner: out })
+        Ok(PyControlOutput { inner: out, error })
+    }
+
+    /// Pickling and copying (`copy.copy`, `copy.deepcopy`): the law's
+    /// configuration, tasks and stop rule; the copy starts at the first
+    /// task's first frame (the per-run state is not copied).
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let me = slf.borrow();
+        let tasks: Vec<&Task> = (0..me.ibvs.n_tasks())
+            .filter_map(|i| me.ibvs.task(i))
+            .collect();
+        let state = serde_json::json!({
+            "config": me.ibvs.config(),
+            "tasks": tasks,
+            "stop": me.ibvs.stop_rule(),
+        });
+        let rebuild = slf.get_type().getattr("_from_json")?;
+        Ok((rebuild, (state.to_string(),)))
+    }
+
+    /// The law of a `__reduce__` state (JSON of the configuration, the tasks
+    /// and the stop rule), validated as the constructor validates.
+    #[staticmethod]
+    fn _from_json(state: &str) -> PyResult<Self> {
+        #[derive(serde::Deserialize)]
+        struct State {
+            config: IbvsConfig,
+            tasks: Vec<Task>,
+            stop: StopRule,
+        }
+        let st: State =
+            serde_json::from_str(state).map_err(|e| value_error(format!("Ibvs state: {e}")))?;
+        let ibvs = Ibvs::new(st.config, st.tasks, st.stop).py_err()?;
+        let data = IbvsData::new(&ibvs);
+        let buffer = FeatureState::new(ibvs.n_features());
+        Ok(Self { ibvs, data, buffer })
     }
 
     /// Starts the task sequence again (first task, iteration 0).

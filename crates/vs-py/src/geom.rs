@@ -78,6 +78,40 @@ impl PyCamera {
         self.inner.height
     }
 
+    /// The intrinsic matrix `K = [[px, 0, u0], [0, py, v0], [0, 0, 1]]`
+    /// (3 x 3): pixels `(u, v, 1)^T = K (x, y, 1)^T`.
+    #[getter(K)]
+    fn k_matrix<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        let c = &self.inner;
+        let out = PyArray2::<f64>::zeros(py, [3, 3], false);
+        {
+            // fresh array, no other reference: the write cannot conflict
+            let mut w = out.readwrite();
+            let mut k = w.as_array_mut();
+            k[(0, 0)] = c.px;
+            k[(0, 2)] = c.u0;
+            k[(1, 1)] = c.py;
+            k[(1, 2)] = c.v0;
+            k[(2, 2)] = 1.0;
+        }
+        out
+    }
+
+    /// The field of view `(horizontal, vertical)`, radians: the angle
+    /// between the rays through the image's opposite edges,
+    /// `atan(u0 / px) + atan((width - u0) / px)` and the same in v (with a
+    /// principal point off the image the edges' angles are signed).
+    #[getter]
+    fn fov(&self) -> (f64, f64) {
+        let c = &self.inner;
+        let w = f64::from(c.width);
+        let h = f64::from(c.height);
+        (
+            (c.u0 / c.px).atan() + ((w - c.u0) / c.px).atan(),
+            (c.v0 / c.py).atan() + ((h - c.v0) / c.py).atan(),
+        )
+    }
+
     /// Normalized coordinates (N, 2) to pixels (N, 2).
     ///
     /// Raises:
@@ -130,6 +164,18 @@ impl PyCamera {
             }
         }
         Ok(out)
+    }
+
+    /// Pickling and copying: the constructor's arguments.
+    #[allow(clippy::type_complexity)]
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> (Bound<'py, PyAny>, (f64, f64, f64, f64, u32, u32)) {
+        let c = &slf.get().inner;
+        (
+            slf.get_type().into_any(),
+            (c.px, c.py, c.u0, c.v0, c.width, c.height),
+        )
     }
 
     fn __repr__(&self) -> String {

@@ -19,11 +19,13 @@ mod control;
 mod errors;
 mod geom;
 mod limits;
+mod mpc;
 mod predict;
 mod robot;
 mod sim;
 mod simulation;
 mod source;
+mod toolbox;
 mod vision;
 
 use pyo3::prelude::*;
@@ -61,5 +63,10 @@ fn _vservo(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::bundled_campaigns, m)?)?;
     m.add_class::<simulation::PySimulation>()?;
     m.add_class::<simulation::PyFrame>()?;
+    m.add_function(wrap_pyfunction!(toolbox::interaction_matrix, m)?)?;
+    m.add_function(wrap_pyfunction!(toolbox::velocity_twist_matrix, m)?)?;
+    m.add_function(wrap_pyfunction!(toolbox::solve_pnp, m)?)?;
+    m.add_class::<mpc::PyMpc>()?;
+    m.add_class::<mpc::PyMpcOutput>()?;
     Ok(())
 }

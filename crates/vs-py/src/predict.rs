@@ -7,7 +7,8 @@ use crate::geom::PyCamera;
 use crate::limits::{Int, MAX_FEATURES, MAX_NORMALIZED, finite_result};
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
-use vs_geom::{ImagePoint, Pixel};
+use pyo3::types::{PyDict, PyTuple};
+use vs_geom::{ImagePoint, Pixel, Pose};
 use vs_predict::{
     Correction, CorrectionReport, Estimator, EstimatorData, FallbackReason, Measurements, Motion,
     PoseCorrectionThresholds, Scheme,
@@ -265,6 +266,8 @@ pub struct PyEstimator {
     pub(crate) est: Estimator,
     pub(crate) data: EstimatorData,
     scratch: Measurements,
+    /// The initial model given to the constructor (pickling).
+    initial: Pose,
 }
 
 #[pymethods]
@@ -312,7 +315,44 @@ impl PyEstimator {
             est,
             data,
             scratch: Measurements::new(n),
+            initial: model,
         })
+    }
+
+    /// Pickling: the constructor's arguments (the target, the scheme by its
+    /// lossless name, the initial model and the thresholds): the unpickled
+    /// estimator starts at its initial model. `copy.copy` and
+    /// `copy.deepcopy` copy the state too (the models, flags and last
+    /// report), so that a run can be branched.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyTuple>> {
+        let py = slf.py();
+        let me = slf.borrow();
+        let pts: Vec<[f64; 3]> = me.est.o_points().iter().map(|p| [p.x, p.y, p.z]).collect();
+        let args = (pts, me.est.scheme().name(), pose_out(py, &me.initial));
+        let kw = PyDict::new(py);
+        let th = me.est.thresholds();
+        kw.set_item("min_points", th.min_points)?;
+        kw.set_item("min_pivot_ratio", th.min_pivot_ratio)?;
+        let construct = py.import("vservo._pickle")?.getattr("construct")?;
+        let inner = PyTuple::new(
+            py,
+            [
+                slf.get_type().into_any(),
+                args.into_pyobject(py)?.into_any(),
+                kw.into_any(),
+            ],
+        )?;
+        PyTuple::new(py, [construct, inner.into_any()])
+    }
+
+    /// A copy with the same state.
+    fn __copy__(&self) -> Self {
+        self.clone_state()
+    }
+
+    /// A copy with the same state (nothing in it refers to Python objects).
+    fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> Self {
+        self.clone_state()
     }
 
     /// Starts again from the model `c_m_o_model` (4 x 4 or 6-vector).
@@ -449,5 +489,16 @@ impl PyEstimator {
             self.est.n_features(),
             self.est.scheme().name()
         )
+    }
+}
+
+impl PyEstimator {
+    fn clone_state(&self) -> Self {
+        Self {
+            est: self.est.clone(),
+            data: self.data.clone(),
+            scratch: self.scratch.clone(),
+            initial: self.initial,
+        }
     }
 }

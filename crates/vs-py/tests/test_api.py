@@ -35,7 +35,7 @@ def test_every_name_has_a_docstring():
 
 #: the names vservo defines in Python (__init__.py, _errors.py), which mypy
 #: reads as they are; the others come from the native module and its stub
-PYTHON_NAMES = ("Error", "InvalidValueError", "NotFoundError", "ShapeError", "SCHEMES")
+PYTHON_NAMES = ("Error", "InvalidValueError", "NotFoundError", "ShapeError", "SCHEMES", "plots")
 
 
 def test_every_name_is_in_the_stubs():

@@ -24,6 +24,8 @@ from ._vservo import (
     Frame,
     Ibvs,
     Measurements,
+    Mpc,
+    MpcOutput,
     Robot,
     Simulation,
     StopRule,
@@ -35,6 +37,7 @@ from ._vservo import (
     bundled_scenarios,
     bundled_urdf,
     check_scenario,
+    interaction_matrix,
     merge_campaign,
     pose_matrix,
     pose_vector,
@@ -42,8 +45,10 @@ from ._vservo import (
     run_campaign,
     run_scenario,
     scheme_names,
+    solve_pnp,
     twist_exp,
     twist_log,
+    velocity_twist_matrix,
 )
 
 #: The prediction/correction schemes `Estimator` accepts, by their scenario
@@ -63,6 +68,8 @@ __all__ = [
     "Ibvs",
     "InvalidValueError",
     "Measurements",
+    "Mpc",
+    "MpcOutput",
     "NotFoundError",
     "Robot",
     "Simulation",
@@ -77,6 +84,7 @@ __all__ = [
     "bundled_scenarios",
     "bundled_urdf",
     "check_scenario",
+    "interaction_matrix",
     "merge_campaign",
     "plots",
     "pose_matrix",
@@ -85,6 +93,8 @@ __all__ = [
     "run_campaign",
     "run_scenario",
     "scheme_names",
+    "solve_pnp",
     "twist_exp",
     "twist_log",
+    "velocity_twist_matrix",
 ]

@@ -39,6 +39,11 @@ __all__ = [
     "bundled_campaigns",
     "Frame",
     "Simulation",
+    "interaction_matrix",
+    "velocity_twist_matrix",
+    "solve_pnp",
+    "Mpc",
+    "MpcOutput",
 ]
 
 __version__: str
@@ -65,6 +70,8 @@ _Scheme: TypeAlias = Literal[
 class Camera:
     """Pinhole intrinsics: u = u0 + px x, v = v0 + py y (pixels), with the image size."""
 
+    def __reduce__(self) -> tuple[Any, ...]: ...
+
     def __new__(
         cls,
         px: float = 800.0,
@@ -86,6 +93,12 @@ class Camera:
     def width(self) -> int: ...
     @property
     def height(self) -> int: ...
+    @property
+    def K(self) -> _F64:
+        """(3, 3) intrinsic matrix."""
+    @property
+    def fov(self) -> tuple[float, float]:
+        """(horizontal, vertical) field of view, radians."""
     def to_pixels(self, s: _ArrayF64) -> _F64:
         """Normalized coordinates (N, 2) to pixels (N, 2)."""
     def to_normalized(self, uv: _ArrayF64) -> _F64:
@@ -154,6 +167,9 @@ class Estimator:
     """Feature prediction while features are missing and correction when they are
     measured: the paper's schemes, (4)(5) or (8) and (9) or (10)(11)."""
 
+    def __copy__(self) -> Estimator: ...
+    def __deepcopy__(self, memo: Any, /) -> Estimator: ...
+    def __reduce__(self) -> tuple[Any, ...]: ...
     def __new__(
         cls,
         o_points: _ArrayF64,
@@ -200,6 +216,8 @@ class Estimator:
 class Task:
     """A servo task: desired features s* (N, 2) and depths Z* (N,)."""
 
+    def __reduce__(self) -> tuple[Any, ...]: ...
+
     def __new__(cls, s_star: _ArrayF64, z_star: _ArrayF64) -> Self: ...
     @staticmethod
     def from_pose(c_m_o_star: _PoseLike, o_points: _ArrayF64) -> Task:
@@ -215,6 +233,8 @@ class StopRule:
     """||e|| < eps for `frames` frames ends a task (with require_measured, only
     frames whose features are all measured count); max_iterations or ||e|| >
     diverge_above end the run."""
+
+    def __reduce__(self) -> tuple[Any, ...]: ...
 
     def __new__(
         cls,
@@ -247,6 +267,9 @@ class ControlOutput:
     @property
     def error_norm(self) -> float: ...
     @property
+    def error(self) -> _F64:
+        """s - s* (2N,), zero where a feature was unused."""
+    @property
     def status(self) -> Literal["running", "task_switched", "finished"]: ...
     @property
     def finished(self) -> bool: ...
@@ -262,6 +285,8 @@ class ControlOutput:
 @final
 class Ibvs:
     """The IBVS law with missing features, (14) eye-in-hand or (15) eye-to-hand."""
+
+    def __reduce__(self) -> tuple[Any, ...]: ...
 
     def __new__(
         cls,
@@ -503,3 +528,66 @@ class Simulation:
     def plot_vel(self, ax: Any = None, **kwargs: Any) -> Any: ...
     def plot_pose(self, ax: Any = None, **kwargs: Any) -> Any: ...
     def plot_error(self, ax: Any = None, **kwargs: Any) -> Any: ...
+
+def interaction_matrix(
+    points_xy: _ArrayF64, depths: float | _ArrayF64, *, camera: Camera | None = None
+) -> _F64:
+    """(2N, 6) interaction matrix (3) of N points (Corke's visjac_p)."""
+
+def velocity_twist_matrix(a_m_b: _PoseLike) -> _F64:
+    """(6, 6) aVb of aMb (ViSP's vpVelocityTwistMatrix)."""
+
+def solve_pnp(
+    o_points: _ArrayF64, s: _ArrayF64, *, camera: Camera | None = None
+) -> list[tuple[_F64, float]]:
+    """Every candidate pose cMo (4 x 4) with its RMS residual, best first."""
+
+@final
+class Mpc:
+    """The visibility-constrained predictive controller (vs-mpc), free-flying camera."""
+
+    def __new__(
+        cls,
+        o_points: _ArrayF64,
+        *,
+        camera: Camera | None = None,
+        window: Sequence[float] | None = None,
+        period: float = 0.04,
+        config: dict[str, Any] | None = None,
+    ) -> Self: ...
+    def control(
+        self,
+        c_m_o_model: _PoseLike,
+        s_star: _ArrayF64,
+        *,
+        s_current: _ArrayF64 | None = None,
+        fallback: _ArrayF64 | None = None,
+    ) -> MpcOutput: ...
+    def planned_features(self) -> _F64: ...
+    def reset(self) -> None: ...
+    @property
+    def config(self) -> dict[str, Any]: ...
+    @property
+    def n_features(self) -> int: ...
+    @property
+    def period(self) -> float: ...
+    @property
+    def window(self) -> tuple[float, float, float, float]: ...
+    def __reduce__(self) -> tuple[Any, ...]: ...
+
+@final
+class MpcOutput:
+    """What Mpc.control decided."""
+
+    @property
+    def twist(self) -> _F64: ...
+    @property
+    def solved(self) -> bool: ...
+    @property
+    def fallback_reason(self) -> str | None: ...
+    @property
+    def cost(self) -> float | None: ...
+    @property
+    def sqp_iterations(self) -> int: ...
+    @property
+    def max_violation_px(self) -> float | None: ...
