@@ -377,7 +377,9 @@ impl PySimulation {
     /// `c_m_o_model` (F, 6) the pose model at the start of each frame (None
     /// without one), `e` (F, N, 2) `s - s*` of the running task, `cond` (F,)
     /// the condition number of `L(s, Z_m)` over every feature (inf when it
-    /// is rank-deficient), `outcome` (None while the run goes on).
+    /// is rank-deficient), `window` the reduced field of view `(u_min,
+    /// v_min, u_max, v_max)` pixels (None without one), `outcome` (None
+    /// while the run goes on).
     #[getter]
     fn history<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let n = self.s_star.first().map_or(0, Vec::len);
@@ -426,6 +428,14 @@ impl PySimulation {
             (cam.px, cam.py, cam.u0, cam.v0, cam.width, cam.height),
         )?;
         d.set_item("name", &self.sim.name)?;
+        // validated when the simulation was built
+        let window = self
+            .sim
+            .scenario()
+            .window()
+            .map_err(crate::errors::to_py)?
+            .map(|w| (w.u_min, w.v_min, w.u_max, w.v_max));
+        d.set_item("window", window)?;
         d.set_item("outcome", self.outcome(py)?)?;
         Ok(d)
     }

@@ -210,6 +210,7 @@ class TestPlots:
         plt = pytest.importorskip("matplotlib.pyplot", reason="matplotlib: scripts/setup-python.sh")
         ax = getattr(ran, name)()
         assert ax.has_data() and ran.name in ax.get_title()
+        assert getattr(vs.plots, name)(ran).has_data()
         fig, given_ax = plt.subplots()
         assert getattr(vs.plots, name)(ran.history, ax=given_ax) is given_ax
         plt.close("all")
@@ -221,6 +222,11 @@ class TestPlots:
         assert len(ax.lines) > 4 * 3
         assert vs.plots.plot_error(ran, norm=True).get_yscale() == "log"
         assert vs.plots.plot_cond(ran).has_data()
+        assert vs.plots.plot_feature_error(ran).has_data()
+        assert vs.plots.plot_depth_error(ran).has_data()
+        # the paper's colours: measured green, predicted blue, true red
+        colors = {line.get_color() for line in vs.plots.plot_p(ran, paper=True).lines}
+        assert {"green", "blue", "red"} <= colors
         log, _ = vs.run_scenario(NAME)
         assert vs.plots.plot_pose(log).has_data()  # a run_scenario log, no model
         with pytest.raises(TypeError, match="history"):

@@ -15,7 +15,18 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["plot_cond", "plot_error", "plot_p", "plot_pose", "plot_vel"]
+__all__ = [
+    "plot_cond",
+    "plot_depth_error",
+    "plot_error",
+    "plot_feature_error",
+    "plot_p",
+    "plot_pose",
+    "plot_vel",
+]
+
+#: the paper's colours (Figs 2 and 3): measured, predicted, true paths
+MEASURED, PREDICTED, TRUE = "green", "blue", "red"
 
 
 def _pyplot() -> Any:
@@ -53,10 +64,14 @@ def _segments(x: np.ndarray, y: np.ndarray, mask: np.ndarray):
         yield x[a : min(b + 1, len(x))], y[a : min(b + 1, len(y))]
 
 
-def plot_p(run: Any, ax: Any = None, *, normalized: bool = False, true: bool = False) -> Any:
+def plot_p(
+    run: Any, ax: Any = None, *, normalized: bool = False, true: bool = False, paper: bool = False
+) -> Any:
     """The image-plane trajectories of the features (`IBVS.plot_p`): solid
     where measured, dashed where predicted, a circle at the start, a cross
-    at the desired position; `true=True` adds the true projections, dotted."""
+    at the desired position; `true=True` adds the true projections, dotted.
+    `paper=True` draws the paper's Figs 2a and 3a: measured paths green,
+    predicted blue, the true ones red (dotted)."""
     h = _history(run)
     ax = _axes(ax)
     s, measured = np.asarray(h["s"]), np.asarray(h["measured"])
@@ -71,15 +86,23 @@ def plot_p(run: Any, ax: Any = None, *, normalized: bool = False, true: bool = F
     for i in range(n):
         u, v = image(s[:, i])
         color = f"C{i}"
+        seen, hidden = (MEASURED, PREDICTED) if paper else (color, color)
         for a, b in _segments(u, v, measured[:, i]):
-            ax.plot(a, b, "-", color=color)
+            ax.plot(a, b, "-", color=seen)
         for a, b in _segments(u, v, ~measured[:, i]):
-            ax.plot(a, b, "--", color=color)
+            ax.plot(a, b, "--", color=hidden)
         if len(u):
             ax.plot(u[0], v[0], "o", color=color, fillstyle="none")
-        if true:
+        if true or paper:
             ut, vt = image(np.asarray(h["s_true"])[:, i])
-            ax.plot(ut, vt, ":", color=color, linewidth=0.8)
+            ax.plot(ut, vt, ":", color=TRUE if paper else color, linewidth=0.8)
+    window = h.get("window")
+    if window is not None:
+        u_min, v_min, u_max, v_max = window
+        if normalized:
+            u_min, u_max = (u_min - u0) / px, (u_max - u0) / px
+            v_min, v_max = (v_min - v0) / py, (v_max - v0) / py
+        ax.plot([u_min, u_max, u_max, u_min, u_min], [v_min, v_min, v_max, v_max, v_min], "k-", linewidth=0.8)
     for star in np.asarray(h["s_star"]):
         us, vs = image(star)
         ax.plot(us, vs, "kx")
@@ -158,4 +181,41 @@ def plot_cond(run: Any, ax: Any = None) -> Any:
     ax.set_xlabel("t (s)")
     ax.set_ylabel("cond L(s, Z_m)")
     ax.set_title(f"{h['name']}: conditioning")
+    return ax
+
+
+def plot_feature_error(run: Any, ax: Any = None) -> Any:
+    """Per feature, `e_i(t) = ||s_i(t) - s_i*||` against time, as the paper's
+    Figs 2b and 3b: red where the feature is measured, blue where the law
+    uses its prediction `s_m`."""
+    h = _history(run)
+    ax = _axes(ax)
+    t = np.asarray(h["t"])
+    s, measured = np.asarray(h["s"]), np.asarray(h["measured"])
+    star = np.asarray(h["s_star"])[np.asarray(h["task"])]
+    e = np.linalg.norm(s - star, axis=2)
+    for i in range(e.shape[1]):
+        for a, b in _segments(t, e[:, i], measured[:, i]):
+            ax.plot(a, b, "-", color=TRUE)
+        for a, b in _segments(t, e[:, i], ~measured[:, i]):
+            ax.plot(a, b, "-", color=PREDICTED)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("||s_i - s_i*|| (normalized)")
+    ax.set_title(f"{h['name']}: feature errors (blue: predicted)")
+    return ax
+
+
+def plot_depth_error(run: Any, ax: Any = None) -> Any:
+    """Per feature, `|Z_m_i(t) - Z_i(t)|` against time, m (the paper's Figs
+    2c and 3c)."""
+    h = _history(run)
+    ax = _axes(ax)
+    t = np.asarray(h["t"])
+    dz = np.abs(np.asarray(h["z_model"]) - np.asarray(h["z_true"]))
+    for i in range(dz.shape[1]):
+        ax.plot(t, dz[:, i], "-", color=f"C{i}", label=f"feature {i}")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("|Z_m - Z| (m)")
+    ax.legend(fontsize="small")
+    ax.set_title(f"{h['name']}: depth error")
     return ax
