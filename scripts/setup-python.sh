@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Sets up the Python side on a fresh Debian machine: the Debian packages of
 # MuJoCo's offscreen rendering (EGL on Mesa), a virtual environment with numpy,
-# mujoco, matplotlib, pytest, hypothesis (the property tests of the argument
-# conversions) and mypy (its stubtest checks the type stubs against the
-# module), and the vservo bindings built by maturin from crates/vs-py. Then
+# mujoco, matplotlib (the plots and the examples' figures), pytest, hypothesis
+# (the property tests of the argument conversions) and mypy (its stubtest
+# checks the type stubs against the module), and the vservo bindings built by
+# maturin from crates/vs-py (cargo's progress shown). Then
 # checks that MuJoCo renders offscreen with MUJOCO_GL=egl.
 #
 #   scripts/setup-python.sh                 # venv in .venv
@@ -61,8 +62,17 @@ if [ "$toolbox" -eq 1 ]; then
   echo "== pip: machinevision-toolbox-python"
   "${pip[@]}" install machinevision-toolbox-python
 fi
-echo "== pip install ./crates/vs-py (maturin, release build)"
-"${pip[@]}" install --force-reinstall --no-deps ./crates/vs-py
+# maturin builds the wheel itself (not through `pip install ./crates/vs-py`,
+# which shows nothing while cargo compiles), so that cargo's progress is
+# printed: the first release build of the workspace's crates takes a few
+# minutes on 2 cores, a rebuild seconds.
+echo "== maturin build --release (crates/vs-py; cargo prints its progress)"
+"${pip[@]}" install "maturin>=1.7,<2"
+wheels="$(mktemp -d)"
+trap 'rm -rf "$wheels"' EXIT
+"$venv/bin/maturin" build --release -m crates/vs-py/Cargo.toml -i "$venv/bin/python" --out "$wheels"
+echo "== pip install the vservo wheel"
+"${pip[@]}" install --force-reinstall --no-deps "$wheels"/vservo-*.whl
 
 echo "== offscreen rendering check (MUJOCO_GL=egl)"
 MUJOCO_GL=egl "$venv/bin/python" - <<'PY'

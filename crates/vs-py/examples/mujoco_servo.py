@@ -14,7 +14,7 @@ fewer than three are seen. The run reports convergence, frames with predicted fe
 wrong associations (against the engine's ground truth), the final pose error, and draws
 the paper's Fig. 3 panels for both runs.
 
-Run: ``MUJOCO_GL=egl python crates/vs-py/examples/mujoco_servo.py --out mujoco-out``
+Run: ``MUJOCO_GL=egl python crates/vs-py/examples/mujoco_servo.py --out vs-sim-out/mujoco``
 """
 
 from __future__ import annotations
@@ -225,7 +225,7 @@ def draw_fig3(episodes: list[Episode], camera: vservo.Camera, path: str) -> None
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--out", default="mujoco-out", help="output directory (figure, summary.json)")
+    p.add_argument("--out", default="vs-sim-out/mujoco", help="output directory (figure, summary.json; vs-sim-out is ignored by git)")
     p.add_argument("--scheme", default="pose_pred_pose_corr")
     p.add_argument("--max-seconds", type=float, default=12.0)
     args = p.parse_args(argv)
