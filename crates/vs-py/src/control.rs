@@ -14,6 +14,9 @@ use vs_control::{
 };
 use vs_geom::{FeatureState, FeaturesRef, ImagePoint, ImageWindow, VelocityTwistMatrix};
 
+/// `Task(s_star, z_star)`'s arguments, for pickling.
+type TaskArgs<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>);
+
 /// A servo task: the desired features `s*` (N, 2, normalized) and depths
 /// `Z*` (N,), metres.
 #[pyclass(module = "vservo", frozen, name = "Task")]
@@ -75,17 +78,12 @@ impl PyTask {
     }
 
     /// Pickling and copying: the constructor's arguments.
-    fn __reduce__<'py>(
-        slf: &Bound<'py, Self>,
-    ) -> PyResult<(
-        Bound<'py, PyAny>,
-        (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>),
-    )> {
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> (Bound<'py, PyAny>, TaskArgs<'py>) {
         let me = slf.get();
-        Ok((
+        (
             slf.get_type().into_any(),
             (me.s_star(slf.py()), me.z_star(slf.py())),
-        ))
+        )
     }
 
     fn __repr__(&self) -> String {
@@ -166,7 +164,6 @@ impl PyStopRule {
     }
 
     /// Pickling and copying: the constructor's arguments.
-    #[allow(clippy::type_complexity)]
     fn __reduce__<'py>(
         slf: &Bound<'py, Self>,
     ) -> (Bound<'py, PyAny>, (f64, usize, usize, f64, bool)) {

@@ -10,6 +10,9 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use vs_geom::{CameraIntrinsics, ImagePoint, Pixel, Twist};
 
+/// `Camera(px, py, u0, v0, width, height)`'s arguments, for pickling.
+type CameraArgs = (f64, f64, f64, f64, u32, u32);
+
 /// Pinhole intrinsics: `u = u0 + px x`, `v = v0 + py y` (pixels), with the
 /// image size.
 ///
@@ -167,10 +170,7 @@ impl PyCamera {
     }
 
     /// Pickling and copying: the constructor's arguments.
-    #[allow(clippy::type_complexity)]
-    fn __reduce__<'py>(
-        slf: &Bound<'py, Self>,
-    ) -> (Bound<'py, PyAny>, (f64, f64, f64, f64, u32, u32)) {
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> (Bound<'py, PyAny>, CameraArgs) {
         let c = &slf.get().inner;
         (
             slf.get_type().into_any(),
