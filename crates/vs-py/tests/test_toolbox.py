@@ -212,3 +212,42 @@ def test_mpc_any_pose_gives_a_finite_twist_or_an_error(pose, s_star):
     except vs.Error:
         return
     assert np.all(np.isfinite(out.twist)) and (out.solved or out.fallback_reason)
+
+
+ANY_ARRAY = st.one_of(
+    hnp.arrays(np.float64, st.tuples(st.integers(0, 6), st.integers(0, 4)),
+               elements=st.floats(allow_nan=True, allow_infinity=True)),
+    hnp.arrays(np.float64, st.tuples(st.integers(3, 6), st.just(3)), elements=st.floats(-1, 1)),
+    st.lists(st.lists(st.floats(-2, 2), min_size=2, max_size=3), max_size=6),
+    hnp.arrays(np.int64, (4, 2)),
+    st.none(),
+)
+
+
+@SETTINGS
+@given(ANY_ARRAY, ANY_ARRAY)
+def test_solve_pnp_any_input(o_points, s):
+    try:
+        candidates = vs.solve_pnp(o_points, s)
+    except vs.Error:
+        return
+    assert 1 <= len(candidates) <= 4
+    for c_m_o, rms in candidates:
+        assert np.all(np.isfinite(c_m_o)) and np.isfinite(rms) and rms >= 0
+
+
+@SETTINGS
+@given(st.one_of(ANY_ARRAY, hnp.arrays(np.float64, 6, elements=st.floats(allow_nan=True, allow_infinity=True))))
+def test_velocity_twist_matrix_any_input(pose):
+    try:
+        v = vs.velocity_twist_matrix(pose)
+    except vs.Error:
+        return
+    assert v.shape == (6, 6) and np.all(np.isfinite(v))
+
+
+@SETTINGS
+@given(st.floats(1e-3, 1e6), st.floats(-1e9, 1e9), st.integers(1, 65536))
+def test_camera_k_and_fov_any_camera(f, u0, width):
+    cam = vs.Camera(px=f, py=f, u0=u0, v0=u0, width=width, height=width)
+    assert np.all(np.isfinite(cam.K)) and all(np.isfinite(a) and abs(a) < np.pi for a in cam.fov)
