@@ -174,12 +174,15 @@ pub fn run_scenario<'py>(
     source: PathBuf,
     overrides: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyAny>)> {
-    let src = scenario_source(&source)?;
-    let (scn, _) = src.scenario(&collect_overrides(overrides, None)?)?;
-    let path = src.path;
-    let out = py
-        .detach(|| Simulation::new(&scn, &path)?.run(true))
-        .map_err(sim_to_py)?;
+    let overrides = collect_overrides(overrides, None)?;
+    // the file is read, parsed and run with the GIL released
+    let out = py.detach(|| -> PyResult<_> {
+        let src = scenario_source(&source)?;
+        let (scn, _) = src.scenario(&overrides)?;
+        Simulation::new(&scn, &src.path)
+            .and_then(|sim| sim.run(true))
+            .map_err(sim_to_py)
+    })?;
     let log = log_dict(py, &out.log)?;
     let summary = json_to_py(py, &to_json(&out.summary)?)?;
     Ok((log, summary))

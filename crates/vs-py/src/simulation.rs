@@ -147,6 +147,8 @@ impl PyFrame {
 pub struct PySimulation {
     sim: Simulation,
     text: String,
+    /// The path naming the scenario (anchors relative URDF paths).
+    path: PathBuf,
     data: Option<SimulationData>,
     out: Option<RunOutput>,
     frames: Vec<FrameRecord>,
@@ -174,6 +176,7 @@ impl PySimulation {
         Ok(Self {
             sim,
             text,
+            path: source.path.clone(),
             data: Some(data),
             out: None,
             frames: Vec::new(),
@@ -269,6 +272,21 @@ impl PySimulation {
             path: Path::new(&format!("{name}.toml")).to_path_buf(),
         };
         Self::build(&src, &collect_overrides(overrides, kwargs)?)
+    }
+
+    /// The simulation of a `__reduce__` state: the scenario's text (the
+    /// overrides applied) and the path that names it.
+    #[staticmethod]
+    fn _from_source(text: String, path: PathBuf) -> PyResult<Self> {
+        Self::build(&Source { text, path }, &[])
+    }
+
+    /// Pickling and copying: the scenario as it was parsed (the overrides
+    /// applied); the copy is a new run, at its first frame.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, (String, PathBuf))> {
+        let me = slf.borrow();
+        let rebuild = slf.get_type().getattr("_from_source")?;
+        Ok((rebuild, (me.text.clone(), me.path.clone())))
     }
 
     /// Simulates one frame: observe, correct (9)-(11), control (14)/(15),

@@ -131,3 +131,32 @@ def test_multiprocessing():
     for (a, ea), (b, eb) in zip(here, there):
         np.testing.assert_array_equal(a, b)  # the same computation, bit for bit
         assert ea == eb
+
+
+def _run(sim):
+    return sim.run(), sim.toml
+
+
+def test_simulation_pickles_as_a_new_run():
+    sim = vs.Simulation("paper-b-fov-pose-correction", {"visibility.window_normalized": [0.15, 0.15]})
+    for _ in range(5):
+        sim.step()
+    for c in round_trips(sim):
+        assert c.frames == 0 and not c.finished and c.toml == sim.toml and c.name == sim.name
+    whole = copy.deepcopy(sim).run()
+    sims = [vs.Simulation("paper-b-fov-pose-correction", period=p) for p in (0.04, 0.02)]
+    with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
+        there = list(pool.map(_run, sims))
+    assert there[0][0] == vs.Simulation("paper-b-fov-pose-correction").run()
+    assert there[1][0]["frames"] > there[0][0]["frames"] and there[1][1] == sims[1].toml
+    assert whole == sim.run()
+
+
+def test_simulation_from_a_file_keeps_its_path(tmp_path):
+    from conftest import SCENARIOS
+
+    path = tmp_path / "mine.toml"
+    path.write_text((SCENARIOS / "free-a-reference.toml").read_text())
+    sim = vs.Simulation(path)
+    c = pickle.loads(pickle.dumps(sim))
+    assert c.name == "mine" and c.run() == sim.run()
