@@ -10,8 +10,8 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 use vs_geom::{ImagePoint, Pixel, Pose};
 use vs_predict::{
-    Correction, CorrectionReport, Estimator, EstimatorData, FallbackReason, Measurements, Motion,
-    PoseCorrectionThresholds, Scheme,
+    Correction, CorrectionReport, Estimator, EstimatorData, FallbackReason, FilterConfig,
+    Measurements, Motion, PoseCorrectionThresholds, Scheme,
 };
 
 /// The named schemes `Estimator` accepts (vs-predict's `Scheme::NAMED`): the
@@ -260,6 +260,12 @@ fn scheme_of(name: &str, iterations: Option<usize>, tolerance: Option<f64>) -> P
 ///         their stop tolerance, for the *_pose_corr schemes.
 ///     min_points, min_pivot_ratio: when the measured subset may correct the
 ///         pose (default 3 points, pivot ratio 1e-8).
+///     filter: for the default scheme "pose_pred_filter_corr" (the pose
+///         filter: every measured point updates a pose with a covariance),
+///         a dict of its parameters: pixel_sigma (normalized), velocity_sigma
+///         (m/s), angular_sigma (rad/s), period (s), prior_translation (m),
+///         prior_rotation (rad), gate, robust ("tukey", "huber", "none"),
+///         known_below, lost_after.
 #[pyclass(module = "vservo", name = "Estimator")]
 #[derive(Clone, Debug)]
 pub struct PyEstimator {
@@ -273,10 +279,11 @@ pub struct PyEstimator {
 #[pymethods]
 impl PyEstimator {
     #[new]
-    #[pyo3(signature = (o_points, scheme="pose_pred_pose_corr", c_m_o_model=None, *, iterations=None, tolerance=None, min_points=Int::new(3), min_pivot_ratio=vs_geom::FAST_PATH_MIN_PIVOT_RATIO))]
+    #[pyo3(signature = (o_points, scheme="pose_pred_filter_corr", c_m_o_model=None, *, iterations=None, tolerance=None, min_points=Int::new(3), min_pivot_ratio=vs_geom::FAST_PATH_MIN_PIVOT_RATIO, filter=None))]
     #[pyo3(
-        text_signature = "(o_points, scheme='pose_pred_pose_corr', c_m_o_model=None, *, iterations=None, tolerance=None, min_points=3, min_pivot_ratio=1e-08)"
+        text_signature = "(o_points, scheme='pose_pred_filter_corr', c_m_o_model=None, *, iterations=None, tolerance=None, min_points=3, min_pivot_ratio=1e-08, filter=None)"
     )]
+    #[allow(clippy::too_many_arguments)] // the Python constructor's keywords
     fn new(
         o_points: &Bound<'_, PyAny>,
         scheme: &str,
@@ -285,6 +292,7 @@ impl PyEstimator {
         tolerance: Option<f64>,
         min_points: Int,
         min_pivot_ratio: f64,
+        filter: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let pts = points3(o_points, "o_points")?;
         // the library bounds the iterations (MAX_CORRECTION_ITERATIONS) and
@@ -301,6 +309,10 @@ impl PyEstimator {
                 })
             })
             .py_err()?;
+        let est = match filter {
+            Some(d) => est.with_filter(filter_config(d)?).py_err()?,
+            None => est,
+        };
         let model = match c_m_o_model {
             Some(m) => pose(m, "c_m_o_model")?,
             None => {
@@ -333,6 +345,9 @@ impl PyEstimator {
         let th = me.est.thresholds();
         kw.set_item("min_points", th.min_points)?;
         kw.set_item("min_pivot_ratio", th.min_pivot_ratio)?;
+        if let Some(f) = me.est.filter() {
+            kw.set_item("filter", filter_dict(py, f.config())?)?;
+        }
         let construct = py.import("vservo._pickle")?.getattr("construct")?;
         let inner = PyTuple::new(
             py,
@@ -483,6 +498,70 @@ impl PyEstimator {
             .map(|r| PyCorrectionReport { inner: *r })
     }
 
+    /// With the filter scheme: the covariance (6, 6) of the pose error
+    /// (rho, phi), object frame (cMo_true = cMo_est exp(xi^)); else None.
+    #[getter]
+    fn covariance<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyArray2<f64>>>> {
+        let Some(f) = self.data.filter() else {
+            return Ok(None);
+        };
+        let p = f.covariance();
+        let rows: Vec<Vec<f64>> = (0..6).map(|i| (0..6).map(|j| p[(i, j)]).collect()).collect();
+        Ok(Some(PyArray2::from_vec2(py, &rows)?))
+    }
+
+    /// With the filter scheme: how many of the 6 directions of the pose the
+    /// measurements have fixed (the whitened covariance's eigenvalues below
+    /// known_below of the prior's); else None.
+    #[getter]
+    fn known_directions(&self) -> Option<usize> {
+        match (self.est.filter(), self.data.filter()) {
+            (Some(f), Some(d)) => Some(d.known_directions(f)),
+            _ => None,
+        }
+    }
+
+    /// With the filter scheme: the normalized estimation error squared of a
+    /// true pose c_m_o_true (4 x 4 or 6-vector), xi^T P^-1 xi (chi-square
+    /// with 6 dof for a consistent filter).
+    fn nees(&self, c_m_o_true: &Bound<'_, PyAny>) -> PyResult<f64> {
+        let truth = pose(c_m_o_true, "c_m_o_true")?;
+        let d = self
+            .data
+            .filter()
+            .ok_or_else(|| value_error("nees: the scheme has no filter (pose_pred_filter_corr)"))?;
+        d.nees(&truth)
+            .ok_or_else(|| value_error("nees: the covariance cannot be factored"))
+    }
+
+    /// With the filter scheme: what the last update did, a dict of
+    /// measured, accepted, gated, outliers, behind, iterations, nis and
+    /// start ("prediction", "candidate", "reinitialised"); else None.
+    #[getter]
+    fn filter_report<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let Some(d) = self.data.filter() else {
+            return Ok(None);
+        };
+        let r = d.report();
+        let out = PyDict::new(py);
+        out.set_item("measured", r.measured)?;
+        out.set_item("accepted", r.accepted)?;
+        out.set_item("gated", r.gated)?;
+        out.set_item("outliers", r.outliers)?;
+        out.set_item("behind", r.behind)?;
+        out.set_item("iterations", r.iterations)?;
+        out.set_item("nis", r.nis)?;
+        out.set_item(
+            "start",
+            match r.start {
+                vs_predict::UpdateStart::Prediction => "prediction",
+                vs_predict::UpdateStart::Candidate => "candidate",
+                vs_predict::UpdateStart::Reinitialised => "reinitialised",
+            },
+        )?;
+        Ok(Some(out))
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "Estimator(n_features={}, scheme={:?})",
@@ -501,4 +580,91 @@ impl PyEstimator {
             initial: self.initial,
         }
     }
+}
+
+/// The keys of the filter's parameters in Python (vs-predict's
+/// `FilterConfig` fields, with the pixel noise in normalized units).
+const FILTER_KEYS: [&str; 10] = [
+    "pixel_sigma",
+    "velocity_sigma",
+    "angular_sigma",
+    "period",
+    "prior_translation",
+    "prior_rotation",
+    "gate",
+    "robust",
+    "known_below",
+    "lost_after",
+];
+
+/// `FilterConfig` from a dict of [`FILTER_KEYS`] (the others at their
+/// defaults); an unknown key or a bad value is a `ValueError` naming it
+/// (the values are checked by `FilterConfig::validate` when the estimator
+/// takes them).
+fn filter_config(d: &Bound<'_, PyDict>) -> PyResult<FilterConfig> {
+    let mut c = FilterConfig::default();
+    for (k, v) in d.iter() {
+        let key: String = k
+            .extract()
+            .map_err(|_| value_error("filter: keys must be strings"))?;
+        let num = || -> PyResult<f64> {
+            v.extract::<f64>()
+                .map_err(|_| value_error(format!("filter[{key:?}]: a number is expected")))
+        };
+        match key.as_str() {
+            "pixel_sigma" => c.pixel_sigma = num()?,
+            "velocity_sigma" => c.velocity_sigma_v = num()?,
+            "angular_sigma" => c.velocity_sigma_w = num()?,
+            "period" => c.period = num()?,
+            "prior_translation" => c.prior_sigma_t = num()?,
+            "prior_rotation" => c.prior_sigma_r = num()?,
+            "gate" => c.gate = num()?,
+            "known_below" => c.known_below = num()?,
+            "lost_after" => {
+                c.lost_after = v.extract::<Int>()?.count("filter['lost_after']")?;
+            }
+            "robust" => {
+                c.robust = match v.extract::<Option<String>>()?.as_deref() {
+                    None | Some("none") => None,
+                    Some("tukey") => Some(vs_geom::MEstimator::Tukey),
+                    Some("huber") => Some(vs_geom::MEstimator::Huber),
+                    Some(other) => {
+                        return Err(value_error(format!(
+                            "filter['robust'] = {other:?}: \"tukey\", \"huber\" or \"none\""
+                        )));
+                    }
+                };
+            }
+            _ => {
+                return Err(value_error(format!(
+                    "filter: unknown key {key:?} (known: {})",
+                    FILTER_KEYS.join(", ")
+                )));
+            }
+        }
+    }
+    Ok(c)
+}
+
+/// The dict of [`filter_config`] for `c` (pickling).
+fn filter_dict<'py>(py: Python<'py>, c: &FilterConfig) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("pixel_sigma", c.pixel_sigma)?;
+    d.set_item("velocity_sigma", c.velocity_sigma_v)?;
+    d.set_item("angular_sigma", c.velocity_sigma_w)?;
+    d.set_item("period", c.period)?;
+    d.set_item("prior_translation", c.prior_sigma_t)?;
+    d.set_item("prior_rotation", c.prior_sigma_r)?;
+    d.set_item("gate", c.gate)?;
+    d.set_item(
+        "robust",
+        match c.robust {
+            None => "none",
+            Some(vs_geom::MEstimator::Tukey) => "tukey",
+            Some(vs_geom::MEstimator::Huber) => "huber",
+        },
+    )?;
+    d.set_item("known_below", c.known_below)?;
+    d.set_item("lost_after", c.lost_after)?;
+    Ok(d)
 }

@@ -64,6 +64,7 @@ _Scheme: TypeAlias = Literal[
     "pose_pred_pose_corr",
     "pose_euler_pred_image_corr",
     "pose_euler_pred_pose_corr",
+    "pose_pred_filter_corr",
 ]
 
 @final
@@ -173,13 +174,14 @@ class Estimator:
     def __new__(
         cls,
         o_points: _ArrayF64,
-        scheme: _Scheme | str = "pose_pred_pose_corr",
+        scheme: _Scheme | str = "pose_pred_filter_corr",
         c_m_o_model: _PoseLike | None = None,
         *,
         iterations: int | None = None,
         tolerance: float | None = None,
         min_points: int = 3,
         min_pivot_ratio: float = 1e-8,
+        filter: dict[str, Any] | None = None,
     ) -> Self: ...
     def reset(self, c_m_o_model: _PoseLike) -> None:
         """Starts again from the model c_m_o_model."""
@@ -211,6 +213,17 @@ class Estimator:
     def scheme(self) -> str: ...
     @property
     def last_correction(self) -> CorrectionReport | None: ...
+    @property
+    def covariance(self) -> _F64 | None:
+        """The pose filter's covariance (6, 6) of (rho, phi), object frame."""
+    @property
+    def known_directions(self) -> int | None:
+        """How many of the pose's 6 directions the filter has fixed."""
+    def nees(self, c_m_o_true: _PoseLike) -> float:
+        """xi^T P^-1 xi of a true pose: chi-square with 6 dof when consistent."""
+    @property
+    def filter_report(self) -> dict[str, Any] | None:
+        """What the filter's last update did (counts, iterations, nis, start)."""
 
 @final
 class Task:
