@@ -5,7 +5,10 @@
 //! iterations per frame (the default of `MpcConfig`), screening band in
 //! pixels or `none`, screening slots, the slacks' weight or `hard` (hard
 //! visibility rows), the effort weights (the defaults), the QP solver
-//! (`dual_active_set`, the default, or `clarabel`). Prints the SQP and QP
+//! (`dual_active_set`, the default, or `clarabel`), `cold` to start each
+//! frame's QP from no active row (the dual active set's warm start off).
+//! Prints a fingerprint of every twist's bits (to compare builds bit for
+//! bit), the SQP and QP
 //! solver iterations (interior-point iterations or active-set changes), the
 //! QP solves and the rows per frame.
 #![allow(clippy::expect_used, clippy::print_stdout)]
@@ -55,11 +58,13 @@ fn main() {
             _ => QpSolver::DualActiveSet,
         };
     }
+    let cold = std::env::args().nth(8).is_some_and(|a| a == "cold");
     let mpc = Mpc::new(config, o, cam, window, 0.04, JointLimits::default()).expect("model");
     let mut data = MpcData::new(&mpc).expect("data");
     let (mut sqp, mut ipm, mut worst) = (0usize, 0u32, 0.0f64);
     let (mut solves, mut rows) = (0u32, 0usize);
     let mut last_error = f64::NAN;
+    let mut fingerprint = 0u64;
     let start = std::time::Instant::now();
     for _ in 0..REPEAT {
         data.reset();
@@ -71,7 +76,13 @@ fn main() {
                 s_current: None,
                 joints: None,
             };
+            if cold {
+                data.forget_active_sets();
+            }
             let sol = mpc.solve(&mut data, &input).expect("solves");
+            for v in sol.c_v.to_vector6().iter() {
+                fingerprint = (fingerprint ^ v.to_bits()).wrapping_mul(0x100_0000_01b3);
+            }
             sqp += sol.sqp_iterations;
             ipm += sol.qp_iterations;
             worst = worst.max(sol.max_violation_px);
@@ -84,7 +95,7 @@ fn main() {
     let frames = (REPEAT * FRAMES) as f64;
     let per_frame = start.elapsed().as_secs_f64() / frames;
     println!(
-        "{config:?}\n{frames} frames: {:.2} QPs, {:.2} QP solves, {:.1} QP solver iterations, {:.1} rows (of {}) per frame; worst violation {worst:.3} px; final pose error {:.2e}; {:.3} ms per frame (wall clock)",
+        "{config:?}\n{frames} frames: {:.2} QPs, {:.2} QP solves, {:.1} QP solver iterations, {:.1} rows (of {}) per frame; worst violation {worst:.3} px; final pose error {:.2e}; {:.3} ms per frame (wall clock); fingerprint {fingerprint:016x}",
         sqp as f64 / frames,
         f64::from(solves) / frames,
         f64::from(ipm) / frames,

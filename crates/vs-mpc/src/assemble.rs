@@ -107,6 +107,7 @@ impl Mpc {
 
     /// Fills the rows that do not depend on the linearisation (velocity and
     /// joint rows), once per frame.
+    #[inline(never)]
     pub(crate) fn fill_linear_rows(&self, data: &mut MpcData) {
         let (nc, nq, tau) = (self.config.nc, self.joints.len(), self.tau);
         let qp = &mut data.qp;
@@ -164,6 +165,7 @@ impl Mpc {
     /// per step in every visibility row of the step
     /// (`x - sigma_k <= x_max`, ...), the rows `-sigma_k <= 0`, and the cost
     /// `rho sigma_k + beta sigma_k^2` (`P` holds `2 beta`).
+    #[inline(never)]
     pub(crate) fn fill_soft(&self, hard: &QpWorkspace, soft: &mut QpWorkspace, rho: f64) {
         let (nx, n, np) = (hard.n, self.o_points.len(), self.config.np);
         soft.p.view_mut((0, 0), (nx, nx)).copy_from(&hard.p);
@@ -184,6 +186,7 @@ impl Mpc {
 
     /// Fills `P`, `q` and the visibility rows from the prediction at
     /// `data.u` and its Jacobian.
+    #[inline(never)]
     pub(crate) fn fill_linearisation(&self, data: &mut MpcData) {
         let n = self.o_points.len();
         let nx = 6 * self.config.nc;
@@ -244,6 +247,7 @@ impl Mpc {
 
     /// The output offset `d = s - s_model(0)` (zero without current
     /// features) and the reference `r_k` over the horizon.
+    #[inline(never)]
     pub(crate) fn offset_and_reference(&self, data: &mut MpcData, input: &MpcInput<'_>) {
         let n = self.o_points.len();
         for i in 0..n {

@@ -135,6 +135,16 @@ impl MpcData {
         }
     }
 
+    /// Forgets the dual active-set solver's active sets only (the twists'
+    /// warm start is kept): the next QP starts from the unconstrained
+    /// minimiser, to measure what the active set's warm start saves.
+    pub fn forget_active_sets(&mut self) {
+        self.qp.reset();
+        if let Some(soft) = self.qp_soft.as_mut() {
+            soft.reset();
+        }
+    }
+
     /// Sets the warm start to the twist `c_v` held over the control horizon
     /// (what [`Mpc::control`] does after a fallback).
     pub fn warm_start_with(&mut self, c_v: &Twist) {

@@ -83,6 +83,7 @@ impl Mpc {
     /// the rows' own units for the linear rows) and the largest violation
     /// (pixels for the features, the rows' units otherwise) of a prediction
     /// at `u`.
+    #[inline(never)]
     fn evaluate(&self, data: &MpcData, h: &Horizon, u: &[f64]) -> Evaluation {
         let n = self.o_points.len();
         let (px, py) = (self.camera.px, self.camera.py);
@@ -213,6 +214,7 @@ impl Mpc {
     /// interior-point iterations are spent only where needed); with the dual
     /// active set and `slack_weight`, the soft QP alone (its slacks' rows are
     /// in its warm-started active set: one QP per SQP iteration).
+    #[inline(never)]
     fn solve_qp(&self, data: &mut MpcData, st: &mut SqpStats) -> Result<QpOutcome> {
         data.soft_active = false;
         let direct_soft = self.config.solver == QpSolver::DualActiveSet;
@@ -304,6 +306,7 @@ impl Mpc {
     /// merit `J + P + mu viol` (rounding slack 1e-12 relative) without
     /// raising the largest violation above the current one or
     /// [`VIOLATION_TOLERANCE`]; `None` when no fraction is accepted.
+    #[inline(never)]
     fn line_search(
         &self,
         data: &mut MpcData,

@@ -8,44 +8,66 @@
 /// into `l`. `Err(index)` at the first pivot that is not positive, not
 /// finite, or at most `n eps max_i H_ii` (a matrix singular to working
 /// precision: the rounding of the elimination is of that order).
+///
+/// Left-looking by columns: column `c` of `L` is `h[c.., c]` less
+/// `l[c.., k] l[c, k]` for `k = 0..c` in that order (the order of the
+/// textbook's dot products, so the same roundings), on contiguous columns;
+/// a term with `l[c, k] = 0` is skipped (it subtracts an exact zero), which
+/// makes a diagonal block of `H` (the soft QP's slacks) cost `O(n)` a column.
 pub(super) fn cholesky(h: &[f64], n: usize, l: &mut [f64]) -> Result<(), (usize, f64)> {
     let scale = (0..n).fold(0.0f64, |a, i| a.max(h[i * n + i].abs()));
     let floor = n as f64 * f64::EPSILON * scale;
     l.fill(0.0);
     for c in 0..n {
-        let mut d = h[c * n + c];
+        let (done, rest) = l.split_at_mut(c * n);
+        let col = &mut rest[c..n];
+        col.copy_from_slice(&h[c * n + c..c * n + n]);
         for k in 0..c {
-            d -= l[k * n + c] * l[k * n + c];
+            let lck = done[k * n + c];
+            if lck == 0.0 {
+                continue;
+            }
+            for (v, &lrk) in col.iter_mut().zip(&done[k * n + c..k * n + n]) {
+                *v -= lrk * lck;
+            }
         }
+        let d = col[0];
         if !(d.is_finite() && d > floor) {
             return Err((c, d));
         }
         let d = d.sqrt();
-        l[c * n + c] = d;
-        for r in c + 1..n {
-            let mut v = h[c * n + r];
-            for k in 0..c {
-                v -= l[k * n + r] * l[k * n + c];
-            }
-            l[c * n + r] = v / d;
+        col[0] = d;
+        for v in &mut col[1..] {
+            *v /= d;
         }
     }
     Ok(())
 }
 
 /// `J = L^{-T}` (upper triangular) from the Cholesky factor `l`: column `c`
-/// of `X = L^{-1}` by forward substitution, stored as row `c` of `J`.
-pub(super) fn inverse_transpose(l: &[f64], n: usize, j: &mut [f64]) {
+/// of `X = L^{-1}` by forward substitution, stored as row `c` of `J`. The
+/// substitution runs by columns of `L` (`acc[r] += l[r, k] x_k`, `k`
+/// ascending: the same sums in the same order as the dot products
+/// `sum_k l[r, k] x_k`), skipping `x_k = 0` (exact zeros: a block-diagonal
+/// `L` gives a block-diagonal `J` at no cost).
+pub(super) fn inverse_transpose(l: &[f64], n: usize, j: &mut [f64], acc: &mut [f64]) {
     j.fill(0.0);
     for c in 0..n {
-        // X[r, c] for r >= c; J[c, r] = X[r, c], at r * n + c
-        j[c * n + c] = 1.0 / l[c * n + c];
-        for r in c + 1..n {
-            let mut v = 0.0;
-            for k in c..r {
-                v += l[k * n + r] * j[k * n + c];
+        acc[c..n].fill(0.0);
+        for k in c..n {
+            // X[k, c]; J[c, k] = X[k, c], at k * n + c
+            let x = if k == c {
+                1.0 / l[c * n + c]
+            } else {
+                -acc[k] / l[k * n + k]
+            };
+            j[k * n + c] = x;
+            if x == 0.0 {
+                continue;
             }
-            j[r * n + c] = -v / l[r * n + r];
+            for (a, &lrk) in acc[k + 1..n].iter_mut().zip(&l[k * n + k + 1..k * n + n]) {
+                *a += lrk * x;
+            }
         }
     }
 }

@@ -147,6 +147,11 @@ pub struct DualActiveSet {
     /// `|a_i|_1` and `|a_i|_2` of each row.
     norm1: Vec<f64>,
     norm2: Vec<f64>,
+    /// The column of a row's single non-zero entry (a bound on one
+    /// variable, whose normal is `-a_ic e_c`), [`NOT_A_BOUND`] otherwise.
+    bound: Vec<usize>,
+    /// The non-zeros of each row (scratch of `row_norms`).
+    count: Vec<u32>,
     /// The active set of the last optimal solve, the next warm start.
     warm: Vec<usize>,
     n_warm: usize,
@@ -187,6 +192,8 @@ impl DualActiveSet {
             slack: vec![0.0; m],
             norm1: vec![0.0; m],
             norm2: vec![0.0; m],
+            bound: vec![NOT_A_BOUND; m],
+            count: vec![0; m],
             warm: vec![0; n],
             n_warm: 0,
             multipliers: vec![0.0; m],
@@ -246,7 +253,7 @@ impl DualActiveSet {
         let n = self.n;
         factor::cholesky(h.as_slice(), n, &mut self.l)
             .map_err(|(index, value)| MpcError::NotPositiveDefinite { index, value })?;
-        factor::inverse_transpose(&self.l, n, &mut self.j);
+        factor::inverse_transpose(&self.l, n, &mut self.j, &mut self.z);
         // x0 = -J J^T f
         for c in 0..n {
             self.d[c] = dot(&self.j[c * n..(c + 1) * n], f);
@@ -256,18 +263,7 @@ impl DualActiveSet {
             axpy(-self.d[c], &self.j[c * n..(c + 1) * n], &mut self.x0);
         }
         self.x.copy_from_slice(&self.x0);
-        // column by column (A is column-major)
-        self.norm1.fill(0.0);
-        self.norm2.fill(0.0);
-        for col in a.as_slice().chunks_exact(self.m.max(1)) {
-            for ((s1, s2), &v) in self.norm1.iter_mut().zip(self.norm2.iter_mut()).zip(col) {
-                *s1 += v.abs();
-                *s2 += v * v;
-            }
-        }
-        for s2 in &mut self.norm2 {
-            *s2 = s2.sqrt();
-        }
+        self.row_norms(a);
         self.q = 0;
         self.is_active.fill(false);
         self.iterations = 0;
@@ -285,6 +281,36 @@ impl DualActiveSet {
             self.n_warm = self.q;
         }
         Ok(verdict)
+    }
+
+    #[inline(never)]
+    /// The rows' norms and which rows are bounds, column by column (`A` is
+    /// column-major): `bound` counts a row's non-zeros in `count`, keeping
+    /// the column of the last one.
+    fn row_norms(&mut self, a: &DMatrix<f64>) {
+        self.norm1.fill(0.0);
+        self.norm2.fill(0.0);
+        self.count.fill(0);
+        for (c, col) in a.as_slice().chunks_exact(self.m.max(1)).enumerate() {
+            let rows = self.norm1.iter_mut().zip(self.norm2.iter_mut());
+            let marks = self.count.iter_mut().zip(self.bound.iter_mut());
+            for (((s1, s2), (count, bound)), &v) in rows.zip(marks).zip(col) {
+                *s1 += v.abs();
+                *s2 += v * v;
+                let nz = v != 0.0;
+                *count += u32::from(nz);
+                *bound = if nz { c } else { *bound };
+            }
+        }
+        for s2 in &mut self.norm2 {
+            *s2 = s2.sqrt();
+        }
+        // a zero row is no bound (it stays a general row)
+        for (b, &count) in self.bound.iter_mut().zip(&self.count) {
+            if count != 1 {
+                *b = NOT_A_BOUND;
+            }
+        }
     }
 
     fn check(&self, h: &DMatrix<f64>, f: &[f64], a: &DMatrix<f64>, b: &[f64]) -> Result<()> {
@@ -317,20 +343,36 @@ impl DualActiveSet {
             ("QP rows A", a.as_slice()),
             ("QP bounds b", b),
         ] {
-            crate::error::check_finite(what, values)?;
+            // v * 0 is NaN exactly for a non-finite v: one pass without
+            // branches, the position looked up only on failure
+            if values.iter().fold(0.0, |acc, &v| acc + v * 0.0) != 0.0 {
+                crate::error::check_finite(what, values)?;
+            }
         }
         Ok(())
     }
 
     /// `n_p = -a_p` into `normal`, `d = J^T n_p`; returns `|d_2|^2` and
     /// whether `n_p` depends on the active normals.
+    ///
+    /// For a bound (one non-zero `a_pk`), `d_c = -a_pk J[k, c]`: the dot
+    /// product's other terms are exact zeros, so this is the same value at
+    /// `O(n)` instead of `O(n^2)`.
     fn direction_data(&mut self, a: &DMatrix<f64>, p: usize) -> (f64, bool) {
         let n = self.n;
-        for c in 0..n {
-            self.normal[c] = -a[(p, c)];
-        }
-        for c in 0..n {
-            self.d[c] = dot(&self.j[c * n..(c + 1) * n], &self.normal);
+        let k = self.bound[p];
+        if k == NOT_A_BOUND {
+            for c in 0..n {
+                self.normal[c] = -a[(p, c)];
+            }
+            for c in 0..n {
+                self.d[c] = dot(&self.j[c * n..(c + 1) * n], &self.normal);
+            }
+        } else {
+            let v = -a[(p, k)];
+            for c in 0..n {
+                self.d[c] = self.j[c * n + k] * v;
+            }
         }
         let all: f64 = self.d.iter().map(|v| v * v).sum();
         let d2: f64 = self.d[self.q..].iter().map(|v| v * v).sum();
@@ -360,6 +402,7 @@ impl DualActiveSet {
 
     /// The warm start (module docs): the previous active rows re-added, the
     /// equality-constrained QP's `x` and `u`, negative multipliers dropped.
+    #[inline(never)]
     fn warm_start(&mut self, a: &DMatrix<f64>, b: &[f64]) {
         for w in 0..self.n_warm {
             let p = self.warm[w];
@@ -392,6 +435,7 @@ impl DualActiveSet {
 
     /// `x` and `u` of the QP with the active rows as equalities:
     /// `w = R^{-T} (A_W x_0 - b_W)`, `x = x_0 + J_1 w`, `u = R^{-1} w`.
+    #[inline(never)]
     fn equality_solution(&mut self, a: &DMatrix<f64>, b: &[f64]) {
         let (n, q) = (self.n, self.q);
         for (i, &row) in self.active[..q].iter().enumerate() {
@@ -410,6 +454,7 @@ impl DualActiveSet {
     }
 
     /// The most violated row (violation over its norm), if any.
+    #[inline(never)]
     fn most_violated(&mut self, a: &DMatrix<f64>, b: &[f64]) -> Option<usize> {
         let n = self.n;
         self.slack.copy_from_slice(b);
@@ -437,6 +482,7 @@ impl DualActiveSet {
     }
 
     /// The main loop (module docs), from the dual-feasible `x`, `u`.
+    #[inline(never)]
     fn iterate(&mut self, a: &DMatrix<f64>, b: &[f64]) -> DualVerdict {
         let n = self.n;
         loop {
@@ -513,6 +559,9 @@ impl DualActiveSet {
         }
     }
 }
+
+/// The marker of a row that is not a bound in `DualActiveSet::bound`.
+const NOT_A_BOUND: usize = usize::MAX;
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
