@@ -221,7 +221,15 @@ impl Mpc {
                 }
             }
         }
-        data.qp.p.gemm_tr(2.0, &data.g_w, &data.g_w, 0.0);
+        // P = 2 G_w^T G_w, symmetric: the upper triangle's dot products
+        // (those of nalgebra's `gemm_tr`, the same sums), mirrored
+        for c in 0..nx {
+            for r in 0..=c {
+                let v = 2.0 * data.g_w.column(r).dot(&data.g_w.column(c));
+                data.qp.p[(r, c)] = v;
+                data.qp.p[(c, r)] = v;
+            }
+        }
         for c in 0..nx {
             let r = if c % 6 < 3 {
                 self.config.effort_v

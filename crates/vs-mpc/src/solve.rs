@@ -278,7 +278,10 @@ impl Mpc {
                 .iter()
                 .fold(0.0f64, |a, &b| a.max(b));
             mu = mu.max(2.0 * z_max + 1e-6);
-            let Some((alpha, t)) = self.line_search(data, input, &current, mu) else {
+            // the trial's Jacobian is needed only by a next SQP iteration
+            // (the next frame predicts afresh)
+            let jacobian = it + 1 < self.config.sqp_iterations;
+            let Some((alpha, t)) = self.line_search(data, input, &current, mu, jacobian) else {
                 break;
             };
             let scale = self.camera.px.max(self.camera.py);
@@ -305,7 +308,8 @@ impl Mpc {
     /// `data.horizon_try`): the first fraction whose trial decreases the
     /// merit `J + P + mu viol` (rounding slack 1e-12 relative) without
     /// raising the largest violation above the current one or
-    /// [`VIOLATION_TOLERANCE`]; `None` when no fraction is accepted.
+    /// [`VIOLATION_TOLERANCE`]; `None` when no fraction is accepted. The
+    /// trial's Jacobian is computed only with `jacobian`.
     #[inline(never)]
     fn line_search(
         &self,
@@ -313,6 +317,7 @@ impl Mpc {
         input: &MpcInput<'_>,
         current: &Evaluation,
         mu: f64,
+        jacobian: bool,
     ) -> Option<(f64, Evaluation)> {
         let merit = current.cost + current.penalty + mu * current.viol;
         let worst_allowed = current.worst.max(VIOLATION_TOLERANCE);
@@ -323,7 +328,13 @@ impl Mpc {
             }
             if data
                 .horizon_try
-                .predict(&input.c_m_o, &self.o_points, &data.u_try, self.tau, true)
+                .predict(
+                    &input.c_m_o,
+                    &self.o_points,
+                    &data.u_try,
+                    self.tau,
+                    jacobian,
+                )
                 .is_err()
             {
                 continue;

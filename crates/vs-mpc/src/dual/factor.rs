@@ -95,6 +95,19 @@ pub(super) fn rotate_columns(j: &mut [f64], n: usize, c0: usize, c: f64, s: f64)
     }
 }
 
+/// Columns `c0` and `c0 + 1` of `J` exchanged with signs: the rotation
+/// `(0, s)`, `s = +-1`.
+fn swap_columns(j: &mut [f64], n: usize, c0: usize, s: f64) {
+    let (left, right) = j.split_at_mut((c0 + 1) * n);
+    let a = &mut left[c0 * n..];
+    let b = &mut right[..n];
+    for (x, y) in a.iter_mut().zip(b.iter_mut()) {
+        let (xv, yv) = (*x, *y);
+        *x = s * yv;
+        *y = -s * xv;
+    }
+}
+
 /// Adds the normal `v` whose `d = J^T v` is given to the factorisation of
 /// `q` active rows: rotations zero `d[q+1..n]` from the bottom (columns of
 /// `J` from `q` on, so `J_1` and `R` are unchanged), then `d[0..=q]` is the
@@ -102,6 +115,15 @@ pub(super) fn rotate_columns(j: &mut [f64], n: usize, c0: usize, c: f64, s: f64)
 pub(super) fn add_column(j: &mut [f64], r: &mut [f64], d: &mut [f64], n: usize, q: usize) {
     for i in (q + 1..n).rev() {
         if d[i] == 0.0 {
+            continue;
+        }
+        if d[i - 1] == 0.0 {
+            // givens(0, b) = (0, sign b, |b|): the rotation is the exchange
+            // x' = s y, y' = -s x, the same values without the products
+            let s = d[i].signum();
+            d[i - 1] = d[i].abs();
+            d[i] = 0.0;
+            swap_columns(j, n, i - 1, s);
             continue;
         }
         let (c, s, h) = givens(d[i - 1], d[i]);

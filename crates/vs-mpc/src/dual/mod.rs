@@ -150,8 +150,16 @@ pub struct DualActiveSet {
     /// The column of a row's single non-zero entry (a bound on one
     /// variable, whose normal is `-a_ic e_c`), [`NOT_A_BOUND`] otherwise.
     bound: Vec<usize>,
-    /// The non-zeros of each row (scratch of `row_norms`).
+    /// The non-zeros of each row and the sum of their columns (scratch of
+    /// `row_norms`).
     count: Vec<u32>,
+    column_sum: Vec<u32>,
+    /// The bounds' rows, `n_bounds` of them.
+    bound_rows: Vec<usize>,
+    n_bounds: usize,
+    /// For each column, the rows `lo..hi` outside of which every general
+    /// (not bound) row has a zero entry.
+    span: Vec<(usize, usize)>,
     /// The active set of the last optimal solve, the next warm start.
     warm: Vec<usize>,
     n_warm: usize,
@@ -194,6 +202,10 @@ impl DualActiveSet {
             norm2: vec![0.0; m],
             bound: vec![NOT_A_BOUND; m],
             count: vec![0; m],
+            column_sum: vec![0; m],
+            bound_rows: vec![0; m],
+            n_bounds: 0,
+            span: vec![(0, 0); n],
             warm: vec![0; n],
             n_warm: 0,
             multipliers: vec![0.0; m],
@@ -284,32 +296,85 @@ impl DualActiveSet {
     }
 
     #[inline(never)]
-    /// The rows' norms and which rows are bounds, column by column (`A` is
-    /// column-major): `bound` counts a row's non-zeros in `count`, keeping
-    /// the column of the last one.
+    /// `|a_i|_1` and `|a_i|_2`, computed at the first need in a solve (only
+    /// rows with a negative slack need them).
+    fn row_norm(&mut self, a: &DMatrix<f64>, i: usize) -> (f64, f64) {
+        if self.norm1[i].is_nan() {
+            let (mut s1, mut s2) = (0.0, 0.0);
+            for c in 0..self.n {
+                let v = a[(i, c)];
+                s1 += v.abs();
+                s2 += v * v;
+            }
+            self.norm1[i] = s1;
+            self.norm2[i] = s2.sqrt();
+        }
+        (self.norm1[i], self.norm2[i])
+    }
+
+    /// The rows' norms (marked unknown) and which rows are bounds, column by column (`A` is
+    /// column-major).
     fn row_norms(&mut self, a: &DMatrix<f64>) {
-        self.norm1.fill(0.0);
-        self.norm2.fill(0.0);
+        // NaN: not computed yet in this solve (`row_norm`)
+        self.norm1.fill(f64::NAN);
         self.count.fill(0);
+        self.column_sum.fill(0);
         for (c, col) in a.as_slice().chunks_exact(self.m.max(1)).enumerate() {
-            let rows = self.norm1.iter_mut().zip(self.norm2.iter_mut());
-            let marks = self.count.iter_mut().zip(self.bound.iter_mut());
-            for (((s1, s2), (count, bound)), &v) in rows.zip(marks).zip(col) {
-                *s1 += v.abs();
-                *s2 += v * v;
-                let nz = v != 0.0;
-                *count += u32::from(nz);
-                *bound = if nz { c } else { *bound };
+            let c = c as u32;
+            let marks = self.count.iter_mut().zip(self.column_sum.iter_mut());
+            for ((count, sum), &v) in marks.zip(col) {
+                let nz = u32::from(v != 0.0);
+                *count += nz;
+                *sum = sum.wrapping_add(nz * c);
             }
         }
-        for s2 in &mut self.norm2 {
-            *s2 = s2.sqrt();
-        }
-        // a zero row is no bound (it stays a general row)
-        for (b, &count) in self.bound.iter_mut().zip(&self.count) {
-            if count != 1 {
-                *b = NOT_A_BOUND;
+        // a row with one non-zero: the sum of its non-zeros' columns is that
+        // column; a zero row is no bound (it stays a general row)
+        self.n_bounds = 0;
+        for (i, (b, (&count, &sum))) in self
+            .bound
+            .iter_mut()
+            .zip(self.count.iter().zip(&self.column_sum))
+            .enumerate()
+        {
+            *b = if count == 1 {
+                sum as usize
+            } else {
+                NOT_A_BOUND
+            };
+            if count == 1 {
+                self.bound_rows[self.n_bounds] = i;
+                self.n_bounds += 1;
             }
+        }
+        // each column's span of general rows with a non-zero entry
+        let bound = &self.bound;
+        for (c, col) in a.as_slice().chunks_exact(self.m.max(1)).enumerate() {
+            // the first general row with a non-zero, if any
+            let mut from = 0;
+            let mut first = None;
+            while let Some(k) = col[from..].iter().position(|&v| v != 0.0) {
+                if bound[from + k] == NOT_A_BOUND {
+                    first = Some(from + k);
+                    break;
+                }
+                from += k + 1;
+            }
+            let Some(lo) = first else {
+                self.span[c] = (0, 0);
+                continue;
+            };
+            // the last one (at least `lo`)
+            let mut to = self.m;
+            let mut hi = lo + 1;
+            while let Some(k) = col[lo..to].iter().rposition(|&v| v != 0.0) {
+                if bound[lo + k] == NOT_A_BOUND {
+                    hi = lo + k + 1;
+                    break;
+                }
+                to = lo + k;
+            }
+            self.span[c] = (lo, hi);
         }
     }
 
@@ -454,14 +519,25 @@ impl DualActiveSet {
     }
 
     /// The most violated row (violation over its norm), if any.
+    ///
+    /// `b - A x` by columns of `A`, each over its span of general rows
+    /// (outside it the general rows' terms are exact zeros), then each
+    /// bound's row set to `b_i - a_ik x_k` (its other terms are exact zeros):
+    /// the values of the dense product, in fewer operations (the soft QP's
+    /// slack columns have a non-zero in one step's rows only).
     #[inline(never)]
     fn most_violated(&mut self, a: &DMatrix<f64>, b: &[f64]) -> Option<usize> {
         let n = self.n;
         self.slack.copy_from_slice(b);
-        for (col, &xc) in a.as_slice().chunks_exact(self.m.max(1)).zip(&self.x[..n]) {
-            for (s, &v) in self.slack.iter_mut().zip(col) {
+        let cols = a.as_slice().chunks_exact(self.m.max(1));
+        for ((col, &xc), &(lo, hi)) in cols.zip(&self.x[..n]).zip(&self.span) {
+            for (s, &v) in self.slack[lo..hi].iter_mut().zip(&col[lo..hi]) {
                 *s -= v * xc;
             }
+        }
+        for &i in &self.bound_rows[..self.n_bounds] {
+            let k = self.bound[i];
+            self.slack[i] = b[i] - a[(i, k)] * self.x[k];
         }
         let x_inf = self.x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let tol = self.settings.feasibility_tolerance;
@@ -469,10 +545,15 @@ impl DualActiveSet {
         let mut worst = 0.0;
         for i in 0..self.m {
             let s = self.slack[i];
-            if self.is_active[i] || -s <= tol * (1.0 + b[i].abs() + self.norm1[i] * x_inf) {
+            // -s <= 0 passes the test whatever the norm
+            if self.is_active[i] || s >= 0.0 {
                 continue;
             }
-            let v = -s / self.norm2[i];
+            let (norm1, norm2) = self.row_norm(a, i);
+            if -s <= tol * (1.0 + b[i].abs() + norm1 * x_inf) {
+                continue;
+            }
+            let v = -s / norm2;
             if v > worst {
                 worst = v;
                 best = Some(i);
