@@ -12,6 +12,12 @@
 //! expensive part: features near the border, velocity bounds active), restarted
 //! from rest at each cycle. The states are computed outside the timed
 //! closure.
+//!
+//! `mpc/closed_loop/<solver>`: a whole closed loop of `LOOP_FRAMES` frames
+//! from the paper's x(t0) on B (the bundled mpc scenarios' target, window and
+//! defaults; the camera moved by the applied twist, the pose model exact),
+//! from rest: the transient and the converged tail, prediction, assembly,
+//! QP and line search included. Filter with `-- closed_loop`.
 #![allow(clippy::expect_used)]
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
@@ -22,6 +28,52 @@ use vs_mpc::{JointLimits, Mpc, MpcConfig, MpcData, MpcInput, QpSolver};
 use vs_testkit::fixtures::{self, PaperB};
 
 const FRAMES: usize = 40;
+/// Frames of one closed loop: the servo converges in about 42 frames, the
+/// rest is the tail a scenario also runs.
+const LOOP_FRAMES: usize = 300;
+
+/// The closed loop of the module docs under `solver`, `LOOP_FRAMES` frames.
+fn closed_loop(c: &mut Criterion) {
+    let PaperB {
+        o_points: o,
+        camera: cam,
+        window,
+        s_star,
+        c_m_o_start: x0,
+    } = fixtures::paper_b();
+    let mut group = c.benchmark_group("mpc");
+    group.sample_size(10);
+    for (name, solver) in [
+        ("dual", QpSolver::DualActiveSet),
+        ("clarabel", QpSolver::Clarabel),
+    ] {
+        let config = MpcConfig {
+            solver,
+            ..Default::default()
+        };
+        let mpc =
+            Mpc::new(config, o.clone(), cam, window, 0.04, JointLimits::default()).expect("model");
+        let mut data = MpcData::new(&mpc).expect("data");
+        group.bench_function(BenchmarkId::new("closed_loop", name), |b| {
+            b.iter(|| {
+                data.reset();
+                let mut c_m_o = x0;
+                for _ in 0..LOOP_FRAMES {
+                    let input = MpcInput {
+                        c_m_o,
+                        s_star: &s_star,
+                        s_current: None,
+                        joints: None,
+                    };
+                    let sol = mpc.solve(&mut data, black_box(&input)).expect("solves");
+                    c_m_o = sol.c_v.exp(0.04).inverse() * c_m_o;
+                }
+                black_box(c_m_o)
+            })
+        });
+    }
+    group.finish();
+}
 
 fn bench(c: &mut Criterion) {
     let PaperB {
@@ -104,5 +156,5 @@ fn bench(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench);
+criterion_group!(benches, bench, closed_loop);
 criterion_main!(benches);
