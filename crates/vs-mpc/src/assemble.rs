@@ -222,10 +222,16 @@ impl Mpc {
             }
         }
         // P = 2 G_w^T G_w, symmetric: the upper triangle's dot products
-        // (those of nalgebra's `gemm_tr`, the same sums), mirrored
+        // (those of nalgebra's `gemm_tr`, in its order), mirrored
+        let rows = data.g_w.nrows();
+        let g_w = data.g_w.as_slice();
         for c in 0..nx {
             for r in 0..=c {
-                let v = 2.0 * data.g_w.column(r).dot(&data.g_w.column(c));
+                let v = 2.0
+                    * dot8(
+                        &g_w[r * rows..(r + 1) * rows],
+                        &g_w[c * rows..(c + 1) * rows],
+                    );
                 data.qp.p[(r, c)] = v;
                 data.qp.p[(c, r)] = v;
             }
@@ -238,8 +244,10 @@ impl Mpc {
             };
             data.qp.p[(c, c)] += 2.0 * r;
         }
-        data.q_vec.gemv_tr(2.0, &data.g_w, &data.e_w, 0.0);
-        data.qp.q.copy_from_slice(data.q_vec.as_slice());
+        // q = 2 G_w^T e_w (nalgebra's `gemv_tr`, in its order)
+        for (c, q) in data.qp.q.iter_mut().enumerate().take(nx) {
+            *q = 2.0 * dot8(&g_w[c * rows..(c + 1) * rows], data.e_w.as_slice());
+        }
     }
 
     pub(crate) fn clip_to_bounds(&self, u: &mut [f64]) {
@@ -284,4 +292,29 @@ impl Mpc {
             }
         }
     }
+}
+
+/// `x . y` summed as nalgebra's `dot` on dynamic vectors sums it (eight
+/// accumulators over blocks of eight, combined as `(a0 + a4) + (a1 + a5) +
+/// ...`, then the remainder in order), so that the results are those of
+/// its `gemm_tr` and `gemv_tr` to the bit, on contiguous slices the compiler
+/// can vectorise.
+fn dot8(x: &[f64], y: &[f64]) -> f64 {
+    let mut acc = [0.0; 8];
+    let (xc, yc) = (x.chunks_exact(8), y.chunks_exact(8));
+    let (xr, yr) = (xc.remainder(), yc.remainder());
+    for (a, b) in xc.zip(yc) {
+        for l in 0..8 {
+            acc[l] += a[l] * b[l];
+        }
+    }
+    let mut res = 0.0;
+    res += acc[0] + acc[4];
+    res += acc[1] + acc[5];
+    res += acc[2] + acc[6];
+    res += acc[3] + acc[7];
+    for (a, b) in xr.iter().zip(yr) {
+        res += a * b;
+    }
+    res
 }

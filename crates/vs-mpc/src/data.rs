@@ -37,7 +37,6 @@ pub struct MpcData {
     /// The weighted residuals and Jacobian of the cost.
     pub(crate) e_w: nalgebra::DVector<f64>,
     pub(crate) g_w: DMatrix<f64>,
-    pub(crate) q_vec: nalgebra::DVector<f64>,
     /// The QP with hard visibility rows (its data only, with the dual
     /// active set and `slack_weight`).
     pub(crate) qp: QpWorkspace,
@@ -106,7 +105,6 @@ impl MpcData {
             reference: vec![0.0; 2 * n * np],
             e_w: nalgebra::DVector::zeros(2 * n * np),
             g_w: DMatrix::zeros(2 * n * np, nx),
-            q_vec: nalgebra::DVector::zeros(nx),
             qp,
             qp_soft,
             soft_active: false,
