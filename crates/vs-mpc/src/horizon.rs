@@ -26,7 +26,6 @@ use crate::error::{MpcError, Result};
 use crate::se3_jacobian::right_jacobian;
 use nalgebra::{DMatrix, Matrix6, Point3, Vector6};
 use vs_geom::{ImagePoint, MIN_DEPTH, Pose, Twist, VelocityTwistMatrix, point_interaction};
-use vs_predict::{Motion, PoseIntegrator, integrate_pose};
 
 /// The predicted trajectory and its Jacobian, sized once for `(np, nc, n)`.
 #[derive(Clone, Debug)]
@@ -47,6 +46,10 @@ pub(crate) struct Horizon {
     pub g: DMatrix<f64>,
     b: Vec<Matrix6<f64>>,
     jr: Vec<Matrix6<f64>>,
+    /// `exp(-tau U_j^)`, the displacement of a step applying `U_j`, and its
+    /// velocity twist matrix: made once per twist, not once per step.
+    step: Vec<Pose>,
+    step_v: Vec<Matrix6<f64>>,
 }
 
 /// The twist applied at horizon step `k`.
@@ -75,6 +78,8 @@ impl Horizon {
             g: DMatrix::zeros(2 * n * np, 6 * nc),
             b: vec![Matrix6::zeros(); nc],
             jr: vec![Matrix6::zeros(); nc],
+            step: vec![Pose::identity(); nc],
+            step_v: vec![Matrix6::zeros(); nc],
         }
     }
 
@@ -110,28 +115,25 @@ impl Horizon {
     ) -> Result<()> {
         self.c_m_o[0] = *c_m_o0;
         self.project(0, o_points)?;
-        if jacobian {
-            for j in 0..self.nc {
+        for j in 0..self.nc {
+            // vs-predict's exact motion (8) of a held twist, `Motion::move_target`
+            self.step[j] = twist_of(u, j).exp(-tau);
+            if jacobian {
                 self.b[j] = Matrix6::zeros();
                 let xi: Vector6<f64> = twist_of(u, j).to_vector6() * tau;
                 self.jr[j] = right_jacobian(&xi) * tau;
+                self.step_v[j] = VelocityTwistMatrix::from_pose(&self.step[j]).to_matrix();
             }
         }
         for k in 0..self.np {
             let j = twist_index(k, self.nc);
-            let u_j = twist_of(u, j);
-            let motion = Motion::Twist { c_v: u_j, tau };
-            self.c_m_o[k + 1] = integrate_pose(&self.c_m_o[k], &motion, PoseIntegrator::Exact)
-                .map_err(|source| MpcError::Prediction {
-                    step: k + 1,
-                    source,
-                })?;
+            self.c_m_o[k + 1] = self.step[j] * self.c_m_o[k];
             self.project(k + 1, o_points)?;
             if !jacobian {
                 continue;
             }
             // c_{k+1} V c_k carries the accumulated twists into frame k+1
-            let v = VelocityTwistMatrix::from_pose(&u_j.exp(-tau)).to_matrix();
+            let v = self.step_v[j];
             let active = twist_index(k, self.nc);
             for m in 0..=active {
                 self.b[m] = v * self.b[m];
@@ -199,6 +201,20 @@ mod tests {
         assert!(dt < 1e-14 && dr < 1e-14, "{dt} {dr}");
         let p = truth.transform_point(&o[2]);
         assert!((h.point(5, 2).x - p.x / p.z).abs() < 1e-14);
+        // each step is vs-predict's exact integration of the pose model (8),
+        // bit for bit
+        use vs_predict::{Motion, PoseIntegrator, integrate_pose};
+        for k in 0..5 {
+            let c_v = twist_of(&u, twist_index(k, 2));
+            let motion = Motion::Twist { c_v, tau: 0.04 };
+            let next = integrate_pose(&h.c_m_o[k], &motion, PoseIntegrator::Exact).expect("exact");
+            let same = next
+                .to_vector6()
+                .iter()
+                .zip(h.c_m_o[k + 1].to_vector6().iter())
+                .all(|(a, b)| a.to_bits() == b.to_bits());
+            assert!(same, "step {k}");
+        }
     }
 
     proptest! {
