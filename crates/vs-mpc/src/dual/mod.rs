@@ -152,8 +152,8 @@ pub struct DualActiveSet {
     bound: Vec<usize>,
     /// The non-zeros of each row and the sum of their columns (scratch of
     /// `row_norms`).
-    count: Vec<u32>,
-    column_sum: Vec<u32>,
+    count: Vec<u64>,
+    column_sum: Vec<u64>,
     /// The bounds' rows, `n_bounds` of them.
     bound_rows: Vec<usize>,
     n_bounds: usize,
@@ -262,6 +262,7 @@ impl DualActiveSet {
         warm: bool,
     ) -> Result<DualVerdict> {
         self.check(h, f, a, b)?;
+        self.scan_rows(a)?;
         let n = self.n;
         factor::cholesky(h.as_slice(), n, &mut self.l)
             .map_err(|(index, value)| MpcError::NotPositiveDefinite { index, value })?;
@@ -275,7 +276,6 @@ impl DualActiveSet {
             axpy(-self.d[c], &self.j[c * n..(c + 1) * n], &mut self.x0);
         }
         self.x.copy_from_slice(&self.x0);
-        self.row_norms(a);
         self.q = 0;
         self.is_active.fill(false);
         self.iterations = 0;
@@ -312,21 +312,31 @@ impl DualActiveSet {
         (self.norm1[i], self.norm2[i])
     }
 
-    /// The rows' norms (marked unknown) and which rows are bounds, column by column (`A` is
-    /// column-major).
-    fn row_norms(&mut self, a: &DMatrix<f64>) {
+    /// One pass over `A` by columns (it is column-major): its entries
+    /// checked finite (`v * 0` is NaN exactly for a non-finite `v`, summed
+    /// per row), which rows are bounds (a count of non-zeros and the sum of
+    /// their columns per row), each column's span of general rows; the row
+    /// norms are marked unknown (`row_norm`).
+    fn scan_rows(&mut self, a: &DMatrix<f64>) -> Result<()> {
         // NaN: not computed yet in this solve (`row_norm`)
         self.norm1.fill(f64::NAN);
         self.count.fill(0);
         self.column_sum.fill(0);
+        // the scratch of the finiteness test: norm2, written by row_norm
+        // only after this pass
+        self.norm2.fill(0.0);
         for (c, col) in a.as_slice().chunks_exact(self.m.max(1)).enumerate() {
-            let c = c as u32;
+            let c = c as u64;
             let marks = self.count.iter_mut().zip(self.column_sum.iter_mut());
-            for ((count, sum), &v) in marks.zip(col) {
-                let nz = u32::from(v != 0.0);
+            for (((count, sum), fin), &v) in marks.zip(self.norm2.iter_mut()).zip(col) {
+                let nz = u64::from(v != 0.0);
                 *count += nz;
                 *sum = sum.wrapping_add(nz * c);
+                *fin += v * 0.0;
             }
+        }
+        if self.norm2.iter().any(|v| v.is_nan()) {
+            crate::error::check_finite("QP rows A", a.as_slice())?;
         }
         // a row with one non-zero: the sum of its non-zeros' columns is that
         // column; a zero row is no bound (it stays a general row)
@@ -376,6 +386,7 @@ impl DualActiveSet {
             }
             self.span[c] = (lo, hi);
         }
+        Ok(())
     }
 
     fn check(&self, h: &DMatrix<f64>, f: &[f64], a: &DMatrix<f64>, b: &[f64]) -> Result<()> {
@@ -405,7 +416,6 @@ impl DualActiveSet {
         for (what, values) in [
             ("QP matrix H", h.as_slice()),
             ("QP vector f", f),
-            ("QP rows A", a.as_slice()),
             ("QP bounds b", b),
         ] {
             // v * 0 is NaN exactly for a non-finite v: one pass without
