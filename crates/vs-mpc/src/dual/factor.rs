@@ -4,57 +4,87 @@
 //! (Goldfarb and Idnani 1983, section 4). Matrices are dense, column-major,
 //! `n x n` in slices: entry `(r, c)` at `c * n + r`.
 
+/// The size `d` of the leading block of `H` past which `H` is diagonal:
+/// every column `c >= d` has no non-zero off its diagonal in the lower
+/// triangle that [`cholesky`] reads (column `c` below the diagonal, row `c`
+/// left of it). The soft QP's slacks are such a block (`H = diag(P, 2 beta
+/// I)`).
+fn dense_size(h: &[f64], n: usize) -> usize {
+    for c in (0..n).rev() {
+        let below = h[c * n + c + 1..(c + 1) * n].iter().any(|&v| v != 0.0);
+        let left = (0..c).any(|k| h[k * n + c] != 0.0);
+        if below || left {
+            return c + 1;
+        }
+    }
+    0
+}
+
 /// The Cholesky factor `L` of `H` (`H = L L^T`, lower triangular), written
-/// into `l`. `Err(index)` at the first pivot that is not positive, not
-/// finite, or at most `n eps max_i H_ii` (a matrix singular to working
-/// precision: the rounding of the elimination is of that order).
+/// into `l`; returns the size of its dense leading block ([`dense_size`]).
+/// `Err(index)` at the first pivot that is not positive, not finite, or at
+/// most `n eps max_i H_ii` (a matrix singular to working precision: the
+/// rounding of the elimination is of that order).
 ///
 /// Left-looking by columns: column `c` of `L` is `h[c.., c]` less
 /// `l[c.., k] l[c, k]` for `k = 0..c` in that order (the order of the
 /// textbook's dot products, so the same roundings), on contiguous columns;
-/// a term with `l[c, k] = 0` is skipped (it subtracts an exact zero), which
-/// makes a diagonal block of `H` (the soft QP's slacks) cost `O(n)` a column.
-pub(super) fn cholesky(h: &[f64], n: usize, l: &mut [f64]) -> Result<(), (usize, f64)> {
+/// a term with `l[c, k] = 0` is skipped (it subtracts an exact zero). Past
+/// the dense block `L` is `sqrt(H_cc)` on the diagonal and zero elsewhere,
+/// which is what the elimination gives there (its terms are exact zeros).
+pub(super) fn cholesky(h: &[f64], n: usize, l: &mut [f64]) -> Result<usize, (usize, f64)> {
     let scale = (0..n).fold(0.0f64, |a, i| a.max(h[i * n + i].abs()));
     let floor = n as f64 * f64::EPSILON * scale;
+    let nd = dense_size(h, n);
     l.fill(0.0);
     for c in 0..n {
-        let (done, rest) = l.split_at_mut(c * n);
-        let col = &mut rest[c..n];
-        col.copy_from_slice(&h[c * n + c..c * n + n]);
-        for k in 0..c {
-            let lck = done[k * n + c];
-            if lck == 0.0 {
-                continue;
+        let d = if c < nd {
+            let (done, rest) = l.split_at_mut(c * n);
+            let col = &mut rest[c..nd];
+            col.copy_from_slice(&h[c * n + c..c * n + nd]);
+            for k in 0..c {
+                let lck = done[k * n + c];
+                if lck == 0.0 {
+                    continue;
+                }
+                for (v, &lrk) in col.iter_mut().zip(&done[k * n + c..k * n + nd]) {
+                    *v -= lrk * lck;
+                }
             }
-            for (v, &lrk) in col.iter_mut().zip(&done[k * n + c..k * n + n]) {
-                *v -= lrk * lck;
-            }
-        }
-        let d = col[0];
+            col[0]
+        } else {
+            h[c * n + c]
+        };
         if !(d.is_finite() && d > floor) {
             return Err((c, d));
         }
         let d = d.sqrt();
-        col[0] = d;
-        for v in &mut col[1..] {
-            *v /= d;
+        l[c * n + c] = d;
+        if c < nd {
+            for v in &mut l[c * n + c + 1..c * n + nd] {
+                *v /= d;
+            }
         }
     }
-    Ok(())
+    Ok(nd)
 }
 
-/// `J = L^{-T}` (upper triangular) from the Cholesky factor `l`: column `c`
-/// of `X = L^{-1}` by forward substitution, stored as row `c` of `J`. The
+/// `J = L^{-T}` (upper triangular) from the Cholesky factor `l` whose
+/// leading `nd x nd` block is dense and the rest diagonal: column `c` of
+/// `X = L^{-1}` by forward substitution, stored as row `c` of `J`. The
 /// substitution runs by columns of `L` (`acc[r] += l[r, k] x_k`, `k`
 /// ascending: the same sums in the same order as the dot products
-/// `sum_k l[r, k] x_k`), skipping `x_k = 0` (exact zeros: a block-diagonal
-/// `L` gives a block-diagonal `J` at no cost).
-pub(super) fn inverse_transpose(l: &[f64], n: usize, j: &mut [f64], acc: &mut [f64]) {
+/// `sum_k l[r, k] x_k`), skipping `x_k = 0` (exact zeros); past the dense
+/// block `J` is `1 / L_cc` on the diagonal.
+pub(super) fn inverse_transpose(l: &[f64], n: usize, nd: usize, j: &mut [f64], acc: &mut [f64]) {
     j.fill(0.0);
     for c in 0..n {
-        acc[c..n].fill(0.0);
-        for k in c..n {
+        if c >= nd {
+            j[c * n + c] = 1.0 / l[c * n + c];
+            continue;
+        }
+        acc[c..nd].fill(0.0);
+        for k in c..nd {
             // X[k, c]; J[c, k] = X[k, c], at k * n + c
             let x = if k == c {
                 1.0 / l[c * n + c]
@@ -65,7 +95,7 @@ pub(super) fn inverse_transpose(l: &[f64], n: usize, j: &mut [f64], acc: &mut [f
             if x == 0.0 {
                 continue;
             }
-            for (a, &lrk) in acc[k + 1..n].iter_mut().zip(&l[k * n + k + 1..k * n + n]) {
+            for (a, &lrk) in acc[k + 1..nd].iter_mut().zip(&l[k * n + k + 1..k * n + nd]) {
                 *a += lrk * x;
             }
         }

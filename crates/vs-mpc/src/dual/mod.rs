@@ -264,9 +264,9 @@ impl DualActiveSet {
         self.check(h, f, a, b)?;
         self.scan_rows(a)?;
         let n = self.n;
-        factor::cholesky(h.as_slice(), n, &mut self.l)
+        let nd = factor::cholesky(h.as_slice(), n, &mut self.l)
             .map_err(|(index, value)| MpcError::NotPositiveDefinite { index, value })?;
-        factor::inverse_transpose(&self.l, n, &mut self.j, &mut self.z);
+        factor::inverse_transpose(&self.l, n, nd, &mut self.j, &mut self.z);
         // x0 = -J J^T f
         for c in 0..n {
             self.d[c] = dot(&self.j[c * n..(c + 1) * n], f);
