@@ -55,8 +55,19 @@
 //! successive steps under a held twist are nearly parallel). `quadprog`, an
 //! implementation of GI, ranks first on the dense-MPC problems of the
 //! qpsolvers benchmark that issue 29 of this project cites. (`H` changes at
-//! every SQP iteration, being the Gauss-Newton Hessian at the new iterate,
-//! so its Cholesky is not reused across iterations; the active set is.)
+//! every SQP iteration and every frame, being the Gauss-Newton Hessian at
+//! the new iterate, so its Cholesky is not reused across QPs; the active set
+//! is. Within a QP the factorisation is made once, and only on `H`'s dense
+//! leading block: past it `H` is diagonal, the soft QP's slacks, and `L`,
+//! `J` are too.)
+//!
+//! **Bounds.** A row with a single non-zero `a_ik` (a bound on `x_k`: the
+//! velocity rows, the slacks' `sigma >= 0`) is found at each solve and
+//! handled as a bound: `J^T n_p` is row `k` of `J` scaled (`O(n)`, not
+//! `O(n^2)`), its slack `b_i - a_ik x_k`; the scans for the most violated row
+//! go over each column's span of the other rows only. These are the values
+//! of the dense computation (the terms left out are exact zeros), so a
+//! solve's result does not depend on it.
 //!
 //! **Allocations.** [`DualActiveSet::new`] sizes every buffer for `n`
 //! variables and `m` rows; [`DualActiveSet::solve`] allocates nothing.
