@@ -54,6 +54,74 @@ fn small_qp_and_its_multiplier() {
     assert_eq!(s.active_set(), &[0]);
 }
 
+/// Bounds among general rows, a zero row, and `H` with a diagonal trailing
+/// block: the rows' structure is found (bounds, each column's span of
+/// general rows), and the solution meets the KKT conditions and is the
+/// same with the rows in another order (the QP is strictly convex: its
+/// solution is unique; rounding of a few eps apart).
+#[test]
+fn bounds_zero_rows_and_a_diagonal_block() {
+    // x0, x1 coupled; x2, x3 on the diagonal only
+    let h = DMatrix::from_row_slice(
+        4,
+        4,
+        &[
+            4.0, 1.0, 0.0, 0.0, //
+            1.0, 3.0, 0.0, 0.0, //
+            0.0, 0.0, 2.0, 0.0, //
+            0.0, 0.0, 0.0, 5.0,
+        ],
+    );
+    let f = [-8.0, -6.0, 4.0, 10.0];
+    // general, bound -2 x3 <= 1 (x3 >= -0.5), zero row, bound x0 <= 0.5,
+    // general, bound -x2 <= 0
+    let rows = [
+        ([1.0, 1.0, 0.0, 0.0], 1.5),
+        ([0.0, 0.0, 0.0, -2.0], 1.0),
+        ([0.0, 0.0, 0.0, 0.0], 1.0),
+        ([1.0, 0.0, 0.0, 0.0], 0.5),
+        ([0.0, 1.0, 1.0, 0.0], 1.0),
+        ([0.0, 0.0, -1.0, 0.0], 0.0),
+    ];
+    let build = |order: &[usize]| {
+        let mut a = DMatrix::zeros(order.len(), 4);
+        let mut b = vec![0.0; order.len()];
+        for (r, &i) in order.iter().enumerate() {
+            for c in 0..4 {
+                a[(r, c)] = rows[i].0[c];
+            }
+            b[r] = rows[i].1;
+        }
+        (a, b)
+    };
+    let (a, b) = build(&[0, 1, 2, 3, 4, 5]);
+    let (s, v) = solve(&h, &f, &a, &b);
+    assert_eq!(v, DualVerdict::Optimal);
+    assert_eq!(
+        s.bound,
+        [NOT_A_BOUND, 3, NOT_A_BOUND, 0, NOT_A_BOUND, 2],
+        "bounds"
+    );
+    // the general rows 0 and 4 (the zero row has no non-zero)
+    assert_eq!(s.span, [(0, 1), (0, 5), (4, 5), (0, 0)], "spans");
+    let [stat, primal, dual, comp] = kkt(&s, &h, &f, &a, &b);
+    // a few roundings of entries of order 10
+    assert!(
+        stat < 1e-13 && primal < 1e-13 && dual <= 0.0 && comp < 1e-13,
+        "{stat} {primal} {dual} {comp}"
+    );
+    // x3 at its bound -0.5 and x2 at 0 (their costs pull them below), x0
+    // at 0.5
+    assert!((s.x()[3] + 0.5).abs() < 1e-15 && s.x()[2].abs() < 1e-15);
+    assert!((s.x()[0] - 0.5).abs() < 1e-15, "{:?}", s.x());
+    let (a2, b2) = build(&[5, 3, 4, 2, 1, 0]);
+    let (s2, v2) = solve(&h, &f, &a2, &b2);
+    assert_eq!(v2, DualVerdict::Optimal);
+    for (x, y) in s.x().iter().zip(s2.x()) {
+        assert!((x - y).abs() < 1e-14, "{:?} {:?}", s.x(), s2.x());
+    }
+}
+
 /// The same row three times, and a row implied by two others: one copy
 /// enters the active set (the others are dependent and satisfied), the
 /// solution is that of the row alone.
@@ -240,6 +308,30 @@ fn bad_input_is_a_named_error() {
         s.solve(&h, &[0.0, f64::NAN], &a, &[1.0], false),
         Err(MpcError::NonFinite { .. })
     ));
+    // a non-finite entry of A or H, named with its place in the
+    // column-major slice
+    for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        let a = DMatrix::from_row_slice(1, 2, &[1.0, bad]);
+        assert!(matches!(
+            s.solve(&h, &[0.0, 0.0], &a, &[1.0], false),
+            Err(MpcError::NonFinite {
+                what: "QP rows A",
+                index: 1,
+                ..
+            })
+        ));
+        let mut h_bad = DMatrix::identity(2, 2);
+        h_bad[(1, 0)] = bad;
+        let a = DMatrix::from_row_slice(1, 2, &[1.0, 1.0]);
+        assert!(matches!(
+            s.solve(&h_bad, &[0.0, 0.0], &a, &[1.0], false),
+            Err(MpcError::NonFinite {
+                what: "QP matrix H",
+                index: 1,
+                ..
+            })
+        ));
+    }
     assert!(DualActiveSet::new(0, 1, DualSettings::default()).is_err());
 }
 
