@@ -83,6 +83,7 @@ impl Mpc {
     /// the rows' own units for the linear rows) and the largest violation
     /// (pixels for the features, the rows' units otherwise) of a prediction
     /// at `u`.
+    #[inline(never)]
     fn evaluate(&self, data: &MpcData, h: &Horizon, u: &[f64]) -> Evaluation {
         let n = self.o_points.len();
         let (px, py) = (self.camera.px, self.camera.py);
@@ -213,6 +214,7 @@ impl Mpc {
     /// interior-point iterations are spent only where needed); with the dual
     /// active set and `slack_weight`, the soft QP alone (its slacks' rows are
     /// in its warm-started active set: one QP per SQP iteration).
+    #[inline(never)]
     fn solve_qp(&self, data: &mut MpcData, st: &mut SqpStats) -> Result<QpOutcome> {
         data.soft_active = false;
         let direct_soft = self.config.solver == QpSolver::DualActiveSet;
@@ -276,7 +278,10 @@ impl Mpc {
                 .iter()
                 .fold(0.0f64, |a, &b| a.max(b));
             mu = mu.max(2.0 * z_max + 1e-6);
-            let Some((alpha, t)) = self.line_search(data, input, &current, mu) else {
+            // the trial's Jacobian is needed only by a next SQP iteration
+            // (the next frame predicts afresh)
+            let jacobian = it + 1 < self.config.sqp_iterations;
+            let Some((alpha, t)) = self.line_search(data, input, &current, mu, jacobian) else {
                 break;
             };
             let scale = self.camera.px.max(self.camera.py);
@@ -303,13 +308,16 @@ impl Mpc {
     /// `data.horizon_try`): the first fraction whose trial decreases the
     /// merit `J + P + mu viol` (rounding slack 1e-12 relative) without
     /// raising the largest violation above the current one or
-    /// [`VIOLATION_TOLERANCE`]; `None` when no fraction is accepted.
+    /// [`VIOLATION_TOLERANCE`]; `None` when no fraction is accepted. The
+    /// trial's Jacobian is computed only with `jacobian`.
+    #[inline(never)]
     fn line_search(
         &self,
         data: &mut MpcData,
         input: &MpcInput<'_>,
         current: &Evaluation,
         mu: f64,
+        jacobian: bool,
     ) -> Option<(f64, Evaluation)> {
         let merit = current.cost + current.penalty + mu * current.viol;
         let worst_allowed = current.worst.max(VIOLATION_TOLERANCE);
@@ -320,7 +328,13 @@ impl Mpc {
             }
             if data
                 .horizon_try
-                .predict(&input.c_m_o, &self.o_points, &data.u_try, self.tau, true)
+                .predict(
+                    &input.c_m_o,
+                    &self.o_points,
+                    &data.u_try,
+                    self.tau,
+                    jacobian,
+                )
                 .is_err()
             {
                 continue;

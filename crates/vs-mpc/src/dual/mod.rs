@@ -55,8 +55,19 @@
 //! successive steps under a held twist are nearly parallel). `quadprog`, an
 //! implementation of GI, ranks first on the dense-MPC problems of the
 //! qpsolvers benchmark that issue 29 of this project cites. (`H` changes at
-//! every SQP iteration, being the Gauss-Newton Hessian at the new iterate,
-//! so its Cholesky is not reused across iterations; the active set is.)
+//! every SQP iteration and every frame, being the Gauss-Newton Hessian at
+//! the new iterate, so its Cholesky is not reused across QPs; the active set
+//! is. Within a QP the factorisation is made once, and only on `H`'s dense
+//! leading block: past it `H` is diagonal, the soft QP's slacks, and `L`,
+//! `J` are too.)
+//!
+//! **Bounds.** A row with a single non-zero `a_ik` (a bound on `x_k`: the
+//! velocity rows, the slacks' `sigma >= 0`) is found at each solve and
+//! handled as a bound: `J^T n_p` is row `k` of `J` scaled (`O(n)`, not
+//! `O(n^2)`), its slack `b_i - a_ik x_k`; the scans for the most violated row
+//! go over each column's span of the other rows only. These are the values
+//! of the dense computation (the terms left out are exact zeros), so a
+//! solve's result does not depend on it.
 //!
 //! **Allocations.** [`DualActiveSet::new`] sizes every buffer for `n`
 //! variables and `m` rows; [`DualActiveSet::solve`] allocates nothing.
@@ -147,6 +158,19 @@ pub struct DualActiveSet {
     /// `|a_i|_1` and `|a_i|_2` of each row.
     norm1: Vec<f64>,
     norm2: Vec<f64>,
+    /// The column of a row's single non-zero entry (a bound on one
+    /// variable, whose normal is `-a_ic e_c`), [`NOT_A_BOUND`] otherwise.
+    bound: Vec<usize>,
+    /// The non-zeros of each row and the sum of their columns (scratch of
+    /// `row_norms`).
+    count: Vec<u64>,
+    column_sum: Vec<u64>,
+    /// The bounds' rows, `n_bounds` of them.
+    bound_rows: Vec<usize>,
+    n_bounds: usize,
+    /// For each column, the rows `lo..hi` outside of which every general
+    /// (not bound) row has a zero entry.
+    span: Vec<(usize, usize)>,
     /// The active set of the last optimal solve, the next warm start.
     warm: Vec<usize>,
     n_warm: usize,
@@ -187,6 +211,12 @@ impl DualActiveSet {
             slack: vec![0.0; m],
             norm1: vec![0.0; m],
             norm2: vec![0.0; m],
+            bound: vec![NOT_A_BOUND; m],
+            count: vec![0; m],
+            column_sum: vec![0; m],
+            bound_rows: vec![0; m],
+            n_bounds: 0,
+            span: vec![(0, 0); n],
             warm: vec![0; n],
             n_warm: 0,
             multipliers: vec![0.0; m],
@@ -243,10 +273,11 @@ impl DualActiveSet {
         warm: bool,
     ) -> Result<DualVerdict> {
         self.check(h, f, a, b)?;
+        self.scan_rows(a)?;
         let n = self.n;
-        factor::cholesky(h.as_slice(), n, &mut self.l)
+        let nd = factor::cholesky(h.as_slice(), n, &mut self.l)
             .map_err(|(index, value)| MpcError::NotPositiveDefinite { index, value })?;
-        factor::inverse_transpose(&self.l, n, &mut self.j);
+        factor::inverse_transpose(&self.l, n, nd, &mut self.j, &mut self.z);
         // x0 = -J J^T f
         for c in 0..n {
             self.d[c] = dot(&self.j[c * n..(c + 1) * n], f);
@@ -256,18 +287,6 @@ impl DualActiveSet {
             axpy(-self.d[c], &self.j[c * n..(c + 1) * n], &mut self.x0);
         }
         self.x.copy_from_slice(&self.x0);
-        // column by column (A is column-major)
-        self.norm1.fill(0.0);
-        self.norm2.fill(0.0);
-        for col in a.as_slice().chunks_exact(self.m.max(1)) {
-            for ((s1, s2), &v) in self.norm1.iter_mut().zip(self.norm2.iter_mut()).zip(col) {
-                *s1 += v.abs();
-                *s2 += v * v;
-            }
-        }
-        for s2 in &mut self.norm2 {
-            *s2 = s2.sqrt();
-        }
         self.q = 0;
         self.is_active.fill(false);
         self.iterations = 0;
@@ -285,6 +304,100 @@ impl DualActiveSet {
             self.n_warm = self.q;
         }
         Ok(verdict)
+    }
+
+    #[inline(never)]
+    /// `|a_i|_1` and `|a_i|_2`, computed at the first need in a solve (only
+    /// rows with a negative slack need them).
+    fn row_norm(&mut self, a: &DMatrix<f64>, i: usize) -> (f64, f64) {
+        if self.norm1[i].is_nan() {
+            let (mut s1, mut s2) = (0.0, 0.0);
+            for c in 0..self.n {
+                let v = a[(i, c)];
+                s1 += v.abs();
+                s2 += v * v;
+            }
+            self.norm1[i] = s1;
+            self.norm2[i] = s2.sqrt();
+        }
+        (self.norm1[i], self.norm2[i])
+    }
+
+    /// One pass over `A` by columns (it is column-major): its entries
+    /// checked finite (`v * 0` is NaN exactly for a non-finite `v`, summed
+    /// per row), which rows are bounds (a count of non-zeros and the sum of
+    /// their columns per row), each column's span of general rows; the row
+    /// norms are marked unknown (`row_norm`).
+    fn scan_rows(&mut self, a: &DMatrix<f64>) -> Result<()> {
+        // NaN: not computed yet in this solve (`row_norm`)
+        self.norm1.fill(f64::NAN);
+        self.count.fill(0);
+        self.column_sum.fill(0);
+        // the scratch of the finiteness test: norm2, written by row_norm
+        // only after this pass
+        self.norm2.fill(0.0);
+        for (c, col) in a.as_slice().chunks_exact(self.m.max(1)).enumerate() {
+            let c = c as u64;
+            let marks = self.count.iter_mut().zip(self.column_sum.iter_mut());
+            for (((count, sum), fin), &v) in marks.zip(self.norm2.iter_mut()).zip(col) {
+                let nz = u64::from(v != 0.0);
+                *count += nz;
+                *sum = sum.wrapping_add(nz * c);
+                *fin += v * 0.0;
+            }
+        }
+        if self.norm2.iter().any(|v| v.is_nan()) {
+            crate::error::check_finite("QP rows A", a.as_slice())?;
+        }
+        // a row with one non-zero: the sum of its non-zeros' columns is that
+        // column; a zero row is no bound (it stays a general row)
+        self.n_bounds = 0;
+        for (i, (b, (&count, &sum))) in self
+            .bound
+            .iter_mut()
+            .zip(self.count.iter().zip(&self.column_sum))
+            .enumerate()
+        {
+            *b = if count == 1 {
+                sum as usize
+            } else {
+                NOT_A_BOUND
+            };
+            if count == 1 {
+                self.bound_rows[self.n_bounds] = i;
+                self.n_bounds += 1;
+            }
+        }
+        // each column's span of general rows with a non-zero entry
+        let bound = &self.bound;
+        for (c, col) in a.as_slice().chunks_exact(self.m.max(1)).enumerate() {
+            // the first general row with a non-zero, if any
+            let mut from = 0;
+            let mut first = None;
+            while let Some(k) = col[from..].iter().position(|&v| v != 0.0) {
+                if bound[from + k] == NOT_A_BOUND {
+                    first = Some(from + k);
+                    break;
+                }
+                from += k + 1;
+            }
+            let Some(lo) = first else {
+                self.span[c] = (0, 0);
+                continue;
+            };
+            // the last one (at least `lo`)
+            let mut to = self.m;
+            let mut hi = lo + 1;
+            while let Some(k) = col[lo..to].iter().rposition(|&v| v != 0.0) {
+                if bound[lo + k] == NOT_A_BOUND {
+                    hi = lo + k + 1;
+                    break;
+                }
+                to = lo + k;
+            }
+            self.span[c] = (lo, hi);
+        }
+        Ok(())
     }
 
     fn check(&self, h: &DMatrix<f64>, f: &[f64], a: &DMatrix<f64>, b: &[f64]) -> Result<()> {
@@ -314,23 +427,38 @@ impl DualActiveSet {
         for (what, values) in [
             ("QP matrix H", h.as_slice()),
             ("QP vector f", f),
-            ("QP rows A", a.as_slice()),
             ("QP bounds b", b),
         ] {
-            crate::error::check_finite(what, values)?;
+            // v * 0 is NaN exactly for a non-finite v: one pass without
+            // branches, the position looked up only on failure
+            if values.iter().fold(0.0, |acc, &v| acc + v * 0.0) != 0.0 {
+                crate::error::check_finite(what, values)?;
+            }
         }
         Ok(())
     }
 
     /// `n_p = -a_p` into `normal`, `d = J^T n_p`; returns `|d_2|^2` and
     /// whether `n_p` depends on the active normals.
+    ///
+    /// For a bound (one non-zero `a_pk`), `d_c = -a_pk J[k, c]`: the dot
+    /// product's other terms are exact zeros, so this is the same value at
+    /// `O(n)` instead of `O(n^2)`.
     fn direction_data(&mut self, a: &DMatrix<f64>, p: usize) -> (f64, bool) {
         let n = self.n;
-        for c in 0..n {
-            self.normal[c] = -a[(p, c)];
-        }
-        for c in 0..n {
-            self.d[c] = dot(&self.j[c * n..(c + 1) * n], &self.normal);
+        let k = self.bound[p];
+        if k == NOT_A_BOUND {
+            for c in 0..n {
+                self.normal[c] = -a[(p, c)];
+            }
+            for c in 0..n {
+                self.d[c] = dot(&self.j[c * n..(c + 1) * n], &self.normal);
+            }
+        } else {
+            let v = -a[(p, k)];
+            for c in 0..n {
+                self.d[c] = self.j[c * n + k] * v;
+            }
         }
         let all: f64 = self.d.iter().map(|v| v * v).sum();
         let d2: f64 = self.d[self.q..].iter().map(|v| v * v).sum();
@@ -360,6 +488,7 @@ impl DualActiveSet {
 
     /// The warm start (module docs): the previous active rows re-added, the
     /// equality-constrained QP's `x` and `u`, negative multipliers dropped.
+    #[inline(never)]
     fn warm_start(&mut self, a: &DMatrix<f64>, b: &[f64]) {
         for w in 0..self.n_warm {
             let p = self.warm[w];
@@ -392,6 +521,7 @@ impl DualActiveSet {
 
     /// `x` and `u` of the QP with the active rows as equalities:
     /// `w = R^{-T} (A_W x_0 - b_W)`, `x = x_0 + J_1 w`, `u = R^{-1} w`.
+    #[inline(never)]
     fn equality_solution(&mut self, a: &DMatrix<f64>, b: &[f64]) {
         let (n, q) = (self.n, self.q);
         for (i, &row) in self.active[..q].iter().enumerate() {
@@ -410,13 +540,25 @@ impl DualActiveSet {
     }
 
     /// The most violated row (violation over its norm), if any.
+    ///
+    /// `b - A x` by columns of `A`, each over its span of general rows
+    /// (outside it the general rows' terms are exact zeros), then each
+    /// bound's row set to `b_i - a_ik x_k` (its other terms are exact zeros):
+    /// the values of the dense product, in fewer operations (the soft QP's
+    /// slack columns have a non-zero in one step's rows only).
+    #[inline(never)]
     fn most_violated(&mut self, a: &DMatrix<f64>, b: &[f64]) -> Option<usize> {
         let n = self.n;
         self.slack.copy_from_slice(b);
-        for (col, &xc) in a.as_slice().chunks_exact(self.m.max(1)).zip(&self.x[..n]) {
-            for (s, &v) in self.slack.iter_mut().zip(col) {
+        let cols = a.as_slice().chunks_exact(self.m.max(1));
+        for ((col, &xc), &(lo, hi)) in cols.zip(&self.x[..n]).zip(&self.span) {
+            for (s, &v) in self.slack[lo..hi].iter_mut().zip(&col[lo..hi]) {
                 *s -= v * xc;
             }
+        }
+        for &i in &self.bound_rows[..self.n_bounds] {
+            let k = self.bound[i];
+            self.slack[i] = b[i] - a[(i, k)] * self.x[k];
         }
         let x_inf = self.x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let tol = self.settings.feasibility_tolerance;
@@ -424,10 +566,15 @@ impl DualActiveSet {
         let mut worst = 0.0;
         for i in 0..self.m {
             let s = self.slack[i];
-            if self.is_active[i] || -s <= tol * (1.0 + b[i].abs() + self.norm1[i] * x_inf) {
+            // -s <= 0 passes the test whatever the norm
+            if self.is_active[i] || s >= 0.0 {
                 continue;
             }
-            let v = -s / self.norm2[i];
+            let (norm1, norm2) = self.row_norm(a, i);
+            if -s <= tol * (1.0 + b[i].abs() + norm1 * x_inf) {
+                continue;
+            }
+            let v = -s / norm2;
             if v > worst {
                 worst = v;
                 best = Some(i);
@@ -437,6 +584,7 @@ impl DualActiveSet {
     }
 
     /// The main loop (module docs), from the dual-feasible `x`, `u`.
+    #[inline(never)]
     fn iterate(&mut self, a: &DMatrix<f64>, b: &[f64]) -> DualVerdict {
         let n = self.n;
         loop {
@@ -513,6 +661,9 @@ impl DualActiveSet {
         }
     }
 }
+
+/// The marker of a row that is not a bound in `DualActiveSet::bound`.
+const NOT_A_BOUND: usize = usize::MAX;
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
