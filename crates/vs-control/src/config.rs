@@ -45,8 +45,9 @@ pub enum MissingPolicy {
 }
 
 /// How `Lhat^+` is computed.
+/// Unknown keys inside a variant (`dls = { mu = 0.01, muu = 3 }`) are refused.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum Inverse {
     /// Moore-Penrose pseudo-inverse: singular values `sigma_i <= rcond sigma_max`
     /// are dropped (`rcond` finite, in `[0, 1)`; ViSP's default 1e-6).
@@ -197,18 +198,19 @@ impl IbvsConfig {
                 reason: "must be >= 1",
             });
         }
-        if self.missing == MissingPolicy::Weight {
-            self.camera.validate()?;
-            if let Some(w) = &self.weight_window {
-                w.validate()?;
-            }
-            if !(self.weight_border.is_finite() && self.weight_border > 0.0) {
-                return Err(ControlError::InvalidParameter {
-                    what: "weight_border",
-                    value: self.weight_border,
-                    reason: "must be finite and > 0 (pixels)",
-                });
-            }
+        // The `Weight` policy's parameters are checked whatever the policy: a
+        // NaN given for one of them is a mistake even where it goes unused
+        // (`weight_border = nan` with `missing = "predict"` was accepted).
+        self.camera.validate()?;
+        if let Some(w) = &self.weight_window {
+            w.validate()?;
+        }
+        if !(self.weight_border.is_finite() && self.weight_border > 0.0) {
+            return Err(ControlError::InvalidParameter {
+                what: "weight_border",
+                value: self.weight_border,
+                reason: "must be finite and > 0 (pixels)",
+            });
         }
         Ok(())
     }
@@ -232,6 +234,29 @@ mod tests {
             ..Default::default()
         };
         assert!(c.validate().is_ok());
+    }
+
+    /// A key unknown inside a gain's or an inverse's table is refused, as at
+    /// the top of the table (a misspelt `slope_at_zer` was dropped in silence).
+    #[test]
+    fn unknown_keys_inside_variants_are_refused() {
+        for (text, key) in [
+            (
+                "gain = { adaptive = { at_zero = 4.0, at_infinity = 0.4, slope_at_zero = 30.0, typo = 1.0 } }",
+                "typo",
+            ),
+            ("inverse = { dls = { mu = 0.01, muu = 3.0 } }", "muu"),
+            ("inverse = { pinv = { rcond = 1e-6, tol = 1.0 } }", "tol"),
+        ] {
+            let err = toml::from_str::<IbvsConfig>(text).err();
+            let msg = err.map(|e| e.to_string()).unwrap_or_default();
+            assert!(
+                msg.contains(&format!("keys in table: {key}")),
+                "{text}: {msg}"
+            );
+        }
+        let ok = "gain = { adaptive = { at_zero = 4.0, at_infinity = 0.4, slope_at_zero = 30.0 } }";
+        assert!(toml::from_str::<IbvsConfig>(ok).is_ok());
     }
 
     #[test]
@@ -262,6 +287,11 @@ mod tests {
                 weight_border: 0.0,
                 ..Default::default()
             },
+            // unused by the policy, still refused
+            IbvsConfig {
+                weight_border: f64::NAN,
+                ..Default::default()
+            },
         ];
         let names = [
             "inverse.rcond",
@@ -269,6 +299,7 @@ mod tests {
             "v_max",
             "continuity_mu",
             "min_points",
+            "weight_border",
             "weight_border",
         ];
         for (c, name) in bad.iter().zip(names) {

@@ -29,8 +29,10 @@ use serde::{Deserialize, Serialize};
 /// assert!((g.value(1e3) - 0.4).abs() < 1e-12);
 /// assert!((Gain::Constant(0.5).value(7.0) - 0.5).abs() < 1e-15);
 /// ```
+///
+/// Unknown keys inside `adaptive` (`slope_at_zer = 30.0`) are refused.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum Gain {
     /// A constant gain, 1/s (finite, > 0).
     Constant(f64),
