@@ -79,6 +79,30 @@ impl SimError {
         }
     }
 
+    /// The TOML error `e` of the file `path`. toml's message quotes the
+    /// offending line whole, and the key or value it names: a 900 KB line, key
+    /// or string value made a 2.7 MB message. Up to [`MAX_PARSE_MESSAGE`]
+    /// bytes it is kept as it is; above, it is its first line (the line and
+    /// column) and toml's own message shortened, without the quoted line.
+    pub fn toml(path: &Path, e: &toml::de::Error) -> Self {
+        let full = e.to_string();
+        let full = full.trim_end();
+        let message = if full.len() <= MAX_PARSE_MESSAGE {
+            full.to_string()
+        } else {
+            let at = full
+                .lines()
+                .next()
+                .filter(|l| l.len() <= 100)
+                .unwrap_or("TOML parse error");
+            format!("{at}: {}", shorten(e.message(), MAX_PARSE_MESSAGE / 4))
+        };
+        Self::Parse {
+            path: path.to_path_buf(),
+            message,
+        }
+    }
+
     /// A write (creation, rename or removal) of `path` failed.
     pub fn write_io(path: &Path, source: std::io::Error) -> Self {
         Self::Io {
@@ -86,5 +110,64 @@ impl SimError {
             op: "write",
             source,
         }
+    }
+}
+
+/// The longest parse message kept whole, bytes: a screenful (toml's message
+/// for an ordinary line is about 200 bytes).
+pub const MAX_PARSE_MESSAGE: usize = 2048;
+
+/// `text` cut after `max` bytes (on a character boundary), with the count of
+/// the bytes left out.
+fn shorten(text: &str, max: usize) -> String {
+    if text.len() <= max {
+        return text.to_string();
+    }
+    let mut end = max;
+    while !text.is_char_boundary(end) {
+        end -= 1;
+    }
+    format!("{}... ({} more bytes)", &text[..end], text.len() - end)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A parse error on a very long line, key or value is shortened; an
+    /// ordinary one is kept whole, with its quoted line.
+    #[test]
+    fn toml_messages_are_bounded() {
+        #[derive(Debug, serde::Deserialize)]
+        #[serde(deny_unknown_fields)]
+        #[allow(dead_code)]
+        struct T {
+            a: Option<String>,
+        }
+        let long = "\u{e9}".repeat(300_000);
+        for text in [
+            format!("a = \"{long}\" x"),
+            format!("k{long} = 1"),
+            format!("a = 1{long}"),
+        ] {
+            let e = toml::from_str::<T>(&text)
+                .err()
+                .map(|e| SimError::toml(Path::new("f.toml"), &e));
+            let msg = e.map(|e| e.to_string()).unwrap_or_default();
+            assert!(
+                msg.starts_with("f.toml: TOML parse error at line 1"),
+                "{}",
+                &msg[..80]
+            );
+            assert!(msg.len() < MAX_PARSE_MESSAGE, "{} bytes", msg.len());
+        }
+        let e = toml::from_str::<T>("b = 1")
+            .err()
+            .map(|e| SimError::toml(Path::new("f.toml"), &e));
+        let msg = e.map(|e| e.to_string()).unwrap_or_default();
+        assert!(
+            msg.contains("b = 1") && msg.contains("unknown field `b`"),
+            "{msg}"
+        );
     }
 }

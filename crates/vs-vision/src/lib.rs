@@ -67,7 +67,7 @@ pub use detect::{Detection, Detector, DetectorConfig};
 pub use error::{Result, VisionError};
 pub use overlay::{draw_overlay, write_png};
 pub use render::{Blob, Dot, PixelRect, RenderConfig, RenderedDot, Renderer, Scene, Sheet};
-pub use track::{FeatureMatch, Gating, Tracker, TrackerConfig};
+pub use track::{FeatureMatch, Gating, MAX_GATE_PX, Tracker, TrackerConfig};
 
 /// The image buffers of the `image` crate used here.
 pub use image::{GrayImage, RgbImage};

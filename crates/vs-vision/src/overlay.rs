@@ -59,8 +59,20 @@ fn put(img: &mut RgbImage, u: f64, v: f64, c: Rgb<u8>) {
     }
 }
 
+/// The most points a segment or a circle is drawn with: four per pixel of the
+/// image's width plus height. A shape larger than that (a gate of 1e16 px, a
+/// gate centre far outside the image) is drawn with gaps; it was drawn with
+/// one point per pixel of its length, which for a gate of 1e16 px never ended.
+fn max_points(img: &RgbImage) -> f64 {
+    4.0 * (f64::from(img.width()) + f64::from(img.height()))
+}
+
 fn segment(img: &mut RgbImage, a: Pixel, b: Pixel, c: Rgb<u8>) {
-    let n = (b.u - a.u).abs().max((b.v - a.v).abs()).ceil().max(1.0) as usize;
+    let n = (b.u - a.u)
+        .abs()
+        .max((b.v - a.v).abs())
+        .ceil()
+        .clamp(1.0, max_points(img).max(1.0)) as usize;
     for k in 0..=n {
         let t = k as f64 / n as f64;
         put(img, a.u + t * (b.u - a.u), a.v + t * (b.v - a.v), c);
@@ -73,9 +85,39 @@ fn cross(img: &mut RgbImage, p: Pixel, r: f64, c: Rgb<u8>) {
 }
 
 fn circle(img: &mut RgbImage, p: Pixel, r: f64, c: Rgb<u8>) {
-    let n = (core::f64::consts::TAU * r).ceil().max(8.0) as usize;
+    let n = (core::f64::consts::TAU * r)
+        .ceil()
+        .clamp(8.0, max_points(img).max(8.0)) as usize;
     for k in 0..n {
         let a = core::f64::consts::TAU * k as f64 / n as f64;
         put(img, p.u + r * a.cos(), p.v + r * a.sin(), c);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A gate of 1e16 px, or a centre 1e15 px away, is drawn at once (they
+    /// were drawn one point per pixel of their length: forever).
+    #[test]
+    fn huge_gates_and_far_centres_are_drawn_at_once() {
+        let image = GrayImage::new(64, 48);
+        let start = std::time::Instant::now();
+        let centres = [Some(Pixel::new(32.0, 24.0)), Some(Pixel::new(1e15, -1e15))];
+        let out = draw_overlay(&image, &[], &centres, &[], 1e16);
+        let far = [Some(Pixel::new(32.0, 24.0))];
+        let det = [Detection {
+            centroid: Pixel::new(1e15, 1e15),
+            ..Detection::default()
+        }];
+        let matches = [FeatureMatch::Associated {
+            detection: 0,
+            distance_px: 1.0,
+        }];
+        let _ = draw_overlay(&image, &det, &far, &matches, 5.0);
+        assert_eq!(out.dimensions(), (64, 48));
+        // 1.7e3 points a shape: microseconds; a second is far above
+        assert!(start.elapsed().as_secs_f64() < 1.0, "{:?}", start.elapsed());
     }
 }

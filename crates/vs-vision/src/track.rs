@@ -34,6 +34,12 @@ pub enum Gating {
     LastSeen,
 }
 
+/// Largest gate radius and ambiguity margin, pixels: 15 times the widest image
+/// (65,536 px), so no gate is cut short. The assignment's costs are squared
+/// distances up to `gate_px^2` summed over the features: a gate of 1e300 made
+/// them `inf` and every frame failed ("invalid assignment cost").
+pub const MAX_GATE_PX: f64 = 1e6;
+
 /// Gate, ambiguity margin and gating.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TrackerConfig {
@@ -57,17 +63,18 @@ impl Default for TrackerConfig {
 }
 
 impl TrackerConfig {
-    /// Checks `gate_px > 0` and `ambiguity_px >= 0`, both finite.
+    /// Checks `0 < gate_px <= MAX_GATE_PX` and `0 <= ambiguity_px <=
+    /// MAX_GATE_PX`.
     pub fn validate(&self) -> Result<()> {
-        if !(self.gate_px.is_finite() && self.gate_px > 0.0) {
+        if !(self.gate_px > 0.0 && self.gate_px <= MAX_GATE_PX) {
             return Err(VisionError::InvalidParameter {
-                what: "gate_px (must be finite and > 0)",
+                what: "gate_px (must be > 0 and <= 1e6)",
                 value: self.gate_px,
             });
         }
-        if !(self.ambiguity_px.is_finite() && self.ambiguity_px >= 0.0) {
+        if !(self.ambiguity_px >= 0.0 && self.ambiguity_px <= MAX_GATE_PX) {
             return Err(VisionError::InvalidParameter {
-                what: "ambiguity_px (must be finite and >= 0)",
+                what: "ambiguity_px (must be >= 0 and <= 1e6)",
                 value: self.ambiguity_px,
             });
         }
@@ -298,5 +305,33 @@ impl Tracker {
             }
         }
         Ok(&self.matches)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A gate or margin above [`MAX_GATE_PX`] is refused when the tracker is
+    /// made: a gate of 1e300 px squared to `inf` and failed every frame.
+    #[test]
+    fn huge_gates_are_refused() {
+        for (gate_px, ambiguity_px) in [(1e300, 2.0), (1e7, 2.0), (12.0, 1e300), (f64::NAN, 2.0)] {
+            let config = TrackerConfig {
+                gate_px,
+                ambiguity_px,
+                ..TrackerConfig::default()
+            };
+            assert!(
+                Tracker::new(4, 8, config).is_err(),
+                "{gate_px} {ambiguity_px}"
+            );
+        }
+        let widest = TrackerConfig {
+            gate_px: MAX_GATE_PX,
+            ambiguity_px: MAX_GATE_PX,
+            ..TrackerConfig::default()
+        };
+        assert!(Tracker::new(4, 8, widest).is_ok());
     }
 }

@@ -266,6 +266,8 @@ pub fn write_file_atomic_with(
         .file_name()
         .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
     let tmp = parent.join(format!(".{name}.tmp-{}", unique()));
+    // held until `tmp` is renamed or removed: a signal meanwhile waits for it
+    let _write = crate::report::interrupt::FileWrite::begin()?;
     let result = (|| {
         let file = std::fs::OpenOptions::new()
             .write(true)

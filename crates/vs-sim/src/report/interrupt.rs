@@ -8,13 +8,17 @@
 //! run then fails with [`SimError::Interrupted`], the staging directory is
 //! dropped and removed, and the command exits. With none (reading inputs,
 //! running a campaign's episodes, which write nothing until they end) it
-//! exits at once with status 130, as a shell does on SIGINT.
+//! exits at once with status 130, as a shell does on SIGINT. While a single
+//! file is being written beside its target ([`FileWrite`]) the exit waits
+//! until its temporary file is renamed or removed: exiting at once left
+//! `OUT/.index.html.tmp-<pid>-<n>` behind, which no later command removes.
 
 use crate::error::SimError;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 static LIVE_STAGINGS: AtomicUsize = AtomicUsize::new(0);
+static LIVE_FILES: AtomicUsize = AtomicUsize::new(0);
 
 /// The exit status of a command ended by a signal before anything was
 /// written: 128 + SIGINT's number, as shells report it.
@@ -25,7 +29,7 @@ pub const EXIT_INTERRUPTED: i32 = 130;
 pub fn install() {
     let _ = ctrlc::set_handler(|| {
         INTERRUPTED.store(true, Ordering::SeqCst);
-        if LIVE_STAGINGS.load(Ordering::SeqCst) == 0 {
+        if LIVE_STAGINGS.load(Ordering::SeqCst) == 0 && LIVE_FILES.load(Ordering::SeqCst) == 0 {
             std::process::exit(EXIT_INTERRUPTED);
         }
     });
@@ -58,4 +62,44 @@ pub(crate) fn staging_created() {
 /// command's error path then ends the process).
 pub(crate) fn staging_gone() {
     LIVE_STAGINGS.fetch_sub(1, Ordering::SeqCst);
+}
+
+/// A single file being written through a temporary file beside it
+/// (`report::atomic::write_file_atomic_with`): while one exists the handler
+/// only raises the flag; the last one to end, outside any staging directory,
+/// exits with [`EXIT_INTERRUPTED`] once its temporary file is gone (renamed
+/// into place or removed), as the handler would have.
+///
+/// The orders make every interleaving safe: the count is raised before the
+/// flag is read ([`FileWrite::begin`]), the handler raises the flag before it
+/// reads the count, so either the handler sees the write and leaves the exit
+/// to it, or the write sees the flag and does not start.
+#[derive(Debug)]
+pub(crate) struct FileWrite(());
+
+impl FileWrite {
+    /// Starts a write; [`SimError::Interrupted`] when a signal came first
+    /// (outside a staging directory the process then exits instead).
+    pub(crate) fn begin() -> Result<Self, SimError> {
+        LIVE_FILES.fetch_add(1, Ordering::SeqCst);
+        let write = FileWrite(());
+        if INTERRUPTED.load(Ordering::SeqCst) {
+            // dropping it exits when no staging directory is live
+            drop(write);
+            return Err(SimError::Interrupted);
+        }
+        Ok(write)
+    }
+}
+
+impl Drop for FileWrite {
+    fn drop(&mut self) {
+        let before = LIVE_FILES.fetch_sub(1, Ordering::SeqCst);
+        if before == 1
+            && INTERRUPTED.load(Ordering::SeqCst)
+            && LIVE_STAGINGS.load(Ordering::SeqCst) == 0
+        {
+            std::process::exit(EXIT_INTERRUPTED);
+        }
+    }
 }

@@ -34,6 +34,11 @@ pub const MAX_ANGLE_RAD: f64 = 2.0 * std::f64::consts::PI;
 /// Longest frame period, s.
 pub const MAX_PERIOD_S: f64 = 10.0;
 
+/// Shortest frame period, s: a 1 MHz loop, far faster than any camera. The
+/// loop divides by the period (`1 / tau` of a displacement over a frame); a
+/// subnormal period (`5e-324`) made it `inf` and the logged twist NaN.
+pub const MIN_PERIOD_S: f64 = 1e-6;
+
 /// Largest pixel noise, principal-point error or pixel coordinate of a
 /// window, occluder or clutter blob, px.
 pub const MAX_PIXELS: f64 = 1.0e5;

@@ -142,10 +142,7 @@ impl Scenario {
     /// Parses and validates scenario text; `path` names it in errors and
     /// anchors relative URDF paths.
     pub fn from_str_at(text: &str, path: &Path) -> Result<Scenario, SimError> {
-        let scn: Scenario = toml::from_str(text).map_err(|e| SimError::Parse {
-            path: path.to_path_buf(),
-            message: e.to_string().trim_end().to_string(),
-        })?;
+        let scn: Scenario = toml::from_str(text).map_err(|e| SimError::toml(path, &e))?;
         scn.validate(path)?;
         Ok(scn)
     }

@@ -71,11 +71,12 @@ impl Scenario {
             };
             return Err(bad(key, reason));
         }
-        if !(self.period.is_finite() && self.period > 0.0 && self.period <= MAX_PERIOD_S) {
+        if !(self.period.is_finite() && (MIN_PERIOD_S..=MAX_PERIOD_S).contains(&self.period)) {
             return Err(bad(
                 "period",
+                // `{:e}`: `{}` writes 5e-324 with 323 zeros
                 format!(
-                    "{} (must be finite, > 0 and <= {MAX_PERIOD_S} s)",
+                    "{:e} s (must be finite, in [{MIN_PERIOD_S:e}, {MAX_PERIOD_S}] s)",
                     self.period
                 ),
             ));
@@ -388,6 +389,19 @@ impl MeasurementSpec {
             if !ok {
                 let dom = if min_exclusive { "> 0" } else { ">= 0" };
                 return Err(bad(key, format!("{v} (must be finite and {dom})")));
+            }
+        }
+        // vs-vision's bound on the gate (its assignment squares it): a gate of
+        // 1e300 passed here and every frame's association then failed
+        for (key, v) in [
+            ("gate_px", self.gate_px),
+            ("ambiguity_px", self.ambiguity_px),
+        ] {
+            if v > vs_vision::MAX_GATE_PX {
+                return Err(bad(
+                    key,
+                    format!("{v} px (at most {:e})", vs_vision::MAX_GATE_PX),
+                ));
             }
         }
         if self.image_noise_sigma >= 40.0 {
