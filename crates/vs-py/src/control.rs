@@ -33,6 +33,14 @@ impl PyTask {
         let v = s.as_array();
         let mut z_star = vec![0.0; n];
         copy_1d(&z, &mut z_star);
+        // the bounds of the law's own inputs (docs/python.md): a task of NaN
+        // was taken and refused only by `Ibvs`, one of 1e300 features by an
+        // error about a "matrix to invert", and Z* = 1e300 m was accepted
+        for i in 0..n {
+            bounded(&format!("s_star[{i}, 0]"), v[(i, 0)], MAX_NORMALIZED)?;
+            bounded(&format!("s_star[{i}, 1]"), v[(i, 1)], MAX_NORMALIZED)?;
+            bounded(&format!("z_star[{i}]"), z_star[i], MAX_DISTANCE)?;
+        }
         Ok(Self {
             inner: Task {
                 s_star: (0..n)
