@@ -81,7 +81,7 @@ impl SimError {
 
     /// The TOML error `e` of the file `path`. toml's message quotes the
     /// offending line whole, and the key or value it names: a 900 KB line, key
-    /// or string value made a 2.7 MB message. Up to [`MAX_PARSE_MESSAGE`]
+    /// or string value made a 2.7 MB message. Up to `MAX_PARSE_MESSAGE` (2048)
     /// bytes it is kept as it is; above, it is its first line (the line and
     /// column) and toml's own message shortened, without the quoted line.
     pub fn toml(path: &Path, e: &toml::de::Error) -> Self {
@@ -115,7 +115,7 @@ impl SimError {
 
 /// The longest parse message kept whole, bytes: a screenful (toml's message
 /// for an ordinary line is about 200 bytes).
-pub const MAX_PARSE_MESSAGE: usize = 2048;
+pub(crate) const MAX_PARSE_MESSAGE: usize = 2048;
 
 /// `text` cut after `max` bytes (on a character boundary), with the count of
 /// the bytes left out.

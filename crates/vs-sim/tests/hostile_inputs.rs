@@ -345,18 +345,17 @@ fn merge_refuses_a_huge_episodes_file_at_once() {
         .spawn()
         .expect("vs-sim starts");
     let start = Instant::now();
-    let mut status = None;
-    while start.elapsed() < Duration::from_secs(10) {
-        status = child.try_wait().expect("wait");
-        if status.is_some() {
-            break;
+    let status = loop {
+        if let Some(status) = child.try_wait().ok().flatten() {
+            break Some(status);
+        }
+        if start.elapsed() > Duration::from_secs(10) {
+            let _ = child.kill();
+            let _ = child.wait();
+            break None;
         }
         std::thread::sleep(Duration::from_millis(20));
-    }
-    if status.is_none() {
-        let _ = child.kill();
-        let _ = child.wait();
-    }
+    };
     let _ = std::fs::remove_file(a.join("episodes.csv"));
     assert_eq!(
         status.and_then(|s| s.code()),

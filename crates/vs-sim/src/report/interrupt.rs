@@ -9,7 +9,7 @@
 //! dropped and removed, and the command exits. With none (reading inputs,
 //! running a campaign's episodes, which write nothing until they end) it
 //! exits at once with status 130, as a shell does on SIGINT. While a single
-//! file is being written beside its target ([`FileWrite`]) the exit waits
+//! file is being written beside its target (`FileWrite`) the exit waits
 //! until its temporary file is renamed or removed: exiting at once left
 //! `OUT/.index.html.tmp-<pid>-<n>` behind, which no later command removes.
 
