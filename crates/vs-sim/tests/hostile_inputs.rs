@@ -411,3 +411,86 @@ fn a_signal_while_a_campaign_writes_stops_it() {
     assert_ne!(o.status.code(), Some(0), "the signal was ignored");
     assert!(temporaries(&out).is_empty() && !out.join("episodes.csv").exists());
 }
+
+/// A campaign's `eps = 1e300` is refused, but the error names the base
+/// scenario and its `control` ("stop.diverge_above = 10: must exceed
+/// stop.eps"), not the campaign file and its key `eps`, which the user
+/// wrote. Fix (campaign/spec.rs): check `eps < base.stop.diverge_above` in
+/// `validate_with_base`, naming the campaign file and `eps`.
+#[test]
+#[ignore = "fails until campaign/spec.rs names the campaign's `eps` when it exceeds the base's diverge_above"]
+fn a_campaign_eps_above_the_divergence_bound_names_the_campaign() {
+    let root = common::scratch("hostile-inputs", "campaign-eps");
+    let base = root.join("base.toml");
+    std::fs::write(&base, GOOD).expect("write");
+    let campaign = root.join("c.toml");
+    std::fs::write(
+        &campaign,
+        format!(
+            "name = \"c\"\nbase = \"{}\"\nepisodes = 2\nseed = 3\nstrategies = [\"drop\"]\nmax_frames = 20\neps = 1e300\n",
+            s(&base)
+        ),
+    )
+    .expect("write");
+    let out = root.join("out");
+    let o = vs_sim(["campaign", s(&campaign), "--out", s(&out), "--quiet"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("c.toml") && e.contains("`eps`"), "{e}");
+}
+
+/// `merge` carried an `outcome` or `occlusion_side` it does not know
+/// (`exploded`, `up`) into the merged rows. Fix (campaign/rows.rs): parse
+/// them as the enums they are written from, naming the file and the line.
+#[test]
+#[ignore = "fails until campaign/rows.rs checks the text columns of the rows it reads"]
+fn merge_refuses_unknown_outcomes() {
+    let root = common::scratch("hostile-inputs", "merge-outcome");
+    let a = shard(&root, "1/2");
+    let b = shard(&root, "2/2");
+    let csv = std::fs::read_to_string(a.join("episodes.csv")).expect("read");
+    let mut lines: Vec<String> = csv.lines().map(String::from).collect();
+    let header: Vec<&str> = lines[0].split(',').collect();
+    let col = header.iter().position(|h| *h == "outcome").expect("column");
+    let mut row: Vec<String> = lines[1].split(',').map(String::from).collect();
+    row[col] = "exploded".into();
+    lines[1] = row.join(",");
+    std::fs::write(a.join("episodes.csv"), lines.join("\n") + "\n").expect("write");
+    let out = root.join("merged");
+    let o = vs_sim([
+        "merge",
+        s(&a),
+        s(&b),
+        "--out",
+        s(&out),
+        "--quiet",
+        "--no-figures",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "accepted: {}", stderr(&o));
+}
+
+/// An empty (or header-only, or binary) `episodes.csv` of a shard is read as
+/// no rows: the error is `<command line>: ... episodes are missing`, naming
+/// neither the file nor what is wrong with it. Fix (campaign/output.rs):
+/// refuse a shard file without the header vs-sim writes, or with fewer rows
+/// than its `campaign.json`'s slice holds, naming the file.
+#[test]
+#[ignore = "fails until campaign/output.rs names an empty shard file"]
+fn merge_names_an_empty_shard_file() {
+    let root = common::scratch("hostile-inputs", "merge-empty");
+    let a = shard(&root, "1/2");
+    let b = shard(&root, "2/2");
+    std::fs::write(a.join("episodes.csv"), "").expect("write");
+    let out = root.join("merged");
+    let o = vs_sim([
+        "merge",
+        s(&a),
+        s(&b),
+        "--out",
+        s(&out),
+        "--quiet",
+        "--no-figures",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("episodes.csv"), "{}", stderr(&o));
+}
