@@ -157,7 +157,7 @@ mod tests {
             assert!(
                 msg.starts_with("f.toml: TOML parse error at line 1"),
                 "{}",
-                &msg[..80]
+                msg.chars().take(80).collect::<String>()
             );
             assert!(msg.len() < MAX_PARSE_MESSAGE, "{} bytes", msg.len());
         }
