@@ -432,7 +432,7 @@ fn bad_campaigns_are_refused_by_key() {
 
 /// The campaign's `[stop] require_measured` replaces the base's in every
 /// strategy's scenario (one rule for all); without the table the base's
-/// (false) stays, and the definition's hash is that of a file without the
+/// (the default, true: measured frames only) stays, and the definition's hash is that of a file without the
 /// key; an unknown key of the table is refused by name.
 #[test]
 fn stop_table_applies_to_every_strategy() {
@@ -441,11 +441,11 @@ fn stop_table_applies_to_every_strategy() {
     let with = dir.join("with.toml");
     let text = tiny_text(4);
     std::fs::write(&plain, &text).expect("write");
-    std::fs::write(&with, format!("{text}\n[stop]\nrequire_measured = true\n")).expect("write");
+    std::fs::write(&with, format!("{text}\n[stop]\nrequire_measured = false\n")).expect("write");
     let c_plain = Campaign::from_file(&plain).expect("plain");
     let c_with = Campaign::from_file(&with).expect("with");
     let ep = sample_episode(&c_with.spec, &c_with.base, &c_with.path, 0).expect("samples");
-    for (c, expected) in [(&c_plain, false), (&c_with, true)] {
+    for (c, expected) in [(&c_plain, true), (&c_with, false)] {
         for s in vs_sim::campaign::Strategy::ALL {
             let scn = vs_sim::campaign::episode_scenario(&c.spec, &c.base, &c.path, &ep, s)
                 .expect("scenario");

@@ -121,12 +121,15 @@ fn list_and_check() {
 
 /// GOOD with every feature hidden by an occluder over the whole image from the
 /// start and a wrong initial model: the pose prediction drives the predicted
-/// features to `s*` while the real camera goes elsewhere.
+/// features to `s*` while the real camera goes elsewhere. The paper's stop
+/// rule (`require_measured = false`) converges there; the default one would
+/// end the run `unconfirmed` (tests/stop_rule.rs).
 fn off_target() -> String {
     GOOD.replace(
         "model_c_m_o = [0.0, 0.0, 0.6, 0.0, 0.0, 0.1]",
         "model_c_m_o = [0.05, 0.0, 0.9, 0.0, 0.0, 0.3]",
     )
+    .replace("eps = 1e-4", "eps = 1e-4\nrequire_measured = false")
     .replace(
         "prediction = \"image\"",
         "prediction = { pose = \"exact\" }",

@@ -54,9 +54,11 @@ fn sheet_still_converges() {
     let out = run("mpc-b-sheet");
     let s = &out.summary;
     assert!(s.converged, "{:?}", s.outcome);
-    // the sheet hides all four points from t = 0.6 s: they are predicted
-    // meanwhile (the servo converges under the sheet, on the predictions)
+    // the sheet hides all four points for t in [0.6, 3.6) s: they are
+    // predicted meanwhile (the servo reaches the goal under the sheet, on the
+    // predictions), and the default rule converges once they are measured
     assert!(s.predicted_frames >= 20, "{}", s.predicted_frames);
+    assert!(s.frames as f64 * 0.04 > 3.6, "{} frames", s.frames);
     assert!(s.final_pose_error_m < 1e-3, "{} m", s.final_pose_error_m);
 }
 

@@ -207,15 +207,18 @@ impl FrameSink for OutageCounter {
     }
 }
 
-/// The success rule: the run ended by a convergence of the estimate or by the
-/// frame limit (not by divergence, too few features, a joint limit or a
+/// The success rule: the run ended by a convergence of the estimate, by the
+/// frame limit or unconfirmed (the camera stands where it stopped) (not by divergence, too few features, a joint limit or a
 /// failure) with the final true camera pose within `success.pose_m` and
 /// `success.pose_rad` of the desired one. The campaign's own tolerances decide,
 /// not the `[stop]` ones: a `converged_off_target` run within them succeeds.
 pub fn is_success(summary: &RunSummary, success: &SuccessSpec) -> bool {
     matches!(
         summary.outcome,
-        RunOutcome::Converged | RunOutcome::ConvergedOffTarget { .. } | RunOutcome::IterationLimit
+        RunOutcome::Converged
+            | RunOutcome::ConvergedOffTarget { .. }
+            | RunOutcome::Unconfirmed { .. }
+            | RunOutcome::IterationLimit
     ) && summary.final_pose_error_m <= success.pose_m
         && summary.final_pose_error_rad <= success.pose_rad
 }

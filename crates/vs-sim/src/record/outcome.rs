@@ -8,6 +8,12 @@
 //! only when the true features and the true pose are also within the `[stop]`
 //! tolerances ([`crate::scenario::StopSpec`]), and as
 //! [`RunOutcome::ConvergedOffTarget`] otherwise.
+//!
+//! With the default `[stop] require_measured = true` the law converges only on
+//! frames whose features are all measured. A servo whose *predictions* meet
+//! the rule while features are unmeasured has reached the model's `s*`, which
+//! the camera cannot confirm; after `[stop] unconfirmed_wait` frames without
+//! the measurements coming back the run ends as [`RunOutcome::Unconfirmed`].
 
 use serde::Serialize;
 use std::fmt;
@@ -30,6 +36,23 @@ pub enum RunOutcome {
         pose_error_m: f64,
         /// Rotation angle between the true and the desired pose, rad.
         pose_error_rad: f64,
+    },
+    /// The predictions met the stop rule (`||s - s*|| < eps` for `frames`
+    /// frames) while features were unmeasured, and the measurements did not
+    /// come back within `[stop] unconfirmed_wait` frames (the default stop
+    /// rule, `require_measured = true`). The servo stands at the goal its
+    /// model predicts and cannot confirm it: the model is wrong (the points
+    /// are elsewhere, out of view), or the goal is hidden (an occlusion that
+    /// outlasts the wait, or a window that leaves some `s*` outside it).
+    /// Counted as a failure by the suite; a campaign judges it by the pose.
+    Unconfirmed {
+        /// Features unmeasured on the last frame.
+        unmeasured: usize,
+        /// Of those, the ones predicted inside the field of view (where a
+        /// right model would have them measured, unless something hides them).
+        in_view: usize,
+        /// The frame (index from 0) at which the predictions met the stop rule.
+        frame: usize,
     },
     /// `max_iterations` frames went by without convergence.
     IterationLimit,
@@ -56,12 +79,25 @@ pub enum RunOutcome {
 }
 
 impl RunOutcome {
-    /// The outcome's name: `converged`, `converged_off_target`,
+    /// Every label [`Self::label`] gives, in declaration order.
+    pub const LABELS: [&'static str; 8] = [
+        "converged",
+        "converged_off_target",
+        "unconfirmed",
+        "iteration_limit",
+        "diverged",
+        "too_few_features",
+        "joint_limit",
+        "failed",
+    ];
+
+    /// The outcome's name: `converged`, `converged_off_target`, `unconfirmed`,
     /// `iteration_limit`, `diverged`, `too_few_features`, `joint_limit`, `failed`.
     pub fn label(&self) -> &'static str {
         match self {
             RunOutcome::Converged => "converged",
             RunOutcome::ConvergedOffTarget { .. } => "converged_off_target",
+            RunOutcome::Unconfirmed { .. } => "unconfirmed",
             RunOutcome::IterationLimit => "iteration_limit",
             RunOutcome::Diverged => "diverged",
             RunOutcome::TooFewFeatures => "too_few_features",
@@ -100,6 +136,15 @@ impl RunOutcome {
                     None => "undefined (a point is behind the camera)".to_string(),
                 }
             )),
+            RunOutcome::Unconfirmed {
+                unmeasured,
+                in_view,
+                frame,
+            } => Some(format!(
+                "the predictions reached s* at frame {frame} with {unmeasured} feature(s) \
+                 unmeasured ({in_view} predicted in view) and the measurements did not \
+                 come back (`stop.unconfirmed_wait`): the model is wrong or the goal is hidden"
+            )),
             RunOutcome::IterationLimit => {
                 Some("the frame limit (`stop.max_iterations`) was reached".to_string())
             }
@@ -135,6 +180,37 @@ mod tests {
     use super::*;
 
     #[test]
+    fn labels_lists_every_variant_in_order() {
+        let all = [
+            RunOutcome::Converged,
+            RunOutcome::ConvergedOffTarget {
+                true_error: Some(1.0),
+                pose_error_m: 1.0,
+                pose_error_rad: 1.0,
+            },
+            RunOutcome::Unconfirmed {
+                unmeasured: 1,
+                in_view: 0,
+                frame: 0,
+            },
+            RunOutcome::IterationLimit,
+            RunOutcome::Diverged,
+            RunOutcome::TooFewFeatures,
+            RunOutcome::JointLimit {
+                joint: "j".into(),
+                position: 0.0,
+                lower: 0.0,
+                upper: 0.0,
+            },
+            RunOutcome::Failed {
+                message: "m".into(),
+            },
+        ];
+        let labels: Vec<&str> = all.iter().map(RunOutcome::label).collect();
+        assert_eq!(labels, RunOutcome::LABELS);
+    }
+
+    #[test]
     fn labels_and_messages() {
         assert_eq!(RunOutcome::Converged.to_string(), "converged");
         assert!(RunOutcome::Converged.is_converged());
@@ -147,6 +223,19 @@ mod tests {
         let text = off.to_string();
         assert!(text.starts_with("converged_off_target: "), "{text}");
         assert!(text.contains("2.300e0 m") && text.contains("behind the camera"));
+        let u = RunOutcome::Unconfirmed {
+            unmeasured: 2,
+            in_view: 1,
+            frame: 41,
+        };
+        assert!(!u.is_converged() && !u.estimate_converged());
+        assert!(
+            u.to_string()
+                .starts_with("unconfirmed: the predictions reached s* at frame 41")
+        );
+        let json = serde_json::to_value(&u).unwrap_or_default();
+        assert_eq!(json["kind"], "unconfirmed");
+        assert_eq!(json["unmeasured"], 2);
         let j = RunOutcome::JointLimit {
             joint: "elbow_joint".into(),
             position: 3.2,

@@ -66,7 +66,9 @@ impl TryFrom<toml::Table> for ControlSpec {
 /// The `[stop]` table: the law's stop and task-switching rule (its first four
 /// keys, vs-control's rule) and the tolerances against the truth that tell a
 /// convergence of the real camera from a convergence of the estimate alone
-/// ([`crate::record::outcome::RunOutcome::ConvergedOffTarget`]).
+/// ([`crate::record::outcome::RunOutcome::ConvergedOffTarget`]), and how long
+/// a run whose predictions converged waits for its unmeasured features
+/// ([`crate::record::outcome::RunOutcome::Unconfirmed`]).
 ///
 /// The default tolerances (1e-2 normalized, 1 cm, 0.02 rad) sit between what
 /// noise and calibration errors leave and what a wrong model gives: pixel noise
@@ -96,10 +98,20 @@ pub struct StopSpec {
     pub pose_rad: f64,
     /// When true, only frames whose features are all measured count towards
     /// convergence (vs-control's `StopRule::require_measured`): no convergence
-    /// on predicted features. Default false. (Not written when false, so that
-    /// the hash of a definition that leaves it out does not change.)
-    #[serde(skip_serializing_if = "core::ops::Not::not")]
+    /// on predicted features. Default true; `false` is the paper's printed
+    /// rule, under which a servo converges on its predictions (10)(11) and a
+    /// wrong model stops the camera off target
+    /// ([`crate::record::outcome::RunOutcome::ConvergedOffTarget`]).
     pub require_measured: bool,
+    /// With `require_measured`: the frames a run waits, once its predictions
+    /// have met the rule (`||s - s*|| < eps` for `frames` frames) with features
+    /// unmeasured, for the measurements to come back before it ends as
+    /// [`crate::record::outcome::RunOutcome::Unconfirmed`] (0: at once; the
+    /// frame limit `max_iterations` ends a longer wait first). Default 250: 10 s at the bundled 25 Hz, longer than
+    /// the occlusions of the bundled scenarios (the 5 s sheet) and campaigns
+    /// (at most 6 s), so that a transient occlusion of a right model ends in a
+    /// convergence and an unconfirmed run is one whose points do not return.
+    pub unconfirmed_wait: usize,
 }
 
 impl Default for StopSpec {
@@ -113,10 +125,15 @@ impl Default for StopSpec {
             true_error: 1e-2,
             pose_m: 0.01,
             pose_rad: 0.02,
-            require_measured: rule.require_measured,
+            // the safe rule, not vs-control's default (the paper's)
+            require_measured: true,
+            unconfirmed_wait: DEFAULT_UNCONFIRMED_WAIT,
         }
     }
 }
+
+/// The default `[stop] unconfirmed_wait`, frames ([`StopSpec::unconfirmed_wait`]).
+pub const DEFAULT_UNCONFIRMED_WAIT: usize = 250;
 
 impl StopSpec {
     /// The law's stop rule (the first four keys and `require_measured`).

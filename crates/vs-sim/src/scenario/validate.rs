@@ -366,6 +366,12 @@ impl Scenario {
                 format!("{} frames (at most {MAX_FRAMES})", stop.max_iterations),
             ));
         }
+        if stop.unconfirmed_wait > MAX_FRAMES {
+            return Err(bad(
+                "stop.unconfirmed_wait",
+                format!("{} frames (at most {MAX_FRAMES})", stop.unconfirmed_wait),
+            ));
+        }
         Ok(())
     }
 }

@@ -5,6 +5,7 @@
 use crate::error::SimError;
 use crate::record::log::{FrameRecord, Horizon, Overlay};
 use crate::sim::Simulation;
+use crate::sim::confirm::Confirmation;
 use crate::sim::predictive::PredictiveData;
 use crate::sim::sensor::analytic::AnalyticSensor;
 use crate::sim::sensor::rendered::RenderedSensor;
@@ -43,6 +44,8 @@ pub struct SimulationData {
     pub(super) sheet_seen: Vec<bool>,
     /// The predictive controller's plans asked for by `[output] mpc_horizons`.
     pub(super) horizons: Vec<Horizon>,
+    /// The default stop rule's count of frames converged on predictions.
+    pub(super) confirm: Confirmation,
     /// The next frame's index.
     pub(super) k: usize,
     /// Why the run ended, once it has.
@@ -78,6 +81,7 @@ impl SimulationData {
             overlays: sim.sensor.occluder_overlays(),
             sheet_seen: vec![false; sim.sensor.n_sheets()],
             horizons: Vec::new(),
+            confirm: Confirmation::default(),
             k: 0,
             ended: None,
         })
@@ -150,4 +154,14 @@ pub(super) enum Ended {
     Failed(String),
     /// A joint left its limits.
     JointLimit(vs_robot::LimitViolation),
+    /// The predictions met the stop rule and the unmeasured features did not
+    /// come back ([`crate::record::outcome::RunOutcome::Unconfirmed`]).
+    Unconfirmed {
+        /// Features unmeasured on the last frame.
+        unmeasured: usize,
+        /// Of those, the ones predicted inside the window.
+        in_view: usize,
+        /// The frame at which the predictions met the rule.
+        frame: usize,
+    },
 }

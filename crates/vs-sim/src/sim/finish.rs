@@ -169,6 +169,15 @@ impl Simulation {
             Ended::Stop(StopOutcome::Diverged) => RunOutcome::Diverged,
             Ended::Stop(StopOutcome::TooFewFeatures) => RunOutcome::TooFewFeatures,
             Ended::Failed(message) => RunOutcome::Failed { message },
+            Ended::Unconfirmed {
+                unmeasured,
+                in_view,
+                frame,
+            } => RunOutcome::Unconfirmed {
+                unmeasured,
+                in_view,
+                frame,
+            },
             Ended::JointLimit(v) => RunOutcome::JointLimit {
                 joint: world
                     .joint_names()

@@ -14,6 +14,7 @@
 //!    encoders).
 
 mod build;
+mod confirm;
 mod data;
 mod finish;
 pub mod predictive;
@@ -331,14 +332,21 @@ impl Simulation {
             Status::Finished(o) => Some(o),
             _ => None,
         };
-        let applied = self.move_world(data, &out, finished.is_some(), t)?;
+        // the default rule's wait for unmeasured features ran out: the run
+        // ends on this frame, the camera held as on the law's stop
+        let unconfirmed = match finished {
+            None => self.unconfirmed(data, &out),
+            Some(_) => None,
+        };
+        let stopping = finished.is_some() || unconfirmed.is_some();
+        let applied = self.move_world(data, &out, stopping, t)?;
         let frame = FrameOutcome {
             t,
             c_m_o: &c_m_o,
             out: &out,
             report: &report,
             applied: &applied,
-            finished: finished.is_some(),
+            finished: stopping,
         };
         self.record(data, &frame);
         // the joints are checked every frame, after they moved: a joint
@@ -355,6 +363,10 @@ impl Simulation {
             .zip(data.rec.z_true.iter())
             .map(|(a, b)| (a - b).abs())
             .fold(0.0, f64::max);
+        if let Some(u) = unconfirmed {
+            data.ended = Some(u);
+            return Ok(());
+        }
         if let Some(o) = finished {
             if o == StopOutcome::Converged {
                 data.stats.tasks_completed += 1;
@@ -430,6 +442,32 @@ impl Simulation {
             data.stats.tasks_completed += 1;
         }
         Ok(out)
+    }
+
+    /// [`confirm::Confirmation`]'s verdict on frame `data.k` (its estimate in
+    /// `data.rec`): the end of a run whose predictions met the stop rule and
+    /// whose unmeasured features did not come back within the wait, with the
+    /// unmeasured features counted, and those predicted inside the window.
+    fn unconfirmed(&self, data: &mut SimulationData, out: &ControlOutput) -> Option<Ended> {
+        let rec = &data.rec;
+        let frame = data
+            .confirm
+            .update(&self.scenario.stop, data.k, out, &rec.measured)?;
+        let (mut unmeasured, mut in_view) = (0, 0);
+        for (s, &m) in rec.s.iter().zip(&rec.measured) {
+            if !m {
+                unmeasured += 1;
+                // where the servo believes it is (its intrinsics model)
+                if s.is_finite() && self.sensor.window.contains(&self.sensor.camera_model, s) {
+                    in_view += 1;
+                }
+            }
+        }
+        Some(Ended::Unconfirmed {
+            unmeasured,
+            in_view,
+            frame,
+        })
     }
 
     /// The world's motion over `tau` under the law's twist or the predictive
