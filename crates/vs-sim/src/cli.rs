@@ -133,8 +133,9 @@ pub(crate) enum Command {
 
 /// The exit codes, as `--help` prints them.
 pub(crate) const EXIT_CODES: &str = "Exit codes:
-  0  every run converged with the real camera on target (campaign, merge, check, list, show: done)
-  1  some run did not converge (the table shows its outcome and why)
+  0  every run ended as its scenario expects (`expect`; default: converged with the real camera
+     on target) (campaign, merge, check, list, show: done)
+  1  some run did not end as its scenario expects (the table shows its outcome and why)
   2  bad input or an I/O error (nothing is written when an input is bad)";
 
 /// What a command ended with, as the process's exit code ([`EXIT_CODES`]).
@@ -142,7 +143,7 @@ pub(crate) const EXIT_CODES: &str = "Exit codes:
 pub(crate) enum Verdict {
     /// Exit code 0.
     Done,
-    /// Exit code 1: some run did not converge.
+    /// Exit code 1: some run did not end as its scenario expects.
     NotConverged,
 }
 
@@ -184,8 +185,8 @@ pub(crate) fn parse() -> Cli {
 }
 
 /// The `vs-sim` program: parses the arguments, runs, prints an error to
-/// stderr; the exit code is 0 when done, 1 when some run did not converge, 2
-/// for bad input or an I/O error (`vs-sim --help`).
+/// stderr; the exit code is 0 when done, 1 when some run did not end as its
+/// scenario expects, 2 for bad input or an I/O error (`vs-sim --help`).
 pub fn main() -> std::process::ExitCode {
     crate::report::interrupt::install();
     match try_main() {
@@ -398,7 +399,7 @@ fn run_scenarios(opts: &RunOutputArgs, scenarios: &[PathBuf]) -> Result<Verdict,
         );
         println!("outputs in {}", display(&opts.out));
     }
-    Ok(if summaries.iter().all(|s| s.outcome.is_converged()) {
+    Ok(if summaries.iter().all(RunSummary::as_expected) {
         Verdict::Done
     } else {
         Verdict::NotConverged

@@ -187,6 +187,38 @@ fn exit_codes_and_outcomes() {
     )
     .expect("write");
     assert_eq!(run(&[&lenient]).status.code(), Some(0));
+    // a scenario that expects that outcome: as expected, exit 0; expecting
+    // another, 1
+    let expected = dir.join("expected.toml");
+    std::fs::write(
+        &expected,
+        format!("expect = [\"converged_off_target\"]\n{}", off_target()),
+    )
+    .expect("write");
+    let o = run(&[&good, &expected]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    let table = String::from_utf8_lossy(&o.stdout);
+    assert!(table.contains("as expected: all 2 run(s)"), "{table}");
+    let json = std::fs::read_to_string(out.join("expected/summary.json")).expect("json");
+    assert!(
+        json.contains("\"expected\": [\n    \"converged_off_target\"\n  ]"),
+        "{json}"
+    );
+    std::fs::write(
+        &expected,
+        format!("expect = \"diverged\"\n{}", off_target()),
+    )
+    .expect("write");
+    let o = run(&[&expected]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("NOT as expected: 1 of 1 run(s): expected")
+    );
     // 2: bad input, nothing run
     let bad = dir.join("bad.toml");
     std::fs::write(

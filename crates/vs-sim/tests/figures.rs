@@ -550,6 +550,7 @@ fn summary(name: &str, predicted: bool) -> RunSummary {
         } else {
             RunOutcome::Diverged
         },
+        expected: vec!["converged".into()],
         frames: 120,
         final_error: 1.25e-5,
         final_true_error: Some(1.5e-5),
@@ -639,9 +640,9 @@ fn index_links_every_figure_log_and_summary() {
     assert!(html.contains("4.500e0") && html.contains("1.500e0") && html.contains(">110<"));
     assert!(!html.contains("NaN"), "missing values are dashes");
 
-    // header, two runs, the message of the one that diverged
+    // header, two runs, the message of the one that diverged, the verdict
     let table = comparison_table(&runs);
-    assert_eq!(table.lines().count(), 4, "{table}");
+    assert_eq!(table.lines().count(), 5, "{table}");
     assert!(table.contains("fig3") && table.contains("4.5e0"));
 }
 

@@ -256,3 +256,29 @@ fn joints_are_logged_limited_and_checked() {
     assert!(!out.summary.converged && out.summary.frames < 580);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The main job's verdict: every bundled scenario ends as it expects (the
+/// paper's failing scheme, B with correction (9), expects its failure), so
+/// `vs-sim` with no command exits 0.
+#[test]
+fn every_bundled_scenario_ends_as_it_expects() {
+    for f in vs_sim::bundled::SCENARIOS {
+        let out = run(f.name);
+        let s = &out.summary;
+        assert!(
+            s.as_expected(),
+            "{}: {} (expected {:?})",
+            f.name,
+            s.outcome,
+            s.expected
+        );
+        let fails = f.name.ends_with("b-fov-image-correction");
+        assert_eq!(
+            s.expected == ["converged"],
+            !fails,
+            "{}: {:?}",
+            f.name,
+            s.expected
+        );
+    }
+}

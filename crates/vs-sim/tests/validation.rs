@@ -208,3 +208,53 @@ fn a_deeply_nested_urdf_is_refused_naming_the_file() {
     assert!(e.contains("nested more than 64"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `expect`: one outcome label or a list of them; an unknown label, an empty
+/// list, a repeat or a value of another type is refused naming the file and
+/// the key.
+#[test]
+fn expect_takes_outcome_labels() {
+    let scn = parse(GOOD).expect("good");
+    assert_eq!(
+        (scn.expect.clone(), scn.expected()),
+        (None, vec!["converged".to_string()])
+    );
+    let scn = parse(&format!("expect = \"diverged\"\n{GOOD}")).expect("one label");
+    assert_eq!(scn.expected(), ["diverged"]);
+    let scn = parse(&format!(
+        "expect = [\"iteration_limit\", \"failed\"]\n{GOOD}"
+    ))
+    .expect("list");
+    assert_eq!(scn.expected(), ["iteration_limit", "failed"]);
+    for (head, key, what) in [
+        (
+            "expect = \"convergd\"",
+            "expect",
+            "unknown outcome `convergd`",
+        ),
+        (
+            "expect = [\"failed\", \"divergd\"]",
+            "expect[1]",
+            "unknown outcome `divergd`",
+        ),
+        ("expect = []", "expect", "empty list"),
+        (
+            "expect = [\"failed\", \"failed\"]",
+            "expect[1]",
+            "listed twice",
+        ),
+        ("expect = 3", "expect", "an outcome label or a list"),
+    ] {
+        let err = parse(&format!("{head}\n{GOOD}")).expect_err(head);
+        assert!(
+            err.contains("s.toml") && err.contains(key) && err.contains(what),
+            "{head}: {err}"
+        );
+    }
+    // the unknown label's error lists the labels there are
+    let err = parse(&format!("expect = \"convergd\"\n{GOOD}")).expect_err("unknown");
+    assert!(
+        err.contains("converged, converged_off_target, unconfirmed"),
+        "{err}"
+    );
+}

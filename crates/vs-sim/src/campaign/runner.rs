@@ -285,6 +285,7 @@ fn failed_summary(sim: &Simulation, e: &SimError) -> RunSummary {
         outcome: crate::record::outcome::RunOutcome::Failed {
             message: e.to_string(),
         },
+        expected: sim.scenario().expected(),
         frames: 0,
         final_error: f64::NAN,
         final_true_error: None,

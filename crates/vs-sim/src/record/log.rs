@@ -271,6 +271,9 @@ pub struct RunSummary {
     pub converged: bool,
     /// How the run ended.
     pub outcome: crate::record::outcome::RunOutcome,
+    /// The outcome labels its scenario expects (`expect`; default
+    /// `["converged"]`).
+    pub expected: Vec<String>,
     /// Frames simulated.
     pub frames: usize,
     /// Final `||s - s*||` (normalized units) over the features used by the law.
@@ -303,4 +306,13 @@ pub struct RunSummary {
     /// key is then left out of `summary.json`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub vision: Option<crate::record::vision_summary::VisionSummary>,
+}
+
+impl RunSummary {
+    /// True when the run ended as its scenario expects: its outcome's label
+    /// is one of [`Self::expected`].
+    pub fn as_expected(&self) -> bool {
+        let label = self.outcome.label();
+        self.expected.iter().any(|e| e == label)
+    }
 }

@@ -12,12 +12,12 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// The columns of [`comparison_table`].
-pub const TABLE_COLUMNS: [&str; 8] = [
-    "name", "scheme", "outcome", "frames", "error", "pose m", "pred px", "pred fr",
+pub const TABLE_COLUMNS: [&str; 9] = [
+    "name", "scheme", "outcome", "expected", "frames", "error", "pose m", "pred px", "pred fr",
 ];
 
 /// The first columns of [`TABLE_COLUMNS`] are text (left-aligned), the rest right-aligned.
-const TEXT_COLUMNS: usize = 3;
+const TEXT_COLUMNS: usize = 4;
 
 /// The terminal's width the table fits in.
 pub const TABLE_WIDTH: usize = 100;
@@ -70,11 +70,12 @@ pub fn scheme_label(r: &RunSummary) -> String {
 }
 
 /// The cells of one row of [`comparison_table`].
-fn table_row(r: &RunSummary) -> [String; 8] {
+fn table_row(r: &RunSummary) -> [String; 9] {
     [
         r.name.clone(),
         scheme_label(r),
         r.outcome.label().to_string(),
+        yes_no(r.as_expected()).to_string(),
         r.frames.to_string(),
         short(r.final_error),
         short(r.final_pose_error_m),
@@ -117,11 +118,13 @@ pub(crate) fn wrap(text: &str, width: usize, indent: usize) -> String {
 }
 
 /// The terminal report of a suite: one row per run, columns `TABLE_COLUMNS`
-/// (name, `prediction/correction` (`scheme_label`), outcome, frames, final
+/// (name, `prediction/correction` (`scheme_label`), outcome, whether it is
+/// one its scenario expects (`expect`), frames, final
 /// `||s - s*||`, final pose error in m, largest prediction error in px, frames
 /// with a predicted feature), padded to fit 100 columns (`TABLE_WIDTH`) (a long
 /// name is cut with an ellipsis), then one line per run that did not converge
-/// with its outcome's message, wrapped to the same width. Missing values are `-`.
+/// or not as expected, with its outcome's message and the expected labels,
+/// wrapped to the same width, and the [`verdict`]. Missing values are `-`.
 ///
 /// # Example
 ///
@@ -130,6 +133,7 @@ pub(crate) fn wrap(text: &str, width: usize, indent: usize) -> String {
 /// let run = RunSummary {
 ///     name: "fig3".into(), scheme: "pose_pred_pose_corr".into(), prediction: "pose_exact".into(), correction: "image_pose".into(),
 ///     rig: "free_flying".into(), converged: false, outcome: RunOutcome::IterationLimit,
+///     expected: vec!["converged".into()],
 ///     frames: 412, final_error: 3.2e-5, final_true_error: Some(3.2e-5), final_pose_error_m: 1.1e-5,
 ///     final_pose_error_rad: 2.0e-5, max_prediction_error_px: Some(0.8),
 ///     prediction_rmse_px: Some(0.3), frames_to_converge: None,
@@ -139,14 +143,16 @@ pub(crate) fn wrap(text: &str, width: usize, indent: usize) -> String {
 /// };
 /// let table = vs_sim::comparison_table(&[run]);
 /// let lines: Vec<&str> = table.lines().collect();
-/// assert_eq!(lines.len(), 3); // header, one run, its outcome's message
+/// assert_eq!(lines.len(), 4); // header, one run, its outcome's message, the verdict
 /// assert!(lines[0].starts_with("name"));
 /// assert!(lines[1].contains("pose/pose") && lines[1].contains("iteration_limit"));
 /// assert!(lines[2].starts_with("fig3: iteration_limit: "));
+/// assert!(lines[2].ends_with("(expected: converged)"));
+/// assert!(lines[3].starts_with("NOT as expected: 1 of 1 run(s): fig3"));
 /// assert!(lines.iter().all(|l| l.chars().count() <= 100)); // the table's width
 /// ```
 pub fn comparison_table(runs: &[RunSummary]) -> String {
-    let rows: Vec<[String; 8]> = runs.iter().map(table_row).collect();
+    let rows: Vec<[String; 9]> = runs.iter().map(table_row).collect();
     let mut widths = TABLE_COLUMNS.map(|h| h.chars().count());
     for row in &rows {
         for (w, c) in widths.iter_mut().zip(row) {
@@ -181,16 +187,50 @@ pub fn comparison_table(runs: &[RunSummary]) -> String {
     for row in &rows {
         line(&mut out, row);
     }
-    for r in runs.iter().filter(|r| !r.outcome.is_converged()) {
-        let text = format!("{}: {}", r.name, r.outcome);
+    for r in runs
+        .iter()
+        .filter(|r| !r.outcome.is_converged() || !r.as_expected())
+    {
+        let text = format!(
+            "{}: {} (expected: {})",
+            r.name,
+            r.outcome,
+            r.expected.join(" or ")
+        );
         out.push_str(&wrap(&text, TABLE_WIDTH, 4));
         out.push('\n');
     }
+    out.push_str(&wrap(&verdict(runs), TABLE_WIDTH, 4));
+    out.push('\n');
     out
 }
 
+/// The suite's verdict, the table's last line: every run ended as its
+/// scenario expects, or which did not.
+pub fn verdict(runs: &[RunSummary]) -> String {
+    let unexpected: Vec<&str> = runs
+        .iter()
+        .filter(|r| !r.as_expected())
+        .map(|r| r.name.as_str())
+        .collect();
+    if unexpected.is_empty() {
+        format!(
+            "as expected: all {} run(s) ended as their scenarios expect",
+            runs.len()
+        )
+    } else {
+        format!(
+            "NOT as expected: {} of {} run(s): {}",
+            unexpected.len(),
+            runs.len(),
+            unexpected.join(", ")
+        )
+    }
+}
+
 /// The legend printed under [`comparison_table`].
-pub const TABLE_LEGEND: &str = "scheme: prediction/correction; error: final ||s - s*|| \
+pub const TABLE_LEGEND: &str = "scheme: prediction/correction; expected: the outcome is one \
+its scenario expects (`expect`, default converged); error: final ||s - s*|| \
 (normalized); pose m: final true pose error; pred px: largest prediction error; pred fr: \
 frames with a predicted feature";
 
@@ -251,11 +291,15 @@ section{margin-top:2em}";
 
 /// The columns of the index's table (the rest of each summary is in the run's
 /// section): header and tooltip.
-const INDEX_COLUMNS: [(&str, &str); 13] = [
+const INDEX_COLUMNS: [(&str, &str); 14] = [
     ("name", "run name"),
     ("scheme", "prediction/correction"),
     ("rig", "free_flying, eye_in_hand or eye_to_hand"),
     ("outcome", "how the run ended"),
+    (
+        "expected",
+        "the outcome is one its scenario expects (expect; default converged)",
+    ),
     ("frames", "frames simulated"),
     (
         "error",
@@ -277,7 +321,7 @@ const INDEX_COLUMNS: [(&str, &str); 13] = [
 ];
 
 /// Writes `out_dir/index.html` (creating `out_dir` if needed): a table of the
-/// runs (13 columns that fit a 1400 px window; missing values are `-`), then
+/// runs (14 columns that fit a 1400 px window; missing values are `-`), then
 /// for each run every field of its [`RunSummary`], the outcome's message, its
 /// figures (those present in `out_dir/<run>/`, each linked),
 /// links to `<run>/log.csv`, `<run>/summary.json` and `<run>/scenario.toml`, and
@@ -371,6 +415,12 @@ fn index_html(runs: &[RunPage]) -> String {
         text(&mut h, &r.rig);
         let class = yes_no(r.outcome.is_converged());
         let _ = write!(h, "<td class=\"{class}\">{}</td>", html(r.outcome.label()));
+        let class = yes_no(r.as_expected());
+        let _ = write!(
+            h,
+            "<td class=\"{class}\" title=\"{}\">{class}</td>",
+            html(&r.expected.join(" or "))
+        );
         num(&mut h, r.frames.to_string());
         num(&mut h, sci(r.final_error));
         num(&mut h, opt_sci(r.final_true_error));
@@ -414,6 +464,19 @@ fn run_section(h: &mut String, page: &RunPage) {
     field(h, "prediction", r.prediction.clone());
     field(h, "correction", r.correction.clone());
     field(h, "rig", r.rig.clone());
+    field(
+        h,
+        "expected",
+        format!(
+            "{} ({})",
+            r.expected.join(" or "),
+            if r.as_expected() {
+                "as expected"
+            } else {
+                "not as expected"
+            }
+        ),
+    );
     field(
         h,
         "converged (real camera on target)",
@@ -486,6 +549,7 @@ mod tests {
             rig: "eye_in_hand".into(),
             converged: false,
             outcome: RunOutcome::Diverged,
+            expected: vec!["converged".into()],
             frames: 7,
             final_error: 0.25,
             final_true_error: None,
@@ -550,8 +614,28 @@ mod tests {
         );
         assert!(lines[4].starts_with("diverging: diverged: "), "{t}");
         assert!(t.contains("pose error 2.300e0 m"), "{t}");
+        assert!(lines[4].ends_with("(expected: converged)"), "{t}");
         assert!(!t.contains("ok: "), "no message for a convergence: {t}");
-        assert_eq!(comparison_table(&[]).lines().count(), 1);
+        // the expected column and the verdict: two runs not as expected
+        assert!(
+            lines[1].contains(" no ") && lines[3].contains(" yes "),
+            "{t}"
+        );
+        assert!(
+            t.contains("\nNOT as expected: 2 of 3 run(s): diverging,\n    a-very"),
+            "{t}"
+        );
+        // a failure its scenario expects: as expected, its message says so
+        let mut expected_failure = run("fails", None);
+        expected_failure.expected = vec!["iteration_limit".into(), "diverged".into()];
+        let t = comparison_table(&[expected_failure]);
+        assert!(t.contains("(expected: iteration_limit or diverged)"), "{t}");
+        assert!(
+            t.lines()
+                .last()
+                .is_some_and(|l| l.starts_with("as expected: all 1 run(s)"))
+        );
+        assert_eq!(comparison_table(&[]).lines().count(), 2);
     }
 
     #[test]

@@ -36,6 +36,18 @@ pub struct Scenario {
     /// Free text.
     #[serde(default)]
     pub description: Option<String>,
+    /// How the run is expected to end: an outcome label
+    /// ([`crate::RunOutcome::LABELS`], e.g. `expect = "converged"`) or a list
+    /// of accepted labels (`expect = ["iteration_limit", "diverged"]`: the
+    /// paper's failing scheme). The suite and `vs-sim run` exit 0 when every
+    /// run ends as its scenario expects. Default: `converged`
+    /// ([`Scenario::expected`]).
+    #[serde(
+        default,
+        deserialize_with = "expect_labels",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub expect: Option<Vec<String>>,
     /// Frame period tau, s (> 0). Default 0.04.
     #[serde(default = "default_period")]
     pub period: f64,
@@ -96,6 +108,24 @@ pub struct OutputSpec {
     pub mpc_horizons: Vec<usize>,
 }
 
+/// `expect`: one label or a list of them (the labels are checked by
+/// [`Scenario::validate`], which names the file and the key).
+fn expect_labels<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<Vec<String>>, D::Error> {
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum OneOrMany {
+        One(String),
+        Many(Vec<String>),
+    }
+    match OneOrMany::deserialize(d) {
+        Ok(OneOrMany::One(s)) => Ok(Some(vec![s])),
+        Ok(OneOrMany::Many(v)) => Ok(Some(v)),
+        Err(_) => Err(serde::de::Error::custom(
+            "`expect` takes an outcome label or a list of labels (strings)",
+        )),
+    }
+}
+
 fn default_period() -> f64 {
     0.04
 }
@@ -148,6 +178,14 @@ impl Scenario {
         })?;
         scn.validate(path)?;
         Ok(scn)
+    }
+
+    /// The outcome labels the run is expected to end with: `expect`, else
+    /// `["converged"]`.
+    pub fn expected(&self) -> Vec<String> {
+        self.expect
+            .clone()
+            .unwrap_or_else(|| vec!["converged".to_string()])
     }
 
     /// The run name: `name`, else the file stem.

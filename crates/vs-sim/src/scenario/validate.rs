@@ -45,6 +45,7 @@ impl Scenario {
             reason,
         };
         self.check_name(&bad, path)?;
+        self.check_expect(&bad)?;
         self.check_camera(&bad)?;
         self.check_target(&bad)?;
         self.check_output(&bad)?;
@@ -338,6 +339,37 @@ impl Scenario {
         }
         for (i, p) in m.clutter_px.iter().enumerate() {
             check_vec3(bad, &format!("measurement.clutter_px[{i}]"), p, MAX_PIXELS)?;
+        }
+        Ok(())
+    }
+
+    /// `expect`: at least one label, each an outcome's, none twice.
+    fn check_expect(&self, bad: &Bad<'_>) -> Result<(), SimError> {
+        let Some(labels) = &self.expect else {
+            return Ok(());
+        };
+        if labels.is_empty() {
+            return Err(bad(
+                "expect",
+                "an empty list (give at least one outcome label)".into(),
+            ));
+        }
+        let known = crate::record::outcome::RunOutcome::LABELS;
+        for (i, l) in labels.iter().enumerate() {
+            let key = if labels.len() == 1 {
+                "expect".to_string()
+            } else {
+                format!("expect[{i}]")
+            };
+            if !known.contains(&l.as_str()) {
+                return Err(bad(
+                    &key,
+                    format!("unknown outcome `{l}` (one of {})", known.join(", ")),
+                ));
+            }
+            if labels[..i].contains(l) {
+                return Err(bad(&key, format!("`{l}` is listed twice")));
+            }
         }
         Ok(())
     }

@@ -77,6 +77,7 @@ impl Simulation {
             rig: world.kind().to_string(),
             converged,
             outcome,
+            expected: self.scenario.expected(),
             frames: logged,
             final_error: stats.last_error,
             final_true_error: errors.true_error,
