@@ -3,6 +3,12 @@
 //! interval, the median and 90th percentile of the final errors, the prediction
 //! RMSE while fewer than 3 points are measured, the frames to converge; the
 //! success rate per occlusion-duration bin; and the paired comparisons.
+//!
+//! Every statistic is over the feasible episodes: those whose window holds
+//! every desired feature `s*` ([`EpisodeRow::window_holds_goal`]). A window
+//! that leaves some `s*` outside makes success by measurement impossible;
+//! those episodes are counted apart ([`Aggregate::infeasible_episodes`],
+//! [`StrategyStats::infeasible`]), not mixed into the rates.
 
 use crate::campaign::rows::EpisodeRow;
 use crate::campaign::spec::{CompareSpec, Subset};
@@ -104,6 +110,11 @@ pub struct StrategyStats {
     /// fewer than 3 ([`EpisodeRow::visible_t0`]).
     #[serde(default)]
     pub success_by_visible_t0: [Rate; 3],
+    /// The runs on infeasible episodes (a window that leaves some `s*`
+    /// outside), left out of every other field: their count and the
+    /// success rule's verdict on them (by the final pose alone).
+    #[serde(default)]
+    pub infeasible: Rate,
 }
 
 /// The class of [`EpisodeRow::visible_t0`] in
@@ -181,8 +192,12 @@ pub struct Comparison {
 pub struct Aggregate {
     /// Campaign name.
     pub campaign: String,
-    /// Episodes in the rows.
+    /// Episodes in the rows (feasible and infeasible).
     pub episodes: usize,
+    /// Of those, the episodes whose window leaves some `s*` outside, left out
+    /// of the strategies' rates, the bins and the comparisons.
+    #[serde(default)]
+    pub infeasible_episodes: usize,
     /// Per strategy, in table order.
     pub strategies: Vec<StrategyStats>,
     /// Success by occlusion duration (the first bin: no occluder, when any
@@ -207,7 +222,8 @@ fn below_3(r: &EpisodeRow) -> bool {
     r.frames_below_3 > 0
 }
 
-fn strategy_stats(name: &str, rows: &[&EpisodeRow]) -> StrategyStats {
+/// `rows`: the strategy's feasible runs; `infeasible`: its other runs.
+fn strategy_stats(name: &str, rows: &[&EpisodeRow], infeasible: &[&EpisodeRow]) -> StrategyStats {
     let pick = |f: fn(&EpisodeRow) -> f64| Spread::of(rows.iter().map(|r| f(r)).collect());
     StrategyStats {
         strategy: name.to_string(),
@@ -227,6 +243,7 @@ fn strategy_stats(name: &str, rows: &[&EpisodeRow]) -> StrategyStats {
         success_by_visible_t0: core::array::from_fn(|c| {
             Rate::of(rows.iter().copied().filter(|r| visible_t0_class(r) == c))
         }),
+        infeasible: Rate::of(infeasible.iter().copied()),
     }
 }
 
@@ -282,10 +299,10 @@ fn duration_bins(
     out
 }
 
-fn compare(c: &CompareSpec, rows: &[EpisodeRow]) -> Comparison {
+fn compare(c: &CompareSpec, rows: &[&EpisodeRow]) -> Comparison {
     let mut a: BTreeMap<usize, &EpisodeRow> = BTreeMap::new();
     let mut b: BTreeMap<usize, &EpisodeRow> = BTreeMap::new();
-    for r in rows {
+    for &r in rows {
         if r.strategy == c.better {
             a.insert(r.episode, r);
         } else if r.strategy == c.than {
@@ -332,8 +349,18 @@ fn compare(c: &CompareSpec, rows: &[EpisodeRow]) -> Comparison {
     }
 }
 
+/// `set` split by strategy, in `order`.
+fn of_strategy<'a>(order: &[String], set: &[&'a EpisodeRow]) -> Vec<Vec<&'a EpisodeRow>> {
+    order
+        .iter()
+        .map(|s| set.iter().copied().filter(|r| &r.strategy == s).collect())
+        .collect()
+}
+
 /// The aggregate of `rows` (any order). `duration_range` and `bins` define
 /// the occlusion-duration bins; `comparisons` are run on the rows' episodes.
+/// The rows of infeasible episodes (`window_holds_goal` false) are counted
+/// apart and enter no rate, bin or comparison.
 pub fn aggregate(
     campaign: &str,
     rows: &[EpisodeRow],
@@ -342,23 +369,27 @@ pub fn aggregate(
     comparisons: &[CompareSpec],
 ) -> Aggregate {
     let order = strategy_order(rows);
-    let by_strategy: Vec<Vec<&EpisodeRow>> = order
-        .iter()
-        .map(|s| rows.iter().filter(|r| &r.strategy == s).collect())
-        .collect();
-    let mut episodes: Vec<usize> = rows.iter().map(|r| r.episode).collect();
-    episodes.sort_unstable();
-    episodes.dedup();
+    let (feasible, infeasible): (Vec<&EpisodeRow>, Vec<&EpisodeRow>) =
+        rows.iter().partition(|r| r.window_holds_goal);
+    let by_strategy = of_strategy(&order, &feasible);
+    let infeasible_by_strategy = of_strategy(&order, &infeasible);
+    let distinct = |set: &[&EpisodeRow]| {
+        let mut episodes: Vec<usize> = set.iter().map(|r| r.episode).collect();
+        episodes.sort_unstable();
+        episodes.dedup();
+        episodes.len()
+    };
     Aggregate {
         campaign: campaign.to_string(),
-        episodes: episodes.len(),
+        episodes: distinct(&rows.iter().collect::<Vec<_>>()),
+        infeasible_episodes: distinct(&infeasible),
         strategies: order
             .iter()
-            .zip(&by_strategy)
-            .map(|(s, v)| strategy_stats(s, v))
+            .zip(by_strategy.iter().zip(&infeasible_by_strategy))
+            .map(|(s, (v, w))| strategy_stats(s, v, w))
             .collect(),
         by_duration: duration_bins(&order, &by_strategy, duration_range, bins),
-        comparisons: comparisons.iter().map(|c| compare(c, rows)).collect(),
+        comparisons: comparisons.iter().map(|c| compare(c, &feasible)).collect(),
     }
 }
 
@@ -396,8 +427,11 @@ impl Aggregate {
     /// comparisons.
     pub fn to_markdown(&self) -> String {
         let mut s = format!(
-            "## Campaign `{}`: {} episodes\n\nSuccess rates with their Wilson 95 % interval. Final errors against the truth: image error `||s - s*||` (normalized) and camera pose error (mm). Prediction RMSE: per run, over the predicted features of the frames with fewer than 3 measured points (px); median over the runs that had such frames.\n\n",
-            self.campaign, self.episodes
+            "## Campaign `{}`: {} episodes\n\n{} of them infeasible (a window that leaves some desired feature `s*` outside: no run can converge on measured features), left out of every table but the last; the tables are over the {} feasible episodes.\n\nSuccess rates with their Wilson 95 % interval. Final errors against the truth: image error `||s - s*||` (normalized) and camera pose error (mm). Prediction RMSE: per run, over the predicted features of the frames with fewer than 3 measured points (px); median over the runs that had such frames.\n\n",
+            self.campaign,
+            self.episodes,
+            self.infeasible_episodes,
+            self.episodes - self.infeasible_episodes.min(self.episodes),
         );
         s.push_str("| strategy | runs | success [95 % CI] | converged | image error median | p90 | pose error median (mm) | p90 (mm) | prediction RMSE < 3 pts (px) | frames to converge median | p90 | runs with < 3 pts | success with < 3 pts | success with >= 3 pts |\n");
         s.push_str("|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---|\n");
@@ -461,6 +495,7 @@ impl Aggregate {
             }
             s.push('\n');
         }
+        s.push_str(&self.infeasible_markdown());
         if !self.comparisons.is_empty() {
             s.push_str("\n### Paired comparisons (same episodes)\n\nExact McNemar test on the episodes only one of the two strategies succeeded in; sign test on the final pose errors. A claim holds when the first strategy wins more discordant pairs and p < 0.05.\n\n");
             s.push_str("| claim | episodes | pairs | success (first) | success (second) | only first | only second | p (McNemar) | lower pose error (first / second) | p (sign) | holds |\n");
@@ -487,6 +522,28 @@ impl Aggregate {
                     if c.holds { "yes" } else { "no" },
                 ));
             }
+        }
+        s
+    }
+
+    /// The section of the infeasible episodes: per strategy, the runs and
+    /// the success rule's verdict on them (by the final pose alone).
+    fn infeasible_markdown(&self) -> String {
+        let mut s = format!(
+            "\n### Infeasible windows (some `s*` outside the window)\n\n{} episodes, not in the tables above. A run there cannot converge on measured features; the success rule judges its final pose alone.\n\n",
+            self.infeasible_episodes
+        );
+        if self.infeasible_episodes == 0 {
+            return s;
+        }
+        s.push_str("| strategy | runs | success [95 % CI] |\n|---|---:|---|\n");
+        for st in &self.strategies {
+            s.push_str(&format!(
+                "| {} | {} | {} |\n",
+                st.strategy,
+                st.infeasible.n,
+                pct(&st.infeasible)
+            ));
         }
         s
     }

@@ -42,6 +42,7 @@ pub use rows::{EpisodeRow, read_rows, rows_to_csv};
 pub use runner::{Campaign, RunOptions, Shard};
 pub use sample::{
     Episode, MODEL_MIN_DEPTH, Occlusion, Side, episode_rng, episode_scenario, sample_episode,
+    window_holds_goal,
 };
 pub use spec::{
     CampaignSpec, CompareSpec, Coverage, ModelErrorSpec, NoiseRangeSpec, OcclusionSpec,

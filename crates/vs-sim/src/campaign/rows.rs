@@ -45,6 +45,12 @@ pub struct EpisodeRow {
     pub model_rotation_error: f64,
     /// Half-size of the reduced window, normalized (empty: whole image).
     pub window_half: Option<f64>,
+    /// The window holds every desired feature `s*` where the servo puts it
+    /// ([`crate::campaign::window_holds_goal`]); `false`: an infeasible
+    /// episode, left out of the aggregate's success rates and counted apart.
+    /// (A file without the column reads as `true`.)
+    #[serde(default = "feasible")]
+    pub window_holds_goal: bool,
     /// `none`, `full`, `left`, `right`, `top`, `bottom`.
     pub occlusion_side: String,
     /// Occluder start, s (empty: no occluder).
@@ -104,6 +110,10 @@ pub struct EpisodeRow {
     /// Points measured at t0 (inside the window: no occluder is up yet).
     #[serde(default)]
     pub visible_t0: usize,
+}
+
+fn feasible() -> bool {
+    true
 }
 
 /// What the per-frame log adds to the summary: the frames with fewer than 3
@@ -255,6 +265,7 @@ impl EpisodeRow {
             model_translation_error: episode.model_translation_error,
             model_rotation_error: episode.model_rotation_error,
             window_half: episode.window_half,
+            window_holds_goal: episode.window_holds_goal,
             occlusion_side: episode
                 .occlusion
                 .map_or("none", |o| o.side.name())

@@ -9,7 +9,7 @@ use crate::scenario::{OccluderSpec, Scenario};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::path::Path;
-use vs_geom::{ImageWindow, Pose, project_point};
+use vs_geom::{CameraIntrinsics, ImageWindow, Pose, project_point};
 
 /// Draws of a rejected pose before the campaign is refused.
 pub const MAX_POSE_DRAWS: usize = 1000;
@@ -85,6 +85,10 @@ pub struct Episode {
     pub model_rotation_error: f64,
     /// Half-size of the reduced field of view (normalized), if any.
     pub window_half: Option<f64>,
+    /// Whether the window (or the whole image) holds every desired feature
+    /// `s*` of every task where the servo puts it ([`window_holds_goal`]);
+    /// false: success is impossible by measurement, the episode is infeasible.
+    pub window_holds_goal: bool,
     /// The occluder, if any.
     pub occlusion: Option<Occlusion>,
     /// Pixel noise standard deviation, px.
@@ -211,6 +215,9 @@ pub fn sample_episode(
     let focal_relative = uniform(&mut rng, spec.noise.focal_relative);
     let principal_point_px = uniform(&mut rng, spec.noise.principal_point_px);
     let run_seed: u64 = rng.random();
+    let window_half = has_window.then_some(half);
+    let goal_in_view = window_holds_goal(base, window_half, focal_relative, principal_point_px)
+        .map_err(|e| bad("window", e))?;
     Ok(Episode {
         index,
         run_seed,
@@ -218,7 +225,8 @@ pub fn sample_episode(
         model_c_m_o,
         model_translation_error: dt,
         model_rotation_error: dr,
-        window_half: has_window.then_some(half),
+        window_half,
+        window_holds_goal: goal_in_view,
         occlusion: has_occluder.then_some(Occlusion {
             start,
             duration,
@@ -229,6 +237,51 @@ pub fn sample_episode(
         focal_relative,
         principal_point_px,
     })
+}
+
+/// Whether the window of half-size `half` (normalized, centred on the
+/// principal point; `None`: the whole image) holds every desired feature
+/// `s*` of every task of `base`, where the servo drives it: the law makes the
+/// features it *believes* in equal to `s*`, i.e. it puts feature `i` on the
+/// pixel `p_i = K_model s*_i` of the estimator's intrinsics (focal error
+/// `focal_relative`, principal-point error `principal_point_px`, as the
+/// episode's scenario sets them), and the sensor sees `p_i` only inside the
+/// window in true pixels. A window that leaves some `p_i` outside makes the
+/// goal unobservable: no run can converge on measured features there.
+///
+/// # Errors
+///
+/// A task's desired pose that does not project every point (the base's
+/// validation refuses it first).
+pub fn window_holds_goal(
+    base: &Scenario,
+    half: Option<f64>,
+    focal_relative: f64,
+    principal_point_px: f64,
+) -> Result<bool, String> {
+    let cam = base.camera;
+    let window = match half {
+        Some(h) => ImageWindow::centered_normalized(&cam, h, h).map_err(|e| e.to_string())?,
+        None => cam.full_window(),
+    };
+    let model = CameraIntrinsics {
+        px: cam.px * (1.0 + focal_relative),
+        py: cam.py * (1.0 + focal_relative),
+        u0: cam.u0 + principal_point_px,
+        v0: cam.v0 + principal_point_px,
+        ..cam
+    };
+    let points = base.target.o_points();
+    for t in &base.tasks {
+        let d = Pose::from_vector6(&t.desired_c_m_o).map_err(|e| e.to_string())?;
+        for (i, o_p) in points.iter().enumerate() {
+            let (s_star, _) = project_point(&d, o_p, i).map_err(|e| e.to_string())?;
+            if !window.contains_pixel(&model.to_pixel(&s_star)) {
+                return Ok(false);
+            }
+        }
+    }
+    Ok(true)
 }
 
 /// The scenario of one episode run with one strategy: the base with the
