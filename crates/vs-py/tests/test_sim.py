@@ -33,8 +33,8 @@ def test_same_log_as_vs_sim_run(scenario, vs_sim_bin, tmp_path):
         [str(vs_sim_bin), "run", "--quiet", "--no-figures", "--out", str(tmp_path), str(path)],
         cwd=ROOT,
     ).returncode
-    # exit code 1: the run did not converge on target (its outputs are written);
-    # 2 would be an error
+    # exit code 1: the run did not end as its scenario expects (its outputs
+    # are written); 2 would be an error
     assert rc in (0, 1), rc
     log, summary = vs.run_scenario(path)
     run_dir = tmp_path / log["name"]
@@ -64,8 +64,9 @@ def test_same_log_as_vs_sim_run(scenario, vs_sim_bin, tmp_path):
     np.testing.assert_array_equal(log["task"], csv["task"])
     np.testing.assert_array_equal(log["pose_corrected"], csv["pose_corrected"] == 1)
     assert summary == rust_summary
-    if not summary["converged"]:
-        assert rc == 1
+    # free-b-fov-image-correction fails as the paper says, and expects it
+    as_expected = summary["outcome"]["kind"] in summary["expected"]
+    assert rc == (0 if as_expected else 1), (rc, summary["outcome"], summary["expected"])
 
 
 def test_summary_and_log_shapes():

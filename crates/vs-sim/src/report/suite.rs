@@ -124,7 +124,7 @@ pub(crate) fn wrap(text: &str, width: usize, indent: usize) -> String {
 /// with a predicted feature), padded to fit 100 columns (`TABLE_WIDTH`) (a long
 /// name is cut with an ellipsis), then one line per run that did not converge
 /// or not as expected, with its outcome's message and the expected labels,
-/// wrapped to the same width, and the [`verdict`]. Missing values are `-`.
+/// wrapped to the same width, and the suite's verdict (a line). Missing values are `-`.
 ///
 /// # Example
 ///
