@@ -121,12 +121,15 @@ fn list_and_check() {
 
 /// GOOD with every feature hidden by an occluder over the whole image from the
 /// start and a wrong initial model: the pose prediction drives the predicted
-/// features to `s*` while the real camera goes elsewhere.
+/// features to `s*` while the real camera goes elsewhere. The paper's stop
+/// rule (`require_measured = false`) converges there; the default one would
+/// end the run `unconfirmed` (tests/stop_rule.rs).
 fn off_target() -> String {
     GOOD.replace(
         "model_c_m_o = [0.0, 0.0, 0.6, 0.0, 0.0, 0.1]",
         "model_c_m_o = [0.05, 0.0, 0.9, 0.0, 0.0, 0.3]",
     )
+    .replace("eps = 1e-4", "eps = 1e-4\nrequire_measured = false")
     .replace(
         "prediction = \"image\"",
         "prediction = { pose = \"exact\" }",
@@ -184,6 +187,38 @@ fn exit_codes_and_outcomes() {
     )
     .expect("write");
     assert_eq!(run(&[&lenient]).status.code(), Some(0));
+    // a scenario that expects that outcome: as expected, exit 0; expecting
+    // another, 1
+    let expected = dir.join("expected.toml");
+    std::fs::write(
+        &expected,
+        format!("expect = [\"converged_off_target\"]\n{}", off_target()),
+    )
+    .expect("write");
+    let o = run(&[&good, &expected]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    let table = String::from_utf8_lossy(&o.stdout);
+    assert!(table.contains("as expected: all 2 run(s)"), "{table}");
+    let json = std::fs::read_to_string(out.join("expected/summary.json")).expect("json");
+    assert!(
+        json.contains("\"expected\": [\n    \"converged_off_target\"\n  ]"),
+        "{json}"
+    );
+    std::fs::write(
+        &expected,
+        format!("expect = \"diverged\"\n{}", off_target()),
+    )
+    .expect("write");
+    let o = run(&[&expected]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("NOT as expected: 1 of 1 run(s): expected")
+    );
     // 2: bad input, nothing run
     let bad = dir.join("bad.toml");
     std::fs::write(

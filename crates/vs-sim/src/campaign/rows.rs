@@ -45,6 +45,12 @@ pub struct EpisodeRow {
     pub model_rotation_error: f64,
     /// Half-size of the reduced window, normalized (empty: whole image).
     pub window_half: Option<f64>,
+    /// The window holds every desired feature `s*` where the servo puts it
+    /// ([`crate::campaign::window_holds_goal`]); `false`: an infeasible
+    /// episode, left out of the aggregate's success rates and counted apart.
+    /// (A file without the column reads as `true`.)
+    #[serde(default = "feasible")]
+    pub window_holds_goal: bool,
     /// `none`, `full`, `left`, `right`, `top`, `bottom`.
     pub occlusion_side: String,
     /// Occluder start, s (empty: no occluder).
@@ -115,6 +121,10 @@ pub struct EpisodeRow {
     /// inside the filter's 99 % ellipsoid (NEES; empty without a filter).
     #[serde(default)]
     pub nees_inside_99: Option<f64>,
+}
+
+fn feasible() -> bool {
+    true
 }
 
 /// What the per-frame log adds to the summary: the frames with fewer than 3
@@ -218,15 +228,18 @@ impl FrameSink for OutageCounter {
     }
 }
 
-/// The success rule: the run ended by a convergence of the estimate or by the
-/// frame limit (not by divergence, too few features, a joint limit or a
+/// The success rule: the run ended by a convergence of the estimate, by the
+/// frame limit or unconfirmed (the camera stands where it stopped) (not by divergence, too few features, a joint limit or a
 /// failure) with the final true camera pose within `success.pose_m` and
 /// `success.pose_rad` of the desired one. The campaign's own tolerances decide,
 /// not the `[stop]` ones: a `converged_off_target` run within them succeeds.
 pub fn is_success(summary: &RunSummary, success: &SuccessSpec) -> bool {
     matches!(
         summary.outcome,
-        RunOutcome::Converged | RunOutcome::ConvergedOffTarget { .. } | RunOutcome::IterationLimit
+        RunOutcome::Converged
+            | RunOutcome::ConvergedOffTarget { .. }
+            | RunOutcome::Unconfirmed { .. }
+            | RunOutcome::IterationLimit
     ) && summary.final_pose_error_m <= success.pose_m
         && summary.final_pose_error_rad <= success.pose_rad
 }
@@ -263,6 +276,7 @@ impl EpisodeRow {
             model_translation_error: episode.model_translation_error,
             model_rotation_error: episode.model_rotation_error,
             window_half: episode.window_half,
+            window_holds_goal: episode.window_holds_goal,
             occlusion_side: episode
                 .occlusion
                 .map_or("none", |o| o.side.name())

@@ -78,6 +78,7 @@ impl Simulation {
             rig: world.kind().to_string(),
             converged,
             outcome,
+            expected: self.scenario.expected(),
             frames: logged,
             final_error: stats.last_error,
             final_true_error: errors.true_error,
@@ -172,6 +173,15 @@ impl Simulation {
             Ended::Stop(StopOutcome::Diverged) => RunOutcome::Diverged,
             Ended::Stop(StopOutcome::TooFewFeatures) => RunOutcome::TooFewFeatures,
             Ended::Failed(message) => RunOutcome::Failed { message },
+            Ended::Unconfirmed {
+                unmeasured,
+                in_view,
+                frame,
+            } => RunOutcome::Unconfirmed {
+                unmeasured,
+                in_view,
+                frame,
+            },
             Ended::JointLimit(v) => RunOutcome::JointLimit {
                 joint: world
                     .joint_names()
