@@ -119,7 +119,7 @@ pub(crate) const MAX_PARSE_MESSAGE: usize = 2048;
 
 /// `text` cut after `max` bytes (on a character boundary), with the count of
 /// the bytes left out.
-fn shorten(text: &str, max: usize) -> String {
+pub(crate) fn shorten(text: &str, max: usize) -> String {
     if text.len() <= max {
         return text.to_string();
     }

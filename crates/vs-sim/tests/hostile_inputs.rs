@@ -252,7 +252,7 @@ fn shard(root: &Path, shard: &str) -> PathBuf {
 /// Fix (campaign/rows.rs, being edited elsewhere): check every float of a
 /// row read back finite, naming the file, the line and the column.
 #[test]
-#[ignore = "fails until campaign/rows.rs checks the rows it reads finite"]
+
 fn merge_refuses_non_finite_numbers_in_a_shard() {
     let root = common::scratch("hostile-inputs", "merge-nan");
     let a = shard(&root, "1/2");
@@ -286,7 +286,7 @@ fn merge_refuses_non_finite_numbers_in_a_shard() {
 /// went through: the claim is not checked. Fix (campaign/output.rs): refuse
 /// a `shard` `[i, n]` without `1 <= i <= n <= episodes`, naming the file.
 #[test]
-#[ignore = "fails until campaign/output.rs checks a shard's `shard` field"]
+
 fn merge_refuses_an_impossible_shard_claim() {
     let root = common::scratch("hostile-inputs", "merge-claim");
     let a = shard(&root, "1/2");
@@ -319,7 +319,7 @@ fn merge_refuses_an_impossible_shard_claim() {
 /// its size, before reading it. The test's file is 2 GB, and vs-sim is
 /// killed after 10 s.
 #[test]
-#[ignore = "fails until campaign/output.rs bounds the size of a shard's episodes.csv"]
+
 fn merge_refuses_a_huge_episodes_file_at_once() {
     let root = common::scratch("hostile-inputs", "merge-sparse");
     let a = shard(&root, "1/2");
@@ -418,7 +418,7 @@ fn a_signal_while_a_campaign_writes_stops_it() {
 /// wrote. Fix (campaign/spec.rs): check `eps < base.stop.diverge_above` in
 /// `validate_with_base`, naming the campaign file and `eps`.
 #[test]
-#[ignore = "fails until campaign/spec.rs names the campaign's `eps` when it exceeds the base's diverge_above"]
+
 fn a_campaign_eps_above_the_divergence_bound_names_the_campaign() {
     let root = common::scratch("hostile-inputs", "campaign-eps");
     let base = root.join("base.toml");
@@ -443,7 +443,7 @@ fn a_campaign_eps_above_the_divergence_bound_names_the_campaign() {
 /// (`exploded`, `up`) into the merged rows. Fix (campaign/rows.rs): parse
 /// them as the enums they are written from, naming the file and the line.
 #[test]
-#[ignore = "fails until campaign/rows.rs checks the text columns of the rows it reads"]
+
 fn merge_refuses_unknown_outcomes() {
     let root = common::scratch("hostile-inputs", "merge-outcome");
     let a = shard(&root, "1/2");
@@ -475,7 +475,7 @@ fn merge_refuses_unknown_outcomes() {
 /// refuse a shard file without the header vs-sim writes, or with fewer rows
 /// than its `campaign.json`'s slice holds, naming the file.
 #[test]
-#[ignore = "fails until campaign/output.rs names an empty shard file"]
+
 fn merge_names_an_empty_shard_file() {
     let root = common::scratch("hostile-inputs", "merge-empty");
     let a = shard(&root, "1/2");

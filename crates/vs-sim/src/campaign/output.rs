@@ -308,6 +308,58 @@ fn check_meta(m: &CampaignMeta, bad: &Bad<'_>) -> Result<(), SimError> {
     {
         return Err(bad("strategies", format!("unknown strategy `{s}`")));
     }
+    let [i, n] = m.shard;
+    if !(1 <= i && i <= n && n <= m.episodes) {
+        return Err(bad(
+            "shard",
+            format!(
+                "[{i}, {n}] (must be [i, n] with 1 <= i <= n <= episodes = {})",
+                m.episodes
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The rows of the slice a shard's meta claims: its episodes times its
+/// strategies (the meta checked by [`check_meta`]).
+fn shard_rows(m: &CampaignMeta) -> usize {
+    let shard = Shard {
+        index: m.shard[0],
+        count: m.shard[1],
+    };
+    shard.len(m.episodes) * m.strategies.len()
+}
+
+/// The largest row of `episodes.csv` a shard may hold, bytes. A row has about
+/// 40 fields: numbers at most 24 bytes each in Rust's shortest round-trip form
+/// (`-2.2250738585072014e-308`; integers at most 20 digits), a strategy name
+/// of a few tens of bytes, and the `outcome`, whose `failed: ` message is an
+/// error's text that may quote a path or two (up to 4096 bytes each on
+/// Linux). 64 KiB is over ten times that; the header is shorter than a row.
+pub const MAX_SHARD_ROW_BYTES: u64 = 64 * 1024;
+
+/// Refuses, from its metadata and before any byte is read, a shard's
+/// `episodes.csv` larger than the rows its `campaign.json` claims can fill:
+/// a sparse file of 20 GB was read as one record growing without bound.
+fn check_shard_size(csv_path: &Path, m: &CampaignMeta) -> Result<(), SimError> {
+    crate::scenario::limits::check_regular_file(csv_path)?;
+    let size = std::fs::metadata(csv_path)
+        .map_err(|e| SimError::io(csv_path, e))?
+        .len();
+    let rows = shard_rows(m) as u64;
+    let most = (rows + 1).saturating_mul(MAX_SHARD_ROW_BYTES);
+    if size > most {
+        return Err(SimError::Invalid {
+            path: csv_path.to_path_buf(),
+            key: "episodes.csv".to_string(),
+            reason: format!(
+                "{size} bytes, more than the {rows} rows (and header) of slice {}/{} \
+                 of its campaign.json can fill at {MAX_SHARD_ROW_BYTES} bytes a row",
+                m.shard[0], m.shard[1]
+            ),
+        });
+    }
     Ok(())
 }
 
@@ -365,13 +417,17 @@ fn check_agree(m: &CampaignMeta, first: &CampaignMeta, bad: &Bad<'_>) -> Result<
 }
 
 /// Reads a shard's rows into `rows`: each of a campaign strategy and
-/// episode, and none seen before (`seen`).
+/// episode, and none seen before (`seen`). The file is no larger than its
+/// meta's slice can fill ([`check_shard_size`]) and holds at least the
+/// slice's rows (an empty or truncated file is refused, named).
 fn read_shard_rows(
     csv_path: &Path,
     m: &CampaignMeta,
     seen: &mut BTreeSet<(usize, String)>,
     rows: &mut Vec<EpisodeRow>,
 ) -> Result<(), SimError> {
+    check_shard_size(csv_path, m)?;
+    let mut count = 0usize;
     for_each_row(csv_path, |r| {
         if !m.strategies.contains(&r.strategy) {
             return Err(SimError::Invalid {
@@ -401,6 +457,20 @@ fn read_shard_rows(
             });
         }
         rows.push(r);
+        count += 1;
         Ok(())
-    })
+    })?;
+    let expected = shard_rows(m);
+    if count < expected {
+        return Err(SimError::Invalid {
+            path: csv_path.to_path_buf(),
+            key: "episodes.csv".to_string(),
+            reason: format!(
+                "{count} rows, fewer than the {expected} of slice {}/{} of its \
+                 campaign.json: the file is truncated",
+                m.shard[0], m.shard[1]
+            ),
+        });
+    }
+    Ok(())
 }

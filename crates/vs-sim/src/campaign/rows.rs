@@ -1,10 +1,10 @@
 //! The per-episode rows of `episodes.csv`: one row per episode and strategy,
 //! the episode's draws and the run's summary numbers.
 
-use crate::campaign::sample::Episode;
+use crate::campaign::sample::{Episode, Side};
 use crate::campaign::spec::SuccessSpec;
 use crate::campaign::strategy::Strategy;
-use crate::error::SimError;
+use crate::error::{SimError, shorten};
 use crate::record::log::RunSummary;
 use crate::record::log::{FrameRecord, RunLog};
 use crate::record::outcome::RunOutcome;
@@ -339,11 +339,15 @@ pub fn read_rows(path: &Path) -> Result<Vec<EpisodeRow>, SimError> {
 }
 
 /// Reads `episodes.csv` one row at a time, handing each to `f` (which may
-/// refuse it): memory holds one row, whatever the file's length.
+/// refuse it): memory holds one row, whatever the file's length. Each row is
+/// checked as vs-sim writes it ([`check_record`], [`check_texts`]).
 ///
 /// # Errors
 ///
-/// As [`read_rows`], and `f`'s error.
+/// As [`read_rows`]; [`SimError::Parse`] naming the file when its first line
+/// is not vs-sim's header; [`SimError::Invalid`] naming the file, the line
+/// and the column of a number that is not finite or an unknown text; and
+/// `f`'s error.
 pub fn for_each_row(
     path: &Path,
     mut f: impl FnMut(EpisodeRow) -> Result<(), SimError>,
@@ -351,11 +355,137 @@ pub fn for_each_row(
     crate::scenario::limits::check_regular_file(path)?;
     let file = std::fs::File::open(path).map_err(|e| SimError::io(path, e))?;
     let mut rdr = csv::Reader::from_reader(std::io::BufReader::new(file));
-    for r in rdr.deserialize() {
-        f(r.map_err(|e| SimError::Parse {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })?)?;
+    let parse = |message: String| SimError::Parse {
+        path: path.to_path_buf(),
+        message,
+    };
+    let headers = rdr.headers().map_err(|e| parse(e.to_string()))?.clone();
+    // the first two columns of every version of the file
+    if headers.get(0) != Some("episode") || headers.get(1) != Some("strategy") {
+        return Err(parse(
+            "no episodes.csv header (its first line begins `episode,strategy`): \
+             empty, truncated or not a file vs-sim wrote"
+                .to_string(),
+        ));
+    }
+    let outcome_col = headers.iter().position(|h| h == "outcome");
+    let mut record = csv::StringRecord::new();
+    while rdr
+        .read_record(&mut record)
+        .map_err(|e| parse(e.to_string()))?
+    {
+        let line = record.position().map_or(0, csv::Position::line);
+        check_record(path, line, &headers, &record, outcome_col)?;
+        let row: EpisodeRow = record
+            .deserialize(Some(&headers))
+            .map_err(|e| parse(format!("line {line}: {e}")))?;
+        check_texts(path, line, &row)?;
+        f(row)?;
+    }
+    Ok(())
+}
+
+/// A field of `path` at `line` under `column`, refused for `reason`.
+fn bad_field(path: &Path, line: u64, column: &str, reason: String) -> SimError {
+    SimError::Invalid {
+        path: path.to_path_buf(),
+        key: column.to_string(),
+        reason: format!("line {line}: {reason}"),
+    }
+}
+
+/// Every number of a row is finite: a field that reads as a float (`NaN`,
+/// `inf`, `1e400` do) must be finite, whatever its column, so columns added
+/// later are checked too. The one exception is the NaN of a row whose
+/// `outcome` is `failed: ...`: a run that failed before its first frame has
+/// no errors, and its summary holds NaN for them.
+fn check_record(
+    path: &Path,
+    line: u64,
+    headers: &csv::StringRecord,
+    record: &csv::StringRecord,
+    outcome_col: Option<usize>,
+) -> Result<(), SimError> {
+    let failed = outcome_col
+        .and_then(|i| record.get(i))
+        .is_some_and(|o| outcome_label(o) == Some(FAILED.label()));
+    for (i, field) in record.iter().enumerate() {
+        if let Ok(v) = field.parse::<f64>()
+            && !v.is_finite()
+            && !(failed && v.is_nan())
+        {
+            let column = headers.get(i).unwrap_or("?");
+            return Err(bad_field(
+                path,
+                line,
+                column,
+                format!("`{}` is not a finite number", shorten(field, 64)),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// A failure (its label only matters).
+const FAILED: RunOutcome = RunOutcome::Failed {
+    message: String::new(),
+};
+
+/// The label of an `outcome` text as [`row_outcome`] writes it: a bare label,
+/// or `joint_limit: ` or `failed: ` and the message; `None` for anything else.
+fn outcome_label(text: &str) -> Option<&'static str> {
+    let bare = [
+        RunOutcome::Converged,
+        RunOutcome::ConvergedOffTarget {
+            true_error: None,
+            pose_error_m: 0.0,
+            pose_error_rad: 0.0,
+        },
+        RunOutcome::IterationLimit,
+        RunOutcome::Diverged,
+        RunOutcome::TooFewFeatures,
+    ];
+    let with_message = [
+        RunOutcome::JointLimit {
+            joint: String::new(),
+            position: 0.0,
+            lower: 0.0,
+            upper: 0.0,
+        },
+        FAILED,
+    ];
+    let label = |o: &RunOutcome| o.label();
+    bare.iter().map(label).find(|l| *l == text).or_else(|| {
+        with_message.iter().map(label).find(|l| {
+            text.strip_prefix(l)
+                .is_some_and(|rest| rest.starts_with(": "))
+        })
+    })
+}
+
+/// The text columns hold what vs-sim writes: a known `outcome`
+/// ([`outcome_label`]) and an `occlusion_side` of `none` or a [`Side`] name.
+fn check_texts(path: &Path, line: u64, row: &EpisodeRow) -> Result<(), SimError> {
+    if outcome_label(&row.outcome).is_none() {
+        return Err(bad_field(
+            path,
+            line,
+            "outcome",
+            format!("unknown outcome `{}`", shorten(&row.outcome, 64)),
+        ));
+    }
+    let sides = [Side::Full, Side::Left, Side::Right, Side::Top, Side::Bottom];
+    let side = row.occlusion_side.as_str();
+    if side != "none" && !sides.iter().any(|s| s.name() == side) {
+        return Err(bad_field(
+            path,
+            line,
+            "occlusion_side",
+            format!(
+                "unknown side `{}` (none, full, left, right, top or bottom)",
+                shorten(side, 64)
+            ),
+        ));
     }
     Ok(())
 }

@@ -315,10 +315,7 @@ impl CampaignSpec {
     /// Parses and validates campaign text (without reading the base); `path`
     /// names it in errors.
     pub fn from_str_at(text: &str, path: &Path) -> Result<CampaignSpec, SimError> {
-        let spec: CampaignSpec = toml::from_str(text).map_err(|e| SimError::Parse {
-            path: path.to_path_buf(),
-            message: e.to_string().trim_end().to_string(),
-        })?;
+        let spec: CampaignSpec = toml::from_str(text).map_err(|e| SimError::toml(path, &e))?;
         spec.validate(path)?;
         Ok(spec)
     }
@@ -576,7 +573,8 @@ impl CampaignSpec {
     }
 
     /// Checks what depends on the base scenario: the pose bounds (default: the
-    /// base's pose) must be complete.
+    /// base's pose) must be complete, and `eps` (which replaces the base's
+    /// `stop.eps`) must stay below the base's `stop.diverge_above`.
     pub fn validate_with_base(&self, base: &Scenario, path: &Path) -> Result<(), SimError> {
         let (lo, hi) = self.pose_bounds(base);
         let bad = |key: String, reason: String| SimError::Invalid {
@@ -584,6 +582,20 @@ impl CampaignSpec {
             key,
             reason,
         };
+        // the stop rule needs diverge_above > eps (vs-control's
+        // `StopRule::validate`); checked here, the error names the key the
+        // campaign file sets rather than the base's `stop.diverge_above`
+        if let Some(eps) = self.eps
+            && !(eps < base.stop.diverge_above)
+        {
+            return Err(bad(
+                "eps".to_string(),
+                format!(
+                    "{eps} (must be below the base scenario's stop.diverge_above = {})",
+                    base.stop.diverge_above
+                ),
+            ));
+        }
         use crate::scenario::limits::{MAX_ANGLE_RAD, MAX_DISTANCE_M};
         for i in 0..3 {
             if lo[i].abs().max(hi[i].abs()) > MAX_DISTANCE_M {
