@@ -1,8 +1,6 @@
 //! The reproducers of an independent attack on the command line (docs/fuzzing.md,
 //! "The attack of the reliability round"): each test is one finding, its
-//! expected behaviour the promise the finding broke (docs/limits.md). The
-//! ignored ones need a fix in `campaign/` and fail until it is made (their
-//! doc comment says which).
+//! expected behaviour the promise the finding broke (docs/limits.md).
 
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
@@ -247,79 +245,89 @@ fn shard(root: &Path, shard: &str) -> PathBuf {
     out
 }
 
-/// `merge` took a NaN, `inf` or `1e400` in a shard's number columns
-/// (`final_error`, `tx`, ...) and wrote it into the merged `episodes.csv`.
-/// Fix (campaign/rows.rs, being edited elsewhere): check every float of a
-/// row read back finite, naming the file, the line and the column.
-#[test]
-
-fn merge_refuses_non_finite_numbers_in_a_shard() {
-    let root = common::scratch("hostile-inputs", "merge-nan");
-    let a = shard(&root, "1/2");
-    let b = shard(&root, "2/2");
-    let csv = std::fs::read_to_string(a.join("episodes.csv")).expect("read");
-    let mut lines: Vec<String> = csv.lines().map(String::from).collect();
-    let header: Vec<&str> = lines[0].split(',').collect();
-    let col = header
-        .iter()
-        .position(|h| *h == "final_error")
-        .expect("column");
-    let mut row: Vec<String> = lines[1].split(',').map(String::from).collect();
-    row[col] = "NaN".into();
-    lines[1] = row.join(",");
-    std::fs::write(a.join("episodes.csv"), lines.join("\n") + "\n").expect("write");
+/// `vs-sim merge a b` into `root/merged`.
+fn merge_two(root: &Path, a: &Path, b: &Path) -> Output {
     let out = root.join("merged");
-    let o = vs_sim([
+    vs_sim([
         "merge",
-        s(&a),
-        s(&b),
+        s(a),
+        s(b),
         "--out",
         s(&out),
         "--quiet",
         "--no-figures",
-    ]);
-    assert_eq!(o.status.code(), Some(2), "accepted: {}", stderr(&o));
-    assert!(stderr(&o).contains("episodes.csv"), "{}", stderr(&o));
+    ])
+}
+
+/// Writes `value` into `column` of the first row of the shard `dir`'s
+/// `episodes.csv` (its line 2).
+fn set_field(dir: &Path, column: &str, value: &str) {
+    let csv = std::fs::read_to_string(dir.join("episodes.csv")).expect("read");
+    let mut lines: Vec<String> = csv.lines().map(String::from).collect();
+    let header: Vec<&str> = lines[0].split(',').collect();
+    let col = header.iter().position(|h| *h == column).expect("column");
+    let mut row: Vec<String> = lines[1].split(',').map(String::from).collect();
+    row[col] = value.into();
+    lines[1] = row.join(",");
+    std::fs::write(dir.join("episodes.csv"), lines.join("\n") + "\n").expect("write");
+}
+
+/// `merge` took a NaN, `inf` or `1e400` in a shard's number columns
+/// (`final_error`, `tx`, ...) and wrote it into the merged `episodes.csv`.
+/// Every float of a row read back must be finite; the error names the file,
+/// the line and the column.
+#[test]
+fn merge_refuses_non_finite_numbers_in_a_shard() {
+    let root = common::scratch("hostile-inputs", "merge-nan");
+    for (column, value) in [
+        ("final_error", "NaN"),
+        ("tx", "inf"),
+        ("final_pose_error_m", "1e400"),
+        ("occlusion_duration", "-infinity"),
+    ] {
+        let a = shard(&root, "1/2");
+        let b = shard(&root, "2/2");
+        set_field(&a, column, value);
+        let o = merge_two(&root, &a, &b);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{value} accepted: {e}");
+        assert!(
+            e.contains("episodes.csv") && e.contains("line 2") && e.contains(column),
+            "{e}"
+        );
+    }
 }
 
 /// `merge` of a shard whose `campaign.json` claims slice 3 of 2 (or 0 of 0)
-/// went through: the claim is not checked. Fix (campaign/output.rs): refuse
-/// a `shard` `[i, n]` without `1 <= i <= n <= episodes`, naming the file.
+/// went through: the claim was not checked. A `shard` `[i, n]` without
+/// `1 <= i <= n <= episodes` is refused, naming the file and the key.
 #[test]
-
 fn merge_refuses_an_impossible_shard_claim() {
     let root = common::scratch("hostile-inputs", "merge-claim");
-    let a = shard(&root, "1/2");
-    let b = shard(&root, "2/2");
-    let meta = std::fs::read_to_string(a.join("campaign.json")).expect("read");
-    let bad = meta.replacen(
-        "\"shard\": [\n    1,\n    2\n  ]",
-        "\"shard\": [\n    3,\n    2\n  ]",
-        1,
-    );
-    assert_ne!(bad, meta, "the shard field is where expected");
-    std::fs::write(a.join("campaign.json"), bad).expect("write");
-    let out = root.join("merged");
-    let o = vs_sim([
-        "merge",
-        s(&a),
-        s(&b),
-        "--out",
-        s(&out),
-        "--quiet",
-        "--no-figures",
-    ]);
-    assert_eq!(o.status.code(), Some(2), "accepted: {}", stderr(&o));
+    for claim in ["3,\n    2", "0,\n    0", "1,\n    1000000000000"] {
+        let a = shard(&root, "1/2");
+        let b = shard(&root, "2/2");
+        let meta = std::fs::read_to_string(a.join("campaign.json")).expect("read");
+        let bad = meta.replacen(
+            "\"shard\": [\n    1,\n    2\n  ]",
+            &format!("\"shard\": [\n    {claim}\n  ]"),
+            1,
+        );
+        assert_ne!(bad, meta, "the shard field is where expected");
+        std::fs::write(a.join("campaign.json"), bad).expect("write");
+        let o = merge_two(&root, &a, &b);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "accepted: {e}");
+        assert!(e.contains("campaign.json") && e.contains("`shard`"), "{e}");
+    }
 }
 
 /// `merge` read a 20 GB sparse `episodes.csv` (its rows, then NUL bytes) as
 /// one record growing without bound: 2 GB of memory after 12 s, killed at
-/// 30 s. Fix (campaign/output.rs): refuse a file larger than its
-/// `campaign.json` can claim (episodes x strategies rows of a few KB) from
-/// its size, before reading it. The test's file is 2 GB, and vs-sim is
+/// 30 s. A file larger than its `campaign.json` can claim (the slice's rows
+/// of at most 64 KiB each) is refused from its size, before it is read. The test's file is 2 GB, and vs-sim is
 /// killed after 10 s.
 #[test]
-
 fn merge_refuses_a_huge_episodes_file_at_once() {
     let root = common::scratch("hostile-inputs", "merge-sparse");
     let a = shard(&root, "1/2");
@@ -415,10 +423,9 @@ fn a_signal_while_a_campaign_writes_stops_it() {
 /// A campaign's `eps = 1e300` is refused, but the error names the base
 /// scenario and its `control` ("stop.diverge_above = 10: must exceed
 /// stop.eps"), not the campaign file and its key `eps`, which the user
-/// wrote. Fix (campaign/spec.rs): check `eps < base.stop.diverge_above` in
-/// `validate_with_base`, naming the campaign file and `eps`.
+/// wrote: `validate_with_base` checks `eps < base.stop.diverge_above`,
+/// naming the campaign file and `eps`.
 #[test]
-
 fn a_campaign_eps_above_the_divergence_bound_names_the_campaign() {
     let root = common::scratch("hostile-inputs", "campaign-eps");
     let base = root.join("base.toml");
@@ -440,57 +447,65 @@ fn a_campaign_eps_above_the_divergence_bound_names_the_campaign() {
 }
 
 /// `merge` carried an `outcome` or `occlusion_side` it does not know
-/// (`exploded`, `up`) into the merged rows. Fix (campaign/rows.rs): parse
-/// them as the enums they are written from, naming the file and the line.
+/// (`exploded`, `up`) into the merged rows. They are parsed as the values
+/// they are written from; an unknown one is refused, named with the file,
+/// the line and the column.
 #[test]
-
 fn merge_refuses_unknown_outcomes() {
     let root = common::scratch("hostile-inputs", "merge-outcome");
+    for (column, value) in [
+        ("outcome", "exploded"),
+        ("outcome", "failed"),
+        ("outcome", "joint_limitless"),
+        ("occlusion_side", "up"),
+    ] {
+        let a = shard(&root, "1/2");
+        let b = shard(&root, "2/2");
+        set_field(&a, column, value);
+        let o = merge_two(&root, &a, &b);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{value} accepted: {e}");
+        assert!(
+            e.contains("episodes.csv") && e.contains("line 2") && e.contains(value),
+            "{e}"
+        );
+    }
+    // the texts vs-sim writes pass: a failure with its message (whose NaN
+    // errors are what a run failed before its first frame reports)
     let a = shard(&root, "1/2");
     let b = shard(&root, "2/2");
-    let csv = std::fs::read_to_string(a.join("episodes.csv")).expect("read");
-    let mut lines: Vec<String> = csv.lines().map(String::from).collect();
-    let header: Vec<&str> = lines[0].split(',').collect();
-    let col = header.iter().position(|h| *h == "outcome").expect("column");
-    let mut row: Vec<String> = lines[1].split(',').map(String::from).collect();
-    row[col] = "exploded".into();
-    lines[1] = row.join(",");
-    std::fs::write(a.join("episodes.csv"), lines.join("\n") + "\n").expect("write");
-    let out = root.join("merged");
-    let o = vs_sim([
-        "merge",
-        s(&a),
-        s(&b),
-        "--out",
-        s(&out),
-        "--quiet",
-        "--no-figures",
-    ]);
-    assert_eq!(o.status.code(), Some(2), "accepted: {}", stderr(&o));
+    set_field(&a, "final_error", "NaN");
+    // last: the quoted comma shifts the naive split of `set_field`
+    set_field(&a, "outcome", "\"failed: no frame, x\"");
+    let o = merge_two(&root, &a, &b);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
 }
 
-/// An empty (or header-only, or binary) `episodes.csv` of a shard is read as
-/// no rows: the error is `<command line>: ... episodes are missing`, naming
-/// neither the file nor what is wrong with it. Fix (campaign/output.rs):
-/// refuse a shard file without the header vs-sim writes, or with fewer rows
-/// than its `campaign.json`'s slice holds, naming the file.
+/// An empty (or header-only, or binary) `episodes.csv` of a shard was read as
+/// no rows: the error was `<command line>: ... episodes are missing`, naming
+/// neither the file nor what is wrong with it. A shard file without the
+/// header vs-sim writes, or with fewer rows than its `campaign.json`'s slice
+/// holds, is refused naming the file.
 #[test]
-
 fn merge_names_an_empty_shard_file() {
     let root = common::scratch("hostile-inputs", "merge-empty");
-    let a = shard(&root, "1/2");
-    let b = shard(&root, "2/2");
-    std::fs::write(a.join("episodes.csv"), "").expect("write");
-    let out = root.join("merged");
-    let o = vs_sim([
-        "merge",
-        s(&a),
-        s(&b),
-        "--out",
-        s(&out),
-        "--quiet",
-        "--no-figures",
-    ]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("episodes.csv"), "{}", stderr(&o));
+    let binary: Vec<u8> = (0..=255u8).cycle().take(3000).collect();
+    let header = b"episode,strategy,run_seed\n".to_vec();
+    for (what, bytes) in [
+        ("empty", Vec::new()),
+        ("header", header),
+        ("binary", binary),
+        ("nul", vec![0u8; 4096]),
+    ] {
+        let a = shard(&root, "1/2");
+        let b = shard(&root, "2/2");
+        std::fs::write(a.join("episodes.csv"), bytes).expect("write");
+        let o = merge_two(&root, &a, &b);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{what}: {e}");
+        assert!(
+            e.contains(&format!("{}", a.join("episodes.csv").display())),
+            "{what}: {e}"
+        );
+    }
 }

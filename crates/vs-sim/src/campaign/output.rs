@@ -350,10 +350,9 @@ fn check_shard_size(csv_path: &Path, m: &CampaignMeta) -> Result<(), SimError> {
     let rows = shard_rows(m) as u64;
     let most = (rows + 1).saturating_mul(MAX_SHARD_ROW_BYTES);
     if size > most {
-        return Err(SimError::Invalid {
+        return Err(SimError::Parse {
             path: csv_path.to_path_buf(),
-            key: "episodes.csv".to_string(),
-            reason: format!(
+            message: format!(
                 "{size} bytes, more than the {rows} rows (and header) of slice {}/{} \
                  of its campaign.json can fill at {MAX_SHARD_ROW_BYTES} bytes a row",
                 m.shard[0], m.shard[1]
@@ -462,10 +461,9 @@ fn read_shard_rows(
     })?;
     let expected = shard_rows(m);
     if count < expected {
-        return Err(SimError::Invalid {
+        return Err(SimError::Parse {
             path: csv_path.to_path_buf(),
-            key: "episodes.csv".to_string(),
-            reason: format!(
+            message: format!(
                 "{count} rows, fewer than the {expected} of slice {}/{} of its \
                  campaign.json: the file is truncated",
                 m.shard[0], m.shard[1]
