@@ -509,3 +509,25 @@ fn merge_names_an_empty_shard_file() {
         );
     }
 }
+
+/// A campaign file's parse error was toml's whole message, the offending
+/// line quoted: it is shortened like a scenario's, keeping the file and the
+/// line.
+#[test]
+fn campaign_parse_errors_on_huge_lines_are_short() {
+    let root = common::scratch("hostile-inputs", "campaign-long-line");
+    let campaign = root.join("long.toml");
+    let long = "a".repeat(900_000);
+    std::fs::write(&campaign, format!("name = \"{long}\" x\nepisodes = 2\n")).expect("write");
+    let o = vs_sim([
+        "campaign",
+        s(&campaign),
+        "--out",
+        s(&root.join("out")),
+        "--quiet",
+    ]);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{}", &e[..e.len().min(300)]);
+    assert!(e.len() < 4096, "{} bytes", e.len());
+    assert!(e.contains("long.toml") && e.contains("line "), "{e}");
+}

@@ -489,3 +489,49 @@ fn check_texts(path: &Path, line: u64, row: &EpisodeRow) -> Result<(), SimError>
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every `outcome` text `row_outcome` writes reads back as its label.
+    #[test]
+    fn written_outcomes_read_back() {
+        let all = [
+            RunOutcome::Converged,
+            RunOutcome::ConvergedOffTarget {
+                true_error: Some(0.5),
+                pose_error_m: 2.0,
+                pose_error_rad: 0.1,
+            },
+            RunOutcome::IterationLimit,
+            RunOutcome::Diverged,
+            RunOutcome::TooFewFeatures,
+            RunOutcome::JointLimit {
+                joint: "elbow, joint".to_string(),
+                position: 3.5,
+                lower: -3.0,
+                upper: 3.0,
+            },
+            RunOutcome::Failed {
+                message: String::new(),
+            },
+            RunOutcome::Failed {
+                message: "a: b".to_string(),
+            },
+        ];
+        for o in &all {
+            assert_eq!(outcome_label(&row_outcome(o)), Some(o.label()), "{o}");
+        }
+        for text in [
+            "",
+            "exploded",
+            "failed",
+            "failedx",
+            "joint_limit:x",
+            "Converged",
+        ] {
+            assert_eq!(outcome_label(text), None, "{text}");
+        }
+    }
+}
