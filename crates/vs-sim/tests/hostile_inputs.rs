@@ -496,6 +496,8 @@ fn merge_names_an_empty_shard_file() {
         ("header", header),
         ("binary", binary),
         ("nul", vec![0u8; 4096]),
+        // within the file's size bound, one line longer than a row can be
+        ("long line", vec![0u8; 100_000]),
     ] {
         let a = shard(&root, "1/2");
         let b = shard(&root, "2/2");
@@ -507,6 +509,7 @@ fn merge_names_an_empty_shard_file() {
             e.contains(&format!("{}", a.join("episodes.csv").display())),
             "{what}: {e}"
         );
+        assert!(e.len() < 1000, "{what}: the message is short: {e}");
     }
 }
 

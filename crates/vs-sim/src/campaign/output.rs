@@ -3,7 +3,7 @@
 //! `aggregate.md` and the plots.
 
 use crate::campaign::aggregate::{Aggregate, aggregate};
-use crate::campaign::rows::{EpisodeRow, for_each_row, write_rows};
+use crate::campaign::rows::{EpisodeRow, MAX_ROW_BYTES, for_each_row, write_rows};
 use crate::campaign::runner::{Campaign, Shard};
 use crate::campaign::spec::{CompareSpec, SuccessSpec};
 use crate::campaign::strategy::Strategy;
@@ -331,14 +331,6 @@ fn shard_rows(m: &CampaignMeta) -> usize {
     shard.len(m.episodes) * m.strategies.len()
 }
 
-/// The largest row of `episodes.csv` a shard may hold, bytes. A row has about
-/// 40 fields: numbers at most 24 bytes each in Rust's shortest round-trip form
-/// (`-2.2250738585072014e-308`; integers at most 20 digits), a strategy name
-/// of a few tens of bytes, and the `outcome`, whose `failed: ` message is an
-/// error's text that may quote a path or two (up to 4096 bytes each on
-/// Linux). 64 KiB is over ten times that; the header is shorter than a row.
-pub const MAX_SHARD_ROW_BYTES: u64 = 64 * 1024;
-
 /// Refuses, from its metadata and before any byte is read, a shard's
 /// `episodes.csv` larger than the rows its `campaign.json` claims can fill:
 /// a sparse file of 20 GB was read as one record growing without bound.
@@ -348,13 +340,13 @@ fn check_shard_size(csv_path: &Path, m: &CampaignMeta) -> Result<(), SimError> {
         .map_err(|e| SimError::io(csv_path, e))?
         .len();
     let rows = shard_rows(m) as u64;
-    let most = (rows + 1).saturating_mul(MAX_SHARD_ROW_BYTES);
+    let most = (rows + 1).saturating_mul(MAX_ROW_BYTES);
     if size > most {
         return Err(SimError::Parse {
             path: csv_path.to_path_buf(),
             message: format!(
                 "{size} bytes, more than the {rows} rows (and header) of slice {}/{} \
-                 of its campaign.json can fill at {MAX_SHARD_ROW_BYTES} bytes a row",
+                 of its campaign.json can fill at {MAX_ROW_BYTES} bytes a row",
                 m.shard[0], m.shard[1]
             ),
         });

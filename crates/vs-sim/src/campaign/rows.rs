@@ -338,9 +338,43 @@ pub fn read_rows(path: &Path) -> Result<Vec<EpisodeRow>, SimError> {
     Ok(rows)
 }
 
+/// The longest line of `episodes.csv` read, bytes. A row has about 40
+/// fields: numbers at most 24 bytes each in Rust's shortest round-trip form
+/// (`-2.2250738585072014e-308`; integers at most 20 digits), a strategy name
+/// of a few tens of bytes, and the `outcome`, whose `failed: ` message is an
+/// error's text that may quote a path or two (up to 4096 bytes each on
+/// Linux). 64 KiB is over ten times that; the header is shorter than a row.
+pub const MAX_ROW_BYTES: u64 = 64 * 1024;
+
+/// A reader failing once a line exceeds [`MAX_ROW_BYTES`]: the csv reader
+/// grows a record until its end, and a file of NUL bytes was one record
+/// growing without bound. (A quoted newline ends a line here too: the bound
+/// is only ever looser than a row's.)
+struct LineBound<R> {
+    inner: R,
+    line: u64,
+}
+
+impl<R: std::io::Read> std::io::Read for LineBound<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        for b in &buf[..n] {
+            self.line = if *b == b'\n' { 0 } else { self.line + 1 };
+            if self.line > MAX_ROW_BYTES {
+                return Err(std::io::Error::new(
+                    std::io::ErrorKind::InvalidData,
+                    format!("a line longer than {MAX_ROW_BYTES} bytes: not a row vs-sim writes"),
+                ));
+            }
+        }
+        Ok(n)
+    }
+}
+
 /// Reads `episodes.csv` one row at a time, handing each to `f` (which may
-/// refuse it): memory holds one row, whatever the file's length. Each row is
-/// checked as vs-sim writes it ([`check_record`], [`check_texts`]).
+/// refuse it): memory holds one row (of at most [`MAX_ROW_BYTES`]), whatever
+/// the file's length. Each row is checked as vs-sim writes it
+/// ([`check_record`], [`check_texts`]).
 ///
 /// # Errors
 ///
@@ -354,7 +388,10 @@ pub fn for_each_row(
 ) -> Result<(), SimError> {
     crate::scenario::limits::check_regular_file(path)?;
     let file = std::fs::File::open(path).map_err(|e| SimError::io(path, e))?;
-    let mut rdr = csv::Reader::from_reader(std::io::BufReader::new(file));
+    let mut rdr = csv::Reader::from_reader(LineBound {
+        inner: std::io::BufReader::new(file),
+        line: 0,
+    });
     let parse = |message: String| SimError::Parse {
         path: path.to_path_buf(),
         message,
