@@ -203,8 +203,12 @@ fn read_meta(path: &Path) -> Result<CampaignMeta, SimError> {
 ///
 /// # Errors
 ///
-/// [`SimError::Invalid`] naming the file and the disagreeing key, the
-/// duplicated row, or the missing episodes; read errors naming the file.
+/// [`SimError::Invalid`] naming the file and the disagreeing key, an
+/// impossible `shard` claim, the duplicated row, or the missing episodes;
+/// [`SimError::Parse`] naming an `episodes.csv` larger than its slice's rows
+/// can fill, without vs-sim's header, or with fewer rows than its slice;
+/// the row errors of [`for_each_row`] (a number not finite, an unknown
+/// text); read errors naming the file.
 pub fn merge(inputs: &[PathBuf]) -> Result<(CampaignMeta, Vec<EpisodeRow>), SimError> {
     let mut meta: Option<CampaignMeta> = None;
     let mut rows: Vec<EpisodeRow> = Vec::new();
