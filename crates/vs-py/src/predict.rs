@@ -506,7 +506,9 @@ impl PyEstimator {
             return Ok(None);
         };
         let p = f.covariance();
-        let rows: Vec<Vec<f64>> = (0..6).map(|i| (0..6).map(|j| p[(i, j)]).collect()).collect();
+        let rows: Vec<Vec<f64>> = (0..6)
+            .map(|i| (0..6).map(|j| p[(i, j)]).collect())
+            .collect();
         Ok(Some(PyArray2::from_vec2(py, &rows)?))
     }
 

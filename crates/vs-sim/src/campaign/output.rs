@@ -3,7 +3,7 @@
 //! `aggregate.md` and the plots.
 
 use crate::campaign::aggregate::{Aggregate, aggregate};
-use crate::campaign::rows::{EpisodeRow, for_each_row, write_rows};
+use crate::campaign::rows::{EpisodeRow, MAX_ROW_BYTES, for_each_row, write_rows};
 use crate::campaign::runner::{Campaign, Shard};
 use crate::campaign::spec::{CompareSpec, SuccessSpec};
 use crate::campaign::strategy::Strategy;
@@ -203,8 +203,12 @@ fn read_meta(path: &Path) -> Result<CampaignMeta, SimError> {
 ///
 /// # Errors
 ///
-/// [`SimError::Invalid`] naming the file and the disagreeing key, the
-/// duplicated row, or the missing episodes; read errors naming the file.
+/// [`SimError::Invalid`] naming the file and the disagreeing key, an
+/// impossible `shard` claim, the duplicated row, or the missing episodes;
+/// [`SimError::Parse`] naming an `episodes.csv` larger than its slice's rows
+/// can fill, without vs-sim's header, or with fewer rows than its slice;
+/// the row errors of [`for_each_row`] (a number not finite, an unknown
+/// text); read errors naming the file.
 pub fn merge(inputs: &[PathBuf]) -> Result<(CampaignMeta, Vec<EpisodeRow>), SimError> {
     let mut meta: Option<CampaignMeta> = None;
     let mut rows: Vec<EpisodeRow> = Vec::new();
@@ -308,6 +312,49 @@ fn check_meta(m: &CampaignMeta, bad: &Bad<'_>) -> Result<(), SimError> {
     {
         return Err(bad("strategies", format!("unknown strategy `{s}`")));
     }
+    let [i, n] = m.shard;
+    if !(1 <= i && i <= n && n <= m.episodes) {
+        return Err(bad(
+            "shard",
+            format!(
+                "[{i}, {n}] (must be [i, n] with 1 <= i <= n <= episodes = {})",
+                m.episodes
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The rows of the slice a shard's meta claims: its episodes times its
+/// strategies (the meta checked by [`check_meta`]).
+fn shard_rows(m: &CampaignMeta) -> usize {
+    let shard = Shard {
+        index: m.shard[0],
+        count: m.shard[1],
+    };
+    shard.len(m.episodes) * m.strategies.len()
+}
+
+/// Refuses, from its metadata and before any byte is read, a shard's
+/// `episodes.csv` larger than the rows its `campaign.json` claims can fill:
+/// a sparse file of 20 GB was read as one record growing without bound.
+fn check_shard_size(csv_path: &Path, m: &CampaignMeta) -> Result<(), SimError> {
+    crate::scenario::limits::check_regular_file(csv_path)?;
+    let size = std::fs::metadata(csv_path)
+        .map_err(|e| SimError::io(csv_path, e))?
+        .len();
+    let rows = shard_rows(m) as u64;
+    let most = (rows + 1).saturating_mul(MAX_ROW_BYTES);
+    if size > most {
+        return Err(SimError::Parse {
+            path: csv_path.to_path_buf(),
+            message: format!(
+                "{size} bytes, more than the {rows} rows (and header) of slice {}/{} \
+                 of its campaign.json can fill at {MAX_ROW_BYTES} bytes a row",
+                m.shard[0], m.shard[1]
+            ),
+        });
+    }
     Ok(())
 }
 
@@ -365,13 +412,17 @@ fn check_agree(m: &CampaignMeta, first: &CampaignMeta, bad: &Bad<'_>) -> Result<
 }
 
 /// Reads a shard's rows into `rows`: each of a campaign strategy and
-/// episode, and none seen before (`seen`).
+/// episode, and none seen before (`seen`). The file is no larger than its
+/// meta's slice can fill ([`check_shard_size`]) and holds at least the
+/// slice's rows (an empty or truncated file is refused, named).
 fn read_shard_rows(
     csv_path: &Path,
     m: &CampaignMeta,
     seen: &mut BTreeSet<(usize, String)>,
     rows: &mut Vec<EpisodeRow>,
 ) -> Result<(), SimError> {
+    check_shard_size(csv_path, m)?;
+    let mut count = 0usize;
     for_each_row(csv_path, |r| {
         if !m.strategies.contains(&r.strategy) {
             return Err(SimError::Invalid {
@@ -401,6 +452,19 @@ fn read_shard_rows(
             });
         }
         rows.push(r);
+        count += 1;
         Ok(())
-    })
+    })?;
+    let expected = shard_rows(m);
+    if count < expected {
+        return Err(SimError::Parse {
+            path: csv_path.to_path_buf(),
+            message: format!(
+                "{count} rows, fewer than the {expected} of slice {}/{} of its \
+                 campaign.json: the file is truncated",
+                m.shard[0], m.shard[1]
+            ),
+        });
+    }
+    Ok(())
 }

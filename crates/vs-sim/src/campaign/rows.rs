@@ -1,10 +1,10 @@
 //! The per-episode rows of `episodes.csv`: one row per episode and strategy,
 //! the episode's draws and the run's summary numbers.
 
-use crate::campaign::sample::Episode;
+use crate::campaign::sample::{Episode, Side};
 use crate::campaign::spec::SuccessSpec;
 use crate::campaign::strategy::Strategy;
-use crate::error::SimError;
+use crate::error::{SimError, shorten};
 use crate::record::log::RunSummary;
 use crate::record::log::{FrameRecord, RunLog};
 use crate::record::outcome::RunOutcome;
@@ -352,24 +352,227 @@ pub fn read_rows(path: &Path) -> Result<Vec<EpisodeRow>, SimError> {
     Ok(rows)
 }
 
+/// The longest line of `episodes.csv` read, bytes. A row has about 40
+/// fields: numbers at most 24 bytes each in Rust's shortest round-trip form
+/// (`-2.2250738585072014e-308`; integers at most 20 digits), a strategy name
+/// of a few tens of bytes, and the `outcome`, whose `failed: ` message is an
+/// error's text that may quote a path or two (up to 4096 bytes each on
+/// Linux). 64 KiB is over ten times that; the header is shorter than a row.
+pub const MAX_ROW_BYTES: u64 = 64 * 1024;
+
+/// A reader failing once a line exceeds [`MAX_ROW_BYTES`]: the csv reader
+/// grows a record until its end, and a file of NUL bytes was one record
+/// growing without bound. (A quoted newline ends a line here too: the bound
+/// is only ever looser than a row's.)
+struct LineBound<R> {
+    inner: R,
+    line: u64,
+}
+
+impl<R: std::io::Read> std::io::Read for LineBound<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        for b in &buf[..n] {
+            self.line = if *b == b'\n' { 0 } else { self.line + 1 };
+            if self.line > MAX_ROW_BYTES {
+                return Err(std::io::Error::new(
+                    std::io::ErrorKind::InvalidData,
+                    format!("a line longer than {MAX_ROW_BYTES} bytes: not a row vs-sim writes"),
+                ));
+            }
+        }
+        Ok(n)
+    }
+}
+
 /// Reads `episodes.csv` one row at a time, handing each to `f` (which may
-/// refuse it): memory holds one row, whatever the file's length.
+/// refuse it): memory holds one row (of at most [`MAX_ROW_BYTES`]), whatever
+/// the file's length. Each row is checked as vs-sim writes it
+/// ([`check_record`], [`check_texts`]).
 ///
 /// # Errors
 ///
-/// As [`read_rows`], and `f`'s error.
+/// As [`read_rows`]; [`SimError::Parse`] naming the file when its first line
+/// is not vs-sim's header; [`SimError::Invalid`] naming the file, the line
+/// and the column of a number that is not finite or an unknown text; and
+/// `f`'s error.
 pub fn for_each_row(
     path: &Path,
     mut f: impl FnMut(EpisodeRow) -> Result<(), SimError>,
 ) -> Result<(), SimError> {
     crate::scenario::limits::check_regular_file(path)?;
     let file = std::fs::File::open(path).map_err(|e| SimError::io(path, e))?;
-    let mut rdr = csv::Reader::from_reader(std::io::BufReader::new(file));
-    for r in rdr.deserialize() {
-        f(r.map_err(|e| SimError::Parse {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })?)?;
+    let mut rdr = csv::Reader::from_reader(LineBound {
+        inner: std::io::BufReader::new(file),
+        line: 0,
+    });
+    let parse = |message: String| SimError::Parse {
+        path: path.to_path_buf(),
+        message,
+    };
+    let headers = rdr.headers().map_err(|e| parse(e.to_string()))?.clone();
+    // the first two columns of every version of the file
+    if headers.get(0) != Some("episode") || headers.get(1) != Some("strategy") {
+        return Err(parse(
+            "no episodes.csv header (its first line begins `episode,strategy`): \
+             empty, truncated or not a file vs-sim wrote"
+                .to_string(),
+        ));
+    }
+    let outcome_col = headers.iter().position(|h| h == "outcome");
+    let mut record = csv::StringRecord::new();
+    while rdr
+        .read_record(&mut record)
+        .map_err(|e| parse(e.to_string()))?
+    {
+        let line = record.position().map_or(0, csv::Position::line);
+        check_record(path, line, &headers, &record, outcome_col)?;
+        let row: EpisodeRow = record
+            .deserialize(Some(&headers))
+            .map_err(|e| parse(format!("line {line}: {e}")))?;
+        check_texts(path, line, &row)?;
+        f(row)?;
     }
     Ok(())
+}
+
+/// A field of `path` at `line` under `column`, refused for `reason`.
+fn bad_field(path: &Path, line: u64, column: &str, reason: String) -> SimError {
+    SimError::Invalid {
+        path: path.to_path_buf(),
+        key: column.to_string(),
+        reason: format!("line {line}: {reason}"),
+    }
+}
+
+/// Every number of a row is finite: a field that reads as a float (`NaN`,
+/// `inf`, `1e400` do) must be finite, whatever its column, so columns added
+/// later are checked too. The one exception is the NaN of a row whose
+/// `outcome` is `failed: ...`: a run that failed before its first frame has
+/// no errors, and its summary holds NaN for them.
+fn check_record(
+    path: &Path,
+    line: u64,
+    headers: &csv::StringRecord,
+    record: &csv::StringRecord,
+    outcome_col: Option<usize>,
+) -> Result<(), SimError> {
+    let failed = outcome_col
+        .and_then(|i| record.get(i))
+        .is_some_and(|o| outcome_label(o) == Some(FAILED.label()));
+    for (i, field) in record.iter().enumerate() {
+        if let Ok(v) = field.parse::<f64>()
+            && !v.is_finite()
+            && !(failed && v.is_nan())
+        {
+            let column = headers.get(i).unwrap_or("?");
+            return Err(bad_field(
+                path,
+                line,
+                column,
+                format!("`{}` is not a finite number", shorten(field, 64)),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// A failure (its label only matters).
+const FAILED: RunOutcome = RunOutcome::Failed {
+    message: String::new(),
+};
+
+/// The label of an `outcome` text as [`row_outcome`] writes it: a bare label,
+/// or `joint_limit: ` or `failed: ` and the message; `None` for anything else.
+fn outcome_label(text: &str) -> Option<&'static str> {
+    // every label is written bare but these two, which carry their message
+    let with_message = ["joint_limit", "failed"];
+    RunOutcome::LABELS
+        .iter()
+        .copied()
+        .find(|l| !with_message.contains(l) && *l == text)
+        .or_else(|| {
+            with_message.into_iter().find(|l| {
+                text.strip_prefix(l)
+                    .is_some_and(|rest| rest.starts_with(": "))
+            })
+        })
+}
+
+/// The text columns hold what vs-sim writes: a known `outcome`
+/// ([`outcome_label`]) and an `occlusion_side` of `none` or a [`Side`] name.
+fn check_texts(path: &Path, line: u64, row: &EpisodeRow) -> Result<(), SimError> {
+    if outcome_label(&row.outcome).is_none() {
+        return Err(bad_field(
+            path,
+            line,
+            "outcome",
+            format!("unknown outcome `{}`", shorten(&row.outcome, 64)),
+        ));
+    }
+    let sides = [Side::Full, Side::Left, Side::Right, Side::Top, Side::Bottom];
+    let side = row.occlusion_side.as_str();
+    if side != "none" && !sides.iter().any(|s| s.name() == side) {
+        return Err(bad_field(
+            path,
+            line,
+            "occlusion_side",
+            format!(
+                "unknown side `{}` (none, full, left, right, top or bottom)",
+                shorten(side, 64)
+            ),
+        ));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every `outcome` text `row_outcome` writes reads back as its label.
+    #[test]
+    fn written_outcomes_read_back() {
+        let all = [
+            RunOutcome::Converged,
+            RunOutcome::ConvergedOffTarget {
+                true_error: Some(0.5),
+                pose_error_m: 2.0,
+                pose_error_rad: 0.1,
+            },
+            RunOutcome::Unconfirmed {
+                unmeasured: 2,
+                in_view: 1,
+                frame: 40,
+            },
+            RunOutcome::IterationLimit,
+            RunOutcome::Diverged,
+            RunOutcome::TooFewFeatures,
+            RunOutcome::JointLimit {
+                joint: "elbow, joint".to_string(),
+                position: 3.5,
+                lower: -3.0,
+                upper: 3.0,
+            },
+            RunOutcome::Failed {
+                message: String::new(),
+            },
+            RunOutcome::Failed {
+                message: "a: b".to_string(),
+            },
+        ];
+        for o in &all {
+            assert_eq!(outcome_label(&row_outcome(o)), Some(o.label()), "{o}");
+        }
+        for text in [
+            "",
+            "exploded",
+            "failed",
+            "failedx",
+            "joint_limit:x",
+            "Converged",
+        ] {
+            assert_eq!(outcome_label(text), None, "{text}");
+        }
+    }
 }
