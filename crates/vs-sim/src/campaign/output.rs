@@ -207,7 +207,7 @@ fn read_meta(path: &Path) -> Result<CampaignMeta, SimError> {
 /// impossible `shard` claim, the duplicated row, or the missing episodes;
 /// [`SimError::Parse`] naming an `episodes.csv` larger than its slice's rows
 /// can fill, without vs-sim's header, or with fewer rows than its slice;
-/// the row errors of [`for_each_row`] (a number not finite, an unknown
+/// the row errors of `rows::for_each_row` (a number not finite, an unknown
 /// text); read errors naming the file.
 pub fn merge(inputs: &[PathBuf]) -> Result<(CampaignMeta, Vec<EpisodeRow>), SimError> {
     let mut meta: Option<CampaignMeta> = None;
