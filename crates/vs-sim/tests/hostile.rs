@@ -6,45 +6,17 @@
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::process::{Command, Stdio};
+use std::time::Duration;
 
 mod common;
 #[path = "common/good.rs"]
 mod good;
 use common::vs_sim;
 use good::GOOD;
-
-fn s(p: &Path) -> &str {
-    p.to_str().expect("utf8")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-/// Runs `vs-sim` with `args`, killed after `limit`: `None` when it had to be
-/// killed (it hung).
-fn vs_sim_within(args: &[&str], limit: Duration) -> Option<Output> {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_vs-sim"))
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("vs-sim starts");
-    let start = Instant::now();
-    loop {
-        if child.try_wait().expect("wait").is_some() {
-            return Some(child.wait_with_output().expect("output"));
-        }
-        if start.elapsed() > limit {
-            let _ = child.kill();
-            let _ = child.wait();
-            return None;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
+#[path = "common/hostile.rs"]
+mod hostile;
+use hostile::{s, signal, stderr, vs_sim_within};
 
 fn mkfifo(path: &Path) {
     let st = Command::new("mkfifo")
@@ -319,7 +291,7 @@ fn interrupted_runs_leave_no_temporaries() {
     )
     .expect("write");
     let out = root.join("out");
-    for signal in ["INT", "TERM"] {
+    for name in ["INT", "TERM"] {
         let child = Command::new(env!("CARGO_BIN_EXE_vs-sim"))
             .args(["run", s(&scn), "--out", s(&out), "--quiet"])
             .stdout(Stdio::null())
@@ -327,19 +299,15 @@ fn interrupted_runs_leave_no_temporaries() {
             .spawn()
             .expect("starts");
         std::thread::sleep(Duration::from_millis(1500));
-        let st = Command::new("kill")
-            .args([&format!("-{signal}"), &child.id().to_string()])
-            .status()
-            .expect("kill runs");
-        assert!(st.success());
+        assert!(signal(&child, name), "kill -{name}");
         let o = child.wait_with_output().expect("wait");
-        assert!(!o.status.success(), "{signal}");
+        assert!(!o.status.success(), "{name}");
         let left: Vec<PathBuf> = std::fs::read_dir(&out)
             .map(|d| d.flatten().map(|e| e.path()).collect())
             .unwrap_or_default();
         assert!(
             left.iter().all(|p| !s(p).contains(".tmp-")),
-            "{signal}: {left:?}"
+            "{name}: {left:?}"
         );
     }
     // a temporary of a process that is gone (pid 0 is never a user process)

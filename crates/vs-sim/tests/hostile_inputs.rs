@@ -13,14 +13,9 @@ mod common;
 mod good;
 use common::vs_sim;
 use good::GOOD;
-
-fn s(p: &Path) -> &str {
-    p.to_str().expect("utf8")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+#[path = "common/hostile.rs"]
+mod hostile;
+use hostile::{s, signal, stderr, vs_sim_within};
 
 /// `vs-sim check` on the scenario `text`: its status and stderr.
 fn check(root: &Path, name: &str, text: &str) -> (Option<i32>, String) {
@@ -196,9 +191,7 @@ fn a_signal_while_the_suite_writes_its_index_leaves_no_temporary_file() {
                 n.starts_with(".index.html.tmp-") || n.starts_with(".summary.json.tmp-")
             });
             if suite_file {
-                let _ = Command::new("kill")
-                    .args(["-INT", &child.id().to_string()])
-                    .status();
+                signal(&child, "INT");
                 caught += 1;
                 break;
             }
@@ -339,31 +332,16 @@ fn merge_refuses_a_huge_episodes_file_at_once() {
     f.set_len(2 << 30).expect("sparse file");
     drop(f);
     let out = root.join("merged");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_vs-sim"))
-        .args([
-            "merge",
-            s(&a),
-            s(&b),
-            "--out",
-            s(&out),
-            "--quiet",
-            "--no-figures",
-        ])
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("vs-sim starts");
-    let start = Instant::now();
-    let status = loop {
-        if let Some(status) = child.try_wait().ok().flatten() {
-            break Some(status);
-        }
-        if start.elapsed() > Duration::from_secs(10) {
-            let _ = child.kill();
-            let _ = child.wait();
-            break None;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    };
+    let args = [
+        "merge",
+        s(&a),
+        s(&b),
+        "--out",
+        s(&out),
+        "--quiet",
+        "--no-figures",
+    ];
+    let status = vs_sim_within(&args, Duration::from_secs(10)).map(|o| o.status);
     let _ = std::fs::remove_file(a.join("episodes.csv"));
     assert_eq!(
         status.and_then(|s| s.code()),
@@ -408,9 +386,7 @@ fn a_signal_while_a_campaign_writes_stops_it() {
     let start = Instant::now();
     while child.try_wait().expect("wait").is_none() && start.elapsed() < Duration::from_secs(300) {
         if !temporaries(&out).is_empty() {
-            let _ = Command::new("kill")
-                .args(["-INT", &child.id().to_string()])
-                .status();
+            signal(&child, "INT");
             break;
         }
         std::thread::sleep(Duration::from_millis(1));
