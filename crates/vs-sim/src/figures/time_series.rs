@@ -1,6 +1,9 @@
 //! The time plots (Figs 1c, 2b, 2c, 3b, 3c, 4c): per feature, in the colour
 //! of the feature, solid while measured and dashed while predicted; the task
-//! switches as dashed vertical lines.
+//! switches as dashed vertical lines; the frames with fewer than 3 measured
+//! features (where (10)(11) cannot correct the pose) shaded; with the pose
+//! filter, a solid vertical line at the first frame with all 6 directions of
+//! the pose known.
 
 use super::clip::{Piece, decade_range, finite, finite_range, pieces, time_range};
 use super::legend::{Mark, draw_legend, feature_rows, rows_that_fit, titled};
@@ -21,6 +24,47 @@ pub(crate) struct TimeFigure<'a> {
     curves: Vec<Vec<Piece>>,
     /// Times at which the task changes.
     switches: Vec<f64>,
+    /// The spans `[t_start, t_end)` of the frames with fewer than 3 measured
+    /// features.
+    below_3: Vec<(f64, f64)>,
+    /// With the pose filter: the time of the first frame after which the
+    /// pose was known in all 6 directions.
+    observable_at: Option<f64>,
+}
+
+/// The shade of the frames with fewer than 3 measured features.
+const BELOW_3_SHADE: RGBColor = RGBColor(232, 232, 240);
+/// The line at the frame the pose became observable.
+const OBSERVABLE: RGBColor = RGBColor(40, 140, 60);
+
+/// The spans of consecutive frames with fewer than 3 measured features, each
+/// from its first frame's time to the next frame's (one period on).
+pub(crate) fn below_3_spans(log: &RunLog) -> Vec<(f64, f64)> {
+    let mut spans: Vec<(f64, f64)> = Vec::new();
+    let mut open: Option<f64> = None;
+    for f in log.frames.iter().filter(|f| f.t.is_finite()) {
+        let few = f.measured.iter().filter(|&&m| m).count() < 3;
+        match (few, open) {
+            (true, None) => open = Some(f.t),
+            (false, Some(t0)) => {
+                spans.push((t0, f.t));
+                open = None;
+            }
+            _ => {}
+        }
+    }
+    if let (Some(t0), Some(last)) = (open, log.frames.last()) {
+        spans.push((t0, last.t + log.period));
+    }
+    spans
+}
+
+/// The time of the first frame whose filter knew all 6 directions.
+pub(crate) fn observable_at(log: &RunLog) -> Option<f64> {
+    log.frames
+        .iter()
+        .find(|f| f.filter.is_some_and(|ff| ff.known == 6))
+        .map(|f| f.t)
 }
 
 impl<'a> TimeFigure<'a> {
@@ -77,6 +121,8 @@ impl<'a> TimeFigure<'a> {
             log_scale: false,
             curves,
             switches: Self::switches(log),
+            below_3: below_3_spans(log),
+            observable_at: observable_at(log),
         }
     }
 
@@ -111,6 +157,8 @@ impl<'a> TimeFigure<'a> {
             log_scale: true,
             curves,
             switches: Self::switches(log),
+            below_3: below_3_spans(log),
+            observable_at: observable_at(log),
         }
     }
 
@@ -148,6 +196,15 @@ impl<'a> TimeFigure<'a> {
         Y: Ranged<ValueType = f64>,
     {
         let k = self.options.scale();
+        chart.draw_series(self.below_3.iter().map(|&(a, b)| {
+            Rectangle::new([(a, y_range.0), (b, y_range.1)], BELOW_3_SHADE.filled())
+        }))?;
+        if let Some(t) = self.observable_at {
+            chart.draw_series(std::iter::once(PathElement::new(
+                vec![(t, y_range.0), (t, y_range.1)],
+                OBSERVABLE.stroke_width(k.px(1)),
+            )))?;
+        }
         for t in &self.switches {
             chart.draw_series(std::iter::once(DashedPathElement::new(
                 vec![(*t, y_range.0), (*t, y_range.1)],
@@ -240,8 +297,65 @@ impl Figure for TimeFigure<'_> {
         if !self.switches.is_empty() {
             legend.push((Mark::Dashed(TASK_SWITCH, 1), "task switch".to_string()));
         }
+        if !self.below_3.is_empty() {
+            legend.push((Mark::Line(BELOW_3_SHADE, 10), "< 3 measured".to_string()));
+        }
+        if self.observable_at.is_some() {
+            legend.push((Mark::Line(OBSERVABLE, 1), "pose observable".to_string()));
+        }
         let room = rows_that_fit(self.size().1, k).saturating_sub(legend.len());
         legend.extend(feature_rows(self.log.n_features(), room.max(1)));
         draw_legend(&right, &legend, k)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::record::log::{FilterFrame, FrameRecord};
+
+    fn log(measured: &[usize], known: &[usize]) -> RunLog {
+        let frames = measured
+            .iter()
+            .zip(known)
+            .enumerate()
+            .map(|(k, (&m, &kn))| {
+                let mut f = FrameRecord::new(4, 0);
+                f.k = k;
+                f.t = 0.5 * k as f64;
+                f.measured = (0..4).map(|i| i < m).collect();
+                f.filter = Some(FilterFrame {
+                    sigma_t: 0.0,
+                    sigma_r: 0.0,
+                    known: kn,
+                    nees: 0.0,
+                });
+                f
+            })
+            .collect();
+        RunLog {
+            name: "t".into(),
+            camera: vs_geom::CameraIntrinsics::default(),
+            window: None,
+            s_star: vec![vec![vs_geom::ImagePoint::default(); 4]],
+            frames,
+            period: 0.5,
+            joint_names: Vec::new(),
+            overlays: Vec::new(),
+            horizons: Vec::new(),
+        }
+    }
+
+    /// Each run of frames with fewer than 3 measured features is one span,
+    /// from its first frame to the next frame (the last one to the end of
+    /// its period); the pose is observable from the first frame knowing 6.
+    #[test]
+    fn spans_of_few_points_and_the_observable_frame() {
+        let l = log(&[4, 2, 1, 4, 3, 0, 0], &[0, 3, 3, 6, 6, 6, 6]);
+        assert_eq!(below_3_spans(&l), [(0.5, 1.5), (2.5, 3.5)]);
+        assert_eq!(observable_at(&l), Some(1.5));
+        let l = log(&[4, 4], &[5, 5]);
+        assert!(below_3_spans(&l).is_empty());
+        assert_eq!(observable_at(&l), None);
     }
 }
