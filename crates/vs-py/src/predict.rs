@@ -251,9 +251,11 @@ fn scheme_of(name: &str, iterations: Option<usize>, tolerance: Option<f64>) -> P
 ///
 /// Args:
 ///     o_points: (N, 3) target points in the object frame, metres.
-///     scheme: one of "image_pred_image_corr", "image_pred_pose_corr",
-///         "pose_pred_image_corr", "pose_pred_pose_corr" (the paper's four),
-///         "pose_euler_pred_image_corr", "pose_euler_pred_pose_corr".
+///     scheme: a name of vservo.SCHEMES: "pose_pred_filter_corr" (the
+///         default, the pose filter), the paper's four
+///         "image_pred_image_corr", "image_pred_pose_corr",
+///         "pose_pred_image_corr", "pose_pred_pose_corr", the Euler, recovery
+///         and robust variants.
 ///     c_m_o_model: the initial model x_m(t0) of the target pose in the
 ///         camera, 4 x 4 or 6-vector.
 ///     iterations, tolerance: Gauss-Newton updates per correction (10) and
