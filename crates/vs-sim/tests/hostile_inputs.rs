@@ -265,6 +265,21 @@ fn set_field(dir: &Path, column: &str, value: &str) {
     std::fs::write(dir.join("episodes.csv"), lines.join("\n") + "\n").expect("write");
 }
 
+/// Two fresh shards, `column` of the first's row set to `value`: `merge`
+/// refuses them (exit 2), naming the file, line 2 and `named`.
+fn refused_with(root: &Path, column: &str, value: &str, named: &str) {
+    let a = shard(root, "1/2");
+    let b = shard(root, "2/2");
+    set_field(&a, column, value);
+    let o = merge_two(root, &a, &b);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{value} accepted: {e}");
+    assert!(
+        e.contains("episodes.csv") && e.contains("line 2") && e.contains(named),
+        "{e}"
+    );
+}
+
 /// `merge` took a NaN, `inf` or `1e400` in a shard's number columns
 /// (`final_error`, `tx`, ...) and wrote it into the merged `episodes.csv`.
 /// Every float of a row read back must be finite; the error names the file,
@@ -278,16 +293,7 @@ fn merge_refuses_non_finite_numbers_in_a_shard() {
         ("final_pose_error_m", "1e400"),
         ("occlusion_duration", "-infinity"),
     ] {
-        let a = shard(&root, "1/2");
-        let b = shard(&root, "2/2");
-        set_field(&a, column, value);
-        let o = merge_two(&root, &a, &b);
-        let e = stderr(&o);
-        assert_eq!(o.status.code(), Some(2), "{value} accepted: {e}");
-        assert!(
-            e.contains("episodes.csv") && e.contains("line 2") && e.contains(column),
-            "{e}"
-        );
+        refused_with(&root, column, value, column);
     }
 }
 
@@ -435,16 +441,7 @@ fn merge_refuses_unknown_outcomes() {
         ("outcome", "joint_limitless"),
         ("occlusion_side", "up"),
     ] {
-        let a = shard(&root, "1/2");
-        let b = shard(&root, "2/2");
-        set_field(&a, column, value);
-        let o = merge_two(&root, &a, &b);
-        let e = stderr(&o);
-        assert_eq!(o.status.code(), Some(2), "{value} accepted: {e}");
-        assert!(
-            e.contains("episodes.csv") && e.contains("line 2") && e.contains(value),
-            "{e}"
-        );
+        refused_with(&root, column, value, value);
     }
     // the texts vs-sim writes pass: a failure with its message (whose NaN
     // errors are what a run failed before its first frame reports)
